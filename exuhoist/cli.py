@@ -1,0 +1,120 @@
+"""The ``exuhoist`` command: info, static, run."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .api import BACKENDS, NotBuiltError
+from .scenario import Scenario, ScenarioError, iter_fields
+
+
+def _scenario(path) -> Scenario:
+    return Scenario.paper() if path is None else Scenario.from_toml(path)
+
+
+def cmd_info(args) -> int:
+    from .mesh import balance_rope_mesh, loop_position_estimate
+    from .trip import Trip
+    sc = _scenario(args.scenario)
+    mesh = balance_rope_mesh(sc)
+    trip = Trip(sc)
+    ph = trip.phases
+    n_rope = 2 * sc.hoisting_ropes.n_elements + 1
+    print(f"scenario: {sc.name}")
+    print("\ndegrees of freedom")
+    print(f"  balance rope (ANCF16LC): {mesh.n_elements} elements, {mesh.n_nodes} nodes, "
+          f"{mesh.n_coordinates} coordinates (8 per node)")
+    print(f"  hoisting ropes: 2 x {sc.hoisting_ropes.n_elements} three-node elements, "
+          f"2 x {n_rope} nodal coordinates")
+    print("  conveyances: 2 (longitudinal)")
+    print(f"  total: {mesh.n_coordinates + 2 * n_rope + 2} coordinates, 10 bilateral constraints "
+          f"(g1-g10), 2 friction (RBRSD) torsion boundaries")
+    print("\nbalance-rope mesh (Table 2)")
+    print("  " + mesh.table().replace("\n", "\n  "))
+    print(f"  loop's lowest point estimated at s = {loop_position_estimate(sc):g} m")
+    print("\ntrip")
+    print(f"  acceleration {ph.t_acc:g} s, cruise {ph.t_cruise:g} s, deceleration {ph.t_dec:g} s: "
+          f"{ph.duration:g} s for {sc.trip.travel:g} m at up to {ph.v_peak:g} m/s")
+    print(f"  left rope {sc.trip.l_left_0:g} -> {sc.trip.l_left_0 - sc.trip.travel:g} m, right rope "
+          f"{sc.trip.l_right_0:g} -> {sc.trip.l_right_0 + sc.trip.travel:g} m")
+    print(f"  excitation e(t) = {sc.sheave.A0:g} sin({sc.sheave.k:g} s(t) / {sc.sheave.R:g}) m; "
+          f"omega = k v / R = {sc.sheave.k * ph.v_peak / sc.sheave.R:g} rad/s at cruise")
+    print(f"  end time: {sc.t_end:g} s")
+    print("\nparameters (value, unit, source)")
+    default = Scenario()
+    defaults = {p: v for p, v, _, _ in iter_fields(default)}
+    for path, value, f, _ in iter_fields(sc):
+        md = f.metadata
+        changed = "" if value == defaults.get(path) else "   [changed from the paper case]"
+        shown = list(value) if isinstance(value, tuple) else value
+        print(f"  {path:34s} {shown!s:>24} {md.get('unit', ''):7s} {md.get('source', '')}{changed}")
+    return 0
+
+
+def cmd_static(args) -> int:
+    from .api import solve_static
+    sc = _scenario(args.scenario)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    sol = solve_static(sc, backend=args.backend)
+    sol.save(out / "static.npz")
+    summary = sol.summary()
+    (out / "static_summary.json").write_text(json.dumps(summary, indent=2))
+    sol.plot(out / "fig2_static.png")
+    for k, v in summary.items():
+        print(f"  {k:28s} {v}")
+    print(f"wrote {out / 'static.npz'}, {out / 'static_summary.json'}, {out / 'fig2_static.png'}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from .api import simulate
+    sc = _scenario(args.scenario)
+    if args.output_interval is not None:
+        sc = sc.with_updates({"output.interval": args.output_interval})
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    sol = simulate(sc, t_end=args.t_end, backend=args.backend, progress=True, out_dir=out)
+    sol.save(out / "solution.npz")
+    print(f"wrote {out / 'solution.npz'}")
+    return 0
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="exuhoist", description="Friction (Koepe) hoist with a round "
+                                "balance rope: statics and trip dynamics on Exudyn (and a NumPy "
+                                "reference). SCENARIO is a TOML file; without it: the paper's case.")
+    sub = p.add_subparsers(dest="command", required=True)
+    a = sub.add_parser("info", help="summary of a scenario: DOFs, mesh, trip, parameter sources")
+    a.add_argument("scenario", nargs="?")
+    a.set_defaults(func=cmd_info)
+    a = sub.add_parser("static", help="static equilibrium (the paper's Fig. 2)")
+    a.add_argument("scenario", nargs="?")
+    a.add_argument("--out", default="exuhoist-static", help="output folder (default: %(default)s)")
+    a.add_argument("--backend", choices=BACKENDS, default="numpy")
+    a.set_defaults(func=cmd_static)
+    a = sub.add_parser("run", help="simulate a trip (the paper's Figs. 5-10)")
+    a.add_argument("scenario", nargs="?")
+    a.add_argument("--t-end", type=float, default=None, help="end time [s] (default: the whole trip)")
+    a.add_argument("--out", default="exuhoist-run", help="output folder (default: %(default)s)")
+    a.add_argument("--backend", choices=BACKENDS, default="exudyn")
+    a.add_argument("--output-interval", type=float, default=None, help="output interval [s]")
+    a.set_defaults(func=cmd_run)
+    args = p.parse_args(argv)
+    try:
+        return args.func(args)
+    except ScenarioError as exc:
+        print(f"exuhoist: {exc}", file=sys.stderr)
+        return 2
+    except NotBuiltError as exc:
+        print(f"exuhoist: {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("exuhoist: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,86 @@
+"""Multi-segment non-equal-length division of the balance rope (paper Table 2, MODEL.md s.4).
+
+Nine parts along the rope from the left attachment; part V is the fine part on the loop. The
+loop's lowest point of the static U-loop lies at s_loop = (l_B - H) / 2 from the left end (the
+half circle of the U adds the same length on both sides of its lowest point), which for the
+paper's case is the middle of part V (33.6 m).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["BalanceRopeMesh", "balance_rope_mesh", "loop_position_estimate", "PART_NAMES"]
+
+PART_NAMES = ("I", "II", "III", "IV", "V", "VI", "VII", "VIII", "IX")
+COORDS_PER_NODE = 8
+
+
+@dataclass(frozen=True)
+class BalanceRopeMesh:
+    """Element lengths and node material coordinates of the balance rope."""
+    element_lengths: np.ndarray  # (n_elements,)
+    node_s: np.ndarray           # (n_nodes,), material coordinate from the left attachment
+    element_part: np.ndarray     # (n_elements,), part index 0..8
+    part_lengths: tuple          # (9,)
+    part_elements: tuple         # (9,)
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.element_lengths)
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.node_s)
+
+    @property
+    def n_coordinates(self) -> int:
+        return COORDS_PER_NODE * self.n_nodes
+
+    @property
+    def length(self) -> float:
+        return float(self.node_s[-1])
+
+    def table(self) -> str:
+        """Table 2 style summary."""
+        rows = [f"{'part':>5} {'length m':>10} {'elements':>9} {'element m':>10} {'DOFs':>7}"]
+        for name, L, n in zip(PART_NAMES, self.part_lengths, self.part_elements):
+            rows.append(f"{name:>5} {L:10.4g} {n:9d} {L / n:10.4g} {COORDS_PER_NODE * n:7d}")
+        rows.append(f"{'total':>5} {sum(self.part_lengths):10.5g} {self.n_elements:9d} {'':>10} "
+                    f"{self.n_coordinates:7d}  ({self.n_nodes} nodes)")
+        return "\n".join(rows)
+
+
+def loop_position_estimate(scenario) -> float:
+    """Material coordinate of the U-loop's lowest point at t = 0: (l_B - H) / 2."""
+    return 0.5 * (scenario.balance_rope.length - scenario.geometry.H)
+
+
+def _part_lengths(scenario) -> list[float]:
+    m = scenario.mesh
+    L = list(m.part_lengths)
+    if m.mode == "auto":
+        s_loop = loop_position_estimate(scenario)
+        L[0] = s_loop - 0.5 * L[4] - sum(L[1:4])
+        L[8] = scenario.balance_rope.length - L[0] - sum(L[1:8])
+    return L
+
+
+def balance_rope_mesh(scenario) -> BalanceRopeMesh:
+    """The balance-rope mesh of a scenario: each part gets ceil(length / target) equal elements.
+
+    Paper case: 421 elements, 422 nodes, 3376 coordinates (Table 2).
+    """
+    L = _part_lengths(scenario)
+    targets = scenario.mesh.element_lengths
+    n = [max(1, math.ceil(length / t - 1e-9)) for length, t in zip(L, targets)]
+    le = np.concatenate([np.full(k, length / k) for length, k in zip(L, n)])
+    part = np.repeat(np.arange(9), n)
+    # node coordinates from cumulative part lengths (no drift from summing 421 floats)
+    starts = np.concatenate([[0.0], np.cumsum(L)])
+    s = np.concatenate([starts[i] + np.arange(k) * (L[i] / k) for i, k in enumerate(n)]
+                       + [[starts[-1]]])
+    return BalanceRopeMesh(element_lengths=le, node_s=s, element_part=part,
+                           part_lengths=tuple(float(x) for x in L), part_elements=tuple(n))

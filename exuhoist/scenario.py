@@ -1,0 +1,472 @@
+"""The whole input of a simulation as plain, typed data.
+
+A :class:`Scenario` is a tree of frozen dataclasses holding numbers, strings and tuples only
+(no solver objects), so it can be written to TOML, compared, hashed and copied with changes.
+Every field carries its unit and where its default comes from (``field_source``); the paper's
+values are Table 1 and Table 2 of the paper, the rest are documented choices (MODEL.md s.7).
+
+Bad input raises :class:`ScenarioError`, whose message names the field, the value and what is
+allowed; a scenario that exists is valid.
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, get_type_hints
+
+__all__ = [
+    "Scenario", "ScenarioError", "HoistingRopes", "Conveyances", "Sheave", "TripSpec",
+    "Geometry", "BalanceRope", "RBRSD", "MeshSpec", "SolverSettings", "OutputSettings",
+    "field_source", "iter_fields",
+]
+
+
+class ScenarioError(ValueError):
+    """Invalid scenario input; the message names each offending field."""
+
+
+def _f(default, unit: str, source: str, doc: str = "", *, min=None, min_open=None, choices=None):
+    """A field with its unit, its source and the allowed range (checked in validation)."""
+    return field(default=default, metadata=dict(unit=unit, source=source, doc=doc, min=min,
+                                                min_open=min_open, choices=choices))
+
+
+PAPER = "paper Table 1"
+CHOICE = "choice (not in the paper)"
+
+
+@dataclass(frozen=True)
+class HoistingRopes:
+    """The two equivalent hoisting ropes (MODEL.md s.3)."""
+    Q_a_left: float = _f(1.097e8, "N", PAPER + " (Q_a2)", "axial stiffness EA, left rope", min_open=0)
+    Q_a_right: float = _f(1.097e8, "N", PAPER + " (Q_a3)", "axial stiffness EA, right rope", min_open=0)
+    rho_left: float = _f(6.42, "kg/m", PAPER + " (rho2)", "mass per length, left rope", min_open=0)
+    rho_right: float = _f(6.42, "kg/m", PAPER + " (rho3)", "mass per length, right rope", min_open=0)
+    zeta_v: float = _f(0.005, "s", CHOICE + ": stiffness-proportional, about 1.2 % of critical "
+                       "at the k=2 excitation 4.8 rad/s", "Kelvin-Voigt damping coefficient", min=0)
+    n_elements: int = _f(10, "-", "paper s.4 (10 elements, 21 nodes per rope)",
+                         "3-node elements per rope", min_open=0)
+
+
+@dataclass(frozen=True)
+class Conveyances:
+    """The two conveyances: rigid masses on rigid guides (MODEL.md s.1)."""
+    M_left: float = _f(10000.0, "kg", PAPER + " (M_CL)", "left conveyance mass", min_open=0)
+    M_right: float = _f(10000.0, "kg", PAPER + " (M_CR)", "right conveyance mass", min_open=0)
+
+
+@dataclass(frozen=True)
+class Sheave:
+    """Traction sheave and its worn-groove excitation e(t) = A0 sin(k s(t) / R) (MODEL.md s.1)."""
+    R: float = _f(2.5, "m", PAPER + " (R)", "sheave radius", min_open=0)
+    A0: float = _f(0.01, "m", CHOICE + ": the amplitude of the paper's tensioned-rope check (Fig. 4)",
+                   "excitation amplitude", min=0)
+    k: float = _f(2.0, "-", PAPER + " (k = 2, double-frequency groove wear)",
+                  "excitation multiple per sheave turn", min=0)
+
+
+@dataclass(frozen=True)
+class TripSpec:
+    """Trapezoidal hoisting trip: the left conveyance rises by the travel (MODEL.md s.2)."""
+    l_left_0: float = _f(910.0, "m", PAPER + " (l2 at t = 0)", "left hoisting-rope length at t = 0",
+                         min_open=0)
+    l_right_0: float = _f(10.0, "m", PAPER + " (l3 at t = 0)", "right hoisting-rope length at t = 0",
+                          min_open=0)
+    travel: float = _f(900.0, "m", "MODEL.md s.2 (910 m -> 10 m)", "rope travel of the trip", min=0)
+    v_max: float = _f(6.0, "m/s", PAPER + " (v_max)", "cruise speed", min_open=0)
+    a_max: float = _f(0.75, "m/s^2", PAPER + " (a_max)", "acceleration and deceleration", min_open=0)
+    l_min: float = _f(1.0, "m", CHOICE, "shortest hoisting rope a trip may leave", min_open=0)
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Positions of the balance-rope attachments at t = 0 (MODEL.md s.1, s.5)."""
+    S_c: float = _f(2.5, "m", PAPER + " (S_c)", "horizontal distance between the attachments",
+                    min_open=0)
+    H: float = _f(899.2, "m", PAPER + " (H)", "height of the right attachment above the left at t = 0")
+
+
+@dataclass(frozen=True)
+class BalanceRope:
+    """The round balance rope, ANCF16LC (MODEL.md s.4)."""
+    length: float = _f(966.4, "m", PAPER + " (l_B)", "rope length", min_open=0)
+    Q_a: float = _f(1.097e8, "N", PAPER + " (Q_a1)", "axial stiffness", min_open=0)
+    Q_b: float = _f(2.371e5, "N m", PAPER + " (Q_b1)", "axial-torsional coupling (force per twist)")
+    Q_c: float = _f(2.301e5, "N m", PAPER + " (Q_c1)", "torsional-axial coupling (torque per strain)")
+    Q_d: float = _f(2.751e3, "N m^2", PAPER + " (Q_d1)", "torsional stiffness", min_open=0)
+    EI: float = _f(52.12, "N m^2", PAPER + " (EI)", "bending stiffness", min_open=0)
+    rho: float = _f(6.42, "kg/m", PAPER + " (rho1)", "mass per length", min_open=0)
+    J_m: float = _f(6.42 * 0.04 ** 2 / 16, "kg m", CHOICE + ": rho d^2/16 of a 40 mm solid "
+                    "equivalent section (MODEL.md s.4)", "rotary inertia per length, per axis", min=0)
+    zeta_B: float = _f(0.005, "s", CHOICE + ": same as the hoisting ropes' zeta_v",
+                       "strain-rate damping coefficient (Eq. 13)", min=0)
+
+
+@dataclass(frozen=True)
+class RBRSD:
+    """Round-balance-rope suspension device: Coulomb torsional friction (MODEL.md s.5)."""
+    mu: float = _f(0.1, "-", "paper s.5 (mu = 0 and mu = 0.1; 0.1 for the trip)",
+                   "friction coefficient", min=0)
+    T_m: float = _f(40.0, "N m", PAPER + " (T_m)", "torque scale: static limit mu |T_m|", min=0)
+
+
+TABLE2_LENGTHS = (6.4, 6.4, 6.4, 6.4, 16.0, 6.4, 6.4, 6.4, 905.6)
+TABLE2_ELEMENT_LENGTHS = (3.2, 1.6, 0.8, 0.4, 0.2, 0.4, 0.8, 1.6, 3.2)
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """Multi-segment non-equal-length division of the balance rope (paper Table 2).
+
+    Nine parts I..IX from the left attachment; part V (index 4) is the fine part on the loop.
+    ``mode = "explicit"`` uses ``part_lengths`` as given (they must add up to the rope length);
+    ``mode = "auto"`` keeps parts II-VIII, centres part V on the loop estimate of the static
+    configuration and derives parts I and IX. Each part gets ceil(length / target) elements.
+    """
+    mode: str = _f("explicit", "-", "paper Table 2", "explicit | auto", choices=("explicit", "auto"))
+    part_lengths: tuple[float, ...] = _f(TABLE2_LENGTHS, "m", "paper Table 2", "lengths of parts I..IX")
+    element_lengths: tuple[float, ...] = _f(TABLE2_ELEMENT_LENGTHS, "m", "paper Table 2",
+                                            "target (largest) element length in parts I..IX")
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Time integration and Newton settings (plain data; the backends interpret them)."""
+    h: float = _f(0.01, "s", CHOICE + ": resolves 0.38-1.5 Hz rope motion with >60 steps/period",
+                  "time step", min_open=0)
+    rho_inf: float = _f(0.8, "-", CHOICE, "generalized-alpha spectral radius at infinity", min=0)
+    newton_rtol: float = _f(1e-6, "-", CHOICE + ": 1e-8 is below round-off for EA = 1.1e8 over 900 m",
+                            "relative Newton tolerance", min_open=0)
+    newton_atol: float = _f(1e-6, "-", CHOICE, "absolute Newton tolerance (scaled residual)", min_open=0)
+    newton_max_iterations: int = _f(25, "-", CHOICE, "Newton iterations per step", min_open=0)
+    static_load_steps: int = _f(20, "-", CHOICE, "load steps of the static continuation", min_open=0)
+    t_end: Any = _f("trip", "s", "MODEL.md s.2: the whole trip (158 s)",
+                    "end time: a number of seconds, or \"trip\" for the whole trip")
+
+
+@dataclass(frozen=True)
+class OutputSettings:
+    """What is stored and drawn."""
+    interval: float = _f(0.05, "s", CHOICE + ": 20 samples/s, above twice the 1.5 Hz content",
+                         "output interval", min_open=0)
+    observation_depth: float = _f(20.0, "m", "paper s.5 (20 m below the left attachment at t = 0)",
+                                  "depth of the left observation point", min_open=0)
+    configuration_times: tuple[float, ...] = _f((117.0, 120.0), "s", "paper Fig. 9",
+                                                "times of the rope-configuration figure")
+
+
+SECTIONS = {
+    "hoisting_ropes": HoistingRopes, "conveyances": Conveyances, "sheave": Sheave,
+    "trip": TripSpec, "geometry": Geometry, "balance_rope": BalanceRope, "rbrsd": RBRSD,
+    "mesh": MeshSpec, "solver": SolverSettings, "output": OutputSettings,
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """The whole input of a hoist simulation (see the section classes for the fields)."""
+    name: str = _f("paper", "-", "label", "scenario name")
+    g: float = _f(9.81, "m/s^2", CHOICE + " (standard gravity 9.81)", "gravity", min_open=0)
+    hoisting_ropes: HoistingRopes = field(default_factory=HoistingRopes)
+    conveyances: Conveyances = field(default_factory=Conveyances)
+    sheave: Sheave = field(default_factory=Sheave)
+    trip: TripSpec = field(default_factory=TripSpec)
+    geometry: Geometry = field(default_factory=Geometry)
+    balance_rope: BalanceRope = field(default_factory=BalanceRope)
+    rbrsd: RBRSD = field(default_factory=RBRSD)
+    mesh: MeshSpec = field(default_factory=MeshSpec)
+    solver: SolverSettings = field(default_factory=SolverSettings)
+    output: OutputSettings = field(default_factory=OutputSettings)
+
+    def __post_init__(self):
+        problems = []
+        for path, value, f, _ in iter_fields(self):
+            problems += _check_field(path, value, f)
+        if problems:
+            raise ScenarioError(_message(problems))
+        problems = _check_consistency(self)
+        if problems:
+            raise ScenarioError(_message(problems))
+
+    # -- construction -----------------------------------------------------------------------
+    @classmethod
+    def paper(cls) -> "Scenario":
+        """The paper's hoisting case: Tables 1-2 plus the documented choices (MODEL.md s.7)."""
+        return cls()
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Scenario":
+        """Build from nested dicts; missing fields take the paper's defaults."""
+        if not isinstance(data, dict):
+            raise ScenarioError(f"a scenario must be a table of sections, got {type(data).__name__}")
+        kwargs, problems = {}, []
+        hints = get_type_hints(cls)
+        top = {f.name: f for f in fields(cls)}
+        for key, value in data.items():
+            if key not in top:
+                problems.append(_unknown(key, top))
+            elif key in SECTIONS:
+                if not isinstance(value, dict):
+                    problems.append(f"{key}: expected a table (section), got {value!r}")
+                    continue
+                sub, p = _build_section(key, SECTIONS[key], value)
+                problems += p
+                kwargs[key] = sub
+            else:
+                kwargs[key] = _coerce(key, value, hints[key], problems)
+        if problems:
+            raise ScenarioError(_message(problems))
+        return cls(**kwargs)
+
+    @classmethod
+    def from_toml(cls, path) -> "Scenario":
+        """Read a TOML scenario file (sections as tables; missing fields: paper defaults)."""
+        path = Path(path)
+        if not path.is_file():
+            raise ScenarioError(f"scenario file {str(path)!r} does not exist")
+        try:
+            data = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+        try:
+            return cls.from_dict(data)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{path}: {exc}") from None
+
+    def to_dict(self) -> dict:
+        out = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = ({g.name: _plain(getattr(v, g.name)) for g in fields(v)}
+                           if dataclasses.is_dataclass(v) else _plain(v))
+        return out
+
+    def to_toml(self, path=None) -> str:
+        """Write (if ``path``) and return the TOML text; ``from_toml`` reads it back exactly."""
+        lines = ["# exuhoist scenario (units SI; see `exuhoist info` for where defaults come from)"]
+        d = self.to_dict()
+        for k, v in d.items():
+            if k not in SECTIONS:
+                lines.append(f"{k} = {_toml_value(v)}")
+        for k, v in d.items():
+            if k in SECTIONS:
+                lines.append(f"\n[{k}]")
+                for name, value in v.items():
+                    lines.append(f"{name} = {_toml_value(value)}")
+        text = "\n".join(lines) + "\n"
+        if path is not None:
+            Path(path).write_text(text)
+        return text
+
+    def with_updates(self, updates: dict) -> "Scenario":
+        """A modified copy: ``{"balance_rope.EI": 100.0, "rbrsd.mu": 0.0}`` (dotted keys)."""
+        data = self.to_dict()
+        problems = []
+        for key, value in updates.items():
+            parts = key.split(".")
+            if len(parts) == 1:
+                if parts[0] in SECTIONS or parts[0] not in data:
+                    problems.append(_unknown(key, {k: None for k in data if k not in SECTIONS}
+                                             | {f"{s}.{n}": None for s in SECTIONS for n in data[s]}))
+                    continue
+                data[parts[0]] = value
+            elif len(parts) == 2 and parts[0] in SECTIONS:
+                if parts[1] not in data[parts[0]]:
+                    problems.append(_unknown(key, {f"{parts[0]}.{n}": None for n in data[parts[0]]}))
+                    continue
+                data[parts[0]][parts[1]] = value
+            else:
+                problems.append(_unknown(key, {f"{s}.{n}": None for s in SECTIONS for n in data[s]}))
+        if problems:
+            raise ScenarioError(_message(problems))
+        return Scenario.from_dict(data)
+
+    # -- derived ----------------------------------------------------------------------------
+    @property
+    def t_end(self) -> float:
+        """End time in seconds (the whole trip when ``solver.t_end = "trip"``)."""
+        if self.solver.t_end == "trip":
+            from .trip import trip_duration
+            return trip_duration(self.trip)
+        return float(self.solver.t_end)
+
+
+# -- helpers ----------------------------------------------------------------------------------
+def iter_fields(scenario: Scenario):
+    """Yield (dotted path, value, dataclass field, section object) for every leaf field."""
+    for f in fields(scenario):
+        v = getattr(scenario, f.name)
+        if dataclasses.is_dataclass(v):
+            for g in fields(v):
+                yield f"{f.name}.{g.name}", getattr(v, g.name), g, v
+        else:
+            yield f.name, v, f, scenario
+
+
+def field_source(path: str) -> str:
+    """Where the default of a dotted field comes from."""
+    for p, _, f, _ in iter_fields(Scenario()):
+        if p == path:
+            return f.metadata.get("source", "")
+    raise KeyError(path)
+
+
+def _plain(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} to TOML")
+
+
+def _unknown(key: str, known) -> str:
+    close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.5)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return f"{key}: unknown key{hint}"
+
+
+def _build_section(name: str, cls, values: dict):
+    problems, kwargs = [], {}
+    hints = get_type_hints(cls)
+    known = {f.name: f for f in fields(cls)}
+    for key, value in values.items():
+        if key not in known:
+            problems.append(_unknown(f"{name}.{key}", {f"{name}.{k}": None for k in known}))
+            continue
+        kwargs[key] = _coerce(f"{name}.{key}", value, hints[key], problems)
+    if problems:
+        return None, problems
+    try:
+        return cls(**kwargs), []
+    except ScenarioError as exc:  # pragma: no cover - sections do not validate themselves
+        return None, [str(exc)]
+
+
+def _coerce(path, value, hint, problems):
+    """Type-check one value against its annotation; ints are accepted for floats."""
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            problems.append(f"{path} = {value!r}: expected a number")
+            return value
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                problems.append(f"{path} = {value!r}: expected an integer (write {int(value)})")
+            else:
+                problems.append(f"{path} = {value!r}: expected an integer")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            problems.append(f"{path} = {value!r}: expected a string")
+        return value
+    if getattr(hint, "__origin__", None) is tuple:
+        if not isinstance(value, (list, tuple)) or any(
+                isinstance(x, bool) or not isinstance(x, (int, float)) for x in value):
+            problems.append(f"{path} = {value!r}: expected a list of numbers")
+            return value
+        return tuple(float(x) for x in value)
+    return value  # Any: checked by the field's own rule
+
+
+def _check_field(path, value, f) -> list[str]:
+    md = f.metadata
+    if not md:
+        return []
+    out = []
+    if path == "solver.t_end":
+        if value == "trip":
+            return []
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 \
+                or not math.isfinite(value):
+            return [f"{path} = {value!r}: expected a positive number of seconds or \"trip\""]
+        return []
+    vals = value if isinstance(value, tuple) else (value,)
+    for v in vals:
+        if isinstance(v, float) and not math.isfinite(v):
+            out.append(f"{path} = {value!r}: must be finite")
+            return out
+    if md.get("choices") and value not in md["choices"]:
+        out.append(f"{path} = {value!r}: allowed values are {', '.join(map(repr, md['choices']))}")
+    for v in vals:
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            continue
+        if md.get("min_open") is not None and not v > md["min_open"]:
+            out.append(f"{path} = {value!r}: must be positive ({md['doc'] or path}, in {md['unit']})")
+            break
+        if md.get("min") is not None and not v >= md["min"]:
+            out.append(f"{path} = {value!r}: must not be negative ({md['doc'] or path}, in {md['unit']})")
+            break
+    return out
+
+
+def _check_consistency(sc: Scenario) -> list[str]:
+    """Cross-field rules: trip vs rope lengths, rope reaching the attachments, the mesh."""
+    out = []
+    tr, geo, br, mesh = sc.trip, sc.geometry, sc.balance_rope, sc.mesh
+    if tr.travel > tr.l_left_0 - tr.l_min + 1e-9:
+        out.append(f"trip.travel = {tr.travel!r}: longer than the left rope allows (l_left_0 - l_min "
+                   f"= {tr.l_left_0 - tr.l_min:g} m): the conveyance would hit the sheave")
+    if sc.solver.rho_inf > 1.0:
+        out.append(f"solver.rho_inf = {sc.solver.rho_inf!r}: must be in [0, 1]")
+    # the attachments are furthest apart at the end of the trip or at its start
+    d0 = math.hypot(geo.S_c, geo.H)
+    d1 = math.hypot(geo.S_c, geo.H - 2.0 * tr.travel)
+    need = max(d0, d1)
+    if br.length <= need:
+        out.append(f"balance_rope.length = {br.length!r}: too short to reach both attachments "
+                   f"(they are up to {need:g} m apart over the trip)")
+    if sc.output.observation_depth >= (br.length - geo.H) / 2.0 and br.length > need:
+        out.append(f"output.observation_depth = {sc.output.observation_depth!r}: below the loop "
+                   f"(the loop hangs about {(br.length - geo.H) / 2:g} m below the left attachment)")
+    if len(mesh.part_lengths) != 9 or len(mesh.element_lengths) != 9:
+        out.append(f"mesh.part_lengths / mesh.element_lengths: need 9 values each (parts I..IX), got "
+                   f"{len(mesh.part_lengths)} and {len(mesh.element_lengths)}")
+        return out
+    if any(x <= 0 for x in mesh.element_lengths):
+        out.append(f"mesh.element_lengths = {list(mesh.element_lengths)}: must all be positive")
+    if mesh.mode == "explicit":
+        if any(x <= 0 for x in mesh.part_lengths):
+            out.append(f"mesh.part_lengths = {list(mesh.part_lengths)}: must all be positive")
+        total = sum(mesh.part_lengths)
+        if abs(total - br.length) > 1e-9 * br.length:
+            out.append(f"mesh.part_lengths add up to {total:.10g} m, but balance_rope.length = "
+                       f"{br.length!r} m: make them agree (or use mesh.mode = \"auto\")")
+        elif br.length > need:
+            s_loop = (br.length - geo.H) / 2.0
+            a = sum(mesh.part_lengths[:4])
+            b = a + mesh.part_lengths[4]
+            if not a <= s_loop <= b:
+                out.append(f"mesh.part_lengths: the fine part V spans s = {a:g}..{b:g} m but the loop's "
+                           f"lowest point is near s = {s_loop:g} m: move it (or use mesh.mode = \"auto\")")
+    else:
+        if any(x <= 0 for x in mesh.part_lengths[1:8]):
+            out.append(f"mesh.part_lengths = {list(mesh.part_lengths)}: parts II-VIII must be positive")
+        elif br.length > need:
+            s_loop = (br.length - geo.H) / 2.0
+            first = s_loop - mesh.part_lengths[4] / 2 - sum(mesh.part_lengths[1:4])
+            last = br.length - first - sum(mesh.part_lengths[1:8])
+            if first <= 0 or last <= 0:
+                out.append(f"mesh (auto): parts II-VIII ({sum(mesh.part_lengths[1:8]):g} m) do not fit "
+                           f"around the loop at s = {s_loop:g} m on a {br.length:g} m rope: shorten them")
+    return out
+
+
+def _message(problems: list[str]) -> str:
+    if len(problems) == 1:
+        return "invalid scenario: " + problems[0]
+    return "invalid scenario:\n  - " + "\n  - ".join(problems)

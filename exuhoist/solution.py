@@ -1,0 +1,155 @@
+"""Result types shared by both backends: one static and one dynamic solution.
+
+Both store plain NumPy arrays in the frame of MODEL.md s.1 (origin at the left attachment at
+t = 0, Y up) and the scenario that produced them, and save to / load from a single ``.npz`` file:
+
+===========================  ==========  =================================================
+key                          shape       meaning
+===========================  ==========  =================================================
+``kind``                     ()          "static" or "dynamic"
+``scenario_toml``            ()          the scenario, as TOML text
+``backend``                  ()          "numpy" or "exudyn"
+``balance_rope/s``           (n,)        node material coordinates from the left end [m]
+``balance_rope/r``           (n,3) or (nt,n,3)  node positions [m]
+``balance_rope/phi``         (n,) or (nt,n)     node twist angles [rad]
+``balance_rope/q``           (8n,)       full static coordinate vector (static only)
+``balance_rope/axial_force`` (n,)        N = Q_a eps + (Q_b+Q_c)/2 tau at the nodes [N]
+``balance_rope/twisting_moment`` (n,)    M_t = (Q_b+Q_c)/2 eps + Q_d tau [N m]
+``t``                        (nt,)       output times [s] (dynamic)
+``conveyance``               (nt,2)      dynamic displacements q_CL, q_CR, positive down [m]
+``hoisting_left``/``hoisting_right`` (nt,2n+1)  rope nodal displacements w [m]
+``end_twist_rate``           (nt,2)      phi_dot at the left and right ends [rad/s]
+``rbrsd_slip``               (nt,2)      1 where the RBRSD slips, 0 where it sticks
+``rbrsd_torque``             (nt,2)      friction torque on the rope end [N m]
+``info/<key>``               ()          solver statistics (floats, ints, strings)
+===========================  ==========  =================================================
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["BalanceRopeState", "StaticSolution", "BalanceRopeHistory", "Solution", "load"]
+
+
+@dataclass
+class BalanceRopeState:
+    """The balance rope in one configuration (static equilibrium)."""
+    s: np.ndarray
+    r: np.ndarray
+    phi: np.ndarray
+    q: np.ndarray | None = None
+    axial_force: np.ndarray | None = None
+    twisting_moment: np.ndarray | None = None
+
+    def lowest_point(self):
+        """(s, r) of the lowest node."""
+        i = int(np.argmin(self.r[:, 1]))
+        return float(self.s[i]), self.r[i].copy()
+
+
+@dataclass
+class StaticSolution:
+    """Static equilibrium of the hoist at t = 0 (the paper's initial configuration, Fig. 2)."""
+    scenario: object
+    balance_rope: BalanceRopeState
+    backend: str
+    info: dict = field(default_factory=dict)
+
+    kind = "static"
+
+    def plot(self, path=None, others=(), labels=None):
+        """X-Y, Z-Y and phi-Y projections of the rope near the loop (like the paper's Fig. 2)."""
+        from .plots import plot_static
+        return plot_static([self, *others], path=path, labels=labels)
+
+    def save(self, path):
+        _save(path, self)
+
+    def summary(self) -> dict:
+        br = self.balance_rope
+        s_low, r_low = br.lowest_point()
+        out = {"backend": self.backend, "lowest_point_s": s_low, "lowest_point_y": float(r_low[1]),
+               "lowest_point_x": float(r_low[0]),
+               "max_abs_z": float(np.max(np.abs(br.r[:, 2]))),
+               "max_abs_phi": float(np.max(np.abs(br.phi)))}
+        if br.axial_force is not None:
+            out["axial_force_min"] = float(np.min(br.axial_force))
+            out["axial_force_max"] = float(np.max(br.axial_force))
+        if br.twisting_moment is not None:
+            out["max_abs_twisting_moment"] = float(np.max(np.abs(br.twisting_moment)))
+        out.update({k: v for k, v in self.info.items() if isinstance(v, (int, float, str))})
+        return out
+
+
+@dataclass
+class BalanceRopeHistory:
+    """The balance rope over time: ``r`` (nt, n, 3), ``phi`` (nt, n)."""
+    s: np.ndarray
+    r: np.ndarray
+    phi: np.ndarray
+
+
+@dataclass
+class Solution:
+    """A simulated trip (or part of one), sampled at the output interval."""
+    scenario: object
+    t: np.ndarray
+    conveyance: np.ndarray
+    balance_rope: BalanceRopeHistory
+    end_twist_rate: np.ndarray
+    rbrsd_slip: np.ndarray
+    rbrsd_torque: np.ndarray
+    hoisting_left: np.ndarray | None = None
+    hoisting_right: np.ndarray | None = None
+    backend: str = ""
+    info: dict = field(default_factory=dict)
+
+    kind = "dynamic"
+
+    def save(self, path):
+        _save(path, self)
+
+
+def _save(path, sol):
+    path = Path(path)
+    data = {"kind": np.array(sol.kind), "backend": np.array(sol.backend),
+            "scenario_toml": np.array(sol.scenario.to_toml())}
+    br = sol.balance_rope
+    for name in ("s", "r", "phi", "q", "axial_force", "twisting_moment"):
+        v = getattr(br, name, None)
+        if v is not None:
+            data[f"balance_rope/{name}"] = np.asarray(v)
+    if sol.kind == "dynamic":
+        for name in ("t", "conveyance", "end_twist_rate", "rbrsd_slip", "rbrsd_torque",
+                     "hoisting_left", "hoisting_right"):
+            v = getattr(sol, name)
+            if v is not None:
+                data[name] = np.asarray(v)
+    for k, v in sol.info.items():
+        if isinstance(v, (int, float, str, bool)):
+            data[f"info/{k}"] = np.array(v)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez_compressed(tmp, **data)
+    tmp.replace(path)  # atomic: a crash never leaves half a file
+
+
+def load(path):
+    """Read a solution written by ``save`` (static or dynamic)."""
+    from .scenario import Scenario
+    import tomllib
+    with np.load(Path(path), allow_pickle=False) as z:
+        d = {k: z[k] for k in z.files}
+    scenario = Scenario.from_dict(tomllib.loads(str(d["scenario_toml"])))
+    info = {k[5:]: d[k].item() for k in d if k.startswith("info/")}
+    br = {k[13:]: d[k] for k in d if k.startswith("balance_rope/")}
+    backend = str(d["backend"])
+    if str(d["kind"]) == "static":
+        return StaticSolution(scenario, BalanceRopeState(**br), backend, info)
+    return Solution(scenario=scenario, t=d["t"], conveyance=d["conveyance"],
+                    balance_rope=BalanceRopeHistory(**br), end_twist_rate=d["end_twist_rate"],
+                    rbrsd_slip=d["rbrsd_slip"], rbrsd_torque=d["rbrsd_torque"],
+                    hoisting_left=d.get("hoisting_left"), hoisting_right=d.get("hoisting_right"),
+                    backend=backend, info=info)
