@@ -1,0 +1,363 @@
+"""Plain ANCF cable (Exudyn ObjectANCFCable + NodePointSlope1) on a non-uniform mesh.
+
+This is the bending/axial part of the balance rope without torsion. It is used
+  * as the 'plain ANCF' (mu = 0, planar) comparison of MODEL.md s.8 (Fig. 2),
+  * to build the initial static U-loop (recipe: `solve_static_u_loop`),
+  * as the carrier of the positions/slopes to which the torsion object adds phi, phi'.
+
+Exudyn's cable (C++ CObjectANCFCable.cpp, checked in 1.13.6):
+  axial strain eps = |r'| - 1 (NOT the Green strain of the paper), axial force N = EA (eps - eps0)
+  + d_a eps_t; curvature vector kappa = (r' x r'') / |r'|^2, moment EI (kappa - kappa_ref)
+  + d_b kappa_t.
+  Gauss rules: mass order 7 (4 pts); axial order 9 (5 pts) and bending order 5 (3 pts) by
+  default (useReducedOrderIntegration=0); =1: order 7 / order 3; =2: Lobatto 3 / Gauss order 3.
+  Jacobian: C++ automatic differentiation (no numerical differentiation).
+Node coordinates in Exudyn are *displacements* from the node's reference coordinates
+[x, y, z, x', y', z']; user functions see displacements only.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import exudyn as exu
+import exudyn.itemInterface as eii
+
+#: Paper Table 2: (number of elements, element length) of parts I..IX from the left attachment.
+PAPER_MESH_PARTS = ((2, 3.2), (4, 1.6), (8, 0.8), (16, 0.4), (80, 0.2),
+                    (16, 0.4), (8, 0.8), (4, 1.6), (283, 3.2))
+
+
+def paper_element_lengths():
+    """Element lengths of the paper's 421-element mesh (966.4 m)."""
+    return np.concatenate([np.full(n, le) for n, le in PAPER_MESH_PARTS])
+
+
+@dataclass
+class CableItems:
+    """Item numbers created by `add_cable` (Exudyn indices, as plain ints)."""
+    nodes: list = field(default_factory=list)          # NodePointSlope1, one per mesh node
+    objects: list = field(default_factory=list)        # ObjectANCFCable, one per element
+    markers_mass: list = field(default_factory=list)   # MarkerBodyMass per element (gravity)
+    loads: list = field(default_factory=list)          # LoadMassProportional per element
+    end_markers: list = field(default_factory=list)    # MarkerNodePosition at first, last node
+    element_lengths: np.ndarray = None
+    arc_nodes: np.ndarray = None                       # arc-length coordinate of each node
+
+    def ode2_indices(self, mbs, node_index):
+        """Global ODE2 coordinate indices of one mesh node (6 ints); valid after Assemble()."""
+        return mbs.GetNodeODE2Index(self.nodes[node_index]) + np.arange(6)
+
+
+def u_loop_curve(l_rope, left=(0.0, 0.0, 0.0), right=(2.5, 899.2, 0.0)):
+    """Stress-free U-shaped curve of length l_rope between two points with the same Z.
+
+    Two vertical straight branches joined by a half circle of diameter |x_right - x_left| at the
+    bottom.  Returns (curve(s) -> (pos[n,3], tangent[n,3]), s_bottom, y_bottom) with s the arc
+    length from the left end.
+    """
+    left = np.asarray(left, float)
+    right = np.asarray(right, float)
+    dx = right[0] - left[0]
+    R = 0.5 * abs(dx)
+    dy = right[1] - left[1]
+    # left branch length a, half circle pi R, right branch a + dy
+    a = 0.5 * (l_rope - np.pi * R - dy)
+    if a <= 0:
+        raise ValueError("rope too short for a U-loop")
+    yc = left[1] - a                       # height of the half circle's centre
+    xc = left[0] + 0.5 * dx
+    sgn = np.sign(dx) if dx != 0 else 1.0
+
+    def curve(s):
+        s = np.atleast_1d(np.asarray(s, float))
+        p = np.zeros((len(s), 3))
+        t = np.zeros((len(s), 3))
+        p[:, 2] = left[2]
+        b1 = s <= a
+        b3 = s >= a + np.pi * R
+        b2 = ~(b1 | b3)
+        p[b1, 0] = left[0]
+        p[b1, 1] = left[1] - s[b1]
+        t[b1, 1] = -1.0
+        phi = (s[b2] - a) / R              # 0..pi around the bottom
+        p[b2, 0] = xc - sgn * R * np.cos(phi)
+        p[b2, 1] = yc - R * np.sin(phi)
+        t[b2, 0] = sgn * np.sin(phi)
+        t[b2, 1] = -np.cos(phi)
+        s3 = s[b3] - a - np.pi * R
+        p[b3, 0] = right[0]
+        p[b3, 1] = yc + s3
+        t[b3, 1] = 1.0
+        return p, t
+
+    return curve, a + 0.5 * np.pi * R, yc - R
+
+
+def add_cable(mbs, element_lengths, positions, slopes, mass_per_length, axial_stiffness,
+              bending_stiffness, axial_damping=0.0, bending_damping=0.0, gravity=(0.0, -9.81, 0.0),
+              reference_axial_strain=0.0, strain_relative_to_reference=0.0,
+              reduced_integration=0, initial_positions=None, initial_slopes=None, show=True):
+    """Add an ANCF cable with arbitrary (non-uniform) element lengths.
+
+    positions, slopes: (n_el+1, 3) reference node positions and slopes (the reference
+    configuration; slopes should be unit tangents for a stress-free reference).
+    initial_positions/slopes: optional different initial configuration (written as initial
+    displacement = initial - reference).
+    Each element gets length = its element length (not the chord).
+    Returns CableItems.
+    """
+    le = np.asarray(element_lengths, float)
+    P = np.asarray(positions, float)
+    S = np.asarray(slopes, float)
+    ne = len(le)
+    if P.shape != (ne + 1, 3) or S.shape != (ne + 1, 3):
+        raise ValueError("positions/slopes must have shape (n_elements+1, 3)")
+    P0 = P if initial_positions is None else np.asarray(initial_positions, float)
+    S0 = S if initial_slopes is None else np.asarray(initial_slopes, float)
+    items = CableItems(element_lengths=le, arc_nodes=np.concatenate([[0.0], np.cumsum(le)]))
+    for i in range(ne + 1):
+        ref = list(P[i]) + list(S[i])
+        ini = list(P0[i] - P[i]) + list(S0[i] - S[i])
+        items.nodes.append(int(mbs.AddNode(eii.NodePointSlope1(referenceCoordinates=ref,
+                                                                 initialCoordinates=ini))))
+    for i in range(ne):
+        o = mbs.AddObject(eii.ObjectANCFCable(
+            nodeNumbers=[items.nodes[i], items.nodes[i + 1]],
+            length=float(le[i]), massPerLength=mass_per_length,
+            axialStiffness=axial_stiffness, bendingStiffness=bending_stiffness,
+            axialDamping=axial_damping, bendingDamping=bending_damping,
+            referenceAxialStrain=reference_axial_strain,
+            strainIsRelativeToReference=strain_relative_to_reference,
+            useReducedOrderIntegration=reduced_integration,
+            visualization=eii.VObjectANCFCable(show=show)))
+        items.objects.append(int(o))
+        if gravity is not None:
+            m = mbs.AddMarker(eii.MarkerBodyMass(bodyNumber=o))
+            items.markers_mass.append(int(m))
+            items.loads.append(int(mbs.AddLoad(eii.LoadMassProportional(markerNumber=m,
+                                                                        loadVector=list(gravity)))))
+    for n in (items.nodes[0], items.nodes[-1]):
+        items.end_markers.append(int(mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=n))))
+    return items
+
+
+def pin_end(mbs, marker, ground_position=None):
+    """Pin a cable end (position only, slope free) to ground with a SphericalJoint.
+
+    Returns (ground object, ground marker, joint)."""
+    gp = [0.0, 0.0, 0.0] if ground_position is None else list(ground_position)
+    g = mbs.AddObject(eii.ObjectGround(referencePosition=gp))
+    mg = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=g, localPosition=[0, 0, 0]))
+    j = mbs.AddObject(eii.SphericalJoint(markerNumbers=[mg, marker], constrainedAxes=[1, 1, 1],
+                                          visualization=eii.VSphericalJoint(show=False)))
+    return int(g), int(mg), int(j)
+
+
+def cable_state(mbs, items, configuration=None):
+    """Current node positions and slopes as (n_nodes, 3) arrays (reference + displacement)."""
+    cfg = exu.ConfigurationType.Current if configuration is None else configuration
+    q = np.array([mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates, configuration=cfg)
+                  for n in items.nodes])
+    r = np.array([mbs.GetNodeParameter(n, "referenceCoordinates") for n in items.nodes])
+    x = r + q
+    return x[:, :3], x[:, 3:]
+
+
+def cable_axial_force(mbs, items, xi=0.5):
+    """Axial force N = EA (|r'| - 1 - eps0) at local coordinate xi*L of every element (array)."""
+    out = []
+    for o, L in zip(items.objects, items.element_lengths):
+        f = mbs.GetObjectOutputBody(o, exu.OutputVariableType.ForceLocal, localPosition=[xi * L, 0, 0])
+        out.append(float(np.atleast_1d(f)[0]))
+    return np.array(out)
+
+
+def cable_strain_energy(mbs, items, n_gauss=5):
+    """Strain energy 1/2 int EA eps^2 + EI |kappa|^2 dx computed from node coordinates (Python).
+
+    Uses Exudyn's own strain measures (eps = |r'|-1, kappa = r' x r''/|r'|^2); eps relative to
+    referenceAxialStrain only (strainIsRelativeToReference ignored).
+    """
+    P, S = cable_state(mbs, items)
+    o0 = items.objects[0]
+    EA = mbs.GetObjectParameter(o0, "axialStiffness")
+    EI = mbs.GetObjectParameter(o0, "bendingStiffness")
+    eps0 = mbs.GetObjectParameter(o0, "referenceAxialStrain")
+    xg, wg = np.polynomial.legendre.leggauss(n_gauss)
+    xi = 0.5 * (xg + 1)
+    w = 0.5 * wg
+    L = items.element_lengths[:, None]
+    # Hermite first / second derivatives w.r.t. x, per element and Gauss point
+    one = np.ones_like(L)
+    d1 = [(-6 * xi + 6 * xi**2) / L, (1 - 4 * xi + 3 * xi**2) * one,
+          (6 * xi - 6 * xi**2) / L, (-2 * xi + 3 * xi**2) * one]
+    d2 = [(12 * xi - 6) / L**2, (6 * xi - 4) / L, (6 - 12 * xi) / L**2, (6 * xi - 2) / L]
+    nodal = [P[:-1], S[:-1], P[1:], S[1:]]
+    rx = sum(d1[k][:, :, None] * nodal[k][:, None, :] for k in range(4))
+    rxx = sum(d2[k][:, :, None] * nodal[k][:, None, :] for k in range(4))
+    nr2 = np.einsum("egi,egi->eg", rx, rx)
+    eps = np.sqrt(nr2) - 1 - eps0
+    kap = np.cross(rx, rxx) / nr2[:, :, None]
+    dens = 0.5 * (EA * eps**2 + EI * np.einsum("egi,egi->eg", kap, kap))
+    return float(np.sum(dens * w[None, :] * L))
+
+
+@dataclass
+class StaticULoop:
+    positions: np.ndarray         # (n_nodes, 3)
+    slopes: np.ndarray            # (n_nodes, 3)
+    arc: np.ndarray               # arc coordinate of the nodes (unstretched)
+    lowest_point: np.ndarray      # position of the lowest node
+    s_lowest: float               # its arc coordinate from the left end
+    converged: bool
+    info: dict
+
+
+def solve_static_u_loop(element_lengths=None, left=(0.0, 0.0, 0.0), right=(2.5, 899.2, 0.0),
+                        mass_per_length=6.42, axial_stiffness=1.097e8, bending_stiffness=52.12,
+                        g=9.81, release_steps=(1.0, 0.0), load_steps=10, verbose=0):
+    """Static equilibrium of the hanging balance-rope U-loop, ends pinned (slopes free).
+
+    Recipe (a direct SolveStatic from the U-shape with strainIsRelativeToReference = 0 fails,
+    with 10 or 1 load steps; this one converges):
+      1. reference = a stress-free U-shape (vertical branches + half circle, `u_loop_curve`)
+         sampled at the mesh's node arc lengths with unit tangents;
+      2. strainIsRelativeToReference = 1 (the U-shape is stress free, so the bend at the bottom
+         carries no bending moment), gravity applied in `load_steps` static load steps;
+      3. continuation: strainIsRelativeToReference lowered step by step (release_steps, last 0 =
+         plain cable); each static solve starts from the previous one;
+    Newton: relTol 1e-6, absTol 1e-4, maxIterations 50 (the residual scale is the ~6e4 N
+    tension); stabilizerODE2term is not needed.
+    """
+    le = paper_element_lengths() if element_lengths is None else np.asarray(element_lengths, float)
+    l_rope = float(np.sum(le))
+    s_nodes = np.concatenate([[0.0], np.cumsum(le)])
+    curve, s_bot, y_bot = u_loop_curve(l_rope, left, right)
+    P, S = curve(s_nodes)
+
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    items = add_cable(mbs, le, P, S, mass_per_length, axial_stiffness, bending_stiffness,
+                      gravity=(0.0, -g, 0.0), strain_relative_to_reference=release_steps[0])
+    pin_end(mbs, items.end_markers[0], P[0])
+    pin_end(mbs, items.end_markers[1], P[-1])
+    mbs.Assemble()
+
+    ss = exu.SimulationSettings()
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    ss.solution.file.write = False
+    st = ss.staticSolver
+    st.verboseMode = verbose
+    st.newton.relativeTolerance = 1e-6
+    st.newton.absoluteTolerance = 1e-4
+    st.newton.maxIterations = 50
+    st.adaptiveStep = True
+    st.numberOfLoadSteps = load_steps
+    st.loadStepGeometric = False
+
+    info = {"steps": []}
+    ok = True
+    for k, frac in enumerate(release_steps):
+        for o in items.objects:
+            mbs.SetObjectParameter(o, "strainIsRelativeToReference", float(frac))
+        if k > 0:
+            st.numberOfLoadSteps = 1   # gravity already on: loads are applied fully
+            st.useLoadFactor = False
+        ok_k = mbs.SolveStatic(ss)
+        info["steps"].append((frac, bool(ok_k)))
+        ok = ok and ok_k
+        # continue from the converged state
+        mbs.systemData.SetODE2Coordinates(mbs.systemData.GetODE2Coordinates(), exu.ConfigurationType.Initial)
+    Pc, Sc = cable_state(mbs, items)
+    i_low = int(np.argmin(Pc[:, 1]))
+    info["y_bottom_reference"] = y_bot
+    info["s_bottom_reference"] = s_bot
+    info["axial_force_top_right"] = float(cable_axial_force(mbs, items, 1.0)[-1])
+    info["strain_energy"] = cable_strain_energy(mbs, items)
+    return StaticULoop(Pc, Sc, s_nodes, Pc[i_low].copy(), float(s_nodes[i_low]), bool(ok), info)
+
+
+def dynamic_settings(h, t_end, spectral_radius=0.8, modified_newton=True, relative_tolerance=1e-6,
+                     absolute_tolerance=1e-4, jacobian_each_step=True, sensor_period=None,
+                     verbose=0):
+    """Generalized-alpha settings used throughout the plugin (Exudyn 1.13.6 names).
+
+    relative_tolerance: relative to the step's initial residual (~6e4 N for the hanging rope);
+    Exudyn's default 1e-8 / 1e-10 converges but needs 3-5 Newton iterations per step instead
+    of 1.5-3 (measured, bench_cable.py); 1e-6 / 1e-4 (0.06 N) is the working setting.
+    jacobian_each_step: newton.modifiedNewtonJacUpdatePerStep; while the rope runs through the
+    loop the element stiffness rotates quickly and a Jacobian kept over several steps makes the
+    modified Newton contract badly (4-8 iterations/step, then a Jacobian update anyway); one
+    Jacobian per step gives ~1.5 iterations/step, i.e. ~3-5x fewer Python force calls.
+    sensor_period: period of sensor storage (storeInternal sensors); default h. The solution
+    file is switched off (ss.solution.file.write = False).
+    """
+    ss = exu.SimulationSettings()
+    ti = ss.timeIntegration
+    ti.numberOfSteps = int(round(t_end / h))
+    ti.endTime = t_end
+    ti.verboseMode = verbose
+    ti.generalizedAlpha.spectralRadius = spectral_radius
+    ti.newton.useModifiedNewton = modified_newton
+    ti.newton.relativeTolerance = relative_tolerance
+    ti.newton.absoluteTolerance = absolute_tolerance
+    ti.newton.modifiedNewtonJacUpdatePerStep = jacobian_each_step
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    ss.solution.file.write = False
+    ss.solution.sensors.writePeriod = h if sensor_period is None else sensor_period
+    ss.show.statistics = False
+    ss.show.computationTime = False
+    return ss
+
+
+def attach_cable_end(mbs, items, end, motion, motion_t, coupling_marker=None, coupled_axis=1):
+    """Tie a cable end POSITION (slope free) to a moving point by three CoordinateConstraints.
+
+    end: 0 (first node) or -1 (last node).
+    motion(t), motion_t(t): 3-vectors, the prescribed DISPLACEMENT of the end node from its
+    reference position (and its rate); must be consistent with the initial state at t = 0.
+    coupling_marker: optional coordinate marker of a conveyance q_C (positive downward) that
+    adds -q_C to axis `coupled_axis` (Y): q_Y = motion_Y(t) - q_C.
+    Exudyn's CoordinateConstraint is factor1 * q_m1 - q_m0 - UF(t) = 0; uncoupled axes use
+    m0 = ground, m1 = node coordinate, factor 1, UF = motion_i; the coupled axis uses
+    m0 = node coordinate, m1 = q_C, factor -1, UF = -motion_Y (=> q_Y + q_C = motion_Y).
+    Returns the list of 3 constraint numbers.
+    """
+    node = items.nodes[end]
+    gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))
+    gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))
+    out = []
+    for i in range(3):
+        mi = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=i))
+        if coupling_marker is not None and i == coupled_axis:
+            c = mbs.AddObject(eii.CoordinateConstraint(
+                markerNumbers=[mi, coupling_marker], factor1=-1.0,
+                offsetUserFunction=lambda mbs, t, itemNumber, lOffset, i=i: -motion(t)[i],
+                offsetUserFunction_t=lambda mbs, t, itemNumber, lOffset, i=i: -motion_t(t)[i],
+                visualization=eii.VCoordinateConstraint(show=False)))
+        else:
+            c = mbs.AddObject(eii.CoordinateConstraint(
+                markerNumbers=[gm, mi],
+                offsetUserFunction=lambda mbs, t, itemNumber, lOffset, i=i: motion(t)[i],
+                offsetUserFunction_t=lambda mbs, t, itemNumber, lOffset, i=i: motion_t(t)[i],
+                visualization=eii.VCoordinateConstraint(show=False)))
+        out.append(int(c))
+    return out
+
+
+def ancf16_permutation(n_nodes):
+    """Index array `perm` with q_conv = q_obj[perm] for ONE ObjectGenericODE2 spanning
+    [n_nodes NodePointSlope1 (6 each: r, r'), one NodeGenericODE2 with 2*n_nodes torsion
+    coordinates (phi_i, phi'_i)] -> the project convention (8 per node:
+    [r_X, r_Y, r_Z, phi, r'_X, r'_Y, r'_Z, phi'], node-major).  The inverse scatter is
+    q_obj[perm] = q_conv.  Remember that user functions receive DISPLACEMENTS: add the nodes'
+    reference coordinates (in the same object-local order) before evaluating strains.
+    """
+    i = np.arange(n_nodes)
+    perm = np.empty((n_nodes, 8), dtype=int)
+    perm[:, 0:3] = 6 * i[:, None] + np.arange(3)
+    perm[:, 3] = 6 * n_nodes + 2 * i
+    perm[:, 4:7] = 6 * i[:, None] + 3 + np.arange(3)
+    perm[:, 7] = 6 * n_nodes + 2 * i + 1
+    return perm.ravel()
