@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 from exuhoist.reference.genalpha import (FunctionModel, GeneralizedAlpha, NewtonFailure,
                                          NewtonOptions, genalpha_parameters, integrate)
 from exuhoist.reference.friction import (CoulombFriction, STICK, SLIP_POS, SLIP_NEG,
-                                         classify, projection_residual)
+                                         active_set_changed, classify, projection_residual)
 
 
 # ----------------------------------------------------------------------------- models
@@ -184,7 +184,7 @@ def test_high_mode_damped_low_mode_kept():
 
 
 # ----------------------------------------------------------------------------- stick-slip
-J, KT, OM, TF = 1.0, 100.0, 1.0, 10.0          # inertia, torsion spring, drive rate, mu|Tm|
+J, KT, OM, TF = 1.0, 100.0, 1.0, 10.37         # inertia, torsion spring, drive rate, mu|Tm|
 WN = np.sqrt(KT / J)
 D = TF / KT
 
@@ -251,9 +251,36 @@ def test_stick_slip_restick_closed_form(rho, h):
     # after re-stick the holding torque is the spring torque k (phi - theta1), inside the cone
     hold = KT * (r.q[i2 + 2:, 0] - tr_["th1"])
     assert np.allclose(lamT[i2 + 2:], hold, rtol=1e-10, atol=1e-9)
-    assert np.all(np.abs(lamT) <= TF + 1e-12)
+    ok = np.ones(len(t), bool)
+    ok[i2] = False          # the first stuck step carries the stopping impulse (documented)
+    assert np.all(np.abs(lamT[ok]) <= TF + 1e-12)
     # friction dissipates: the work of lambda_T on the disk is <= 0 in every step
     assert np.all(lamT * r.v[:, 0] <= 1e-15)
+
+
+@pytest.mark.parametrize("rho", [0.8, 1.0])
+@pytest.mark.parametrize("h", [1e-3, 5e-4])
+def test_free_coulomb_oscillator_reversals(rho, h):
+    """J phi'' + k phi = -TF sign(phi'), phi(0) = 0, phi'(0) = w0: half-cycles about -+TF/k;
+    the motion reverses at t1 and t2 (|k phi| > TF there) and stops for good at t3."""
+    k, Tf, w0, om = 100.0, 2.0, 1.0, 10.0
+    d = Tf / k
+    t1 = np.arctan2(w0 / om, d) / om
+    p1 = -d + np.hypot(d, w0 / om)
+    t2, p2 = t1 + np.pi / om, 2 * d - p1
+    t3, p3 = t2 + np.pi / om, -2 * d - p2
+    assert abs(p1) > d and abs(p2) > d and abs(p3) < d
+    fr = CoulombFriction.on_coordinates([0], 1, Tf)
+    r = integrate(oscillator(om), [0.0], [w0], 0.0, 1.0, h, rho_inf=rho, friction=fr)
+    st = r.friction_state[:, 0]
+    j1 = int(np.argmax(st == SLIP_NEG))
+    j2 = j1 + int(np.argmax(st[j1:] == SLIP_POS))
+    j3 = j2 + int(np.argmax(st[j2:] == STICK))
+    for j, te, k_ in ((j1, t1, 1), (j2, t2, 2), (j3, t3, 3)):
+        assert 0 <= r.t[j] - te <= (k_ + 1) * h + 1e-12   # each stop costs at most a step
+    assert np.all(st[j3:] == STICK) and np.all(r.v[j3:, 0] == 0.0)
+    assert abs(r.q[-1, 0] - p3) < 2e3 * h * h
+    assert np.all(r.friction_lambda[st != STICK, 0] == -Tf * st[st != STICK])
 
 
 def test_stick_slip_errors_shrink_with_h():
@@ -298,6 +325,11 @@ def test_projection_equation_and_classification():
         assert np.allclose(projection_residual(np.array([1.5, -2.0, 2.0]),
                                                np.array([0.0, 0.7, -3.0]), r, 2.0), 0.0)
         assert abs(projection_residual(np.array([2.0]), np.array([0.5]), r, 2.0)[0]) > 0
+    # a slip-direction flip matters only with a non-zero limit (mu = 0 must not cycle Newton)
+    old, new = np.array([SLIP_POS, STICK]), np.array([SLIP_NEG, STICK])
+    assert not active_set_changed(old, new, np.array([0.0, 1.0]))
+    assert active_set_changed(old, new, np.array([1.0, 1.0]))
+    assert active_set_changed(old, np.array([STICK, STICK]), np.array([0.0, 1.0]))
 
 
 # ----------------------------------------------------------------------------- rheonomic

@@ -48,8 +48,13 @@ iterate from y = lambda_T - r w (no regularisation):
     algorithmic memory is cleared (W a_n = W acc_n = 0, the exact stuck values) -- without
     this the slip->stick jump rings on in a_n with ratio -(1-gamma)/gamma, the holding torque
     oscillates and can exceed T_FT, giving spurious one-step slips.
+  * a slipping element whose rate would change sign within a step is put in stick for that
+    step (a Coulomb element passes through stick; otherwise the stopping impulse, which the
+    discrete multiplier of the first stuck step contains, fakes a one-step reverse slip);
+    a reversal follows at the next step if the holding torque then exceeds T_FT.
 Switching instants are resolved to the step (error O(h) in the event times); the multiplier
-lambda_T of the first stuck step still carries the slip memory and is not the holding torque.
+lambda_T of the first stuck step contains that stopping impulse (|lambda_T| may exceed
+T_FT in that one step) and is not the holding torque; from the next step on it is.
 
 Index / constraint-force oscillations: the plain index-3 form ("index3") is order 2 in q
 and v, but lambda has an O(h) start-up transient (measured on the pendulum with v0 != 0:
@@ -464,6 +469,11 @@ class GeneralizedAlpha:
             if fr is not None:
                 w = fr.rates(v)
                 new_state, lam_slip = classify(lamT, w, self._r, bound)
+                # a slipping element whose rate crosses zero within the step sticks first:
+                # the reversal (if the holding torque exceeds T_FT) is decided at the next
+                # step with the memory-free holding torque, not with the stopping impulse
+                flip = (self.friction_state != STICK) & (new_state == -self.friction_state)
+                new_state[flip & (bound > 0)] = STICK
                 changed = active_set_changed(state, new_state, bound)
                 lamT = np.where(new_state != STICK, lam_slip, lamT)
                 state = new_state
@@ -533,8 +543,11 @@ class GeneralizedAlpha:
                 corr = max(corr, np.max(np.abs(dqn)))
             # increment test (covers residuals that round-off keeps above the tolerance)
             if it > 0 and corr <= tol_q and cv * corr <= tol_v:
-                if fr is None or not active_set_changed(
-                        state, classify(lamT, fr.rates(v), self._r, bound)[0], bound):
+                if fr is None:
+                    break
+                st2 = classify(lamT, fr.rates(v), self._r, bound)[0]
+                st2[(self.friction_state != STICK) & (st2 == -self.friction_state) & (bound > 0)] = STICK
+                if not active_set_changed(state, st2, bound):
                     break
         self.stats["max_iterations_in_step"] = max(self.stats["max_iterations_in_step"], it)
         a1 = ((1 - af) * acc + af * acc_n - am * a_n) / (1 - am)

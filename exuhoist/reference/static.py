@@ -30,7 +30,7 @@ from ..mesh import balance_rope_mesh
 from ..solution import BalanceRopeState, StaticSolution
 from .ancf16lc import BalanceRopeElements
 
-__all__ = ["solve_static", "u_loop_guess", "balance_rope_elements", "StaticSolveError"]
+__all__ = ["solve_static", "equilibrium", "u_loop_guess", "balance_rope_elements", "StaticSolveError"]
 
 
 import os
@@ -144,6 +144,20 @@ def _newton(el, q, free, f_ext, M0, tol, max_iter, label, sigma0=1.0):
     raise StaticSolveError(f"{label}: no convergence in {max_iter} iterations (residual "
                            f"{rn / scale:.2e} of the load; tolerance {tol:.0e}); try more "
                            f"solver.static_load_steps (smaller continuation steps)")
+
+
+def equilibrium(el, q0, fixed, f_ext, tol=1e-7, max_iterations=400, mass=None):
+    """Static equilibrium f_el(q) = f_ext of an element chain with the ``fixed`` dofs held at
+    their values in ``q0`` (a boolean mask or an index array). Returns (q, iterations, residual
+    relative to |f_ext|). ``mass`` (sparse) scales the Levenberg-Marquardt regularisation;
+    default: the chain's mass matrix plus a small twist term.
+    """
+    q = np.array(q0, float)
+    free = np.ones(el.ndof, bool)
+    free[np.asarray(fixed)] = False
+    if mass is None:
+        mass = el.mass_matrix(q) + sp.diags(np.tile([0, 0, 0, el.rho, 0, 0, 0, 0], el.n_nodes) * 1e-2)
+    return _newton(el, q, free, np.asarray(f_ext, float), mass, tol, max_iterations, "equilibrium")
 
 
 def solve_static(scenario, axial="green", tol=1e-7, max_iterations=None, progress=False):
