@@ -1,47 +1,51 @@
-"""Conveyance: a rigid mass on rigid guides, one longitudinal coordinate q_C (positive DOWNWARD).
+"""Conveyance: rigid mass on rigid guides, one coordinate q_C, positive DOWNWARD (MODEL.md s.1, 3).
 
-Exudyn items: Node1D (1 ODE2 coordinate) + ObjectMass1D + MarkerNodeCoordinate +
-LoadCoordinate.  q_C is the dynamic displacement relative to the rigid hoisting motion (the
-conveyance is at depth l(t) + q_C below the sheave), so its equation of motion is
-    M_C q_C'' = M_C (g - l''(t)) - T_rope(bottom) [+ balance-rope force],
-i.e. the rigid transport acceleration enters as a load; `transport_acceleration(t)` = l''(t).
+q_C is the dynamic displacement relative to the rigid hoisting motion (the conveyance hangs at
+depth l(t) + q_C below the sheave). From T = 1/2 M_C (q_C_dot + v)^2 and the gravity work
+M_C g q_C:  M_C q_C'' = M_C (g - a(t)) + (rope and balance-rope forces on q_C),
+a(t) = l_ddot(t) of the hoisting rope above it -- the reference's end_mass convention
+(rod3.HoistingRope: M[-1,-1] += M_C, F[-1] += M_C (g - a)).
+Exudyn items: Node1D + ObjectMass1D + MarkerNodeCoordinate + LoadCoordinate (loadUserFunction).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable, Optional
 
 import exudyn.itemInterface as eii
+
+__all__ = ["ConveyanceItems", "add_conveyance"]
 
 
 @dataclass
 class ConveyanceItems:
     node: int        # Node1D; its single coordinate is q_C
     object: int      # ObjectMass1D
-    marker: int      # MarkerNodeCoordinate on q_C (for rope / balance-rope coupling)
-    load: int        # LoadCoordinate (gravity minus transport acceleration)
+    marker: int      # MarkerNodeCoordinate on q_C (rope / balance-rope coupling)
+    load: int        # LoadCoordinate M_C (g - a(t))
+    mass: float = 0.0
+    g: float = 9.81
+    transport_acceleration: Optional[Callable] = None   # t -> a(t); read at every load call
 
 
-def add_conveyance(mbs, mass, g=9.81, transport_acceleration=None, q0=0.0, v0=0.0,
-                   name=""):
-    """Add a conveyance mass with coordinate q_C (positive downward).
+def add_conveyance(mbs, mass, g=9.81, transport_acceleration=None, q0=0.0, v0=0.0, name=""):
+    """Add a conveyance of mass M_C with coordinate q_C (positive down); returns ConveyanceItems.
 
-    transport_acceleration: None (fixed length) or a function t -> l''(t) of the rope length
-    above this conveyance; the load is then M (g - l''(t)) via a loadUserFunction
-    (signature (mbs, t, load) -> float).
-    Returns ConveyanceItems.
-    """
+    transport_acceleration: t -> a(t) = l_ddot of its hoisting rope, or None: then
+    add_hoisting_rope(conveyance=...) fills it in from its length_function (0 until then).
+    The load M_C (g - a(t)) is evaluated through items.transport_acceleration at call time."""
     n = mbs.AddNode(eii.Node1D(referenceCoordinates=[0.0], initialCoordinates=[q0],
                                initialVelocities=[v0], name=name + "node" if name else ""))
     o = mbs.AddObject(eii.ObjectMass1D(nodeNumber=n, mass=mass,
                                        visualization=eii.VObjectMass1D(show=False)))
     m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=n, coordinate=0))
-    if transport_acceleration is None:
-        ld = mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=mass * g))
-    else:
-        acc = transport_acceleration
+    items = ConveyanceItems(int(n), int(o), int(m), -1, float(mass), float(g),
+                            transport_acceleration)
 
-        def load_uf(mbs, t, load):
-            return mass * (g - acc(t))
+    def load_uf(mbs, t, load):
+        acc = items.transport_acceleration
+        return items.mass * (items.g - (acc(t) if acc is not None else 0.0))
 
-        ld = mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=0.0, loadUserFunction=load_uf))
-    return ConveyanceItems(int(n), int(o), int(m), int(ld))
+    items.load = int(mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=0.0,
+                                                    loadUserFunction=load_uf)))
+    return items

@@ -1,108 +1,179 @@
-"""Hoisting rope: variable-length longitudinal rod (MODEL.md s.3) as ONE ObjectGenericODE2.
+"""Hoisting rope: variable-length 3-node rod (MODEL.md s.3, paper Eqs. 1-6) as ONE
+ObjectGenericODE2 in Exudyn.
 
-Design (Exudyn 1.13.6):
-  * all nodal values w_0..w_{2n} (w positive downward, x from the sheave) live in one
-    NodeGenericODE2 (2n+1 coordinates), or -- if `bottom_node` is given (a conveyance Node1D) --
-    the rope node holds w_0..w_{2n-1} and the last rope dof IS the conveyance coordinate q_C, so
-    the conveyance Mass1D and the rope share it without a constraint;
-  * ObjectGenericODE2(nodeNumbers=[rope node, (bottom node)]) with
-      massMatrixUserFunction(mbs, t, itemNumber, q, q_t) -> M(t)            (dense numpy)
-      forceUserFunction(mbs, t, itemNumber, q, q_t)      -> F - C q_t - K q (right-hand side)
-      jacobianUserFunction(mbs, t, itemNumber, q, q_t, fODE2, fODE2_t)
-                                                        -> fODE2 K + fODE2_t C
-    (the jacobian is that of the LEFT-hand side, i.e. of -force; Exudyn does not add the
-    factors itself);
-  * the top node follows the sheave excitation e(t): CoordinateConstraint between a ground
-    coordinate marker and w_0 with offsetUserFunction (index 3) and offsetUserFunction_t.
+Signs (docs/CONVENTIONS.md): x from the sheave contact downward, 0 <= x <= l(t); w positive
+DOWNWARD, measured from the rigid hoisting motion; v = l_dot (> 0: rope pays out), a = l_ddot.
+n equal elements l_e = l/n, 2n+1 nodes at the FIXED fractions s_j = j/(2n) of l(t); node 0 at
+the sheave (w_0 = e(t), Eq. 17), node 2n = the conveyance coordinate q_C.
 
-The physics is supplied by `matrices(l, l_dot, l_ddot) -> (M, C, K, F)` (global, size 2n+1,
-over w_0..w_{2n}, F including gravity and transport terms of the rope only; the conveyance's
-own terms belong to the conveyance).  `fixed_mesh_rod_matrices` is a stand-in that ignores the
-transport-velocity terms (exact for constant length); the exact variable-length matrices come
-from the reference derivation (reference/rod3.py) re-implemented here later.
+Own implementation (independent of exuhoist.reference, which uses the Galerkin closed form):
+Lagrange's equations of the discretised energies, every integral by 3-point Gauss-Legendre
+quadrature on global "operator" matrices P0 = N(s_g), P1 = dN/ds, P2 = d2N/ds2 (s = x/l,
+d/dx = (1/l) d/ds, beta = 1 - s):
+  u = Dw/Dt + v = P0 q_dot + v beta P1 q + v                      (transport velocity, MODEL s.3)
+  T = 1/2 rho int u^2 dx = 1/2 qd^T Mm qd + qd^T B q + 1/2 q^T A q + v qd^T m1 + v q^T b1 + ..
+      Mm = rho l P0'WP0, B = rho v P0'W beta P1, A = rho v^2/l P1'W beta^2 P1,
+      m1 = rho l P0'w, b1 = rho v P1'W beta
+  d/dt dT/dqd - dT/dq = Mm q'' + (Mm_dot + B - B^T) q' + (B_dot - A) q + a m1 + v m1_dot - v b1
+  U = 1/2 Q_a int w_x^2 dx  -> Q_a/l P1'WP1 q;   gravity rho g int w dx -> rho g l P0'w
+  Kelvin-Voigt stress zeta_v Q_a De/Dt, MATERIAL rate De/Dt = w_xt + v w_xx
+      = P1 qd / l + v (gamma P2 / l^2 - P1 / l^2) q, gamma = beta ("material", default) or
+      beta - 1 ("spatial", the paper's Eq. 5); virtual work -int zeta_v Q_a De/Dt dw_x dx
+  open system at the sheave (extended Hamilton): row 0 gets - rho v u(0).
+Result M q'' + C q' + K q = F (rows 1..2n identical to the weak form of
+rho (D2w/Dt2 + a) = (Q_a (w_x + zeta_v De/Dt))_x + rho g). The conveyance's own M_C and
+M_C (g - a) belong to plugin/conveyance.py (same coordinate, MODEL.md s.3 end-mass convention).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable, Optional
 
 import numpy as np
 import exudyn.itemInterface as eii
 
+__all__ = ["VariableLengthRod", "HoistingRopeItems", "add_hoisting_rope", "prescribe_coordinate",
+           "static_stretch", "rope_coordinates"]
+
+_XG3, _WG3 = np.polynomial.legendre.leggauss(3)      # 3 points: all integrands have degree <= 4
+
+
+class VariableLengthRod:
+    """Global matrices (M, C, K, F) over w_0..w_2n of the variable-length rod (module docstring).
+
+    end_mass: optional M_C lumped on the last dof (only for comparisons; in the Exudyn model the
+    conveyance Mass1D carries it)."""
+
+    def __init__(self, Q_a, rho, zeta_v=0.0, n_elements=10, g=9.81, end_mass=0.0,
+                 damping_rate="material"):
+        if damping_rate not in ("material", "spatial"):
+            raise ValueError("damping_rate must be 'material' or 'spatial'")
+        self.Q_a, self.rho, self.zeta_v, self.g = float(Q_a), float(rho), float(zeta_v), float(g)
+        self.n, self.end_mass = int(n_elements), float(end_mass)
+        n, nd = self.n, 2 * self.n + 1
+        self.ndof = nd
+        xi = 0.5 * (_XG3 + 1.0)                          # element-local Gauss points in [0,1]
+        e = np.repeat(np.arange(n), xi.size)             # element of each global Gauss point
+        xg = np.tile(xi, n)
+        s = (e + xg) / n                                 # s = x / l at the Gauss points
+        w = np.tile(0.5 * _WG3, n) / n                   # weights in s (sum = 1)
+        N = np.column_stack([1 - 3 * xg + 2 * xg**2, 4 * (xg - xg**2), 2 * xg**2 - xg])
+        dN = np.column_stack([-3 + 4 * xg, 4 - 8 * xg, 4 * xg - 1]) * n            # d/ds
+        ddN = np.tile(np.array([4.0, -8.0, 4.0]) * n**2, (xg.size, 1))             # d2/ds2
+        cols = 2 * e[:, None] + np.arange(3)[None, :]
+        rows = np.repeat(np.arange(xg.size), 3).reshape(-1, 3)
+        P0, P1, P2 = (np.zeros((xg.size, nd)) for _ in range(3))
+        for P, V in ((P0, N), (P1, dN), (P2, ddN)):
+            P[rows, cols] = V
+        beta = 1.0 - s
+        gamma = beta if damping_rate == "material" else beta - 1.0
+
+        def form(A, weight, B):                          # int A^T diag(weight) B ds
+            return A.T @ ((w * weight)[:, None] * B)
+
+        one = np.ones_like(s)
+        self._S00 = form(P0, one, P0)                    # int N N^T ds
+        self._S01b = form(P0, beta, P1)                  # int beta N N_s^T ds
+        self._S11b2 = form(P1, beta**2, P1)              # int beta^2 N_s N_s^T ds
+        self._S11 = form(P1, one, P1)                    # int N_s N_s^T ds
+        self._S12g = form(P1, gamma, P2)                 # int gamma N_s N_ss^T ds
+        self._f0 = P0.T @ w                              # int N ds
+        self._b1 = P1.T @ (w * beta)                     # int beta N_s ds
+        self._dN0 = np.zeros(nd)                         # N_s at s = 0 (top element)
+        self._dN0[:3] = np.array([-3.0, 4.0, -1.0]) * n
+
+    def matrices(self, l, l_dot=0.0, l_ddot=0.0):
+        """(M, C, K, F), dense (2n+1)^2, of M q'' + C q' + K q = F [+ sheave reaction on row 0]."""
+        rho, Qa, z, g = self.rho, self.Q_a, self.zeta_v, self.g
+        v, a = float(l_dot), float(l_ddot)
+        M = rho * l * self._S00
+        Mdot = rho * v * self._S00
+        B = rho * v * self._S01b
+        Bdot = rho * a * self._S01b
+        A = rho * v * v / l * self._S11b2
+        Ks = Qa / l * self._S11
+        C = Mdot + B - B.T + z * Ks
+        K = Bdot - A + Ks + z * Qa * v / l**2 * (self._S12g - self._S11)
+        F = rho * l * (g - a) * self._f0 - rho * v * v * self._f0 + rho * v * v * self._b1
+        # momentum flux over the sheave: - rho v u(0) e_0, u(0) = q0_dot + v w_x(0) + v
+        C[0, 0] -= rho * v
+        K[0, :] -= rho * v * v / l * self._dN0
+        F[0] += rho * v * v
+        if self.end_mass:
+            M[-1, -1] += self.end_mass
+            F[-1] += self.end_mass * (g - a)
+        return M, C, K, F
+
+    def static_displacement(self, l, e=0.0):
+        """Static nodal w (v = a = 0) with w_0 = e: K_ff w_f = F_f - K_f0 e."""
+        _, _, K, F = self.matrices(l, 0.0, 0.0)
+        wf = np.linalg.solve(K[1:, 1:], F[1:] - K[1:, 0] * e)
+        return np.concatenate([[e], wf])
+
 
 @dataclass
 class HoistingRopeItems:
-    node: int                      # NodeGenericODE2 with the rope's own coordinates
-    object: int                    # ObjectGenericODE2
-    top_marker: int                # MarkerNodeCoordinate on w_0
-    bottom_marker: int             # MarkerNodeCoordinate on w_2n (the rope node or bottom_node)
-    top_constraint: int            # CoordinateConstraint w_0 = e(t) (-1 if none)
-    ground_node: int = -1
-    ground_marker: int = -1
-    n_dof: int = 0
+    node: int                  # NodeGenericODE2: w_0..w_{2n-1} (w_0..w_2n without conveyance)
+    object: int                # ObjectGenericODE2 (mass/force/jacobian user functions)
+    markers: list              # MarkerNodeCoordinate of every nodal dof w_0..w_2n
+    top_marker: int            # = markers[0]
+    bottom_marker: int         # = markers[-1] (the conveyance coordinate if coupled)
+    top_constraint: int        # CoordinateConstraint w_0 = e(t) (or 0)
+    ground_node: int
+    ground_marker: int
+    rod: VariableLengthRod
+    length_function: Callable
+    n_dof: int
+    conveyance_node: int = -1
     cache: dict = field(default_factory=dict)
 
 
-def quadratic_element_matrices():
-    """Reference quadratic-Lagrange rod element integrals on xi in [0, 1]:
-    Mn = int N^T N dxi, Kn = int N'^T N' dxi (d/dxi), fn = int N dxi."""
-    Mn = np.array([[4.0, 2.0, -1.0], [2.0, 16.0, 2.0], [-1.0, 2.0, 4.0]]) / 30.0
-    Kn = np.array([[7.0, -8.0, 1.0], [-8.0, 16.0, -8.0], [1.0, -8.0, 7.0]]) / 3.0
-    fn = np.array([1.0, 4.0, 1.0]) / 6.0
-    return Mn, Kn, fn
+def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81,
+                      top_excitation=None, conveyance=None, initial_w="static",
+                      initial_w_t=None, damping_rate="material", name=""):
+    """Add one hoisting rope (MODEL.md s.3) to mbs; returns HoistingRopeItems.
 
-
-def fixed_mesh_rod_matrices(n_elements, rho, EA, zeta=0.0, g=9.81):
-    """Stand-in matrix callback (l, l_dot, l_ddot) -> (M, C, K, F) for n quadratic elements of
-    length l/n: M = rho l_e Mn, K = EA/l_e Kn, C = zeta K (stiffness-proportional), F = rho
-    (g - l_ddot) l_e fn.  Transport-velocity (gyroscopic, v^2, dN/dt) terms are NOT included."""
-    Mn, Kn, fn = quadratic_element_matrices()
-    nd = 2 * n_elements + 1
-    Mg = np.zeros((nd, nd))
-    Kg = np.zeros((nd, nd))
-    fg = np.zeros(nd)
-    for e in range(n_elements):
-        s = slice(2 * e, 2 * e + 3)
-        Mg[s, s] += Mn
-        Kg[s, s] += Kn
-        fg[s] += fn
-
-    def matrices(l, l_dot, l_ddot):
-        le = l / n_elements
-        K = (EA / le) * Kg
-        return rho * le * Mg, zeta * K, K, rho * (g - l_ddot) * le * fg
-
-    return matrices
-
-
-def add_hoisting_rope(mbs, n_elements, length, matrices, excitation=None, bottom_node=None,
-                      initial_w=None, initial_w_t=None, name=""):
-    """Add one hoisting rope.
-
-    length:     t -> (l, l_dot, l_ddot) (rope length from the sheave contact to the conveyance)
-    matrices:   (l, l_dot, l_ddot) -> (M, C, K, F), global over w_0..w_{2n}
-    excitation: None (top node free) or t -> (e, e_dot): w_0 = e(t) by a CoordinateConstraint;
-                pass lambda t: (0.0, 0.0) to clamp the top
-    bottom_node: optional ODE2 node with ONE coordinate (conveyance Node1D) that becomes w_{2n}
-    initial_w, initial_w_t: initial nodal values (2n+1), e.g. the static stretch
-    Returns HoistingRopeItems.
+    length_function: t -> (l, l_dot, l_ddot) rope length sheave -> conveyance.
+    top_excitation:  t -> (e, e_dot, e_ddot) (Eq. 17, w_0 = e(t), positive down) or None (w_0 = 0).
+    conveyance: ConveyanceItems (plugin/conveyance.py) or None (free lower end). Its coordinate
+        becomes w_2n (no constraint); if its transport_acceleration is unset it is set to
+        l_ddot(t) of this rope (load M_C (g - a)).
+    initial_w: "static" (static w of l(0), e(0) under rope + conveyance weight only; written to
+        the conveyance node too; SolveStatic for anything else hanging on q_C), None
+        (zeros) or an array (2n+1); initial_w_t: None (zeros; rope at rest) or array.
+    Object-local coordinates = [w_0..w_{2n-1} | q_C] (or w_0..w_2n).
     """
-    nd = 2 * n_elements + 1
-    n_own = nd - 1 if bottom_node is not None else nd
-    w0 = np.zeros(nd) if initial_w is None else np.asarray(initial_w, float)
+    rod = VariableLengthRod(Q_a, rho, zeta_v, n_elements, g, 0.0, damping_rate)
+    nd = rod.ndof
+    exc = top_excitation if top_excitation is not None else (lambda t: (0.0, 0.0, 0.0))
+    if isinstance(initial_w, str):
+        if initial_w != "static":
+            raise ValueError("initial_w must be 'static', None or an array")
+        m_end = conveyance.mass if conveyance is not None else 0.0   # conveyance weight too
+        w0 = VariableLengthRod(Q_a, rho, zeta_v, n_elements, g, m_end).static_displacement(
+            length_function(0.0)[0], exc(0.0)[0])
+    else:
+        w0 = np.zeros(nd) if initial_w is None else np.asarray(initial_w, float)
     v0 = np.zeros(nd) if initial_w_t is None else np.asarray(initial_w_t, float)
+    n_own = nd - 1 if conveyance is not None else nd
     node = mbs.AddNode(eii.NodeGenericODE2(numberOfODE2Coordinates=n_own,
                                            referenceCoordinates=[0.0] * n_own,
                                            initialCoordinates=list(w0[:n_own]),
                                            initialCoordinates_t=list(v0[:n_own]),
                                            name=name + "node" if name else ""))
-    nodes = [node] if bottom_node is None else [node, bottom_node]
+    nodes = [node]
+    if conveyance is not None:
+        nodes.append(conveyance.node)
+        mbs.SetNodeParameter(conveyance.node, "initialCoordinates", [float(w0[-1])])
+        mbs.SetNodeParameter(conveyance.node, "initialVelocities", [float(v0[-1])])
+        if conveyance.transport_acceleration is None:
+            conveyance.transport_acceleration = lambda t: length_function(t)[2]
     cache = {}
 
     def _mats(t):
-        # the user functions are called several times per Newton iteration with the same t
+        # user functions are called several times per Newton iteration with the same t
         if cache.get("t") != t:
-            l, ld, ldd = length(t)
-            M, C, K, F = matrices(l, ld, ldd)
+            M, C, K, F = rod.matrices(*length_function(t))
             cache.update(t=t, M=M, C=C, K=K, F=F)
         return cache
 
@@ -114,6 +185,7 @@ def add_hoisting_rope(mbs, n_elements, length, matrices, excitation=None, bottom
         return c["F"] - c["C"] @ np.asarray(q_t) - c["K"] @ np.asarray(q)
 
     def jac_uf(mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
+        # exact: force is linear in q, q_t; Exudyn wants fODE2 dLHS/dq + fODE2_t dLHS/dq_t
         c = _mats(t)
         return fODE2 * c["K"] + fODE2_t * c["C"]
 
@@ -122,24 +194,20 @@ def add_hoisting_rope(mbs, n_elements, length, matrices, excitation=None, bottom
                                               jacobianUserFunction=jac_uf,
                                               visualization=eii.VObjectGenericODE2(show=False),
                                               name=name))
-    top_marker = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
-    if bottom_node is None:
-        bottom_marker = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=nd - 1))
-    else:
-        bottom_marker = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=bottom_node, coordinate=0))
-    items = HoistingRopeItems(int(node), int(obj), int(top_marker), int(bottom_marker), -1,
-                              n_dof=nd, cache=cache)
-    if excitation is not None:
-        items.ground_node, items.ground_marker, items.top_constraint = prescribe_coordinate(
-            mbs, top_marker, lambda t: excitation(t)[0], lambda t: excitation(t)[1])
-    return items
+    markers = [int(mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=k)))
+               for k in range(n_own)]
+    if conveyance is not None:
+        markers.append(int(conveyance.marker))
+    gn, gm, tc = prescribe_coordinate(mbs, markers[0], lambda t: exc(t)[0], lambda t: exc(t)[1])
+    return HoistingRopeItems(int(node), int(obj), markers, markers[0], markers[-1], tc, gn, gm,
+                             rod, length_function, nd,
+                             int(conveyance.node) if conveyance is not None else -1, cache)
 
 
 def prescribe_coordinate(mbs, marker, value, value_t):
-    """Prescribe one ODE2 coordinate (displacement) q = value(t) by a CoordinateConstraint.
-
-    Constraint equation (Exudyn): factor1 q_m1 - q_m0 - UF(t) = 0 with m0 = a ground
-    coordinate (q_m0 = 0), m1 = marker.  value(0) must match the initial coordinate.
+    """Prescribe one ODE2 coordinate q = value(t) by a CoordinateConstraint (index 3 via
+    offsetUserFunction, value_t for velocity level / initial accelerations).
+    Exudyn's equation: factor1 q_m1 - q_m0 - UF(t) = 0, m0 = a ground coordinate.
     Returns (ground node, ground marker, constraint)."""
     gn = mbs.AddNode(eii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0],
                                          visualization=eii.VNodePointGround(show=False)))
@@ -150,6 +218,16 @@ def prescribe_coordinate(mbs, marker, value, value_t):
         offsetUserFunction_t=lambda mbs, t, itemNumber, lOffset: value_t(t),
         visualization=eii.VCoordinateConstraint(show=False)))
     return int(gn), int(gm), int(c)
+
+
+def rope_coordinates(mbs, items, velocities=False, configuration=None):
+    """Nodal w_0..w_2n (or their time derivatives) of the rope, current configuration."""
+    import exudyn as exu
+    cfg = exu.ConfigurationType.Current if configuration is None else configuration
+    ltg = np.asarray(mbs.systemData.GetObjectLTGODE2(items.object))
+    q = (mbs.systemData.GetODE2Coordinates_t(configuration=cfg) if velocities
+         else mbs.systemData.GetODE2Coordinates(configuration=cfg))
+    return np.asarray(q)[ltg]
 
 
 def static_stretch(n_elements, l, rho, EA, M_end, g=9.81):

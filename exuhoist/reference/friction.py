@@ -24,7 +24,7 @@ saturated torque ``lambda_T,i = -T_FT,i sign(w_i)`` as a known force.  The integ
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 import scipy.sparse as sp

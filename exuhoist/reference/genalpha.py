@@ -110,7 +110,9 @@ class DAEModel(Protocol):
       constraint(q, t) -> (m,)                  g(q, t)
       constraint_jacobian(q, t) -> (m, n)       G = dg/dq (sparse)
     Optional
-      constraint_dt(q, t) -> (m,)               partial g / partial t (default: central diff.)
+      constraint_dt(q, t) -> (m,)               partial g / partial t, used by "ggl" (default:
+                                                central difference in t; give -c_dot(t) for
+                                                g = B q - c(t))
       constraint_acc_rhs(q, v, t) -> (m,)       c with  g_ddot = G acc - c,  i.e.
                                                 c = -(d(G v)/dq v + 2 G_t v + g_tt)
                                                 (initial accelerations; default: finite diff.)
@@ -210,7 +212,7 @@ class GeneralizedAlpha:
     """Generalized-alpha integrator for ``model`` (a :class:`DAEModel`).
 
     GeneralizedAlpha(model, h, rho_inf=0.8, friction=None, newton=None, formulation="ggl")
-      .initialize(q0, v0, t0=0.0, acc0=None, lam0=None, a0=None)
+      .initialize(q0, v0, t0=0.0, acc0=None, lam0=None, a0=None, start="perturbed")
       .step(h=None)            one step (with step-halving retries), returns the new t
       .run(t_end, ...)         integrate with output, returns GenAlphaResult
     State after each step: t, q, v, acc (true acceleration), a (algorithmic acceleration),
@@ -504,7 +506,8 @@ class GeneralizedAlpha:
                 parts.append(gv / cv)
                 err_v.append(np.max(np.abs(gv)))
             parts.append(wh)
-            err = float(np.max(np.concatenate([np.array(err_q) / tol_q, np.array(err_v) / tol_v])))
+            err = float(np.max(np.concatenate([np.array(err_q) / tol_q,
+                                               np.array(err_v) / tol_v])))
             if not np.isfinite(err):
                 return False, (it, err, "non-finite residual")
             if it > 0 and err <= 1.0 and not changed:
@@ -546,7 +549,8 @@ class GeneralizedAlpha:
                 if fr is None:
                     break
                 st2 = classify(lamT, fr.rates(v), self._r, bound)[0]
-                st2[(self.friction_state != STICK) & (st2 == -self.friction_state) & (bound > 0)] = STICK
+                prev = self.friction_state
+                st2[(prev != STICK) & (st2 == -prev) & (bound > 0)] = STICK
                 if not active_set_changed(state, st2, bound):
                     break
         self.stats["max_iterations_in_step"] = max(self.stats["max_iterations_in_step"], it)

@@ -1,0 +1,479 @@
+"""Round balance rope (ANCF16LC, MODEL.md s.4) built from native Exudyn items.
+
+Items created by ``add_balance_rope``:
+  * NodePointSlope1 per mesh node + ObjectANCFCable per element (plugin/cable.py): translational
+    mass rho, gravity (LoadMassProportional, rho g), axial stiffness EA = Q_a on Exudyn's strain
+    eps = |r'| - 1, bending EI on Exudyn's curvature (r' x r'')/|r'|^2, Kelvin-Voigt damping
+    axialDamping = zeta_B Q_a [N s], bendingDamping = zeta_B EI [N m^2 s] (Exudyn adds
+    d_a eps_t and d_b kappa_t to the section force/moment: CObjectANCFCable.cpp, a strain-rate
+    damping, i.e. exactly zeta_B times the Q_a / EI parts of the Eq. 13 dissipation).
+  * ONE NodeGenericODE2 with 2 n coordinates (phi_i, phi'_i), node-major.
+  * ONE ObjectGenericODE2 over [cable nodes..., torsion node] (vectorised user functions of
+    ``TorsionCoupling``) adding everything the cable lacks:
+      - coupling + torsion energy, per length  Q_bc eps tau + 1/2 Q_d tau^2 (Eq. 13/25,
+        Q_bc = (Q_b + Q_c)/2) = kinematics.energy_density(Q_a=0, EI=0, axial='engineering');
+        eps = |r'| - 1 is the SAME measure as the cable's, so the total density is the Eq. 25
+        form 1/2[Q_a eps^2 + 2 Q_bc eps tau + Q_d tau^2] with the engineering strain. The paper's
+        Green strain (r'.r'-1)/2 = eps + eps^2/2 differs by O(eps^2) (~1e-7 absolute, eps ~ 5e-4);
+        its conjugate force differs from the true tension by the factor |r'| (O(eps) relative,
+        ~5e-4): this is what separates the two backends' twists by ~1e-2 rad over the
+        26 rad end-to-end twist (cross-check with the reference's axial='engineering').
+      - rotary inertia 1/2 J_m (|n_dot|^2 + |b_dot|^2) (Eq. 12): q-dependent mass through the
+        massMatrixUserFunction (M_rot(q) = int B0^T M_u(r') B0, kinematics.frame_inertia) and the
+        quadratic-velocity force f_qv = dM/dt q_dot - d/dq (1/2 q_dot^T M q_dot) (Lagrange; the
+        term Eq. 20 omits) in the forceUserFunction, with its exact q and q_dot Jacobians.
+      - damping zeta_B of the coupling/torsion part, dissipation
+        zeta_B int (Q_bc eps_dot tau_dot + 1/2 Q_d tau_dot^2) dx (together with the cable's
+        zeta_B Q_a eps_dot: the full Eq. 13 form, positive definite since Q_a Q_d > Q_bc^2).
+    Jacobian: exact sparse fODE2 dLHS/dq + fODE2_t dLHS/dq_t (LHS = minus the returned force),
+    no numerical differentiation; the derivative of M_rot(q) q_ddot w.r.t. q is left out
+    (modified Newton; O(J_m) ~ 1e-4 of the translational inertia).
+
+Object-local coordinates: cable node i at 6i..6i+5 (r, r'), torsion coordinates at 6n + 2i
+(phi_i), 6n + 2i + 1 (phi'_i); ``cable.ancf16_permutation`` maps them to the project's 8-per-node
+order [r, phi, r', phi'] (docs/CONVENTIONS.md). Exudyn hands displacements to the user
+functions; the nodes' reference coordinates are added here.
+Signs: the force returned to Exudyn is the generalized applied force (right-hand side),
+-(dU/dq + dD/dq_dot + f_qv).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import exudyn as exu
+import exudyn.itemInterface as eii
+
+from .. import kinematics as kin
+from .cable import CableItems, add_cable, ancf16_permutation
+
+__all__ = ["TorsionCoupling", "BalanceRopeItems", "add_balance_rope", "default_J_m"]
+
+
+def default_J_m(rho, d=0.04):
+    """Rotary inertia per length and bending axis of a solid round section: rho d^2 / 16 [kg m]."""
+    return rho * d * d / 16.0
+
+
+class TorsionCoupling:
+    """Vectorised forces, Jacobian and rotary mass of the torsion object (module docstring).
+
+    element_lengths (ne,); ref (8 n,) reference coordinates in OBJECT-LOCAL order (cable nodes'
+    referenceCoordinates, then zeros for the torsion node). Q_bc = (Q_b + Q_c)/2.
+    All functions take object-local displacement vectors q, q_t (lists or arrays).
+    """
+
+    def __init__(self, element_lengths, ref, Q_bc, Q_d, J_m, zeta_B, n_gauss=5,
+                 jacobian_format="csr", mass_update="iteration"):
+        le = np.asarray(element_lengths, float).ravel()
+        self.le, self.ne, self.nn = le, le.size, le.size + 1
+        self.n = 8 * self.nn
+        self.ref = np.asarray(ref, float).ravel().copy()
+        if self.ref.shape != (self.n,):
+            raise ValueError(f"ref must have {self.n} entries, got {self.ref.size}")
+        self.Q_bc, self.Q_d, self.J_m, self.zeta_B = map(float, (Q_bc, Q_d, J_m, zeta_B))
+        self.perm = ancf16_permutation(self.nn)
+        conv_dofs = 8 * np.arange(self.ne)[:, None] + np.arange(16)[None, :]
+        self.idx = self.perm[conv_dofs]                       # (ne, 16) object-local indices
+        xi, wg = kin.gauss_legendre(n_gauss)
+        self.xi = xi
+        N, dN, ddN = kin.hermite(le, xi)
+        self.B = kin.strain_operator(dN, ddN)                 # (ne, ng, 7, 16): w = (r', r'', phi')
+        self.B0 = kin.frame_operator(N, dN)                   # (ne, ng, 4, 16): u = (r', phi)
+        self.wl = le[:, None] * wg[None, :]
+        self._N, self._dN, self._ddN = N, dN, ddN
+        self._Nw, self._dNw, self._ddNw = (F * self.wl[..., None] for F in (N, dN, ddN))
+        self.Bw = self.B * self.wl[..., None, None]
+        self.B0w = self.B0 * self.wl[..., None, None]
+        self.coupling_factor = 1.0      # homotopy factor on Q_bc (static continuation only)
+        rows = np.broadcast_to(self.idx[:, :, None], (self.ne, 16, 16)).ravel()
+        cols = np.broadcast_to(self.idx[:, None, :], (self.ne, 16, 16)).ravel()
+        keys, self._inv = np.unique(rows * self.n + cols, return_inverse=True)
+        self._inv = self._inv.ravel()
+        self._indices = (keys % self.n).astype(np.int32)
+        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(keys // self.n, minlength=self.n))]
+                                      ).astype(np.int32)
+        self.nnz = keys.size
+        self._rows_t, self._cols_t = keys // self.n, keys % self.n
+        self.jacobian_format = jacobian_format
+        self.stats = {"force": 0, "jacobian": 0, "mass": 0}
+        self.internal_force = None                            # last -force (LHS), object-local
+        self.mass_update = mass_update
+        self._mass_cache, self._mass_t = None, None
+        self.nan_on_singular = False   # True: singular frame -> NaN force (static line search)
+
+    @property
+    def Dc(self):
+        """(eps, tau) quadratic form of the object: [[0, c Q_bc], [c Q_bc, Q_d]], c = coupling_factor."""
+        c = self.coupling_factor * self.Q_bc
+        return np.array([[0.0, c], [c, self.Q_d]])
+
+    # ------------------------------------------------------------------ helpers
+    def _elem(self, q, with_ref=True):
+        x = np.asarray(q, float)
+        if with_ref:
+            x = x + self.ref
+        return x[self.idx]
+
+    def _vec(self, fe):
+        return np.bincount(self.idx.ravel(), weights=fe.ravel(), minlength=self.n)
+
+    def _csr(self, Ke):
+        data = np.bincount(self._inv, weights=Ke.ravel(), minlength=self.nnz)
+        return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n, self.n))
+
+    def _out(self, Ke):
+        if self.jacobian_format == "dense":
+            return self._csr(Ke).toarray()
+        if self.jacobian_format == "container":
+            data = np.bincount(self._inv, weights=Ke.ravel(), minlength=self.nnz)
+            mc = exu.MatrixContainer()
+            mc.SetWithSparseMatrix(np.column_stack([self._rows_t, self._cols_t, data]),
+                                   self.n, self.n, useDenseMatrix=False)
+            return mc
+        return self._csr(Ke)
+
+    @staticmethod
+    def _map_mat(BwL, Kw, BR):
+        X = np.matmul(np.swapaxes(BwL, -1, -2), Kw)           # (ne, ng, 16, k)
+        ne, ng, _, k = X.shape
+        X = X.transpose(0, 2, 1, 3).reshape(ne, 16, ng * k)
+        Y = BR.reshape(ne, ng * BR.shape[2], 16)
+        return X @ Y
+
+    # ------------------------------------------------------------------ physics
+    def _strain_part(self, qe, qde, order):
+        """Elastic + damping generalized force (element, LHS sign) and, order 2, Jacobians."""
+        w = np.einsum("egij,ej->egi", self.B, qe)
+        wd = np.einsum("egij,ej->egi", self.B, qde)
+        out = kin.local_strains(w, "engineering", order)
+        s, ds = out[0], out[1]
+        e, t = s[..., 0], s[..., 1]
+        J = ds[..., :2, :]                                    # d(eps, tau)/dw (ne, ng, 2, 7)
+        Dc = self.Dc
+        sig = np.stack([Dc[0, 1] * t, Dc[0, 1] * e + self.Q_d * t], -1)   # dW/d(eps, tau)
+        sd = np.einsum("...si,...i->...s", J, wd)             # (eps_dot, tau_dot)
+        sigd = self.zeta_B * sd @ Dc                     # dD/d(eps_dot, tau_dot)
+        fw = np.einsum("...si,...s->...i", J, sig + sigd)
+        fe = np.einsum("egki,egk->ei", self.Bw, fw)
+        if order == 1:
+            return fe, None, None
+        H = out[2][..., :2, :, :]
+        DJ = np.einsum("st,...ti->...si", Dc, J)
+        Kw = (np.einsum("...si,...sj->...ij", J, DJ)          # Q-form of the strain gradients
+              + np.einsum("...s,...sij->...ij", sig + sigd, H))
+        if self.zeta_B != 0.0:
+            Hw = np.einsum("...sij,...j->...si", H, wd)      # d sdot / dw
+            Kw = Kw + self.zeta_B * np.einsum("...si,...sj->...ij", DJ, Hw)
+        Cw = self.zeta_B * np.einsum("...si,...sj->...ij", J, DJ)
+        return fe, self._map_mat(self.Bw, Kw, self.B), self._map_mat(self.Bw, Cw, self.B)
+
+    def _inertia_part(self, qe, qde, order):
+        """Quadratic-velocity force f_qv (element, LHS sign) of T_rot and its Jacobians."""
+        if self.J_m == 0.0 or not np.any(qde):     # f_qv and its Jacobians vanish at rest
+            return 0.0, None, None
+        u = np.einsum("egij,ej->egi", self.B0, qe)
+        ud = np.einsum("egij,ej->egi", self.B0, qde)
+        a, ad = u[..., :3], ud[..., :3]
+        if order == 2:
+            Mu, dM, ddM = kin.frame_inertia(a, self.J_m, 2)
+        else:
+            Mu, dM = kin.frame_inertia(a, self.J_m, 1)
+        Mdot = np.einsum("...kij,...k->...ij", dM, ad)
+        X = np.einsum("...mij,...j->...mi", dM, ud)           # X[m, i] = (dM_m ud)_i
+        f = np.einsum("...ij,...j->...i", Mdot, ud)
+        f[..., :3] -= 0.5 * np.einsum("...mi,...i->...m", X, ud)
+        fe = np.einsum("egki,egk->ei", self.B0w, f)
+        if order == 1:
+            return fe, None, None
+        Jd = Mdot.copy()
+        Jd[..., :, :3] += np.swapaxes(X, -1, -2)
+        Jd[..., :3, :] -= X
+        Ja = np.einsum("...nkij,...k,...j->...in", ddM, ad, ud)
+        Ja[..., :3, :] -= 0.5 * np.einsum("...nilj,...l,...j->...in", ddM, ud, ud)
+        return (fe, self._map_mat(self.B0w, Ja, self.B0[..., :3, :]),
+                self._map_mat(self.B0w, Jd, self.B0))
+
+    def _nodal(self, x):
+        """Element nodal arrays from object-local x: r-part (ne, 4, 3), phi-part (ne, 4)."""
+        X = x[self.perm].reshape(self.nn, 8)
+        Xr = np.stack([X[:-1, 0:3], X[:-1, 4:7], X[1:, 0:3], X[1:, 4:7]], axis=1)
+        Xp = np.stack([X[:-1, 3], X[:-1, 7], X[1:, 3], X[1:, 7]], axis=1)
+        return Xr, Xp
+
+    def _gather(self, fr, fp):
+        """Object-local vector from element r-forces (ne, 4, 3) and phi-forces (ne, 4)."""
+        F = np.zeros((self.nn, 8))
+        F[:-1, 0:3] += fr[:, 0]
+        F[:-1, 4:7] += fr[:, 1]
+        F[1:, 0:3] += fr[:, 2]
+        F[1:, 4:7] += fr[:, 3]
+        F[:-1, 3] += fp[:, 0]
+        F[:-1, 7] += fp[:, 1]
+        F[1:, 3] += fp[:, 2]
+        F[1:, 7] += fp[:, 3]
+        out = np.empty(self.n)
+        out[self.perm] = F.ravel()
+        return out
+
+    def lhs(self, q, q_t):
+        """dU/dq + dD/dq_t + f_qv (object-local, 8n): the object's left-hand-side force.
+
+        Fast first-order path (explicit gradients of eps = |r'|-1 and tau = phi' + g,
+        g = u r'_Z/(rho2 |r'|), u = r'_X r''_Y - r'_Y r''_X; f_qv from the closed form of the
+        Lagrange equations of T_rot); ``lhs_kernel`` is the same through kinematics.py (tested).
+        """
+        Xr, Xp = self._nodal(np.asarray(q, float) + self.ref)
+        Vr, Vp = self._nodal(np.asarray(q_t, float))
+        dN, ddN = self._dN, self._ddN
+        a = np.einsum("egk,ekc->egc", dN, Xr)
+        c = np.einsum("egk,ekc->egc", ddN, Xr)
+        p = np.einsum("egk,ek->eg", dN, Xp)
+        ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+        cx, cy = c[..., 0], c[..., 1]
+        rho2 = ax * ax + ay * ay
+        A = rho2 + az * az
+        if np.any(rho2 <= kin.Z_TOL * A):
+            raise ValueError("ANCF16LC frame singular: tangent r' (nearly) along Z (Eq. 8)")
+        L = np.sqrt(A)
+        k = az / (rho2 * L)
+        u = ax * cy - ay * cx
+        gx = -k * (2 / rho2 + 1 / A)                       # grad k = (gx ax, gx ay, 1/(L A))
+        gz = 1.0 / (L * A)
+        eps = L - 1.0
+        tau = p + u * k
+        de = a / L[..., None]
+        dg_a = np.stack([cy * k + u * gx * ax, -cx * k + u * gx * ay, u * gz], -1)
+        dg_c = np.stack([-ay * k, ax * k], -1)             # d g / d(r''_X, r''_Y)
+        Cbc = self.coupling_factor * self.Q_bc
+        sig_e = Cbc * tau
+        sig_t = Cbc * eps + self.Q_d * tau
+        moving = np.any(q_t)
+        if moving:
+            ad = np.einsum("egk,ekc->egc", dN, Vr)
+            cd = np.einsum("egk,ekc->egc", ddN, Vr)
+            pd = np.einsum("egk,ek->eg", dN, Vp)
+            ed = np.einsum("egc,egc->eg", de, ad)
+            td = pd + np.einsum("egc,egc->eg", dg_a, ad) + np.einsum("egc,egc->eg", dg_c, cd[..., :2])
+            z = self.zeta_B
+            sig_e = sig_e + z * Cbc * td
+            sig_t = sig_t + z * (Cbc * ed + self.Q_d * td)
+        fa = sig_e[..., None] * de + sig_t[..., None] * dg_a
+        fc = sig_t[..., None] * dg_c
+        fr = np.einsum("egk,egc->ekc", self._dNw, fa)
+        fr[..., :2] += np.einsum("egk,egc->ekc", self._ddNw, fc)
+        fp = np.einsum("egk,eg->ek", self._dNw, sig_t)
+        if moving and self.J_m != 0.0:
+            # T_rot = J_m/2 (ad^T P ad + 2 w^2), w = phid + m.ad, m = k (-ay, ax, 0) (frame_inertia)
+            phd = np.einsum("egk,ek->eg", self._N, Vp)
+            adx, ady = ad[..., 0], ad[..., 1]
+            sd = np.einsum("egc,egc->eg", a, ad)
+            mv = np.stack([-ay * k, ax * k, np.zeros_like(k)], -1)
+            w = phd + np.einsum("egc,egc->eg", mv, ad)
+            wv_ad = -ay * adx + ax * ady
+            gk_ad = gx * sd - gx * az * ad[..., 2] + gz * ad[..., 2]     # grad k . ad
+            aGa = wv_ad * gk_ad
+            gk = np.stack([gx * ax, gx * ay, gz * np.ones_like(gx)], -1)
+            Gad = np.stack([-ay * gk_ad - k * ady, ax * gk_ad + k * adx, np.zeros_like(k)], -1)
+            GTad = gk * wv_ad[..., None] + np.stack([k * ady, -k * adx, np.zeros_like(k)], -1)
+            J = self.J_m
+            fqa = J * ((-2 * sd / (A * A))[..., None] * (ad - (sd / A)[..., None] * a)
+                       + 2 * aGa[..., None] * mv + 2 * w[..., None] * (Gad - GTad))
+            fr += np.einsum("egk,egc->ekc", self._dNw, fqa)
+            fp += np.einsum("egk,eg->ek", self._Nw, 2 * J * aGa)
+        return self._gather(fr, fp)
+
+    def lhs_kernel(self, q, q_t):
+        """``lhs`` through the shared kernel (kinematics.local_strains / frame_inertia): reference
+        implementation of the same force, used by the tests and the Jacobian."""
+        qe, qde = self._elem(q), self._elem(q_t, False)
+        fe, _, _ = self._strain_part(qe, qde, 1)
+        fq, _, _ = self._inertia_part(qe, qde, 1)
+        return self._vec(fe + fq)
+
+    def lhs_jacobians(self, q, q_t):
+        """Element blocks (K, D) (ne, 16, 16) of d lhs/dq and d lhs/dq_t."""
+        qe, qde = self._elem(q), self._elem(q_t, False)
+        _, K, D = self._strain_part(qe, qde, 2)
+        _, Ka, Da = self._inertia_part(qe, qde, 2)
+        if Ka is not None:
+            K, D = K + Ka, D + Da
+        return K, D
+
+    def rotary_mass_blocks(self, q):
+        """Element blocks of M_rot(q) = int B0^T M_u(r') B0 dx (Eq. 12, 22)."""
+        a = np.einsum("egij,ej->egi", self.B0[..., :3, :], self._elem(q))
+        Mu = kin.frame_inertia(a, self.J_m, 0)
+        return self._map_mat(self.B0w, Mu, self.B0)
+
+    def strain_energy(self, q):
+        """int Q_bc eps tau + 1/2 Q_d tau^2 dx (the object's potential; the cable holds the rest)."""
+        w = np.einsum("egij,ej->egi", self.B, self._elem(q))
+        W = kin.local_energy_density(w, 0.0, self.coupling_factor * self.Q_bc, self.Q_d, 0.0,
+                                     "engineering", order=0)
+        return float(np.sum(self.wl * W))
+
+    def section_strains(self, q, xi=None):
+        """(eps, tau) (ne, npts) at the Gauss points (default) or at xi in [0, 1]."""
+        qe = self._elem(q)
+        if xi is None:
+            w = np.einsum("egij,ej->egi", self.B, qe)
+        else:
+            N, dN, ddN = kin.hermite(self.le, np.atleast_1d(xi))
+            w = np.einsum("egij,ej->egi", kin.strain_operator(dN, ddN), qe)
+        s = kin.local_strains(w, "engineering", 0)
+        return s[..., 0], s[..., 1]
+
+    # ------------------------------------------------------------------ Exudyn callbacks
+    def uf_force(self, mbs, t, itemNumber, q, q_t):
+        self.stats["force"] += 1
+        try:
+            f = self.lhs(q, q_t)
+        except ValueError:   # frame singular in a diverging Newton iterate: let Newton fail
+            if not self.nan_on_singular:
+                raise
+            f = np.full(self.n, np.nan)
+        self.internal_force = f
+        return -f
+
+    def uf_jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
+        self.stats["jacobian"] += 1
+        K, D = self.lhs_jacobians(q, q_t)
+        return self._out(fODE2 * K + fODE2_t * D)
+
+    def uf_mass(self, mbs, t, itemNumber, q, q_t):
+        """M_rot(q); mass_update 'iteration': every call (exact), 'step': once per time t (the
+        first call of a step, i.e. at the predictor), 'constant': once (first call)."""
+        self.stats["mass"] += 1
+        mode = self.mass_update
+        if self._mass_cache is None or mode == "iteration" or (mode == "step" and t != self._mass_t):
+            self._mass_cache = self._out(self.rotary_mass_blocks(q))
+            self._mass_t = t
+            self.stats["mass_evaluations"] = self.stats.get("mass_evaluations", 0) + 1
+        return self._mass_cache
+
+
+@dataclass
+class BalanceRopeItems:
+    """Exudyn items of one balance rope (numbers as plain ints; see ``add_balance_rope``)."""
+    cable: CableItems
+    torsion_node: int
+    torsion_object: int
+    coupling: TorsionCoupling
+    element_lengths: np.ndarray
+    node_s: np.ndarray
+    phi_markers: dict = field(default_factory=dict)
+
+    @property
+    def cable_nodes(self):
+        return self.cable.nodes
+
+    @property
+    def cable_objects(self):
+        return self.cable.objects
+
+    @property
+    def n_nodes(self):
+        return len(self.cable.nodes)
+
+    def phi_marker(self, mbs, node_index):
+        """MarkerNodeCoordinate on phi of mesh node ``node_index`` (cached; -1 = last node)."""
+        i = int(node_index) % self.n_nodes
+        if i not in self.phi_markers:
+            self.phi_markers[i] = int(mbs.AddMarker(eii.MarkerNodeCoordinate(
+                nodeNumber=self.torsion_node, coordinate=2 * i)))
+        return self.phi_markers[i]
+
+    def position_marker(self, mbs, node_index):
+        """MarkerNodePosition of a cable node (new marker)."""
+        return int(mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=self.cable.nodes[node_index])))
+
+    def phi_index(self, mbs, node_index):
+        """Global ODE2 index of phi_i (after Assemble)."""
+        return int(mbs.GetNodeODE2Index(self.torsion_node)) + 2 * (int(node_index) % self.n_nodes)
+
+    def ltg(self, mbs):
+        """Object-local -> global ODE2 index map of the torsion object (after Assemble)."""
+        return np.asarray(mbs.systemData.GetObjectLTGODE2(self.torsion_object), int)
+
+    def object_coordinates(self, mbs, q=None, configuration=None):
+        """Object-local displacements (8n,) from a global ODE2 vector q or the system state."""
+        if q is None:
+            cfg = exu.ConfigurationType.Current if configuration is None else configuration
+            q = mbs.systemData.GetODE2Coordinates(configuration=cfg)
+        return np.asarray(q, float)[self.ltg(mbs)]
+
+    def coordinates(self, mbs, q=None, configuration=None):
+        """(n, 8) absolute coordinates [r, phi, r', phi'] (exuhoist order) of a state vector q
+        (global ODE2, displacements) or of mbs.systemData (default: current configuration)."""
+        x = self.object_coordinates(mbs, q, configuration) + self.coupling.ref
+        return x[self.coupling.perm].reshape(self.n_nodes, 8)
+
+    def velocities(self, mbs, q_t=None, configuration=None):
+        """(n, 8) time derivatives in exuhoist order from a global q_t or the system state."""
+        if q_t is None:
+            cfg = exu.ConfigurationType.Current if configuration is None else configuration
+            q_t = mbs.systemData.GetODE2Coordinates_t(configuration=cfg)
+        return np.asarray(q_t, float)[self.ltg(mbs)][self.coupling.perm].reshape(self.n_nodes, 8)
+
+    def global_vector(self, mbs, coords, q_template=None):
+        """Global ODE2 displacement vector with the rope part set from (n, 8) absolute coords."""
+        q = (np.array(mbs.systemData.GetODE2Coordinates(), float) if q_template is None
+             else np.array(q_template, float))
+        x = np.empty(self.coupling.n)
+        x[self.coupling.perm] = np.asarray(coords, float).ravel()
+        q[self.ltg(mbs)] = x - self.coupling.ref
+        return q
+
+    def section_forces(self, mbs, q=None, Q_a=None):
+        """(s_gauss, N, M_t) at the Gauss points: N = Q_a eps + Q_bc tau, M_t = Q_bc eps + Q_d tau."""
+        c = self.coupling
+        e, t = c.section_strains(self.object_coordinates(mbs, q))
+        if Q_a is None:
+            Q_a = mbs.GetObjectParameter(self.cable.objects[0], "axialStiffness")
+        s_g = self.node_s[:-1, None] + c.xi[None, :] * c.le[:, None]
+        return s_g, Q_a * e + c.Q_bc * t, c.Q_bc * e + c.Q_d * t
+
+
+def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zeta_B, g,
+                     initial_coordinates, reference_coordinates=None, initial_velocities=None,
+                     strain_relative_to_reference=0.0, n_gauss=5, jacobian_format="csr",
+                     mass_update="iteration", show=True):
+    """Add the ANCF16LC balance rope (module docstring) to ``mbs``; returns BalanceRopeItems.
+
+    element_lengths (ne,) arc lengths [m]; Q_a [N], Q_b, Q_c [N m], Q_d, EI [N m^2]; rho [kg/m];
+    J_m [kg m] per bending axis (None: rho d^2/16, d = 40 mm); zeta_B [s]; g [m/s^2] (-g e_Y).
+    initial_coordinates (n, 8) absolute [r, phi, r', phi'] (exuhoist order); reference_coordinates
+    (n, 8) or None (= initial): the cable nodes' reference (stress free when
+    strain_relative_to_reference = 1); the torsion reference is 0 (the coupling/torsion energy is
+    always measured from the absolute eps = 0, tau = 0). initial_velocities (n, 8) or None.
+    """
+    le = np.asarray(element_lengths, float).ravel()
+    nn = le.size + 1
+    X0 = np.asarray(initial_coordinates, float).reshape(nn, 8)
+    R0 = X0 if reference_coordinates is None else np.asarray(reference_coordinates, float).reshape(nn, 8)
+    V0 = np.zeros((nn, 8)) if initial_velocities is None else np.asarray(initial_velocities, float).reshape(nn, 8)
+    J_m = default_J_m(rho) if J_m is None else float(J_m)
+    cable = add_cable(mbs, le, R0[:, 0:3], R0[:, 4:7], rho, Q_a, EI,
+                      axial_damping=zeta_B * Q_a, bending_damping=zeta_B * EI,
+                      gravity=(0.0, -g, 0.0), strain_relative_to_reference=strain_relative_to_reference,
+                      initial_positions=X0[:, 0:3], initial_slopes=X0[:, 4:7], show=show)
+    if initial_velocities is not None:
+        for i, nd in enumerate(cable.nodes):
+            mbs.SetNodeParameter(nd, "initialVelocities", list(V0[i, [0, 1, 2, 4, 5, 6]]))
+    tn = int(mbs.AddNode(eii.NodeGenericODE2(
+        numberOfODE2Coordinates=2 * nn, referenceCoordinates=[0.0] * (2 * nn),
+        initialCoordinates=list(X0[:, [3, 7]].ravel()),
+        initialCoordinates_t=list(V0[:, [3, 7]].ravel()))))
+    ref = np.concatenate([R0[:, [0, 1, 2, 4, 5, 6]].ravel(), np.zeros(2 * nn)])
+    tc = TorsionCoupling(le, ref, 0.5 * (Q_b + Q_c), Q_d, J_m, zeta_B, n_gauss, jacobian_format,
+                         mass_update)
+    kw = dict(nodeNumbers=cable.nodes + [tn], forceUserFunction=tc.uf_force,
+              jacobianUserFunction=tc.uf_jacobian,
+              visualization=eii.VObjectGenericODE2(show=False))
+    if J_m > 0:
+        kw["massMatrixUserFunction"] = tc.uf_mass
+    obj = int(mbs.AddObject(eii.ObjectGenericODE2(**kw)))
+    return BalanceRopeItems(cable=cable, torsion_node=tn, torsion_object=obj, coupling=tc,
+                            element_lengths=le, node_s=np.concatenate([[0.0], np.cumsum(le)]))

@@ -1,0 +1,188 @@
+"""Round-balance-rope suspension device (RBRSD): set-valued Coulomb torsion friction on ONE ODE2
+coordinate (MODEL.md s.5, paper Eqs. 26-28), by an exact active set.
+
+Law (phi = the coordinate, e.g. a balance-rope end twist; T_int = torque of everything except
+the friction on that coordinate, the paper's internal twisting torque T_ITF; T_F = mu |T_m|):
+  stick:  phi_dot = 0  while |T_int| <= T_F          (friction torque = -T_int)
+  slip:   friction torque = -T_F sign(phi_dot)
+Exudyn items: a CoordinateConstraint phi = phi_stick (index 3, active while sticking; its
+multiplier is the holding torque) and a LoadCoordinate -dir T_F (active while slipping).
+Switching in the PostNewton hook (discontinuous iteration) after each converged step:
+  stick -> slip   if |T_int| > T_break (default T_F), dir = sign(T_int);
+  slip  -> stick  if phi_dot dir < 0 (velocity reversed within the step) and |T_int| <= T_break,
+                  stick at the current phi; if |T_int| > T_break against dir: reverse dir.
+Traps of the first prototype handled here: the criterion is T_int, not the multiplier (which
+carries the impulse that stops the coordinate within a step and would chatter); at most one
+switch per device per step (no reverse/stick ping-pong); a switch returns an error of
+SWITCH_ERROR (1e3) so the step is repeated even with Exudyn's default
+discontinuous.iterationTolerance = 1 (`configure_settings` also sets 1e-6).
+An optional breakaway torque T_break > T_F (static > kinetic friction) is supported; the
+paper's model is T_break = T_F (default). One PostNewton hook per mbs serves all devices
+(registry in mbs.variables); call `rbrsd_post_newton(mbs, t)` from your own hook if you need one.
+Switch instants are resolved to O(h) (no event location).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+import exudyn as exu
+import exudyn.itemInterface as eii
+
+__all__ = ["RBRSDItems", "add_rbrsd", "add_rbrsd_sensor", "rbrsd_post_newton",
+           "configure_settings", "SWITCH_ERROR"]
+
+SWITCH_ERROR = 1.0e3
+_REGISTRY = "_exuhoist_rbrsd"
+
+
+@dataclass
+class RBRSDItems:
+    node: int
+    coordinate: int
+    marker: int                     # MarkerNodeCoordinate on phi
+    ground_marker: int
+    constraint: int                 # CoordinateConstraint (stick)
+    load: int                       # LoadCoordinate (slip friction torque)
+    torque_limit: float             # T_F = mu |T_m| (kinetic)
+    breakaway_torque: float         # T_break >= T_F (= T_F in the paper's model)
+    internal_torque: Callable       # (mbs, t) -> T_int
+    stick: bool = True
+    velocity_level: bool = True     # stick constraint phi_dot = 0 (else phi = phi_stick)
+    direction: float = 1.0          # slip direction (sign of phi_dot while slipping)
+    switches: list = field(default_factory=list)     # (t, "slip" | "stick" | "reverse")
+    _t_switch: Optional[float] = None
+    _cache: dict = field(default_factory=dict)       # last (t, T_int)
+
+    # ---- state query (usable from sensors / user functions) ------------------------------
+    def coordinate_value(self, mbs, velocity=False):
+        ov = exu.OutputVariableType.Coordinates_t if velocity else exu.OutputVariableType.Coordinates
+        return float(np.atleast_1d(mbs.GetNodeOutput(self.node, ov))[self.coordinate])
+
+    def internal(self, mbs, t):
+        """T_int at time t (cached per t: the PostNewton hook and sensors share one call)."""
+        if self._cache.get("t") != t:
+            self._cache.update(t=t, T=float(self.internal_torque(mbs, t)))
+        return self._cache["T"]
+
+    def friction_torque(self, mbs, t):
+        """Friction torque acting ON the coordinate: slip -dir T_F; stick -T_int (the holding
+        torque of the set-valued law, |.| <= T_break by the switching rule)."""
+        if not self.stick:
+            return -self.direction * self.torque_limit
+        return -self.internal(mbs, t)
+
+    def state(self, mbs, t):
+        """(slipping 0/1, friction torque, internal torque)."""
+        return (0.0 if self.stick else 1.0), self.friction_torque(mbs, t), self.internal(mbs, t)
+
+    def set_stick(self, mbs, stick, direction=None):
+        """Set the state by hand (e.g. after a static solve); sticks at the current phi."""
+        if direction is not None:
+            self.direction = float(np.sign(direction) or 1.0)
+        self.stick = bool(stick)
+        if self.stick and not self.velocity_level:
+            mbs.SetObjectParameter(self.constraint, "offset", self.coordinate_value(mbs))
+        mbs.SetObjectParameter(self.constraint, "activeConnector", self.stick)
+
+    # ---- switching ---------------------------------------------------------------------------
+    def _update(self, mbs, t):
+        """One active-set update after a converged step; returns True on a switch."""
+        if self._t_switch == t:
+            return False                     # at most one switch per step
+        T = self.internal(mbs, t)
+        if self.stick:
+            if abs(T) > self.breakaway_torque:
+                self.stick, self.direction = False, float(np.sign(T))
+                mbs.SetObjectParameter(self.constraint, "activeConnector", False)
+                self.switches.append((t, "slip"))
+                self._t_switch = t
+                self._cache.clear()
+                return True
+            return False
+        v = self.coordinate_value(mbs, velocity=True)
+        if v * self.direction >= 0.0:
+            return False
+        if abs(T) > self.breakaway_torque:
+            if np.sign(T) == self.direction:
+                return False                 # numerical overshoot; keeps slipping the same way
+            self.direction = float(np.sign(T))
+            self.switches.append((t, "reverse"))
+        else:
+            self.stick = True
+            if not self.velocity_level:
+                mbs.SetObjectParameter(self.constraint, "offset", self.coordinate_value(mbs))
+            mbs.SetObjectParameter(self.constraint, "activeConnector", True)
+            self.switches.append((t, "stick"))
+        self._t_switch = t
+        self._cache.clear()                  # the step is repeated: T_int will change
+        return True
+
+
+def rbrsd_post_newton(mbs, t):
+    """PostNewton hook for all RBRSDs of mbs: [discontinuous error, recommended step (-1)]."""
+    err = 0.0
+    for dev in mbs.variables.get(_REGISTRY, []):
+        if dev._update(mbs, t):
+            err = SWITCH_ERROR
+    return [err, -1.0]
+
+
+def add_rbrsd(mbs, coordinate, torque_limit, internal_torque, breakaway_torque=None,
+              stick=True, direction=1.0, install_hook=True, stick_level="velocity", name=""):
+    """Add a stick-slip Coulomb friction connector on coordinate = (node, index).
+
+    torque_limit: T_F = mu |T_m| [N m]; internal_torque: callable (mbs, t) -> T_int [N m], the
+    generalized force of everything but the friction on that coordinate (for the balance rope:
+    minus the elastic/damping/inertia-coupling row of the end twist phi, supplied by the
+    balance-rope object). breakaway_torque: stick -> slip threshold (default T_F).
+    stick/direction: initial state (stick at the node's initial coordinate).
+    install_hook: set rbrsd_post_newton as mbs PostNewton user function (one for all devices).
+    Use configure_settings(ss) before solving. Returns RBRSDItems."""
+    node, idx = int(coordinate[0]), int(coordinate[1])
+    T_F = abs(float(torque_limit))
+    T_b = T_F if breakaway_torque is None else abs(float(breakaway_torque))
+    if T_b < T_F:
+        raise ValueError("breakaway_torque must be >= torque_limit")
+    m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=idx))
+    gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))
+    gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))
+    q0 = float(np.atleast_1d(mbs.GetNodeParameter(node, "initialCoordinates"))[idx])
+    vel = stick_level == "velocity"
+    if stick_level not in ("velocity", "position"):
+        raise ValueError("stick_level must be 'velocity' or 'position'")
+    c = mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[gm, m], offset=0.0 if vel else q0,
+                                               velocityLevel=vel,
+                                               activeConnector=bool(stick), name=name,
+                                               visualization=eii.VCoordinateConstraint(show=False)))
+    dev = RBRSDItems(node, idx, int(m), int(gm), int(c), -1, T_F, T_b, internal_torque,
+                     bool(stick), float(np.sign(direction) or 1.0), vel)
+
+    def load_uf(mbs, t, load):
+        return 0.0 if dev.stick else -dev.direction * dev.torque_limit
+
+    dev.load = int(mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=0.0,
+                                                  loadUserFunction=load_uf)))
+    mbs.variables.setdefault(_REGISTRY, []).append(dev)
+    if install_hook:
+        mbs.SetPostNewtonUserFunction(rbrsd_post_newton)
+    return dev
+
+
+def add_rbrsd_sensor(mbs, items):
+    """SensorUserFunction recording [slipping (0/1), friction torque, internal torque] per step
+    (storeInternal; read with mbs.GetSensorStoredData)."""
+    def uf(mbs, t, sensorNumbers, factors, configuration):
+        return list(items.state(mbs, t))
+
+    return int(mbs.AddSensor(eii.SensorUserFunction(sensorNumbers=[], factors=[],
+                                                    sensorUserFunction=uf, storeInternal=True)))
+
+
+def configure_settings(ss, iteration_tolerance=1e-6, max_iterations=5):
+    """Discontinuous-iteration settings for the active set (Exudyn's default tolerance is 1)."""
+    d = ss.timeIntegration.discontinuous
+    d.iterationTolerance = iteration_tolerance
+    d.maxIterations = max_iterations
+    return ss

@@ -1,0 +1,218 @@
+"""Static equilibrium of the balance rope with Exudyn's static solver (paper Fig. 2).
+
+Same problem, loading history and gauge as the NumPy reference (exuhoist/reference/static.py):
+end positions pinned at (0, 0, 0) and (S_c, H, 0) (g5-g10, slopes free), rope hung untwisted;
+  * mu = 0: both ends free in twist; the spin null mode (energy depends on phi only through
+    phi', MODEL.md s.4) is removed by a CoordinateConstraint phi_0 = 0 during the solve (its
+    reaction is checked to vanish) and the result is shifted to zero mean twist over the rope;
+  * mu > 0: by spin invariance the two end torques are equal and opposite, so both ends stick
+    or both slip. The free (mu = 0) state is loaded with the limiting torque pair
+    T_right = -sign(delta phi_free) mu |T_m|, T_left = -T_right (LoadCoordinate on the end phi
+    coordinates, continuation in the torque); if the relative end twist phi_R - phi_L does not
+    cross zero, the stuck torque would exceed the limit: both ends slip (torques +-mu|T_m|,
+    zero mean twist gauge). Otherwise the ends stick: phi_R is driven back to phi_L = 0 by a
+    CoordinateConstraint (continuation in its offset) and the end torques are the support
+    reactions.
+End torques in ``info`` are the support torques applied TO the rope (about its tangent
+coordinate phi), as in the reference.
+
+Exudyn recipe (docs/exudyn_notes.md d, cable.solve_static_u_loop): reference = stress-free U
+(two vertical branches + half circle of diameter S_c), strainIsRelativeToReference = 1, gravity
+in load steps (adaptive), then strainIsRelativeToReference = 0 and a full-load solve; every
+further solve starts from the previous state (copied to the initial configuration).
+Strain measure: engineering eps = |r'| - 1 throughout (plugin/balance_rope.py docstring).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import exudyn as exu
+import exudyn.itemInterface as eii
+
+from ..mesh import balance_rope_mesh
+from ..solution import BalanceRopeState, StaticSolution
+from .balance_rope import BalanceRopeItems, add_balance_rope
+from .cable import pin_end, u_loop_curve
+
+__all__ = ["solve_static", "static_system", "StaticSystem", "StaticSolveError", "u_loop_coordinates"]
+
+
+class StaticSolveError(RuntimeError):
+    """Exudyn's static solver did not converge (message: which stage, what to try)."""
+
+
+def u_loop_coordinates(node_s, S_c, H):
+    """(n, 8) exuhoist coordinates of the stress-free geometric U through (0,0,0), (S_c,H,0)."""
+    curve, _, _ = u_loop_curve(float(node_s[-1]), (0.0, 0.0, 0.0), (S_c, H, 0.0))
+    P, S = curve(np.asarray(node_s, float))
+    X = np.zeros((len(node_s), 8))
+    X[:, 0:3], X[:, 4:7] = P, S
+    return X
+
+
+@dataclass
+class StaticSystem:
+    """An assembled Exudyn system holding the balance rope (pinned ends, RBRSD stand-ins)."""
+    SC: object
+    mbs: object
+    items: BalanceRopeItems
+    gauge: int          # CoordinateConstraint phi_0 = offset (the spin gauge)
+    stick: int          # CoordinateConstraint phi_R = offset (inactive unless stuck)
+    torque_loads: tuple  # LoadCoordinate on phi_0, phi_R
+    ss: object
+    iterations: int = 0
+
+    def solve(self, label, load_steps=1, use_load_factor=False):
+        st = self.ss.staticSolver
+        st.numberOfLoadSteps = int(load_steps)
+        st.useLoadFactor = bool(use_load_factor)
+        solver = exu.MainSolverStatic()
+        ok = solver.SolveSystem(self.mbs, self.ss)
+        self.iterations += int(solver.it.newtonStepsCount)
+        if not ok:
+            raise StaticSolveError(f"Exudyn static solver failed in stage '{label}'; try more "
+                                   f"load steps (solver.static_load_steps)")
+        sd = self.mbs.systemData
+        sd.SetODE2Coordinates(sd.GetODE2Coordinates(), exu.ConfigurationType.Initial)
+        return ok
+
+    def coordinates(self):
+        return self.items.coordinates(self.mbs)
+
+    def set_end_torques(self, T_left, T_right):
+        self.mbs.SetLoadParameter(self.torque_loads[0], "load", float(T_left))
+        self.mbs.SetLoadParameter(self.torque_loads[1], "load", float(T_right))
+
+    def internal_force(self):
+        """LHS force of the torsion object at the current state (object-local)."""
+        q = self.items.object_coordinates(self.mbs)
+        return self.items.coupling.lhs(q, np.zeros_like(q))
+
+
+def static_system(scenario, mesh=None, newton_rtol=1e-6, newton_atol=1e-4, max_iterations=50,
+                  verbose=0):
+    """Build (not solve) the static model: U reference, strainIsRelativeToReference = 1."""
+    mesh = balance_rope_mesh(scenario) if mesh is None else mesh
+    br, geo = scenario.balance_rope, scenario.geometry
+    X = u_loop_coordinates(mesh.node_s, geo.S_c, geo.H)
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    items = add_balance_rope(mbs, mesh.element_lengths, br.Q_a, br.Q_b, br.Q_c, br.Q_d, br.EI,
+                             br.rho, br.J_m, br.zeta_B, scenario.g, X,
+                             strain_relative_to_reference=1.0, show=False)
+    pin_end(mbs, items.cable.end_markers[0], X[0, 0:3])
+    pin_end(mbs, items.cable.end_markers[1], X[-1, 0:3])
+    gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))
+    gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))
+    mL, mR = items.phi_marker(mbs, 0), items.phi_marker(mbs, -1)
+    gauge = int(mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[gm, mL], offset=0.0,
+                              visualization=eii.VCoordinateConstraint(show=False))))
+    stick = int(mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[gm, mR], offset=0.0,
+                              activeConnector=False,
+                              visualization=eii.VCoordinateConstraint(show=False))))
+    loads = (int(mbs.AddLoad(eii.LoadCoordinate(markerNumber=mL, load=0.0))),
+             int(mbs.AddLoad(eii.LoadCoordinate(markerNumber=mR, load=0.0))))
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    ss.solution.file.write = False
+    ss.show.statistics = False
+    ss.show.computationTime = False
+    st = ss.staticSolver
+    st.verboseMode = verbose
+    st.newton.relativeTolerance = newton_rtol
+    st.newton.absoluteTolerance = newton_atol
+    st.newton.maxIterations = max_iterations
+    st.adaptiveStep = True
+    st.loadStepGeometric = False
+    return StaticSystem(SC, mbs, items, gauge, stick, loads, ss)
+
+
+def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0), torque_steps=None, newton_rtol=1e-6, newton_atol=1e-4,
+                 verbose=0, return_system=False):
+    """Static equilibrium of the balance rope at t = 0 with Exudyn (module docstring).
+
+    Returns a StaticSolution (backend "exudyn") with s, r, phi, q (8n, exuhoist order), axial
+    force and twisting moment at the nodes; ``info`` as the reference's (end torques, RBRSD
+    states, relative_end_twist_free, iterations, wall_time). return_system=True also returns the
+    StaticSystem (its state: the equilibrium, phi_0 = 0 gauge, i.e. before the mean shift).
+    """
+    t0 = time.perf_counter()
+    mesh = balance_rope_mesh(scenario)
+    sys_ = static_system(scenario, mesh, newton_rtol, newton_atol, verbose=verbose)
+    mbs, items = sys_.mbs, sys_.items
+    nn = mesh.n_nodes
+    tc = items.coupling
+    tc.nan_on_singular = True
+    # 1. stress-free U reference, gravity in load steps, coupling off; 2. release the reference
+    # strain; 3. coupling Q_bc switched on by continuation (homotopy factor 0 -> 1)
+    tc.coupling_factor = 0.0
+    sys_.solve("gravity on the stress-free U", load_steps, use_load_factor=True)
+    for o in items.cable.objects:
+        mbs.SetObjectParameter(o, "strainIsRelativeToReference", 0.0)
+    sys_.solve("release of the reference strain")
+    for c in coupling_steps:
+        tc.coupling_factor = float(c)
+        sys_.solve(f"coupling continuation {c:g}")
+    X = sys_.coordinates()
+    iL, iR = items.coupling.perm[3], items.coupling.perm[8 * (nn - 1) + 3]   # object-local phi
+    f = sys_.internal_force()
+    gauge_torque = f[iL]
+    if abs(gauge_torque) > 1e-6 * max(1.0, np.abs(f[6 * nn::2]).max()):
+        raise StaticSolveError(f"the twist gauge carries a torque {gauge_torque:.3e} N m")
+    twist_free = X[-1, 3] - X[0, 3]
+    rb = scenario.rbrsd
+    limit = rb.mu * abs(rb.T_m)
+    state, torques = ("free", "free"), np.zeros(2)
+    if limit > 0:
+        T_final = -np.sign(twist_free) * limit
+        n_steps = torque_steps or min(max(1, int(np.ceil(limit / 1.0)),
+                                          scenario.solver.static_load_steps // 4),
+                                      4 * scenario.solver.static_load_steps)
+        sd = mbs.systemData
+        crossed = False
+        for k in range(1, n_steps + 1):
+            T = T_final * k / n_steps
+            q_prev = np.array(sd.GetODE2Coordinates())
+            sys_.set_end_torques(-T, T)
+            sys_.solve(f"ends slipping, torque step {k}/{n_steps}")
+            X = sys_.coordinates()
+            if np.sign(X[-1, 3] - X[0, 3]) != np.sign(twist_free):
+                crossed = True
+                break
+        if not crossed:
+            state, torques = ("slip", "slip"), np.array([-T_final, T_final])
+        else:
+            sys_.set_end_torques(0.0, 0.0)
+            sd.SetODE2Coordinates(q_prev, exu.ConfigurationType.Initial)
+            sd.SetODE2Coordinates(q_prev, exu.ConfigurationType.Current)
+            X = sys_.coordinates()
+            rel0 = X[-1, 3] - X[0, 3]
+            mbs.SetObjectParameter(sys_.stick, "activeConnector", True)
+            for k in range(1, 6):
+                mbs.SetObjectParameter(sys_.stick, "offset", float(rel0 * (1 - k / 5)))
+                sys_.solve(f"ends stuck, twist step {k}/5")
+            f = sys_.internal_force()
+            torques = np.array([f[iL], f[iR]])
+            state = ("stick", "stick")
+            X = sys_.coordinates()
+    X = sys_.coordinates()
+    if state[0] != "stick":
+        X[:, 3] -= np.trapezoid(X[:, 3], mesh.node_s) / mesh.length
+    tc.nan_on_singular = False
+    s_g, N_g, M_g = items.section_forces(mbs)
+    br = BalanceRopeState(s=mesh.node_s.copy(), r=X[:, 0:3].copy(), phi=X[:, 3].copy(),
+                          q=X.ravel().copy(),
+                          axial_force=np.interp(mesh.node_s, s_g.ravel(), N_g.ravel()),
+                          twisting_moment=np.interp(mesh.node_s, s_g.ravel(), M_g.ravel()))
+    info = {"iterations": sys_.iterations, "wall_time": time.perf_counter() - t0,
+            "end_torque_left": float(torques[0]), "end_torque_right": float(torques[1]),
+            "relative_end_twist_free": float(twist_free), "rbrsd_left": state[0],
+            "rbrsd_right": state[1], "axial_strain": "engineering",
+            "gauge_torque_free": float(gauge_torque),
+            "force_calls": items.coupling.stats["force"],
+            "jacobian_calls": items.coupling.stats["jacobian"]}
+    sol = StaticSolution(scenario, br, "exudyn", info)
+    return (sol, sys_) if return_system else sol
