@@ -84,3 +84,68 @@ def balance_rope_mesh(scenario) -> BalanceRopeMesh:
                        + [[starts[-1]]])
     return BalanceRopeMesh(element_lengths=le, node_s=s, element_part=part,
                            part_lengths=tuple(float(x) for x in L), part_elements=tuple(n))
+
+
+# -- the loop-following mesh (issue 6) ---------------------------------------------------------
+def shifted_mesh(mesh: BalanceRopeMesh, k: int) -> BalanceRopeMesh:
+    """The same part pattern moved k coarse elements along the rope (k > 0: towards the right).
+
+    Part I gains k elements and part IX loses k (their element lengths must be equal), so the
+    element count stays constant and, on the paper's mesh (all on a 3.2 m lattice), every new
+    node is a node of the old mesh or of a refinement of an old element: refinement maps the
+    state exactly, coarsening keeps the nodal values.
+    """
+    L, n = list(mesh.part_lengths), list(mesh.part_elements)
+    le_first, le_last = L[0] / n[0], L[8] / n[8]
+    if not np.isclose(le_first, le_last, rtol=1e-9):
+        raise ValueError(f"loop following needs equal element lengths in parts I and IX "
+                         f"(have {le_first:g} m and {le_last:g} m)")
+    if not (-n[0] < k < n[8]):
+        raise ValueError(f"cannot move the fine part by {k} elements: parts I and IX have "
+                         f"{n[0]} and {n[8]} elements")
+    n[0] += k
+    n[8] -= k
+    L[0] = n[0] * le_first
+    L[8] = mesh.length - sum(L[:8])
+    le = np.concatenate([np.full(c, length / c) for length, c in zip(L, n)])
+    starts = np.concatenate([[0.0], np.cumsum(L)])
+    s = np.concatenate([starts[i] + np.arange(c) * (L[i] / c) for i, c in enumerate(n)]
+                       + [[mesh.length]])
+    return BalanceRopeMesh(element_lengths=le, node_s=s, element_part=np.repeat(np.arange(9), n),
+                           part_lengths=tuple(L), part_elements=tuple(n))
+
+
+def fine_part_centre(mesh: BalanceRopeMesh) -> float:
+    """Material coordinate of the middle of part V."""
+    return float(sum(mesh.part_lengths[:4]) + 0.5 * mesh.part_lengths[4])
+
+
+def loop_following_shift(mesh: BalanceRopeMesh, s_loop: float) -> int:
+    """Whole coarse elements by which to move the pattern so part V is centred on ``s_loop``."""
+    le_first = mesh.part_lengths[0] / mesh.part_elements[0]
+    return int(np.round((s_loop - fine_part_centre(mesh)) / le_first))
+
+
+def remap(old: BalanceRopeMesh, Q, new: BalanceRopeMesh):
+    """Nodal coordinates on ``new`` from those on ``old`` (both (n, 8) per node, or (..., n, 8)).
+
+    Evaluates the old cubic Hermite field of (r, phi) and its slope (r', phi') at the new nodes
+    (MODEL.md s.4 interpolation). Linear in Q, so it maps velocities the same way. Exact where
+    the new mesh refines the old one.
+    """
+    Q = np.asarray(Q, float)
+    s = new.node_s
+    e = np.clip(np.searchsorted(old.node_s, s, side="right") - 1, 0, old.n_elements - 1)
+    le = old.element_lengths[e]
+    xi = np.clip((s - old.node_s[e]) / le, 0.0, 1.0)
+    xi[xi < 1e-9] = 0.0          # nodes common to both meshes are copied exactly
+    xi[xi > 1 - 1e-9] = 1.0
+    x2, x3 = xi * xi, xi ** 3
+    N = np.stack([1 - 3 * x2 + 2 * x3, le * (xi - 2 * x2 + x3), 3 * x2 - 2 * x3, le * (x3 - x2)], -1)
+    dN = np.stack([6 * (x2 - xi) / le, 1 - 4 * xi + 3 * x2, 6 * (xi - x2) / le, 3 * x2 - 2 * xi], -1)
+    a, b = Q[..., e, :], Q[..., e + 1, :]
+    val = (N[:, 0, None] * a[..., :4] + N[:, 1, None] * a[..., 4:] + N[:, 2, None] * b[..., :4]
+           + N[:, 3, None] * b[..., 4:])
+    der = (dN[:, 0, None] * a[..., :4] + dN[:, 1, None] * a[..., 4:] + dN[:, 2, None] * b[..., :4]
+           + dN[:, 3, None] * b[..., 4:])
+    return np.concatenate([val, der], axis=-1)

@@ -21,6 +21,8 @@ key                          shape       meaning
 ``end_twist_rate``           (nt,2)      phi_dot at the left and right ends [rad/s]
 ``rbrsd_slip``               (nt,2)      1 where the RBRSD slips, 0 where it sticks
 ``rbrsd_torque``             (nt,2)      friction torque on the rope end [N m]
+``static/<name>``            (n,) ...    optional: the static equilibrium the run started from
+                                         (same names as ``balance_rope/``; dynamic only)
 ``info/<key>``               ()          solver statistics (floats, ints, strings)
 ===========================  ==========  =================================================
 """
@@ -106,6 +108,7 @@ class Solution:
     hoisting_right: np.ndarray | None = None
     backend: str = ""
     info: dict = field(default_factory=dict)
+    static: BalanceRopeState | None = None  # optional: static equilibrium at the start
 
     kind = "dynamic"
 
@@ -128,6 +131,12 @@ def _save(path, sol):
             v = getattr(sol, name)
             if v is not None:
                 data[name] = np.asarray(v)
+        st = getattr(sol, "static", None)
+        if st is not None:
+            for name in ("s", "r", "phi", "q", "axial_force", "twisting_moment"):
+                v = getattr(st, name, None)
+                if v is not None:
+                    data[f"static/{name}"] = np.asarray(v)
     for k, v in sol.info.items():
         if isinstance(v, (int, float, str, bool)):
             data[f"info/{k}"] = np.array(v)
@@ -145,6 +154,7 @@ def load(path):
     scenario = Scenario.from_dict(tomllib.loads(str(d["scenario_toml"])))
     info = {k[5:]: d[k].item() for k in d if k.startswith("info/")}
     br = {k[13:]: d[k] for k in d if k.startswith("balance_rope/")}
+    st = {k[7:]: d[k] for k in d if k.startswith("static/")}
     backend = str(d["backend"])
     if str(d["kind"]) == "static":
         return StaticSolution(scenario, BalanceRopeState(**br), backend, info)
@@ -152,4 +162,5 @@ def load(path):
                     balance_rope=BalanceRopeHistory(**br), end_twist_rate=d["end_twist_rate"],
                     rbrsd_slip=d["rbrsd_slip"], rbrsd_torque=d["rbrsd_torque"],
                     hoisting_left=d.get("hoisting_left"), hoisting_right=d.get("hoisting_right"),
-                    backend=backend, info=info)
+                    backend=backend, info=info,
+                    static=BalanceRopeState(**st) if st else None)

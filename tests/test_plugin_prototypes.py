@@ -1,9 +1,7 @@
-"""Fast tests of the Exudyn-backend prototypes (plugin/cable.py, hoisting_rope.py,
-conveyance.py) against independent truths, plus the stick-slip friction prototypes
-(an exact active-set switch and Exudyn's bristle model) on a 1-DOF disk.
-
-The active-set friction helper `add_coordinate_friction` lives here until plugin/rbrsd.py
-takes it over (see docs/exudyn_notes.md, section e).
+"""Fast tests of the Exudyn-backend cable prototypes (plugin/cable.py), the balance-rope end
+coupling to a conveyance and the ObjectGenericODE2 jacobian convention, against independent
+truths. The hoisting rope / conveyance tests are in test_plugin_hoisting.py, the stick-slip
+friction (former prototype add_coordinate_friction, now plugin/rbrsd.py) in test_plugin_rbrsd.py.
 """
 from __future__ import annotations
 
@@ -17,8 +15,7 @@ from exuhoist.plugin.cable import (PAPER_MESH_PARTS, add_cable, attach_cable_end
                                    dynamic_settings, paper_element_lengths, solve_static_u_loop,
                                    u_loop_curve)
 from exuhoist.plugin.conveyance import add_conveyance  # noqa: E402
-from exuhoist.plugin.hoisting_rope import (add_hoisting_rope, fixed_mesh_rod_matrices,  # noqa: E402
-                                           prescribe_coordinate, static_stretch)
+from exuhoist.plugin.hoisting_rope import prescribe_coordinate  # noqa: E402
 
 RHO, EA, EI, MC, G = 6.42, 1.097e8, 52.12, 1.0e4, 9.81
 
@@ -80,78 +77,6 @@ def test_static_u_loop(static_loop):
     # vertical equilibrium of the long branch: top tension = weight below it (+ tiny loop tension)
     T_top = r.info["axial_force_top_right"]
     assert np.isclose(T_top, RHO * G * (966.4 - r.s_lowest), rtol=0.01)
-
-
-# ------------------------------------------------------------ hoisting rope -------
-def _rope_system(l_fun, n=10, zeta=0.0, excitation=lambda t: (0.0, 0.0), w0=None, acc=None):
-    SC = exu.SystemContainer()
-    mbs = SC.AddSystem()
-    conv = add_conveyance(mbs, MC, G, transport_acceleration=acc,
-                          q0=0.0 if w0 is None else w0[-1])
-    rope = add_hoisting_rope(mbs, n, l_fun, fixed_mesh_rod_matrices(n, RHO, EA, zeta, G),
-                             excitation=excitation, bottom_node=conv.node, initial_w=w0)
-    sens = mbs.AddSensor(eii.SensorNode(nodeNumber=conv.node, storeInternal=True,
-                                        outputVariableType=exu.OutputVariableType.Coordinates))
-    mbs.Assemble()
-    return SC, mbs, conv, rope, sens
-
-
-def test_rod_end_mass_first_frequency():
-    """Fixed-length rod, clamped top, end mass: beta l tan(beta l) = rho l / M."""
-    from scipy.optimize import brentq
-    l, n = 50.0, 10
-    SC, mbs, conv, rope, sens = _rope_system(lambda t: (l, 0.0, 0.0), n)
-    _solve(mbs, dynamic_settings(1e-3, 4.0, relative_tolerance=1e-8, absolute_tolerance=1e-10))
-    d = mbs.GetSensorStoredData(sens)
-    t, y = d[:, 0], d[:, 1] - static_stretch(n, l, RHO, EA, MC, G)[-1]
-    i = np.where((y[:-1] < 0) & (y[1:] >= 0))[0]
-    tc = t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
-    f_sim = (len(tc) - 1) / (tc[-1] - tc[0])
-    bl = brentq(lambda x: x * np.tan(x) - RHO * l / MC, 1e-6, 1.5)
-    f_exact = bl / l * np.sqrt(EA / RHO) / (2 * np.pi)
-    assert abs(f_sim / f_exact - 1) < 1e-3
-
-
-def test_rod_variable_length_quasistatic():
-    """Slowly lengthening rope (50 -> 100 m, smooth): q_C follows the static stretch of the
-    current length; checks the time-dependent M(t), K(t), F(t) path and the transport load."""
-    l0, dl, T, n = 50.0, 50.0, 10.0, 10
-
-    def l_fun(t):
-        s = min(t / T, 1.0)
-        return (l0 + dl * (0.5 - 0.5 * np.cos(np.pi * s)),
-                dl * 0.5 * np.pi / T * np.sin(np.pi * s) if t < T else 0.0,
-                dl * 0.5 * (np.pi / T) ** 2 * np.cos(np.pi * s) if t < T else 0.0)
-
-    w0 = static_stretch(n, l0, RHO, EA, MC, G)
-    SC, mbs, conv, rope, sens = _rope_system(l_fun, n, zeta=0.02, w0=w0,
-                                             acc=lambda t: l_fun(t)[2])
-    _solve(mbs, dynamic_settings(0.01, T + 2.0))
-    d = mbs.GetSensorStoredData(sens)
-    q_end = d[-1, 1]
-    assert np.isclose(q_end, static_stretch(n, l0 + dl, RHO, EA, MC, G)[-1], rtol=0.01)
-    # halfway the quasi-static value of the current length (transport acceleration is tiny)
-    k = np.argmin(np.abs(d[:, 0] - 0.5 * T))
-    assert np.isclose(d[k, 1], static_stretch(n, l_fun(d[k, 0])[0], RHO, EA, MC, G)[-1], rtol=0.02)
-
-
-def test_rod_top_excitation_prescribed():
-    """w_0 = e(t) by the CoordinateConstraint with offset user functions."""
-    l, n, A, om = 50.0, 10, 0.01, 2 * np.pi * 1.8
-    w0 = static_stretch(n, l, RHO, EA, MC, G)
-    SC = exu.SystemContainer()
-    mbs = SC.AddSystem()
-    conv = add_conveyance(mbs, MC, G, q0=w0[-1])
-    rope = add_hoisting_rope(mbs, n, lambda t: (l, 0.0, 0.0), fixed_mesh_rod_matrices(n, RHO, EA),
-                             excitation=lambda t: (A * np.sin(om * t), A * om * np.cos(om * t)),
-                             bottom_node=conv.node, initial_w=w0,
-                             initial_w_t=np.r_[A * om, np.zeros(2 * n)])
-    s = mbs.AddSensor(eii.SensorNode(nodeNumber=rope.node, storeInternal=True,
-                                     outputVariableType=exu.OutputVariableType.Coordinates))
-    mbs.Assemble()
-    _solve(mbs, dynamic_settings(0.005, 1.0))
-    d = mbs.GetSensorStoredData(s)
-    assert np.allclose(d[:, 1], A * np.sin(om * d[:, 0]), atol=1e-9)
 
 
 # ------------------------------------------------ balance-rope end on a conveyance -
@@ -228,150 +153,6 @@ def test_generic_ode2_jacobian_convention():
     for mode in ("dense", "sparse", "csr"):
         assert np.allclose(res[mode][0], res["matrix"][0], atol=1e-10)
         assert res[mode][1] < 1.5                     # exact jacobian: ~1 iteration per step
-
-
-# ----------------------------------------------------------- stick-slip friction ---
-def add_coordinate_friction(mbs, marker, node, friction_torque, internal_torque, sticking=False,
-                            direction=1.0):
-    """Exact Coulomb stick/slip on one ODE2 coordinate by an active set (prototype).
-
-    stick: CoordinateConstraint q = q_stick (index 3; its Lagrange multiplier lambda is the
-           sticking torque, friction torque on the coordinate = -lambda);
-    slip:  constraint inactive, LoadCoordinate -direction * friction_torque.
-    Switching in a PostNewton user function (discontinuous iteration): stick -> slip when the
-    torque of everything else |internal_torque(mbs)| > friction_torque (the paper's criterion
-    |T_ITF| < mu |T_m|; using lambda instead chatters, because lambda carries the impact of
-    stopping within one step); slip -> stick when the velocity reverses, unless the torque
-    still exceeds the limit the other way (then slip reverses directly).  At most one switch per
-    time step (the end-of-step velocity after a reversal inside the step may still have the old
-    sign, which would otherwise ping-pong between reverse and stick).
-    Returns (constraint, load, state dict).
-    """
-    st = {"stick": sticking, "dir": float(direction), "switches": []}
-    gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))
-    gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))
-    q0 = _scalar(mbs.GetNodeParameter(node, "initialCoordinates"))
-    c = mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[gm, marker], offset=q0,
-                                               activeConnector=sticking,
-                                               visualization=eii.VCoordinateConstraint(show=False)))
-    ld = mbs.AddLoad(eii.LoadCoordinate(markerNumber=marker, load=0.0, loadUserFunction=lambda mbs, t, load:
-                                        0.0 if st["stick"] else -st["dir"] * friction_torque))
-
-    def post_newton(mbs, t):
-        if st.get("t_switch") == t:
-            return [0.0, -1.0]      # at most one switch per step: avoids stick/slip ping-pong
-        q = _scalar(mbs.GetNodeOutput(node, exu.OutputVariableType.Coordinates))
-        v = _scalar(mbs.GetNodeOutput(node, exu.OutputVariableType.Coordinates_t))
-        T = internal_torque(mbs)
-        if st["stick"]:
-            if abs(T) > friction_torque:
-                st.update(stick=False, dir=float(np.sign(T)))
-                mbs.SetObjectParameter(c, "activeConnector", False)
-                st["switches"].append((t, "slip"))
-                st["t_switch"] = t
-                return [1.0, -1.0]
-        elif v * st["dir"] < 0:
-            if abs(T) > friction_torque and np.sign(T) != st["dir"]:
-                st["dir"] = float(np.sign(T))
-                st["switches"].append((t, "reverse"))
-            else:
-                st["stick"] = True
-                mbs.SetObjectParameter(c, "offset", q)
-                mbs.SetObjectParameter(c, "activeConnector", True)
-                st["switches"].append((t, "stick"))
-            st["t_switch"] = t
-            return [1.0, -1.0]
-        return [0.0, -1.0]
-
-    mbs.SetPostNewtonUserFunction(post_newton)
-    return c, ld, st
-
-
-J_D, K_D, T_F, PHI0 = 1.0, 100.0, 4.0, 0.5
-
-
-def _coulomb_oscillator_final():
-    """Exact: amplitude drops by 2 T_F / k per half cycle; stops when |phi| <= T_F / k."""
-    a, d, n = PHI0, T_F / K_D, 0
-    while abs(a) > d:
-        a = -np.sign(a) * (abs(a) - 2 * d)
-        n += 1
-    return a, n * np.pi / np.sqrt(K_D / J_D)
-
-
-def _disk(mbs):
-    n = mbs.AddNode(eii.Node1D(referenceCoordinates=[0.0], initialCoordinates=[PHI0],
-                               initialVelocities=[0.0]))
-    mbs.AddObject(eii.ObjectMass1D(nodeNumber=n, mass=J_D))
-    m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=n, coordinate=0))
-    gn = mbs.AddNode(eii.NodePointGround())
-    gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))
-    return n, m, gm
-
-
-@pytest.mark.parametrize("h", [0.01, 0.005])
-def test_friction_active_set_coulomb_oscillator(h):
-    SC = exu.SystemContainer()
-    mbs = SC.AddSystem()
-    n, m, gm = _disk(mbs)
-    mbs.AddObject(eii.CoordinateSpringDamper(markerNumbers=[gm, m], stiffness=K_D))
-    c, ld, st = add_coordinate_friction(
-        mbs, m, n, T_F, lambda mbs: -K_D * _scalar(mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates)),
-        sticking=False, direction=-1.0)
-    s = mbs.AddSensor(eii.SensorNode(nodeNumber=n, storeInternal=True,
-                                     outputVariableType=exu.OutputVariableType.Coordinates))
-    mbs.Assemble()
-    ss = dynamic_settings(h, 3.0)
-    ss.timeIntegration.discontinuous.iterationTolerance = 1e-6
-    _solve(mbs, ss)
-    phi_end, t_stop = _coulomb_oscillator_final()
-    d = mbs.GetSensorStoredData(s)
-    assert abs(d[-1, 1] - phi_end) < 0.1 * T_F / K_D * (h / 0.005)     # 2 mrad at h = 5 ms
-    stick_times = [t for t, what in st["switches"] if what == "stick"]
-    assert len(stick_times) == 1 and abs(stick_times[0] - t_stop) < 2.5 * h
-    assert st["stick"]
-    lam = _scalar(mbs.GetObjectOutput(c, exu.OutputVariableType.Force))
-    assert np.isclose(-lam, K_D * d[-1, 1], rtol=1e-6)     # friction torque = -lambda
-
-
-def test_friction_bristle_model_coulomb_oscillator():
-    """Exudyn's own ObjectConnectorCoordinateSpringDamperExt bristle model (frictionProportionalZone
-    = 0, NodeGenericData [friction state, last sticking position, limit-stop state])."""
-    SC = exu.SystemContainer()
-    mbs = SC.AddSystem()
-    n, m, gm = _disk(mbs)
-    dn = mbs.AddNode(eii.NodeGenericData(numberOfDataCoordinates=3, initialCoordinates=[-T_F, 0, 0]))
-    k_stick = 1e5
-    mbs.AddObject(eii.ObjectConnectorCoordinateSpringDamperExt(
-        markerNumbers=[gm, m], nodeNumber=dn, stiffness=K_D, dynamicFrictionForce=T_F,
-        stickingStiffness=k_stick, stickingDamping=0.2 * np.sqrt(k_stick * J_D),
-        frictionProportionalZone=0.0))
-    s = mbs.AddSensor(eii.SensorNode(nodeNumber=n, storeInternal=True,
-                                     outputVariableType=exu.OutputVariableType.Coordinates))
-    mbs.Assemble()
-    _solve(mbs, dynamic_settings(0.005, 3.0))
-    phi_end, _ = _coulomb_oscillator_final()
-    assert abs(mbs.GetSensorStoredData(s)[-1, 1] - phi_end) < 0.1 * T_F / K_D
-
-
-# ------------------------------------------------ static solve and eigenvalues ------
-def test_rod_static_and_eigenvalues():
-    """SolveStatic of rope + conveyance = closed-form stretch; ComputeODE2Eigenvalues (with the
-    top CoordinateConstraint handled by Exudyn's null-space method) gives beta l tan(beta l)."""
-    from scipy.optimize import brentq
-    l, n = 50.0, 10
-    SC, mbs, conv, rope, sens = _rope_system(lambda t: (l, 0.0, 0.0), n)
-    ss = exu.SimulationSettings()
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    ss.staticSolver.newton.relativeTolerance = 1e-10
-    ss.solution.file.write = False
-    assert mbs.SolveStatic(ss)
-    ltg = np.asarray(mbs.systemData.GetObjectLTGODE2(rope.object))   # object-local -> global
-    w = np.asarray(mbs.systemData.GetODE2Coordinates())[ltg]
-    assert np.allclose(w, static_stretch(n, l, RHO, EA, MC, G), rtol=1e-8, atol=1e-12)
-    f, _ = mbs.ComputeODE2Eigenvalues(ss, convert2Frequencies=True)
-    bl = brentq(lambda x: x * np.tan(x) - RHO * l / MC, 1e-6, 1.5)
-    assert np.isclose(f[0], bl / l * np.sqrt(EA / RHO) / (2 * np.pi), rtol=1e-5)
 
 
 def test_cable_energy_and_axial_force():

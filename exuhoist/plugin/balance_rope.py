@@ -83,7 +83,8 @@ class TorsionCoupling:
         self.B0 = kin.frame_operator(N, dN)                   # (ne, ng, 4, 16): u = (r', phi)
         self.wl = le[:, None] * wg[None, :]
         self._N, self._dN, self._ddN = N, dN, ddN
-        self._Nw, self._dNw, self._ddNw = (F * self.wl[..., None] for F in (N, dN, ddN))
+        self._NwT, self._dNwT, self._ddNwT = (np.ascontiguousarray(np.swapaxes(F * self.wl[..., None], 1, 2))
+                                              for F in (N, dN, ddN))
         self.Bw = self.B * self.wl[..., None, None]
         self.B0w = self.B0 * self.wl[..., None, None]
         self.coupling_factor = 1.0      # homotopy factor on Q_bc (static continuation only)
@@ -227,9 +228,9 @@ class TorsionCoupling:
         Xr, Xp = self._nodal(np.asarray(q, float) + self.ref)
         Vr, Vp = self._nodal(np.asarray(q_t, float))
         dN, ddN = self._dN, self._ddN
-        a = np.einsum("egk,ekc->egc", dN, Xr)
-        c = np.einsum("egk,ekc->egc", ddN, Xr)
-        p = np.einsum("egk,ek->eg", dN, Xp)
+        a = dN @ Xr
+        c = ddN @ Xr
+        p = (dN @ Xp[..., None])[..., 0]
         ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
         cx, cy = c[..., 0], c[..., 1]
         rho2 = ax * ax + ay * ay
@@ -251,26 +252,26 @@ class TorsionCoupling:
         sig_t = Cbc * eps + self.Q_d * tau
         moving = np.any(q_t)
         if moving:
-            ad = np.einsum("egk,ekc->egc", dN, Vr)
-            cd = np.einsum("egk,ekc->egc", ddN, Vr)
-            pd = np.einsum("egk,ek->eg", dN, Vp)
-            ed = np.einsum("egc,egc->eg", de, ad)
-            td = pd + np.einsum("egc,egc->eg", dg_a, ad) + np.einsum("egc,egc->eg", dg_c, cd[..., :2])
+            ad = dN @ Vr
+            cd = ddN @ Vr
+            pd = (dN @ Vp[..., None])[..., 0]
+            ed = (de * ad).sum(-1)
+            td = pd + (dg_a * ad).sum(-1) + (dg_c * cd[..., :2]).sum(-1)
             z = self.zeta_B
             sig_e = sig_e + z * Cbc * td
             sig_t = sig_t + z * (Cbc * ed + self.Q_d * td)
         fa = sig_e[..., None] * de + sig_t[..., None] * dg_a
         fc = sig_t[..., None] * dg_c
-        fr = np.einsum("egk,egc->ekc", self._dNw, fa)
-        fr[..., :2] += np.einsum("egk,egc->ekc", self._ddNw, fc)
-        fp = np.einsum("egk,eg->ek", self._dNw, sig_t)
+        fr = self._dNwT @ fa
+        fr[..., :2] += self._ddNwT @ fc
+        fp = (self._dNwT @ sig_t[..., None])[..., 0]
         if moving and self.J_m != 0.0:
             # T_rot = J_m/2 (ad^T P ad + 2 w^2), w = phid + m.ad, m = k (-ay, ax, 0) (frame_inertia)
-            phd = np.einsum("egk,ek->eg", self._N, Vp)
+            phd = (self._N @ Vp[..., None])[..., 0]
             adx, ady = ad[..., 0], ad[..., 1]
-            sd = np.einsum("egc,egc->eg", a, ad)
+            sd = (a * ad).sum(-1)
             mv = np.stack([-ay * k, ax * k, np.zeros_like(k)], -1)
-            w = phd + np.einsum("egc,egc->eg", mv, ad)
+            w = phd + (mv * ad).sum(-1)
             wv_ad = -ay * adx + ax * ady
             gk_ad = gx * sd - gx * az * ad[..., 2] + gz * ad[..., 2]     # grad k . ad
             aGa = wv_ad * gk_ad
@@ -280,8 +281,8 @@ class TorsionCoupling:
             J = self.J_m
             fqa = J * ((-2 * sd / (A * A))[..., None] * (ad - (sd / A)[..., None] * a)
                        + 2 * aGa[..., None] * mv + 2 * w[..., None] * (Gad - GTad))
-            fr += np.einsum("egk,egc->ekc", self._dNw, fqa)
-            fp += np.einsum("egk,eg->ek", self._Nw, 2 * J * aGa)
+            fr += self._dNwT @ fqa
+            fp += (self._NwT @ (2 * J * aGa)[..., None])[..., 0]
         return self._gather(fr, fp)
 
     def lhs_kernel(self, q, q_t):
@@ -436,6 +437,12 @@ class BalanceRopeItems:
         return s_g, Q_a * e + c.Q_bc * t, c.Q_bc * e + c.Q_d * t
 
 
+def _inverse(perm):
+    inv = np.empty_like(perm)
+    inv[perm] = np.arange(perm.size)
+    return inv
+
+
 def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zeta_B, g,
                      initial_coordinates, reference_coordinates=None, initial_velocities=None,
                      strain_relative_to_reference=0.0, n_gauss=5, jacobian_format="csr",
@@ -472,7 +479,15 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
     kw = dict(nodeNumbers=cable.nodes + [tn], forceUserFunction=tc.uf_force,
               jacobianUserFunction=tc.uf_jacobian,
               visualization=eii.VObjectGenericODE2(show=False))
-    if J_m > 0:
+    if J_m > 0 and mass_update == "constant":
+        # frozen rotary mass M_rot(q0) as a constant sparse massMatrix (no per-iteration
+        # callback; f_qv is still evaluated exactly in the force user function)
+        Mc = tc._csr(tc.rotary_mass_blocks(np.asarray(X0.ravel(), float)[_inverse(tc.perm)] - ref)).tocoo()
+        mc = exu.MatrixContainer()
+        mc.SetWithSparseMatrix(np.column_stack([Mc.row, Mc.col, Mc.data]), tc.n, tc.n,
+                               useDenseMatrix=False)
+        kw["massMatrix"] = mc
+    elif J_m > 0:
         kw["massMatrixUserFunction"] = tc.uf_mass
     obj = int(mbs.AddObject(eii.ObjectGenericODE2(**kw)))
     return BalanceRopeItems(cable=cable, torsion_node=tn, torsion_object=obj, coupling=tc,

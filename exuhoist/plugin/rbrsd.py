@@ -157,7 +157,8 @@ def add_rbrsd(mbs, coordinate, torque_limit, internal_torque, breakaway_torque=N
                                                activeConnector=bool(stick), name=name,
                                                visualization=eii.VCoordinateConstraint(show=False)))
     dev = RBRSDItems(node, idx, int(m), int(gm), int(c), -1, T_F, T_b, internal_torque,
-                     bool(stick), float(np.sign(direction) or 1.0), vel)
+                     stick=bool(stick), velocity_level=vel,
+                     direction=float(np.sign(direction) or 1.0))
 
     def load_uf(mbs, t, load):
         return 0.0 if dev.stick else -dev.direction * dev.torque_limit

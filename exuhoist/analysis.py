@@ -1,0 +1,605 @@
+"""Post-processing of stored runs: natural frequencies along the trip, resonance crossings,
+envelopes, observation points, loop swing, time-frequency maps and a summary (MODEL.md s.8).
+
+Works only from :class:`~exuhoist.solution.Solution` objects and scenarios (never from a
+backend), so a stored ``.npz`` run can be analysed years later. Pure NumPy/SciPy, vectorised.
+
+Units: SI. Circular frequencies ``omega`` are in rad/s; names starting with ``f_`` are in Hz.
+
+Definitions (see the functions for details):
+
+- *Static reference shape*: the balance rope's static equilibrium, taken from ``static=`` if
+  given, else ``solution.static`` if the run stored it, else the first output frame
+  ``r[0]`` (runs start from the static equilibrium).
+- *Branches*: at each time the rope is split at its lowest node; nodes from the left end to it
+  form the left branch, the rest the right branch.
+- *Observation points*: a fixed height ``y_obs = Y_left_end(static) - output.observation_depth``
+  (20 m below the left attachment's initial position); the left (right) point is where the left
+  (right) branch crosses that height, found by linear interpolation between nodes by height
+  (the rope material runs through the point; nodes are not followed). Lateral displacement =
+  rope X, Z there minus the static shape's X, Z at the same height on the same branch.
+- *Loop region*: rope points below ``y_top`` (default 0, the left attachment's initial height,
+  i.e. within about (l_B - H)/2 = 33.6 m of the loop bottom). Their lateral displacement is
+  dX = X - X_static(y), dZ = Z - Z_static(y) on the same branch at the same height y. dX is
+  taken only above the static bend (where the static branch is steeper than |dX/dY| = 0.5,
+  :func:`bend_top`): at the nearly horizontal bottom of the U a few cm of vertical motion would
+  read as metres of fake X motion; the swinging bottom is represented by the branches just
+  above it. dZ uses the whole region (the static Z is small and smooth). Option
+  ``reference="loop"`` counts heights from the current lowest point (removes the loop's slow
+  vertical drift). In plane: right = max over the region of dX (+X), left = min dX; out of
+  plane: front = max dZ (+Z, towards a viewer of the X-Y plane with X right, Y up), back = min dZ.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "end_mass_rope_roots", "rope_end_mass_omega", "hoisting_rope_omega",
+    "balance_rope_branch_lengths", "balance_rope_omega", "excitation_omega",
+    "resonance_crossings", "Campbell", "campbell",
+    "moving_average", "envelope", "resonance_time",
+    "static_reference", "observation_height", "ObservationPoints", "observation_points",
+    "LateralExtremes", "lateral_extremes", "loop_displacements", "bend_top",
+    "time_frequency", "dominant_frequency", "closest_times", "summary", "format_summary",
+]
+
+
+# -- natural frequencies ----------------------------------------------------------------------
+def end_mass_rope_roots(alpha, n_modes=2, iterations=80):
+    """Roots x_n of x tan x = alpha (alpha = rho l / M >= 0), n = 1..n_modes; shape (..., n_modes).
+
+    Solved as x sin x - alpha cos x = 0 on [(n-1) pi, (n-1) pi + pi/2] (no poles there; one root
+    each) by vectorised bisection, then two Newton steps. alpha -> 0: x1 -> sqrt(alpha);
+    alpha -> inf: x_n -> (n - 1/2) pi.
+    """
+    a = np.asarray(alpha, float)[..., None]
+    if np.any(a < 0) or not np.all(np.isfinite(a)):
+        raise ValueError("alpha = rho l / M must be finite and >= 0")
+    n = np.arange(n_modes, dtype=float)
+    lo = np.broadcast_to(n * np.pi, a.shape[:-1] + (n_modes,)).copy()
+    hi = lo + 0.5 * np.pi
+
+    def f(x):
+        return x * np.sin(x) - a * np.cos(x)
+
+    flo = f(lo)
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        fm = f(mid)
+        same = np.sign(fm) == np.sign(flo)
+        lo = np.where(same, mid, lo)
+        flo = np.where(same, fm, flo)
+        hi = np.where(same, hi, mid)
+    x = 0.5 * (lo + hi)
+    for _ in range(2):
+        d = np.sin(x) + x * np.cos(x) + a * np.sin(x)
+        step = np.where(d != 0, f(x) / np.where(d != 0, d, 1.0), 0.0)
+        xn = x - step
+        x = np.where((xn > n * np.pi) & (xn < n * np.pi + 0.5 * np.pi), xn, x)
+    return x
+
+
+def rope_end_mass_omega(l, Q_a, rho, M, n_modes=2):
+    """Longitudinal natural frequencies [rad/s] of a rope of length l fixed at the top with an end
+    mass M: omega_n = x_n c / l, x_n tan x_n = rho l / M, c = sqrt(Q_a / rho). Shape (..., n_modes)."""
+    l = np.asarray(l, float)
+    if np.any(l <= 0):
+        raise ValueError("rope length must be positive")
+    c = np.sqrt(Q_a / rho)
+    x = end_mass_rope_roots(rho * l / np.asarray(M, float), n_modes)
+    return x * c / l[..., None]
+
+
+def hoisting_rope_omega(scenario, t, n_modes=2, branch_mass=False):
+    """Hoisting-rope longitudinal frequencies along the trip: {"left", "right"} -> (nt, n_modes) rad/s.
+
+    Fixed top (sheave), the conveyance as end mass M_C. ``branch_mass=True`` adds the mass of the
+    balance-rope branch hanging below the conveyance down to the (tension-free) loop,
+    rho_B L_branch(t), as a rigid lumped mass (quasi-static: exact only well below the branch's
+    own first frequency); by default the balance rope is neglected."""
+    from .trip import Trip
+    trip, hr, cv = Trip(scenario), scenario.hoisting_ropes, scenario.conveyances
+    t = np.asarray(t, float)
+    Ml, Mr = cv.M_left, cv.M_right
+    if branch_mass:
+        L_left, L_right = balance_rope_branch_lengths(scenario, t)
+        Ml = Ml + scenario.balance_rope.rho * L_left
+        Mr = Mr + scenario.balance_rope.rho * L_right
+    return {"left": rope_end_mass_omega(trip.l_left(t), hr.Q_a_left, hr.rho_left, Ml, n_modes),
+            "right": rope_end_mass_omega(trip.l_right(t), hr.Q_a_right, hr.rho_right, Mr, n_modes)}
+
+
+def balance_rope_branch_lengths(scenario, t):
+    """Material lengths (L_left, L_right) from each attachment to the loop's lowest point.
+
+    The loop stays at a fixed height while the rope runs through it, so the left branch grows by
+    the travel: L_left = (l_B - H)/2 + s(t), L_right = l_B - L_left (inextensible estimate)."""
+    from .trip import Trip
+    from .mesh import loop_position_estimate
+    L_left = loop_position_estimate(scenario) + Trip(scenario).s(np.asarray(t, float))
+    return L_left, scenario.balance_rope.length - L_left
+
+
+def balance_rope_omega(scenario, t, n_modes=2, coupled=False):
+    """ESTIMATE of the balance rope's longitudinal frequencies along the trip [rad/s].
+
+    Model: each branch is a uniform rod fixed at its attachment and free at the nearly
+    tension-free loop: omega_n = (2n - 1) (pi/2) c / L_branch(t), c = sqrt(Q_a / rho), with the
+    branch lengths of :func:`balance_rope_branch_lengths`. It neglects the conveyance motion at
+    the top (rigid support), the loop's curvature, mass and small tension (a free end, so the two
+    branches are uncoupled), elastic stretch, and the axial-torsional coupling unless
+    ``coupled=True`` (then Q_a - (Q_b+Q_c)^2/(4 Q_d), the zero-twisting-moment stiffness, a lower
+    bound). Returns {"left", "right"} -> (nt, n_modes).
+    """
+    br = scenario.balance_rope
+    Qa = br.Q_a - (br.Q_b + br.Q_c) ** 2 / (4.0 * br.Q_d) if coupled else br.Q_a
+    c = np.sqrt(Qa / br.rho)
+    k = (2.0 * np.arange(1, n_modes + 1) - 1.0) * 0.5 * np.pi
+    L_left, L_right = balance_rope_branch_lengths(scenario, t)
+    return {"left": k * c / np.asarray(L_left)[..., None],
+            "right": k * c / np.asarray(L_right)[..., None]}
+
+
+def excitation_omega(scenario, t, multiples=(1, 2)):
+    """Excitation lines m k v(t) / R [rad/s] for each multiple m; shape (nt, len(multiples))."""
+    from .trip import Trip
+    w = Trip(scenario).excitation_frequency(np.asarray(t, float))
+    return np.asarray(w)[..., None] * np.asarray(multiples, float)
+
+
+def _rope_first_omega(scenario, rope, t):
+    kind, side = rope.split("+")[0].split("_")
+    if kind == "hoisting":
+        return hoisting_rope_omega(scenario, t, 1, branch_mass=rope.endswith("+branch"))[side][..., 0]
+    return balance_rope_omega(scenario, t, 1)[side][..., 0]
+
+
+ROPES = ("hoisting_left", "hoisting_right", "hoisting_left+branch", "hoisting_right+branch",
+         "balance_left", "balance_right")
+
+
+def resonance_crossings(scenario, ropes=ROPES, multiples=(1, 2), t_end=None, n_grid=4001):
+    """Times where an excitation line m k v / R meets a rope's first frequency.
+
+    Ropes: "hoisting_left|right" (end mass M_C), "hoisting_left|right+branch" (M_C plus the
+    hanging balance-rope branch, see :func:`hoisting_rope_omega`), "balance_left|right"
+    (branch estimate of :func:`balance_rope_omega`).
+
+    Sign changes of omega_1(t) - m k v(t)/R on a grid over [0, t_end] (default the trip),
+    refined with Brent's method. Returns a list of dicts: rope, multiple, t [s], f [Hz],
+    sorted by time.
+    """
+    from scipy.optimize import brentq
+    t_end = scenario.t_end if t_end is None else float(t_end)
+    tg = np.linspace(0.0, t_end, n_grid)
+    out = []
+    for rope in ropes:
+        for m in multiples:
+            def d(t, rope=rope, m=m):
+                return _rope_first_omega(scenario, rope, t) - excitation_omega(scenario, t, (m,))[..., 0]
+            dg = d(tg)
+            idx = np.nonzero(np.sign(dg[:-1]) * np.sign(dg[1:]) < 0)[0]
+            for i in idx:
+                tc = brentq(lambda x: float(d(np.array(x))), tg[i], tg[i + 1], xtol=1e-9)
+                f = float(_rope_first_omega(scenario, rope, np.array(tc))) / (2 * np.pi)
+                out.append({"rope": rope, "multiple": int(m) if float(m).is_integer() else m,
+                            "t": float(tc), "f": f})
+    return sorted(out, key=lambda c: c["t"])
+
+
+@dataclass
+class Campbell:
+    """Rope frequencies and excitation lines along the trip, all in Hz (``f_*``)."""
+    t: np.ndarray
+    f_hoisting_left: np.ndarray     # (nt, n_modes)
+    f_hoisting_right: np.ndarray
+    f_hoisting_left_branch: np.ndarray   # with the balance-rope branch mass
+    f_hoisting_right_branch: np.ndarray
+    f_balance_left: np.ndarray      # estimate, see balance_rope_omega
+    f_balance_right: np.ndarray
+    f_excitation: np.ndarray        # (nt, len(multiples))
+    multiples: tuple
+    crossings: list
+
+
+def campbell(scenario, t=None, n_modes=2, multiples=(1, 2), t_end=None):
+    """Data for a Campbell chart over the trip (default 0..scenario.t_end, 1001 points)."""
+    t_end = scenario.t_end if t_end is None else float(t_end)
+    t = np.linspace(0.0, t_end, 1001) if t is None else np.asarray(t, float)
+    h = hoisting_rope_omega(scenario, t, n_modes)
+    hb = hoisting_rope_omega(scenario, t, n_modes, branch_mass=True)
+    b = balance_rope_omega(scenario, t, n_modes)
+    tw = 2 * np.pi
+    return Campbell(t, h["left"] / tw, h["right"] / tw, hb["left"] / tw, hb["right"] / tw,
+                    b["left"] / tw, b["right"] / tw,
+                    excitation_omega(scenario, t, multiples) / tw, tuple(multiples),
+                    resonance_crossings(scenario, multiples=multiples, t_end=t_end))
+
+
+# -- signals ----------------------------------------------------------------------------------
+def _dt(t):
+    t = np.asarray(t, float)
+    if t.size < 2:
+        raise ValueError("need at least two samples")
+    return float(np.median(np.diff(t)))
+
+
+def _uniform(t, x):
+    """(t, x) on a uniform grid (linear resampling if the samples are not uniform; NaNs bridged)."""
+    t, x = np.asarray(t, float), np.asarray(x, float)
+    ok = np.isfinite(x)
+    if not ok.all():
+        if ok.sum() < 2:
+            return t, np.zeros_like(x)
+        x = np.interp(t, t[ok], x[ok])
+    dt = _dt(t)
+    if np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-9):
+        return t, x
+    tu = np.arange(t[0], t[-1] + 0.5 * dt, dt)
+    return tu, np.interp(tu, t, x)
+
+
+def moving_average(t, x, window):
+    """Centred moving average over ``window`` seconds (edges: nearest value repeated)."""
+    from scipy.ndimage import uniform_filter1d
+    n = max(1, int(round(window / _dt(t))))
+    return uniform_filter1d(np.asarray(x, float), size=n, axis=0, mode="nearest")
+
+
+def envelope(t, x, detrend=4.0, smooth=1.0, method="hilbert"):
+    """Amplitude envelope of the oscillating part of x(t).
+
+    The slow part (moving average over ``detrend`` s; None: the mean) is removed first; then the
+    envelope is |hilbert(x)| (``method="hilbert"``) or the moving max of |x| over ``smooth`` s
+    (``"max"``). ``smooth`` (s): a final moving average of the Hilbert envelope (None: none).
+    """
+    from scipy.signal import hilbert
+    from scipy.ndimage import maximum_filter1d
+    t, x = _uniform(t, x)
+    osc = x - (np.mean(x) if detrend is None else moving_average(t, x, detrend))
+    if method == "max":
+        n = max(1, int(round((smooth or 1.0) / _dt(t))))
+        return maximum_filter1d(np.abs(osc), size=n, mode="nearest")
+    if method != "hilbert":
+        raise ValueError(f"method = {method!r}: allowed 'hilbert', 'max'")
+    env = np.abs(hilbert(osc))
+    return env if smooth is None else moving_average(t, env, smooth)
+
+
+def resonance_time(t, x, window=None, detrend=4.0, smooth=1.0):
+    """(time [s], envelope value) of the envelope's peak, optionally within ``window = (t0, t1)``."""
+    t = np.asarray(t, float)
+    tu, _ = _uniform(t, x)
+    env = envelope(t, x, detrend=detrend, smooth=smooth)
+    sel = np.ones(tu.size, bool) if window is None else (tu >= window[0]) & (tu <= window[1])
+    if not sel.any():
+        sel[:] = True
+    i = np.flatnonzero(sel)[np.argmax(env[sel])]
+    return float(tu[i]), float(env[i])
+
+
+def time_frequency(t, x, window=20.0, overlap=0.9, fmax=2.0, nfft=None):
+    """Spectrogram (Hann window of ``window`` s, linear detrend per segment): f [Hz] (nf,),
+    segment centre times tc [s] (nseg,), single-sided amplitude A (nf, nseg) in x's units
+    (a sinusoid of amplitude a shows about a at its frequency). Rows above ``fmax`` dropped."""
+    from scipy.signal import spectrogram
+    t, x = _uniform(t, x)
+    dt = _dt(t)
+    nper = int(min(max(8, round(window / dt)), x.size))
+    nover = min(nper - 1, int(round(overlap * nper)))
+    nfft = nfft or max(nper, 1 << int(np.ceil(np.log2(8 * nper))))
+    f, tc, S = spectrogram(x, fs=1.0 / dt, window="hann", nperseg=nper, noverlap=nover,
+                           nfft=nfft, detrend="linear", scaling="spectrum", mode="magnitude")
+    keep = f <= fmax
+    return f[keep], tc + t[0], 2.0 * S[keep]
+
+
+def dominant_frequency(t, x, t0=None, t1=None, fmin=0.05, fmax=2.0):
+    """Frequency [Hz] of the largest spectral peak of x in [t0, t1] within [fmin, fmax].
+
+    Linear detrend, Hann window, 16x zero padding, parabolic peak interpolation (error well
+    below the resolution 1/(t1 - t0))."""
+    t, x = _uniform(t, x)
+    sel = np.ones(t.size, bool)
+    if t0 is not None:
+        sel &= t >= t0
+    if t1 is not None:
+        sel &= t <= t1
+    ts, xs = t[sel], x[sel]
+    if xs.size < 8:
+        return float("nan")
+    xs = xs - np.polyval(np.polyfit(ts - ts[0], xs, 1), ts - ts[0])
+    w = np.hanning(xs.size)
+    nfft = 1 << int(np.ceil(np.log2(16 * xs.size)))
+    A = np.abs(np.fft.rfft(xs * w, nfft))
+    f = np.fft.rfftfreq(nfft, _dt(ts))
+    band = np.flatnonzero((f >= fmin) & (f <= fmax))
+    if band.size == 0 or not np.any(A[band] > 0):
+        return float("nan")
+    i = band[np.argmax(A[band])]
+    if 0 < i < A.size - 1:
+        a, b, c = np.log(A[i - 1:i + 2] + 1e-300)
+        den = a - 2 * b + c
+        p = 0.5 * (a - c) / den if den != 0 else 0.0
+        return float(f[i] + np.clip(p, -0.5, 0.5) * (f[1] - f[0]))
+    return float(f[i])
+
+
+# -- balance-rope geometry --------------------------------------------------------------------
+def static_reference(solution, static=None):
+    """Static balance-rope node positions (n, 3): ``static`` (StaticSolution, BalanceRopeState or
+    array) if given, else ``solution.static`` if stored, else the first frame r[0]."""
+    if static is None:
+        static = getattr(solution, "static", None)
+    if static is None:
+        return np.asarray(solution.balance_rope.r[0], float)
+    if hasattr(static, "balance_rope"):
+        static = static.balance_rope
+    return np.asarray(getattr(static, "r", static), float)
+
+
+def _branch_tables(r_s):
+    """Static branches as height tables: [(Y up, X, Z) for left, for right], Y strictly rising."""
+    i = int(np.argmin(r_s[:, 1]))
+    out = []
+    for seg in (r_s[:i + 1][::-1], r_s[i:]):        # both from the bottom upward
+        y = seg[:, 1]
+        keep = np.concatenate([[True], y[1:] > np.maximum.accumulate(y)[:-1]])
+        out.append((y[keep], seg[keep, 0], seg[keep, 2]))
+    return out
+
+
+def observation_height(solution, depth=None, static=None):
+    """Height [m] of the observation points: left end of the static shape minus ``depth``
+    (default ``output.observation_depth``)."""
+    depth = solution.scenario.output.observation_depth if depth is None else depth
+    return float(static_reference(solution, static)[0, 1] - depth)
+
+
+def _crossing(Y, V, y0, i_low, side):
+    """Linear interpolation of V (nt, n, k) at height y0 on one branch; NaN where not crossed."""
+    nt, n = Y.shape
+    j = np.arange(n - 1)[None, :]
+    up = Y >= y0
+    if side == "left":   # first crossing from the left end, above the lowest node
+        cross = up[:, :-1] & ~up[:, 1:] & (j + 1 <= i_low[:, None])
+        jj = np.argmax(cross, axis=1)
+    else:                # first crossing from the right end, above the lowest node
+        cross = ~up[:, :-1] & up[:, 1:] & (j >= i_low[:, None])
+        jj = n - 2 - np.argmax(cross[:, ::-1], axis=1)
+    ok = cross.any(axis=1)
+    it = np.arange(nt)
+    y1, y2 = Y[it, jj], Y[it, jj + 1]
+    w = np.where(y2 != y1, (y0 - y1) / np.where(y2 != y1, y2 - y1, 1.0), 0.0)
+    val = V[it, jj] + w[:, None] * (V[it, jj + 1] - V[it, jj])
+    val[~ok] = np.nan
+    return val
+
+
+@dataclass
+class ObservationPoints:
+    """Lateral displacement [m] and velocity [m/s] at the two observation points (height y)."""
+    t: np.ndarray
+    y: float
+    left_x: np.ndarray
+    left_z: np.ndarray
+    right_x: np.ndarray
+    right_z: np.ndarray
+    left_vx: np.ndarray
+    left_vz: np.ndarray
+    right_vx: np.ndarray
+    right_vz: np.ndarray
+
+
+def observation_points(solution, depth=None, static=None):
+    """Rope X, Z at height y_obs on each branch minus the static X, Z there; velocities by
+    central differences in time (see the module docstring)."""
+    r = np.asarray(solution.balance_rope.r, float)
+    t = np.asarray(solution.t, float)
+    r_s = static_reference(solution, static)
+    y0 = observation_height(solution, depth, static)
+    i_low = np.argmin(r[:, :, 1], axis=1)
+    (yl, xl, zl), (yr, xr, zr) = _branch_tables(r_s)
+    V = r[:, :, [0, 2]]
+    L = _crossing(r[:, :, 1], V, y0, i_low, "left") - [np.interp(y0, yl, xl), np.interp(y0, yl, zl)]
+    R = _crossing(r[:, :, 1], V, y0, i_low, "right") - [np.interp(y0, yr, xr), np.interp(y0, yr, zr)]
+    g = (lambda v: np.gradient(v, t)) if t.size > 1 else (lambda v: np.zeros_like(v))
+    return ObservationPoints(t, y0, L[:, 0], L[:, 1], R[:, 0], R[:, 1],
+                             g(L[:, 0]), g(L[:, 1]), g(R[:, 0]), g(R[:, 1]))
+
+
+@dataclass
+class LateralExtremes:
+    """Per time: extreme lateral displacements [m] of the loop region and the heights [m] where
+    they occur. x_right = max dX, x_left = min dX, z_front = max dZ, z_back = min dZ."""
+    t: np.ndarray
+    x_right: np.ndarray
+    x_left: np.ndarray
+    z_front: np.ndarray
+    z_back: np.ndarray
+    y_x_right: np.ndarray
+    y_x_left: np.ndarray
+    y_z_front: np.ndarray
+    y_z_back: np.ndarray
+    y_top: float
+    reference: str
+
+
+def _lowest_height(Y):
+    """Height of the lowest point per row of Y (..., n): parabola through the lowest node and its
+    neighbours (sub-node accuracy on a curved loop)."""
+    Y = np.atleast_2d(Y)
+    i = np.clip(np.argmin(Y, axis=1), 1, Y.shape[1] - 2)
+    it = np.arange(Y.shape[0])
+    a, b, c = Y[it, i - 1], Y[it, i], Y[it, i + 1]
+    den = a - 2 * b + c
+    corr = np.where(den > 0, (c - a) ** 2 / (8 * np.where(den > 0, den, 1.0)), 0.0)
+    return np.minimum(b - corr, Y.min(axis=1))
+
+
+def bend_top(r_s, y_top=0.0, max_slope=0.5):
+    """Height [m] of the top of the static loop bend: the highest node below ``y_top`` next to a
+    segment flatter than |dX/dY| = ``max_slope`` (above it the branches are steep and X(y) is
+    well conditioned)."""
+    d = np.diff(r_s, axis=0)
+    flat = (np.abs(d[:, 0]) > max_slope * np.abs(d[:, 1])) & (r_s[:-1, 1] < y_top)
+    if not flat.any():
+        return float(r_s[:, 1].min())
+    j = np.flatnonzero(flat)
+    return float(max(r_s[j, 1].max(), r_s[j + 1, 1].max()))
+
+
+def loop_displacements(solution, y_top=0.0, static=None, reference="absolute", max_slope=0.5):
+    """(dX, dZ, Y), each (nt, n): lateral displacement of every node from the static shape at
+    the same height on the same branch. dZ: NaN outside the loop region Y < y_top; dX also NaN
+    in the bend (below :func:`bend_top`), where the static X(y) is too flat to compare by height.
+    ``reference="loop"`` counts heights from the current lowest point instead of absolutely."""
+    if reference not in ("loop", "absolute"):
+        raise ValueError(f"reference = {reference!r}: allowed 'loop', 'absolute'")
+    r = np.asarray(solution.balance_rope.r, float)
+    r_s = static_reference(solution, static)
+    (yl, xl, zl), (yr, xr, zr) = _branch_tables(r_s)
+    Y = r[:, :, 1]
+    i_low = np.argmin(Y, axis=1)
+    shift = np.zeros(Y.shape[0])
+    if reference == "loop":
+        shift = _lowest_height(Y) - _lowest_height(r_s[None, :, 1])[0]
+    yref = Y - shift[:, None]
+    left = np.arange(Y.shape[1])[None, :] <= i_low[:, None]
+    Xs = np.where(left, np.interp(yref, yl, xl), np.interp(yref, yr, xr))
+    Zs = np.where(left, np.interp(yref, yl, zl), np.interp(yref, yr, zr))
+    region = Y < y_top
+    dZ = np.where(region, r[:, :, 2] - Zs, np.nan)
+    dX = np.where(region & (yref > bend_top(r_s, y_top, max_slope)), r[:, :, 0] - Xs, np.nan)
+    return dX, dZ, Y
+
+
+def lateral_extremes(solution, y_top=0.0, static=None, reference="absolute", max_slope=0.5):
+    """Largest in-plane (X: right/left) and out-of-plane (Z: front/back) displacements of the
+    loop region from the static shape at each time (definitions: module docstring and
+    :func:`loop_displacements`)."""
+    dX, dZ, Y = loop_displacements(solution, y_top, static, reference, max_slope)
+    t = np.asarray(solution.t, float)
+    res = {}
+    for name, d, fn in (("x_right", dX, np.argmax), ("x_left", dX, np.argmin),
+                        ("z_front", dZ, np.argmax), ("z_back", dZ, np.argmin)):
+        ok = np.isfinite(d).any(axis=1)
+        i = fn(np.where(np.isfinite(d), d, -np.inf if fn is np.argmax else np.inf), axis=1)
+        it = np.arange(d.shape[0])
+        res[name] = np.where(ok, d[it, i], np.nan)
+        res["y_" + name] = np.where(ok, Y[it, i], np.nan)
+    return LateralExtremes(t=t, y_top=float(y_top), reference=reference, **res)
+
+
+def closest_times(t, wanted):
+    """Indices of the output times closest to ``wanted`` and whether each was inside the run."""
+    t = np.asarray(t, float)
+    wanted = np.atleast_1d(np.asarray(wanted, float))
+    idx = np.abs(t[None, :] - wanted[:, None]).argmin(axis=1)
+    inside = (wanted >= t[0] - 1e-9) & (wanted <= t[-1] + 1e-9)
+    return idx, inside
+
+
+# -- summary ----------------------------------------------------------------------------------
+def _cruise_window(solution):
+    from .trip import trip_phases
+    p = trip_phases(solution.scenario.trip)
+    t = solution.t
+    w = (max(p.t_acc, t[0]), min(p.t_acc + p.t_cruise, t[-1]))
+    return w if w[1] - w[0] > 10.0 else (t[0], t[-1])
+
+
+def summary(solution, swing_half_window=10.0, static=None):
+    """Key results of a run (MODEL.md s.8) as a flat dict of floats/strings.
+
+    Resonance times: peak of the (4 s-detrended, 1 s-smoothed) Hilbert envelope of q_C within
+    the cruise phase (acceleration transients excluded); predicted ones: first-mode crossings of
+    the k v / R line in the cruise phase (M_C alone, and with the balance-rope branch mass). Swing: extremes of :func:`lateral_extremes`. Dominant lateral frequency:
+    left observation point X over +-``swing_half_window`` s around the largest in-plane swing.
+    """
+    t = np.asarray(solution.t, float)
+    sc = solution.scenario
+    out = {"backend": solution.backend, "t_start": float(t[0]), "t_end": float(t[-1]),
+           "mu": sc.rbrsd.mu, "k": sc.sheave.k}
+    win = _cruise_window(solution)
+    from .trip import trip_phases
+    ph = trip_phases(sc.trip)
+    cr = [c for c in resonance_crossings(sc, ropes=ROPES[:4], multiples=(1,))
+          if ph.t_acc <= c["t"] <= ph.t_acc + ph.t_cruise]
+    for j, side in enumerate(("left", "right")):
+        q = solution.conveyance[:, j]
+        tr, amp = resonance_time(t, q, window=win)
+        out[f"resonance_time_{side}"] = tr
+        out[f"resonance_amplitude_{side}"] = amp
+        for suffix in ("", "+branch"):
+            pred = [c["t"] for c in cr if c["rope"] == f"hoisting_{side}{suffix}"]
+            out[f"predicted_resonance_{side}{suffix.replace('+', '_')}"] = (
+                pred[0] if pred else float("nan"))
+        i = int(np.nanargmax(np.abs(q)))
+        out[f"peak_conveyance_{side}"] = float(q[i])
+        out[f"t_peak_conveyance_{side}"] = float(t[i])
+        w = solution.end_twist_rate[:, j]
+        i = int(np.nanargmax(np.abs(w)))
+        out[f"peak_twist_rate_{side}"] = float(w[i])
+        out[f"t_peak_twist_rate_{side}"] = float(t[i])
+    ext = lateral_extremes(solution, static=static)
+    for key, a, b in (("inplane", ext.x_right, ext.x_left), ("outofplane", ext.z_front, ext.z_back)):
+        if np.all(np.isnan(a)):
+            out.update({f"max_{key}_swing": float("nan"), f"t_max_{key}_swing": float("nan"),
+                        f"side_max_{key}_swing": ""})
+            continue
+        ia, ib = int(np.nanargmax(a)), int(np.nanargmin(b))
+        if abs(a[ia]) >= abs(b[ib]):
+            val, i, side = a[ia], ia, "right" if key == "inplane" else "front"
+        else:
+            val, i, side = b[ib], ib, "left" if key == "inplane" else "back"
+        out[f"max_{key}_swing"] = float(val)
+        out[f"t_max_{key}_swing"] = float(t[i])
+        out[f"side_max_{key}_swing"] = side
+    obs = observation_points(solution, static=static)
+    ts = out["t_max_inplane_swing"]
+    if np.isfinite(ts):
+        t0, t1 = max(t[0], ts - swing_half_window), min(t[-1], ts + swing_half_window)
+    else:
+        t0, t1 = t[0], t[-1]
+    out["swing_window_start"], out["swing_window_end"] = float(t0), float(t1)
+    out["dominant_frequency_left_obs_x"] = dominant_frequency(t, obs.left_x, t0, t1)
+    out["dominant_frequency_left_obs_z"] = dominant_frequency(t, obs.left_z, t0, t1)
+    out["max_abs_left_obs_x"] = float(np.nanmax(np.abs(obs.left_x))) if np.isfinite(obs.left_x).any() else float("nan")
+    phi = np.asarray(solution.balance_rope.phi, float)
+    it, jn = np.unravel_index(int(np.nanargmax(np.abs(phi))), phi.shape)
+    out["max_twist"] = float(phi[it, jn])
+    out["t_max_twist"] = float(t[it])
+    out["s_max_twist"] = float(solution.balance_rope.s[jn])
+    return out
+
+
+_UNITS = {"time": "s", "t_": "s", "amplitude": "m", "conveyance": "m", "twist_rate": "rad/s",
+          "swing": "m", "frequency": "Hz", "twist": "rad", "s_": "m", "window": "s", "obs_x": "m",
+          "mu": "-", "k": "-"}
+
+
+def _unit(key):
+    for k in ("twist_rate", "frequency", "amplitude", "conveyance", "swing", "window", "obs_x",
+              "time", "twist"):
+        if k in key:
+            return _UNITS[k]
+    for k in ("t_", "s_"):
+        if key.startswith(k):
+            return _UNITS[k]
+    return _UNITS.get(key, "")
+
+
+def format_summary(summ):
+    """A printable two-column table of :func:`summary` (key, value, unit)."""
+    w = max(len(k) for k in summ)
+    lines = [f"{'quantity':<{w}}  {'value':>12}  unit", "-" * (w + 20)]
+    for k, v in summ.items():
+        if isinstance(v, float):
+            s = f"{v:12.5g}"
+        else:
+            s = f"{str(v):>12}"
+        lines.append(f"{k:<{w}}  {s}  {_unit(k) if not isinstance(v, str) else ''}")
+    return "\n".join(lines)

@@ -1,0 +1,279 @@
+"""The whole coupled hoist as one DAE for the NumPy reference (MODEL.md s.1-6, paper Eqs. 17-20).
+
+Coordinates x = [w_L (2n+1), w_R (2n+1), q_B (8 n_nodes)]:
+  w_L, w_R  hoisting-rope nodal displacements (rod3.HoistingRope, positive DOWN, relative to the
+            rigid hoisting motion); the last entry is the conveyance, q_CL = w_L[2n],
+            q_CR = w_R[2n] (``end_mass`` = the conveyance mass, MODEL.md s.3);
+  q_B       balance rope, ANCF16LC, node-major [r(3), phi, r'(3), phi'] (docs/CONVENTIONS.md).
+
+Equations (genalpha.DAEModel form  M(x,t) xdd + f(x, xd, t) + G^T lam = W_T^T lam_T):
+  ropes      f = C(t) w' + K(t) w - F(t), matrices of rod3 with l(t) from the Trip:
+             left rope pays IN:  l = l_L0 - s, l_dot = -v, l_ddot = -a (rod3: l_dot > 0 pays out),
+             right rope pays OUT: l = l_R0 + s, l_dot = +v, l_ddot = +a;
+  balance    f = f_el + f_damp + f_qv - f_grav (ancf16lc; f_qv the quadratic-velocity terms of
+             the q-dependent rotary mass, Eq. 22, which the paper's Eq. 20 omits);
+  g1, g3     w_L[0] = e(t), w_R[0] = e(t)  (sheave excitation, same sign, Eq. 17);
+  g5..g7     r_B(left end)  = (0,   s(t) - (q_CL - q_CL0), 0)        (MODEL.md s.5),
+  g8..g10    r_B(right end) = (S_c, H - s(t) - (q_CR - q_CR0), 0),
+             q_C0 the conveyances' displacements in the t = 0 static state, so that at t = 0
+             the attachments are where the balance-rope static solve put them. The Y rows
+             contain +q_C, so the balance-rope end force enters the conveyance rows through
+             G^T lam (the rope hanging below pulls the conveyance down).
+All constraints are linear, g = B x - c(t): G = B (constant), constraint_dt = -c_dot,
+constraint_acc_rhs = c_ddot (exact).
+RBRSD (Eqs. 19, 26-28): Coulomb friction on the two end twist angles, bound mu |T_m|
+(``friction()``).
+
+``couple_balance_rope=False`` (a test/diagnostic mode): the balance-rope ends follow the rigid
+hoisting motion only (no q_C in g6, g9) and each conveyance carries instead the constant static
+balance-rope load P of the t = 0 state; the hoisting ropes are then exactly the rod3 model.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..mesh import balance_rope_mesh
+from ..trip import Trip
+from .friction import CoulombFriction
+from .rod3 import HoistingRope
+from .static import balance_rope_elements, solve_static
+
+__all__ = ["HoistSystem", "InitialState"]
+
+
+class InitialState:
+    """Static state at t = 0 (see HoistSystem.initial_state)."""
+
+    def __init__(self, q, v, static, P, q_C0, end_torques, friction_state):
+        self.q, self.v, self.static = q, v, static
+        self.P = P                      # (2,) balance-rope load on each conveyance, downward [N]
+        self.q_C0 = q_C0                # (2,) conveyance static displacements [m]
+        self.end_torques = end_torques  # (2,) static RBRSD torque on the rope ends [N m]
+        self.friction_state = friction_state  # (2,) genalpha codes: 0 stick, +-1 slip
+
+
+class HoistSystem:
+    """DAEModel of the coupled hoist (module docstring).
+
+    HoistSystem(scenario, trip=None, static=None, couple_balance_rope=True,
+                rotary_inertia=True, quadratic_velocity=True, mass_jacobian=True)
+      trip     object with s, v, a, excitation, excitation_rate, excitation_acceleration
+               (default exuhoist.trip.Trip(scenario)); l(t) = l_0 -/+ s(t);
+      static   a StaticSolution of the balance rope (default: reference.static.solve_static);
+      rotary_inertia=False drops J_m entirely (then the twist dofs have no mass: do not);
+      quadratic_velocity / mass_jacobian switch the f_qv terms and d(M acc)/dq off (to measure
+      whether they matter).
+    """
+
+    mass_constant = False
+
+    def __init__(self, scenario, trip=None, static=None, couple_balance_rope=True,
+                 quadratic_velocity=True, mass_jacobian=True):
+        self.scenario = sc = scenario
+        self.trip = Trip(scenario) if trip is None else trip
+        hr, cv = sc.hoisting_ropes, sc.conveyances
+        self.rope_L = HoistingRope(hr.Q_a_left, hr.rho_left, hr.zeta_v, hr.n_elements, sc.g,
+                                   end_mass=cv.M_left)
+        self.rope_R = HoistingRope(hr.Q_a_right, hr.rho_right, hr.zeta_v, hr.n_elements, sc.g,
+                                   end_mass=cv.M_right)
+        self.mesh = balance_rope_mesh(sc)
+        self.el = balance_rope_elements(sc, self.mesh)
+        self.nw = self.rope_L.ndof
+        nw, nb = self.nw, self.el.ndof
+        self.n = 2 * nw + nb
+        self.iL, self.iR, self.iB = slice(0, nw), slice(nw, 2 * nw), slice(2 * nw, 2 * nw + nb)
+        self.i_top = np.array([0, nw])                     # sheave nodes
+        self.i_conv = np.array([nw - 1, 2 * nw - 1])       # q_CL, q_CR
+        nn = self.el.n_nodes
+        self.i_endL = 2 * nw + np.arange(3)                # r of the left end node
+        self.i_endR = 2 * nw + 8 * (nn - 1) + np.arange(3)
+        self.i_twist = np.array([2 * nw + 3, 2 * nw + 8 * (nn - 1) + 3])   # phi at both ends
+        self.couple = bool(couple_balance_rope)
+        self.use_qv = bool(quadratic_velocity)
+        self.use_mass_jacobian = bool(mass_jacobian)
+        if not mass_jacobian:
+            self.mass_jacobian = None                     # genalpha: absent -> zero
+        self._static = static
+        self.q_C0 = np.zeros(2)
+        self.P = np.zeros(2)
+        self._f_grav = self.el.gravity_force()
+        self._cache = {}
+        # constraint matrix B (8, n): rows g1, g3, left end XYZ, right end XYZ
+        rows = [0, 1, 2, 3, 4, 5, 6, 7]
+        cols = [0, nw, *self.i_endL, *self.i_endR]
+        vals = [1.0] * 8
+        if self.couple:
+            rows += [3, 6]
+            cols += [nw - 1, 2 * nw - 1]
+            vals += [1.0, 1.0]
+        self.B = sp.csr_matrix((vals, (rows, cols)), shape=(8, self.n))
+        self.m = 8
+
+    # ------------------------------------------------------------------ kinematics of the trip
+    def lengths(self, t):
+        """(l, l_dot, l_ddot) of the left and right ropes at t, each (2,)."""
+        tr, sp_ = self.trip, self.scenario.trip
+        s, v, a = float(tr.s(t)), float(tr.v(t)), float(tr.a(t))
+        return (np.array([sp_.l_left_0 - s, sp_.l_right_0 + s]), np.array([-v, v]),
+                np.array([-a, a]))
+
+    def rope_matrices(self, t):
+        """rod3 (M, C, K, F) of both ropes at t (sparse), cached for the last few times."""
+        key = float(t)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        l, ld, ldd = self.lengths(t)
+        out = (self.rope_L.matrices(l[0], ld[0], ldd[0], sparse=True),
+               self.rope_R.matrices(l[1], ld[1], ldd[1], sparse=True))
+        if len(self._cache) > 8:
+            self._cache.clear()
+        self._cache[key] = out
+        return out
+
+    def _c(self, t, order=0):
+        """c(t) of g = B x - c(t) (order 0), c_dot (1) or c_ddot (2)."""
+        tr, geo = self.trip, self.scenario.geometry
+        c = np.zeros(8)
+        if order == 0:
+            e, s = float(tr.excitation(t)), float(tr.s(t))
+            c[[0, 1]] = e
+            c[3] = s + (self.q_C0[0] if self.couple else 0.0)
+            c[5] = geo.S_c
+            c[6] = geo.H - s + (self.q_C0[1] if self.couple else 0.0)
+        elif order == 1:
+            c[[0, 1]] = float(tr.excitation_rate(t))
+            v = float(tr.v(t))
+            c[3], c[6] = v, -v
+        else:
+            c[[0, 1]] = float(tr.excitation_acceleration(t))
+            a = float(tr.a(t))
+            c[3], c[6] = a, -a
+        return c
+
+    # ------------------------------------------------------------------ DAEModel protocol
+    def mass(self, q, t):
+        """M(x, t) = diag(M_L(l_L), M_R(l_R), M_B(q_B)) (rod3 with end masses; Eq. 22)."""
+        (ML, *_), (MR, *_) = self.rope_matrices(t)
+        return sp.block_diag((ML, MR, self.el.mass_matrix(q[self.iB])), format="csr")
+
+    def force(self, q, v, t):
+        """f = f_int - f_ext (rod3: C w' + K w - F; balance rope: f_el + f_damp + f_qv - f_grav)."""
+        (_, CL, KL, FL), (_, CR, KR, FR) = self.rope_matrices(t)
+        f = np.empty(self.n)
+        f[self.iL] = CL @ v[self.iL] + KL @ q[self.iL] - FL
+        f[self.iR] = CR @ v[self.iR] + KR @ q[self.iR] - FR
+        qb, vb = q[self.iB], v[self.iB]
+        fb = self.el.elastic_force(qb) - self._f_grav
+        if self.el.zeta_B:
+            fb += self.el.damping_force(qb, vb)
+        if self.use_qv:
+            fb += self.el.quadratic_velocity_force(qb, vb)
+        f[self.iB] = fb
+        if not self.couple:
+            f[self.i_conv] -= self.P
+        return f
+
+    def force_jacobians(self, q, v, t):
+        """(K, C) = (df/dq, df/dv), exact, CSR."""
+        (_, CL, KL, _), (_, CR, KR, _) = self.rope_matrices(t)
+        qb, vb = q[self.iB], v[self.iB]
+        _, Kb = self.el.elastic_force_and_stiffness(qb)
+        Cb = None
+        if self.el.zeta_B:
+            Kd, Cb = self.el.damping_jacobians(qb, vb)
+            Kb = Kb + Kd
+        if self.use_qv:
+            Kq, Cq = self.el.inertia_jacobians(qb, vb, np.zeros_like(vb))
+            Kb = Kb + Kq
+            Cb = Cq if Cb is None else Cb + Cq
+        if Cb is None:
+            Cb = sp.csr_matrix(Kb.shape)
+        return (sp.block_diag((KL, KR, Kb), format="csr"),
+                sp.block_diag((CL, CR, Cb), format="csr"))
+
+    def mass_jacobian(self, q, acc, t):
+        """d(M(q) acc)/dq (only the balance rope's rotary mass depends on q)."""
+        qb = q[self.iB]
+        Ka, _ = self.el.inertia_jacobians(qb, np.zeros_like(qb), acc[self.iB])
+        Z = sp.csr_matrix((2 * self.nw, 2 * self.nw))
+        return sp.block_diag((Z, Ka), format="csr")
+
+    def constraint(self, q, t):
+        """g1, g3, g5-g10 (module docstring)."""
+        return self.B @ q - self._c(t, 0)
+
+    def constraint_jacobian(self, q, t):
+        return self.B
+
+    def constraint_dt(self, q, t):
+        """partial g / partial t = -c_dot(t) (exact)."""
+        return -self._c(t, 1)
+
+    def constraint_acc_rhs(self, q, v, t):
+        """c with g_ddot = G acc - c: here c = c_ddot(t) (linear constraints)."""
+        return self._c(t, 2)
+
+    # ------------------------------------------------------------------ friction, state
+    def friction_bound(self):
+        rb = self.scenario.rbrsd
+        return rb.mu * abs(rb.T_m)
+
+    def friction(self):
+        """CoulombFriction on the two end twist angles (RBRSD, Eqs. 19, 26-28)."""
+        return CoulombFriction.on_coordinates(self.i_twist, self.n, self.friction_bound(),
+                                              names=["left RBRSD", "right RBRSD"])
+
+    def static_solution(self):
+        if self._static is None:
+            self._static = solve_static(self.scenario)
+        return self._static
+
+    def initial_state(self) -> InitialState:
+        """Static equilibrium at t = 0 with zero velocities.
+
+        Balance rope: reference.static.solve_static; its attachment support forces
+        f_support = f_el - f_grav at the end dofs give the downward load P on each conveyance
+        (P = support force on the rope, Y component). Hoisting ropes: rod3 static solve
+        (v = a = 0, w_0 = e(0)) with M_C g + P on the conveyance node. Sets self.q_C0, self.P.
+        """
+        st = self.static_solution()
+        qb = np.asarray(st.balance_rope.q, float)
+        if qb.shape != (self.el.ndof,):
+            raise ValueError("the static solution does not belong to this scenario's mesh")
+        support = self.el.elastic_force(qb) - self._f_grav
+        P = np.array([support[self.i_endL[1] - 2 * self.nw], support[self.i_endR[1] - 2 * self.nw]])
+        l, _, _ = self.lengths(0.0)
+        e0 = float(self.trip.excitation(0.0))
+        q = np.zeros(self.n)
+        for k, (rope, sl) in enumerate(((self.rope_L, self.iL), (self.rope_R, self.iR))):
+            _, _, K, F = rope.constrained(l[k], 0.0, 0.0, e0, 0.0, 0.0)
+            F = F.copy()
+            F[-1] += P[k]
+            q[sl] = np.concatenate([[e0], np.linalg.solve(K, F)])
+        q[self.iB] = qb
+        self.P = P
+        self.q_C0 = q[self.i_conv].copy()
+        T = np.array([support[self.i_twist[0] - 2 * self.nw],
+                      support[self.i_twist[1] - 2 * self.nw]])
+        bound = self.friction_bound()
+        # static RBRSD state: an end at its limit torque is slipping (torque = -bound sign(w))
+        fs = np.zeros(2, int)
+        at_limit = (bound > 0) & (np.abs(np.abs(T) - bound) <= 1e-6 * max(bound, 1.0))
+        fs[at_limit] = np.where(T[at_limit] < 0, 1, -1)
+        return InitialState(q, np.zeros(self.n), st, P, self.q_C0.copy(), T, fs)
+
+    # ------------------------------------------------------------------ energies (tests)
+    def energy(self, q, v, t):
+        """Mechanical energy at fixed rope lengths (v = a = 0): kinetic + strain + gravity
+        potential of ropes, conveyances and balance rope (for the conservation check)."""
+        (ML, _, KL, FL), (MR, _, KR, FR) = self.rope_matrices(t)
+        E = 0.0
+        for M, K, F, sl in ((ML, KL, FL, self.iL), (MR, KR, FR, self.iR)):
+            E += 0.5 * v[sl] @ (M @ v[sl]) + 0.5 * q[sl] @ (K @ q[sl]) - F @ q[sl]
+        qb, vb = q[self.iB], v[self.iB]
+        E += self.el.kinetic_energy(qb, vb) + self.el.strain_energy(qb) + self.el.gravity_potential(qb)
+        if not self.couple:
+            E -= self.P @ q[self.i_conv]
+        return E
