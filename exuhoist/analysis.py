@@ -32,6 +32,7 @@ Definitions (see the functions for details):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -171,8 +172,21 @@ def resonance_crossings(scenario, ropes=ROPES, multiples=(1, 2), t_end=None, n_g
     refined with Brent's method. Returns a list of dicts: rope, multiple, t [s], f [Hz],
     sorted by time.
     """
-    from scipy.optimize import brentq
     t_end = scenario.t_end if t_end is None else float(t_end)
+    try:
+        found = _crossings_cached(scenario, tuple(ropes), tuple(multiples), t_end, int(n_grid))
+    except TypeError:   # an unhashable scenario-like object
+        found = _crossings(scenario, tuple(ropes), tuple(multiples), t_end, int(n_grid))
+    return [dict(c) for c in found]
+
+
+@lru_cache(maxsize=64)
+def _crossings_cached(scenario, ropes, multiples, t_end, n_grid):
+    return _crossings(scenario, ropes, multiples, t_end, n_grid)
+
+
+def _crossings(scenario, ropes, multiples, t_end, n_grid):
+    from scipy.optimize import brentq
     tg = np.linspace(0.0, t_end, n_grid)
     out = []
     for rope in ropes:
@@ -186,7 +200,7 @@ def resonance_crossings(scenario, ropes=ROPES, multiples=(1, 2), t_end=None, n_g
                 f = float(_rope_first_omega(scenario, rope, np.array(tc))) / (2 * np.pi)
                 out.append({"rope": rope, "multiple": int(m) if float(m).is_integer() else m,
                             "t": float(tc), "f": f})
-    return sorted(out, key=lambda c: c["t"])
+    return tuple(sorted(out, key=lambda c: c["t"]))
 
 
 @dataclass
@@ -242,10 +256,15 @@ def _uniform(t, x):
 
 
 def moving_average(t, x, window):
-    """Centred moving average over ``window`` seconds (edges: nearest value repeated)."""
-    from scipy.ndimage import uniform_filter1d
+    """Centred moving average over ``window`` seconds; near the ends a local straight-line fit
+    (Savitzky-Golay, order 1), so a linear drift is removed exactly everywhere."""
+    from scipy.signal import savgol_filter
+    x = np.asarray(x, float)
     n = max(1, int(round(window / _dt(t))))
-    return uniform_filter1d(np.asarray(x, float), size=n, axis=0, mode="nearest")
+    n = min(n + (n % 2 == 0), x.shape[0] - (x.shape[0] % 2 == 0))
+    if n < 3:
+        return x.copy()
+    return savgol_filter(x, n, 1, axis=0, mode="interp")
 
 
 def envelope(t, x, detrend=4.0, smooth=1.0, method="hilbert"):
@@ -269,11 +288,18 @@ def envelope(t, x, detrend=4.0, smooth=1.0, method="hilbert"):
 
 
 def resonance_time(t, x, window=None, detrend=4.0, smooth=1.0):
-    """(time [s], envelope value) of the envelope's peak, optionally within ``window = (t0, t1)``."""
+    """(time [s], envelope value) of the envelope's peak, optionally within ``window = (t0, t1)``.
+
+    The first and last detrend/2 + smooth seconds of the record (where the moving mean and the
+    Hilbert transform have edge effects) are not searched unless nothing else is left."""
     t = np.asarray(t, float)
     tu, _ = _uniform(t, x)
     env = envelope(t, x, detrend=detrend, smooth=smooth)
     sel = np.ones(tu.size, bool) if window is None else (tu >= window[0]) & (tu <= window[1])
+    edge = 0.5 * (detrend or 0.0) + (smooth or 0.0)
+    inner = sel & (tu >= tu[0] + edge) & (tu <= tu[-1] - edge)
+    if inner.any():
+        sel = inner
     if not sel.any():
         sel[:] = True
     i = np.flatnonzero(sel)[np.argmax(env[sel])]
@@ -576,20 +602,16 @@ def summary(solution, swing_half_window=10.0, static=None):
     return out
 
 
-_UNITS = {"time": "s", "t_": "s", "amplitude": "m", "conveyance": "m", "twist_rate": "rad/s",
-          "swing": "m", "frequency": "Hz", "twist": "rad", "s_": "m", "window": "s", "obs_x": "m",
-          "mu": "-", "k": "-"}
-
-
 def _unit(key):
-    for k in ("twist_rate", "frequency", "amplitude", "conveyance", "swing", "window", "obs_x",
-              "time", "twist"):
-        if k in key:
-            return _UNITS[k]
-    for k in ("t_", "s_"):
-        if key.startswith(k):
-            return _UNITS[k]
-    return _UNITS.get(key, "")
+    if key.startswith(("t_", "predicted_resonance", "resonance_time", "swing_window")):
+        return "s"
+    if key.startswith("s_"):
+        return "m"
+    for part, unit in (("twist_rate", "rad/s"), ("frequency", "Hz"), ("twist", "rad"),
+                       ("amplitude", "m"), ("conveyance", "m"), ("swing", "m"), ("obs_", "m")):
+        if part in key:
+            return unit
+    return "-" if key in ("mu", "k") else ""
 
 
 def format_summary(summ):

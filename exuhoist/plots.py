@@ -46,3 +46,301 @@ def plot_static(solutions, path=None, labels=None, window=40.0):
         fig.savefig(path, dpi=120)
         plt.close(fig)
     return fig
+
+
+# -- the trip figures (paper Figs. 5-10 and a Campbell chart), from a Solution only ------------
+FIGURES = ("fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "campbell")
+
+
+def _finish(fig, path, plt):
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig
+
+
+def _case(solution):
+    sc = solution.scenario
+    return (f"{solution.backend or 'run'}, mu = {sc.rbrsd.mu:g}, k = {sc.sheave.k:g}, "
+            f"t = {solution.t[0]:g}-{solution.t[-1]:g} s")
+
+
+def _mark_crossings(ax, solution, side, label=True):
+    """Vertical lines at the predicted first-mode resonances (k v / R line) of one hoisting rope."""
+    from .analysis import resonance_crossings
+    t0, t1 = solution.t[0], solution.t[-1]
+    for rope, ls, txt in ((f"hoisting_{side}", "--", "predicted (M_C)"),
+                          (f"hoisting_{side}+branch", ":", "predicted (M_C + branch)")):
+        for k, c in enumerate(c for c in resonance_crossings(solution.scenario, ropes=(rope,),
+                                                             multiples=(1,)) if t0 <= c["t"] <= t1):
+            ax.axvline(c["t"], color="0.4", ls=ls, lw=1,
+                       label=txt if (label and k == 0) else None)
+
+
+def plot_fig5(solution, path=None, detrend=4.0):
+    """Fig. 5: conveyance dynamic displacements q_CL, q_CR (positive down) vs time; right column:
+    the oscillating part (minus a ``detrend`` s moving average), its Hilbert envelope, the
+    resonance time (envelope peak) and the predicted crossings of the k v / R line."""
+    from .analysis import envelope, moving_average, resonance_time, _cruise_window, _uniform
+    plt = _mpl()
+    t = np.asarray(solution.t, float)
+    fig, axes = plt.subplots(2, 2, figsize=(13, 7), sharex=True)
+    for j, side in enumerate(("left", "right")):
+        q = np.asarray(solution.conveyance[:, j], float)
+        ax = axes[j, 0]
+        ax.plot(t, q * 1e3, lw=0.8, color="C0")
+        ax.set_ylabel(f"q_C {side} [mm]")
+        ax.set_title(f"{side.capitalize()} conveyance dynamic displacement (positive down)")
+        tu, qu = _uniform(t, q)
+        osc = qu - moving_average(tu, qu, detrend)
+        env = envelope(tu, qu, detrend=detrend)
+        tr, amp = resonance_time(tu, qu, window=_cruise_window(solution), detrend=detrend)
+        ax = axes[j, 1]
+        ax.plot(tu, osc * 1e3, lw=0.6, color="C0", label=f"q_C - {detrend:g} s moving mean")
+        ax.plot(tu, env * 1e3, lw=1.5, color="C3", label="envelope (Hilbert)")
+        ax.plot([tr], [amp * 1e3], "v", color="C3", ms=9, label=f"resonance {tr:.1f} s")
+        _mark_crossings(ax, solution, side)
+        ax.set_ylabel("oscillating part [mm]")
+        ax.set_title(f"{side.capitalize()} conveyance: oscillation, envelope, resonance")
+        ax.legend(loc="upper left", fontsize=7)
+    for ax in axes.ravel():
+        ax.grid(True, alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("time t [s]")
+    fig.suptitle(f"Fig. 5  Conveyance dynamic displacements ({_case(solution)})")
+    return _finish(fig, path, plt)
+
+
+def plot_fig6(solution, path=None):
+    """Fig. 6: torsional angular velocities phi_dot of the balance-rope ends (RBRSD) vs time;
+    shaded where the swivel slips."""
+    plt = _mpl()
+    t = np.asarray(solution.t, float)
+    fig, axes = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True)
+    for j, side in enumerate(("left", "right")):
+        ax = axes[j]
+        w = np.asarray(solution.end_twist_rate[:, j], float)
+        slip = np.asarray(solution.rbrsd_slip[:, j]) > 0.5
+        if slip.any():
+            ax.fill_between(t, 0, 1, where=slip, transform=ax.get_xaxis_transform(),
+                            color="C1", alpha=0.15, lw=0, label="RBRSD slipping")
+        ax.plot(t, w, lw=0.8, color="C0", label="phi_dot at the end")
+        i = int(np.nanargmax(np.abs(w)))
+        ax.plot(t[i], w[i], "o", color="C3", label=f"peak {w[i]:.3g} rad/s at {t[i]:.1f} s")
+        ax.set_ylabel("angular velocity [rad/s]")
+        ax.set_title(f"{side.capitalize()} end (RBRSD) torsional angular velocity")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+    axes[-1].set_xlabel("time t [s]")
+    fig.suptitle(f"Fig. 6  End torsional angular velocities ({_case(solution)})")
+    return _finish(fig, path, plt)
+
+
+def plot_fig7(solution, path=None, y_top=0.0, static=None):
+    """Fig. 7: largest lateral displacement of the loop region from the static shape at the same
+    height: in plane (X: right = max, left = min) and out of plane (Z: front = max, back = min)."""
+    from .analysis import lateral_extremes
+    plt = _mpl()
+    ext = lateral_extremes(solution, y_top=y_top, static=static)
+    fig, axes = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True)
+    for ax, (a, b, la, lb, name) in zip(axes, (
+            (ext.x_right, ext.x_left, "right (+X)", "left (-X)", "in plane, X"),
+            (ext.z_front, ext.z_back, "front (+Z)", "back (-Z)", "out of plane, Z"))):
+        ax.plot(ext.t, a, lw=1, color="C0", label=la)
+        ax.plot(ext.t, b, lw=1, color="C3", label=lb)
+        for d in (a, b):
+            if np.isfinite(d).any():
+                i = int(np.nanargmax(np.abs(d)))
+                ax.plot(ext.t[i], d[i], "o", color="k", ms=4)
+                ax.annotate(f"{d[i]:.2f} m at {ext.t[i]:.1f} s", (ext.t[i], d[i]), fontsize=8,
+                            xytext=(5, 5), textcoords="offset points")
+        ax.axhline(0, color="0.5", lw=0.5)
+        ax.set_ylabel("displacement [m]")
+        ax.set_title(f"Maximum lateral displacement of the loop region (Y < {y_top:g} m), {name}")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+    axes[-1].set_xlabel("time t [s]")
+    fig.suptitle(f"Fig. 7  Balance-rope loop: largest lateral displacement from the static shape "
+                 f"({_case(solution)})")
+    return _finish(fig, path, plt)
+
+
+def plot_fig8(solution, path=None, window=20.0, fmax=2.0, static=None):
+    """Fig. 8: lateral displacement (X, Z) at the left observation point vs time and its
+    time-frequency map (spectrogram, ``window`` s Hann), dominant frequency in the swing window."""
+    from .analysis import observation_points, time_frequency, dominant_frequency, summary
+    plt = _mpl()
+    obs = observation_points(solution, static=static)
+    s = summary(solution, static=static)
+    t0, t1 = s["swing_window_start"], s["swing_window_end"]
+    fig, axes = plt.subplots(2, 2, figsize=(13, 7.5), sharex=True)
+    for k, (x, name) in enumerate(((obs.left_x, "in plane X"), (obs.left_z, "out of plane Z"))):
+        ax = axes[0, k]
+        ax.plot(obs.t, x, lw=0.8)
+        ax.axvspan(t0, t1, color="C1", alpha=0.15, label="swing window")
+        ax.set_ylabel("displacement [m]")
+        ax.set_title(f"Left observation point (Y = {obs.y:g} m), {name}")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+        ax = axes[1, k]
+        f, tc, S = time_frequency(obs.t, x, window=window, fmax=fmax)
+        if tc.size > 1:
+            m = ax.pcolormesh(tc, f, S, shading="nearest", cmap="viridis")
+            fig.colorbar(m, ax=ax, label="amplitude [m]")
+        fd = dominant_frequency(obs.t, x, t0, t1)
+        if np.isfinite(fd):
+            ax.plot([t0, t1], [fd, fd], "w--", lw=1.5)
+            ax.text(t0, fd, f" {fd:.2f} Hz", color="w", va="bottom", fontsize=9)
+        ax.set_ylim(0, fmax)
+        ax.set_ylabel("frequency [Hz]")
+        ax.set_xlabel("time t [s]")
+        ax.set_title(f"Time-frequency map ({window:g} s Hann window), {name}")
+    fig.suptitle(f"Fig. 8  Lateral vibration at the left observation point, "
+                 f"{solution.scenario.output.observation_depth:g} m below the left attachment "
+                 f"at t = 0 ({_case(solution)})")
+    return _finish(fig, path, plt)
+
+
+def plot_fig9(solution, path=None, times=None, window=40.0, static=None):
+    """Fig. 9: rope configuration X-Y and Z-Y near the loop at ``times`` (default
+    output.configuration_times); times outside the run are replaced by the closest stored one."""
+    from .analysis import closest_times, static_reference
+    plt = _mpl()
+    times = solution.scenario.output.configuration_times if times is None else times
+    idx, inside = closest_times(solution.t, times)
+    r = np.asarray(solution.balance_rope.r, float)
+    r_s = static_reference(solution, static)
+    y_low = min(r_s[:, 1].min(), r[idx][:, :, 1].min())
+    fig, axes = plt.subplots(1, 2, figsize=(11, 7), sharey=True)
+    sel = r_s[:, 1] <= y_low + window
+    for ax, c in zip(axes, (0, 2)):
+        ax.plot(r_s[sel, c], r_s[sel, 1], "k--", lw=1, label="static")
+    notes = []
+    for k, (i, ok, want) in enumerate(zip(idx, inside, np.atleast_1d(times))):
+        ri = r[i]
+        sel = ri[:, 1] <= y_low + window
+        lab = f"t = {solution.t[i]:.2f} s" + ("" if ok else f" (closest to {want:g} s)")
+        if not ok:
+            notes.append(f"{want:g} s")
+        for ax, c in zip(axes, (0, 2)):
+            ax.plot(ri[sel, c], ri[sel, 1], lw=1.5, color=f"C{k}", label=lab)
+    axes[0].set_xlabel("X (in plane) [m]")
+    axes[1].set_xlabel("Z (out of plane) [m]")
+    axes[0].set_ylabel("Y (height) [m]")
+    axes[0].set_title("In plane, X-Y")
+    axes[1].set_title("Out of plane, Z-Y")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    title = f"Fig. 9  Balance-rope configuration near the loop ({_case(solution)})"
+    if notes:
+        title += f"\nrequested {', '.join(notes)} outside the run: closest stored time shown"
+    fig.suptitle(title)
+    return _finish(fig, path, plt)
+
+
+def plot_fig10(solution, path=None, static=None):
+    """Fig. 10: phase portraits (lateral displacement vs velocity) at both observation points,
+    in plane (X) and out of plane (Z), coloured by time."""
+    from matplotlib.collections import LineCollection
+    from .analysis import observation_points
+    plt = _mpl()
+    obs = observation_points(solution, static=static)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 9))
+    norm = plt.Normalize(obs.t[0], obs.t[-1])
+    lc = None
+    for ax, (x, v, name) in zip(axes.ravel(), (
+            (obs.left_x, obs.left_vx, "left point, in plane X"),
+            (obs.left_z, obs.left_vz, "left point, out of plane Z"),
+            (obs.right_x, obs.right_vx, "right point, in plane X"),
+            (obs.right_z, obs.right_vz, "right point, out of plane Z"))):
+        pts = np.stack([x, v], axis=1)
+        seg = np.stack([pts[:-1], pts[1:]], axis=1)
+        ok = np.isfinite(seg).all(axis=(1, 2))
+        lc = LineCollection(seg[ok], cmap="viridis", norm=norm, lw=0.8)
+        lc.set_array(obs.t[:-1][ok])
+        ax.add_collection(lc)
+        if ok.any():
+            ax.set_xlim(*_pad(seg[ok][:, :, 0]))
+            ax.set_ylim(*_pad(seg[ok][:, :, 1]))
+        ax.plot([0], [0], "k+", ms=10)
+        ax.set_xlabel("displacement [m]")
+        ax.set_ylabel("velocity [m/s]")
+        ax.set_title(name)
+        ax.grid(True, alpha=0.3)
+    fig.subplots_adjust(left=0.08, right=0.86, wspace=0.35, hspace=0.35, top=0.9)
+    if lc is not None:
+        fig.colorbar(lc, cax=fig.add_axes([0.89, 0.15, 0.02, 0.7]), label="time t [s]")
+    fig.suptitle(f"Fig. 10  Phase portraits at the observation points (Y = {obs.y:g} m) "
+                 f"({_case(solution)})")
+    if path is not None:
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig
+
+
+def _pad(a):
+    lo, hi = float(np.min(a)), float(np.max(a))
+    d = 0.05 * (hi - lo) or 1e-6
+    return lo - d, hi + d
+
+
+def plot_campbell(solution, path=None, fmax=3.0):
+    """Campbell chart: hoisting-rope first/second longitudinal frequencies (end mass M_C, and
+    M_C + hanging balance-rope branch), balance-rope branch estimates, the excitation lines
+    k v / R and 2 k v / R (in Hz) over the trip; first-mode crossings marked. ``solution`` may
+    also be a Scenario."""
+    from .analysis import campbell
+    plt = _mpl()
+    sc = getattr(solution, "scenario", solution)
+    cb = campbell(sc)
+    fig, ax = plt.subplots(figsize=(12, 8.5))
+    for key, color, name in (("left", "C0", "hoisting left"), ("right", "C3", "hoisting right")):
+        f = getattr(cb, f"f_hoisting_{key}")
+        fb = getattr(cb, f"f_hoisting_{key}_branch")
+        ax.plot(cb.t, f[:, 0], color=color, lw=2, label=f"{name}, mode 1 (end mass M_C)")
+        if f.shape[1] > 1:
+            ax.plot(cb.t, f[:, 1], color=color, lw=1, label=f"{name}, mode 2")
+        ax.plot(cb.t, fb[:, 0], color=color, lw=1.5, ls="--", label=f"{name}, mode 1 (M_C + branch)")
+    for key, color in (("left", "C2"), ("right", "C4")):
+        ax.plot(cb.t, getattr(cb, f"f_balance_{key}")[:, 0], color=color, lw=1.5, ls=":",
+                label=f"balance rope {key} branch, mode 1 (estimate)")
+    for j, m in enumerate(cb.multiples):
+        ax.plot(cb.t, cb.f_excitation[:, j], color="k", lw=1.5, ls="-" if j == 0 else "-.",
+                label=f"excitation {m:g} k v / R")
+    from .trip import trip_phases
+    ph = trip_phases(sc.trip)
+    for c in cb.crossings:
+        if c["f"] <= fmax:
+            ax.plot(c["t"], c["f"], "o", mfc="none", mec="k", ms=7)
+            if ph.t_acc <= c["t"] <= ph.t_acc + ph.t_cruise:   # label the cruise crossings only
+                ax.annotate(f"{c['t']:.1f} s", (c["t"], c["f"]), fontsize=8, xytext=(3, 5),
+                            textcoords="offset points")
+    if hasattr(solution, "t"):
+        ax.axvspan(solution.t[0], solution.t[-1], color="0.95", zorder=0, label="simulated span")
+    ax.set_ylim(0, fmax)
+    ax.set_xlim(cb.t[0], cb.t[-1])
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("frequency [Hz]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, ncol=3)
+    ax.set_title(f"Campbell chart: longitudinal rope frequencies along the trip vs the excitation "
+                 f"lines (k = {sc.sheave.k:g}, R = {sc.sheave.R:g} m)\ncircles: crossings "
+                 f"(times labelled in the cruise phase); balance-rope branches: fixed-free estimate")
+    return _finish(fig, path, plt)
+
+
+def plot_all(solution, out_dir, prefix=""):
+    """Write all trip figures (fig5..fig10, campbell) as PNG into ``out_dir``; returns the paths."""
+    from pathlib import Path
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    funcs = {"fig5": plot_fig5, "fig6": plot_fig6, "fig7": plot_fig7, "fig8": plot_fig8,
+             "fig9": plot_fig9, "fig10": plot_fig10, "campbell": plot_campbell}
+    paths = []
+    for name in FIGURES:
+        p = out / f"{prefix}{name}.png"
+        funcs[name](solution, path=p)
+        paths.append(p)
+    return paths

@@ -14,7 +14,7 @@ import exudyn.itemInterface as eii  # noqa: E402
 
 from exuhoist.plugin.conveyance import add_conveyance  # noqa: E402
 from exuhoist.plugin.hoisting_rope import (VariableLengthRod, add_hoisting_rope,  # noqa: E402
-                                           rope_coordinates, static_stretch)
+                                           rope_coordinates, static_stretch, top_tension)
 from exuhoist.reference.rod3 import HoistingRope  # noqa: E402
 
 QA, RHO, MC, G = 1.097e8, 6.42, 1.0e4, 9.81
@@ -109,6 +109,7 @@ def test_static_solve_and_conveyance_load():
     assert mbs.SolveStatic(ss)
     assert np.allclose(rope_coordinates(mbs, rope), static_stretch(10, l, RHO, QA, MC, G),
                        rtol=1e-9, atol=1e-14)
+    assert np.isclose(top_tension(mbs, rope), (MC + RHO * l) * G, rtol=1e-10)
 
 
 def test_top_excitation_prescribed():

@@ -26,10 +26,6 @@ def _solve(mbs, ss):
     return solver.it
 
 
-def _scalar(x):
-    return float(np.atleast_1d(x)[0])
-
-
 # ---------------------------------------------------------------- mesh, U-loop ----
 def test_paper_mesh():
     le = paper_element_lengths()

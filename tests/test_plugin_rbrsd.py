@@ -119,6 +119,8 @@ def test_driven_disk_stick_slip_times(h):
     n, idx, torque, sv = _driven_disk(mbs)
     dev = add_rbrsd(mbs, (n, idx), TK, torque, breakaway_torque=TS)
     se = add_rbrsd_sensor(mbs, dev)
+    sp = mbs.AddSensor(eii.SensorNode(nodeNumber=n, storeInternal=True,
+                                      outputVariableType=exu.OutputVariableType.Coordinates))
     mbs.Assemble()
     it = _solve(mbs, _settings(h, t_end))
     t_cut = 2.9                                  # away from any exact event (2.785, 2.985)
@@ -126,13 +128,19 @@ def test_driven_disk_stick_slip_times(h):
     sim = [(t, k) for t, k in dev.switches if t < t_cut]
     assert [k for _, k in sim] == [k for _, k in ex]
     err = np.array([ts - te for (ts, _), (te, _) in zip(sim, ex)])
-    # measured max |err| / h: 0.88 (h = 0.01), 0.99 (h = 0.005): O(h), no event location
+    # measured max |err| / h: 0.88 (h = 0.01), 0.75 (h = 0.005): O(h), no event location
     assert np.max(np.abs(err)) <= 1.5 * h
     d, v = mbs.GetSensorStoredData(se), mbs.GetSensorStoredData(sv)
     slip = d[:, 1] == 1.0
     assert np.all(d[slip, 2] == -TK)                          # exact Coulomb torque in slip
     assert np.max(np.abs(d[:, 2])) <= TS                       # never above the limit
     assert np.max(np.abs(v[~slip, 1])) < 1e-14                 # stick: phi_dot = 0
+    # stuck angle of each re-stick: phi = Om t_stick - (2 T_k - T_s)/k (y = -y0 there);
+    # measured max error 1.7e-3 rad (h = 0.01), 1.2e-3 rad (h = 0.005); slip travel 0.134 rad per cycle
+    p = mbs.GetSensorStoredData(sp)
+    for t_st in [t for t, k in ex if k == "stick"]:
+        i = (p[:, 0] > t_st + 3 * h) & (p[:, 0] < t_st + 0.15)
+        assert np.max(np.abs(p[i, 1] - (OM * t_st - (2 * TK - TS) / K))) < 3e-3
     assert it.newtonStepsCount / it.currentStepIndex < 1.3
 
 
@@ -286,3 +294,37 @@ def test_post_newton_callable_from_own_hook():
         _solve(mbs, _settings(0.01, 1.5))
         out.append(dev.switches)
     assert out[0] == out[1] and len(out[0]) >= 3
+
+
+@pytest.mark.parametrize("stick_level", ["velocity", "position"])
+@pytest.mark.parametrize("applied", [3.0, 6.0])
+def test_static_solve_with_rbrsd(stick_level, applied):
+    """SolveStatic runs the PostNewton hook too: spring k = 10 preloaded at phi0 = 0.1 plus a
+    torque P + 1 (T_int = P + 1 - k phi). P = 3: |T_int| = 3 < 4, stays stuck at phi0;
+    P = 6: |T_int| = 6 > 4, slips to the equilibrium P + 1 - k phi - T_F = 0 -> phi = 0.3."""
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    n = mbs.AddNode(eii.Node1D(referenceCoordinates=[0.0], initialCoordinates=[0.1],
+                               initialVelocities=[0.0]))
+    mbs.AddObject(eii.ObjectMass1D(nodeNumber=n, mass=1.0))
+    m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=n, coordinate=0))
+    gn = mbs.AddNode(eii.NodePointGround())
+    gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))
+    mbs.AddObject(eii.CoordinateSpringDamper(markerNumbers=[gm, m], stiffness=10.0))
+    mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=applied + 1.0))
+
+    def phi():
+        return _scalar(mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates))
+
+    dev = add_rbrsd(mbs, (n, 0), 4.0, lambda mbs, t: applied + 1.0 - 10.0 * phi(),
+                    stick_level=stick_level)
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.staticSolver.verboseMode = 0
+    ss.solution.file.write = False
+    configure_settings(ss)
+    assert mbs.SolveStatic(ss)
+    if applied < 4.0:                           # T_int(phi0) = applied
+        assert dev.stick and phi() == 0.1
+    else:
+        assert not dev.stick and np.isclose(phi(), (applied + 1.0 - 4.0) / 10.0, rtol=1e-10)

@@ -85,6 +85,8 @@ class TorsionCoupling:
         self._N, self._dN, self._ddN = N, dN, ddN
         self._NwT, self._dNwT, self._ddNwT = (np.ascontiguousarray(np.swapaxes(F * self.wl[..., None], 1, 2))
                                               for F in (N, dN, ddN))
+        self._Bo = np.concatenate([self.B, self.B0[:, :, 3:4]], axis=2)   # (r', r'', phi', phi)
+        self._Bow = self._Bo * self.wl[..., None, None]
         self.Bw = self.B * self.wl[..., None, None]
         self.B0w = self.B0 * self.wl[..., None, None]
         self.coupling_factor = 1.0      # homotopy factor on Q_bc (static continuation only)
@@ -101,6 +103,7 @@ class TorsionCoupling:
         self.stats = {"force": 0, "jacobian": 0, "mass": 0}
         self.internal_force = None                            # last -force (LHS), object-local
         self.mass_update = mass_update
+        self.jacobian_method = "complex"
         self._mass_cache, self._mass_t = None, None
         self.nan_on_singular = False   # True: singular frame -> NaN force (static line search)
 
@@ -218,72 +221,126 @@ class TorsionCoupling:
         out[self.perm] = F.ravel()
         return out
 
-    def lhs(self, q, q_t):
-        """dU/dq + dD/dq_t + f_qv (object-local, 8n): the object's left-hand-side force.
+    def _local(self, a, c, p, ad, cd, pd, phd, moving=True):
+        """Pointwise generalized forces (LHS sign) conjugate to the local variables
+        (r', r'', phi', phi): returns fa (..., 3), fc (..., 2) [r''_X, r''_Y], fp, fphi (...).
 
-        Fast first-order path (explicit gradients of eps = |r'|-1 and tau = phi' + g,
-        g = u r'_Z/(rho2 |r'|), u = r'_X r''_Y - r'_Y r''_X; f_qv from the closed form of the
-        Lagrange equations of T_rot); ``lhs_kernel`` is the same through kinematics.py (tested).
+        Strain part (Eq. 13/25, engineering eps): eps = |r'| - 1, tau = phi' + g,
+        g = u k, u = r'_X r''_Y - r'_Y r''_X, k = r'_Z/(rho2 |r'|) (kinematics.py); stresses
+        sig_e = c Q_bc tau + zeta_B c Q_bc tau_dot, sig_t = c Q_bc eps + Q_d tau
+        + zeta_B (c Q_bc eps_dot + Q_d tau_dot) (c = coupling_factor).
+        Rotary inertia: f_qv of T_rot = J_m/2 (r'_dot^T P r'_dot + 2 w^2), w = phi_dot + m.r'_dot,
+        m = k (-r'_Y, r'_X, 0) (kinematics.frame_inertia), Lagrange equations in closed form:
+        f_qv,phi = 2 J_m r'_dot^T G r'_dot, f_qv,r' = J_m [-2 s/A^2 (r'_dot - s r'/A)
+        + 2 (r'_dot^T G r'_dot) m + 2 w (G - G^T) r'_dot], G = dm/dr', s = r'.r'_dot, A = |r'|^2.
+        Complex-safe (no abs, no branches): used with complex steps for the exact Jacobian.
         """
-        Xr, Xp = self._nodal(np.asarray(q, float) + self.ref)
-        Vr, Vp = self._nodal(np.asarray(q_t, float))
-        dN, ddN = self._dN, self._ddN
-        a = dN @ Xr
-        c = ddN @ Xr
-        p = (dN @ Xp[..., None])[..., 0]
-        ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
-        cx, cy = c[..., 0], c[..., 1]
+        ax, ay, az = a
+        cx, cy = c[0], c[1]
         rho2 = ax * ax + ay * ay
         A = rho2 + az * az
-        if np.any(rho2 <= kin.Z_TOL * A):
-            raise ValueError("ANCF16LC frame singular: tangent r' (nearly) along Z (Eq. 8)")
         L = np.sqrt(A)
+        iL = 1.0 / L
         k = az / (rho2 * L)
         u = ax * cy - ay * cx
-        gx = -k * (2 / rho2 + 1 / A)                       # grad k = (gx ax, gx ay, 1/(L A))
-        gz = 1.0 / (L * A)
+        gx = -k * (2 / rho2 + 1 / A)                       # grad k = (gx ax, gx ay, gz)
+        gz = iL / A
         eps = L - 1.0
         tau = p + u * k
-        de = a / L[..., None]
-        dg_a = np.stack([cy * k + u * gx * ax, -cx * k + u * gx * ay, u * gz], -1)
-        dg_c = np.stack([-ay * k, ax * k], -1)             # d g / d(r''_X, r''_Y)
+        dgax, dgay, dgaz = cy * k + u * gx * ax, -cx * k + u * gx * ay, u * gz
+        dgcx, dgcy = -ay * k, ax * k                       # d g / d(r''_X, r''_Y)
         Cbc = self.coupling_factor * self.Q_bc
         sig_e = Cbc * tau
         sig_t = Cbc * eps + self.Q_d * tau
-        moving = np.any(q_t)
+        fphi = 0.0
         if moving:
-            ad = dN @ Vr
-            cd = ddN @ Vr
-            pd = (dN @ Vp[..., None])[..., 0]
-            ed = (de * ad).sum(-1)
-            td = pd + (dg_a * ad).sum(-1) + (dg_c * cd[..., :2]).sum(-1)
+            adx, ady, adz = ad
+            ed = (ax * adx + ay * ady + az * adz) * iL
+            td = pd + dgax * adx + dgay * ady + dgaz * adz + dgcx * cd[0] + dgcy * cd[1]
             z = self.zeta_B
             sig_e = sig_e + z * Cbc * td
             sig_t = sig_t + z * (Cbc * ed + self.Q_d * td)
-        fa = sig_e[..., None] * de + sig_t[..., None] * dg_a
-        fc = sig_t[..., None] * dg_c
-        fr = self._dNwT @ fa
-        fr[..., :2] += self._ddNwT @ fc
-        fp = (self._dNwT @ sig_t[..., None])[..., 0]
+        se = sig_e * iL
+        fa = [se * ax + sig_t * dgax, se * ay + sig_t * dgay, se * az + sig_t * dgaz]
+        fc = [sig_t * dgcx, sig_t * dgcy]
         if moving and self.J_m != 0.0:
-            # T_rot = J_m/2 (ad^T P ad + 2 w^2), w = phid + m.ad, m = k (-ay, ax, 0) (frame_inertia)
-            phd = (self._N @ Vp[..., None])[..., 0]
-            adx, ady = ad[..., 0], ad[..., 1]
-            sd = (a * ad).sum(-1)
-            mv = np.stack([-ay * k, ax * k, np.zeros_like(k)], -1)
-            w = phd + (mv * ad).sum(-1)
+            sd = ax * adx + ay * ady + az * adz
+            mx, my = -ay * k, ax * k
+            w = phd + mx * adx + my * ady
             wv_ad = -ay * adx + ax * ady
-            gk_ad = gx * sd - gx * az * ad[..., 2] + gz * ad[..., 2]     # grad k . ad
+            gk_ad = gx * (sd - az * adz) + gz * adz          # grad k . r'_dot
             aGa = wv_ad * gk_ad
-            gk = np.stack([gx * ax, gx * ay, gz * np.ones_like(gx)], -1)
-            Gad = np.stack([-ay * gk_ad - k * ady, ax * gk_ad + k * adx, np.zeros_like(k)], -1)
-            GTad = gk * wv_ad[..., None] + np.stack([k * ady, -k * adx, np.zeros_like(k)], -1)
             J = self.J_m
-            fqa = J * ((-2 * sd / (A * A))[..., None] * (ad - (sd / A)[..., None] * a)
-                       + 2 * aGa[..., None] * mv + 2 * w[..., None] * (Gad - GTad))
-            fr += self._dNwT @ fqa
-            fp += (self._NwT @ (2 * J * aGa)[..., None])[..., 0]
-        return self._gather(fr, fp)
+            c1 = -2 * sd / (A * A)
+            c2 = sd / A
+            # (G - G^T) r'_dot = wv (gk.ad) - gk (wv.ad) + 2 k (-ad_y, ad_x, 0)
+            fa[0] = fa[0] + J * (c1 * (adx - c2 * ax) + 2 * aGa * mx
+                                 + 2 * w * (-ay * gk_ad - gx * ax * wv_ad - 2 * k * ady))
+            fa[1] = fa[1] + J * (c1 * (ady - c2 * ay) + 2 * aGa * my
+                                 + 2 * w * (ax * gk_ad - gx * ay * wv_ad + 2 * k * adx))
+            fa[2] = fa[2] + J * (c1 * (adz - c2 * az) + 2 * w * (-gz * wv_ad))
+            fphi = 2 * J * aGa
+        return fa, fc, sig_t, fphi
+
+    def _fields(self, x, v):
+        """Local variables at the Gauss points from object-local absolute x and rates v."""
+        Xr, Xp = self._nodal(x)
+        dN, ddN = self._dN, self._ddN
+        a, c, p = dN @ Xr, ddN @ Xr, (dN @ Xp[..., None])[..., 0]
+        if not np.any(v):
+            return (a, c, p, None, None, None, None), False
+        Vr, Vp = self._nodal(v)
+        return (a, c, p, dN @ Vr, ddN @ Vr, (dN @ Vp[..., None])[..., 0],
+                (self._N @ Vp[..., None])[..., 0]), True
+
+    def lhs(self, q, q_t):
+        """dU/dq + dD/dq_t + f_qv (object-local, 8n): the object's left-hand-side force.
+
+        Fast path through ``_local`` (explicit first derivatives); ``lhs_kernel`` is the same
+        force through the shared kernel kinematics.py (the tests compare them).
+        """
+        z, moving = self._fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float))
+        a = z[0]
+        rho2 = a[..., 0] ** 2 + a[..., 1] ** 2
+        if np.any(rho2 <= kin.Z_TOL * (rho2 + a[..., 2] ** 2)):
+            raise ValueError("ANCF16LC frame singular: tangent r' (nearly) along Z (Eq. 8)")
+        zc = [np.moveaxis(v, -1, 0) if (v is not None and v.ndim == 3) else v for v in z]
+        fa, fc, fp, fphi = self._local(*zc, moving=moving)
+        fr = self._dNwT @ np.stack(fa, -1)
+        fr[..., :2] += self._ddNwT @ np.stack(fc, -1)
+        fpe = (self._dNwT @ fp[..., None])[..., 0]
+        if moving and self.J_m != 0.0:
+            fpe += (self._NwT @ fphi[..., None])[..., 0]
+        return self._gather(fr, fpe)
+
+    def lhs_jacobians_cs(self, q, q_t):
+        """Element blocks (K, D) (ne, 16, 16) of d lhs/dq, d lhs/dq_t: complex-step derivatives
+        of the pointwise ``_local`` w.r.t. its 7 + 8 local variables (exact to round-off, no
+        truncation error; h = 1e-30), mapped with the constant operators: K = sum_g w_g
+        Bo^T (dO/dz) Bo[:7], D = sum_g w_g Bo^T (dO/dzdot) Bo, Bo = rows (r', r'', phi', phi)."""
+        z, _ = self._fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float))
+        if z[3] is None:
+            zero3 = np.zeros_like(z[0])
+            z = z[:3] + (zero3, zero3, np.zeros_like(z[2]), np.zeros_like(z[2]))
+        flat = np.concatenate([z[0], z[1], z[2][..., None], z[3], z[4], z[5][..., None],
+                               z[6][..., None]], -1)             # (ne, ng, 15)
+        act = np.array([0, 1, 2, 3, 4, 6, 7, 8, 9, 10, 11, 13, 14])   # r''_Z, r''_Z_dot: no effect
+        npert = act.size
+        h = 1e-30
+        Z = np.empty((15, npert) + flat.shape[:2], complex)
+        Z[:] = np.moveaxis(flat, -1, 0)[:, None]
+        Z[act, np.arange(npert)] += 1j * h
+        fa, fc, fp, fphi = self._local(Z[0:3], Z[3:6], Z[6], Z[7:10], Z[10:13], Z[13], Z[14],
+                                       moving=True)
+        zero = np.zeros(Z.shape[1:])
+        fphi = zero if np.isscalar(fphi) else fphi
+        O = np.stack(list(fa) + list(fc) + [zero, fp, fphi], -1).imag / h   # (npert, ne, ng, 8)
+        dO = np.zeros(flat.shape[:2] + (8, 15))
+        dO[..., act] = np.moveaxis(O, 0, -1)                       # (ne, ng, 8 out, 15 in)
+        Bo = self._Bo
+        Kw = dO[..., 0:7]                                           # inputs r', r'', phi'
+        Dw = dO[..., 7:15]                                          # r'_dot, r''_dot, phi'_dot, phi_dot
+        return self._map_mat(self._Bow, Kw, Bo[:, :, :7]), self._map_mat(self._Bow, Dw, Bo)
 
     def lhs_kernel(self, q, q_t):
         """``lhs`` through the shared kernel (kinematics.local_strains / frame_inertia): reference
@@ -294,7 +351,15 @@ class TorsionCoupling:
         return self._vec(fe + fq)
 
     def lhs_jacobians(self, q, q_t):
-        """Element blocks (K, D) (ne, 16, 16) of d lhs/dq and d lhs/dq_t."""
+        """Element blocks (K, D) of d lhs/dq and d lhs/dq_t (``jacobian_method``:
+        'complex' = lhs_jacobians_cs, fast; 'kernel' = lhs_jacobians_kernel)."""
+        if self.jacobian_method == "complex":
+            return self.lhs_jacobians_cs(q, q_t)
+        return self.lhs_jacobians_kernel(q, q_t)
+
+    def lhs_jacobians_kernel(self, q, q_t):
+        """(K, D) element blocks from the kernel's analytic Hessians (kinematics.local_strains
+        order 2, frame_inertia order 2)."""
         qe, qde = self._elem(q), self._elem(q_t, False)
         _, K, D = self._strain_part(qe, qde, 2)
         _, Ka, Da = self._inertia_part(qe, qde, 2)

@@ -27,13 +27,13 @@ M_C (g - a) belong to plugin/conveyance.py (same coordinate, MODEL.md s.3 end-ma
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, Optional
+from typing import Callable
 
 import numpy as np
 import exudyn.itemInterface as eii
 
 __all__ = ["VariableLengthRod", "HoistingRopeItems", "add_hoisting_rope", "prescribe_coordinate",
-           "static_stretch", "rope_coordinates"]
+           "static_stretch", "rope_coordinates", "top_tension"]
 
 _XG3, _WG3 = np.polynomial.legendre.leggauss(3)      # 3 points: all integrands have degree <= 4
 
@@ -134,7 +134,10 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
     """Add one hoisting rope (MODEL.md s.3) to mbs; returns HoistingRopeItems.
 
     length_function: t -> (l, l_dot, l_ddot) rope length sheave -> conveyance.
-    top_excitation:  t -> (e, e_dot, e_ddot) (Eq. 17, w_0 = e(t), positive down) or None (w_0 = 0).
+    top_excitation:  t -> (e, e_dot, e_ddot) (Eq. 17, w_0 = e(t), positive down) or None (w_0 = 0);
+        Exudyn uses e (index-3 offset) and e_dot (offsetUserFunction_t); e_ddot is not needed.
+        Start e with e_ddot(0) = 0 if possible: the offset's time dependence is not in
+        Exudyn's initial accelerations.
     conveyance: ConveyanceItems (plugin/conveyance.py) or None (free lower end). Its coordinate
         becomes w_2n (no constraint); if its transport_acceleration is unset it is set to
         l_ddot(t) of this rope (load M_C (g - a)).
@@ -228,6 +231,15 @@ def rope_coordinates(mbs, items, velocities=False, configuration=None):
     q = (mbs.systemData.GetODE2Coordinates_t(configuration=cfg) if velocities
          else mbs.systemData.GetODE2Coordinates(configuration=cfg))
     return np.asarray(q)[ltg]
+
+
+def top_tension(mbs, items):
+    """Rope force at the sheave [N] (tension > 0) = -lambda of the top CoordinateConstraint
+    (its multiplier is the generalized force on w_0, positive down; includes the momentum flux
+    of row 0). Static check: (M_C + rho l) g."""
+    import exudyn as exu
+    return -float(np.atleast_1d(mbs.GetObjectOutput(items.top_constraint,
+                                                    exu.OutputVariableType.Force))[0])
 
 
 def static_stretch(n_elements, l, rho, EA, M_end, g=9.81):

@@ -5,8 +5,12 @@ Law (phi = the coordinate, e.g. a balance-rope end twist; T_int = torque of ever
 the friction on that coordinate, the paper's internal twisting torque T_ITF; T_F = mu |T_m|):
   stick:  phi_dot = 0  while |T_int| <= T_F          (friction torque = -T_int)
   slip:   friction torque = -T_F sign(phi_dot)
-Exudyn items: a CoordinateConstraint phi = phi_stick (index 3, active while sticking; its
-multiplier is the holding torque) and a LoadCoordinate -dir T_F (active while slipping).
+Exudyn items: a CoordinateConstraint active while sticking -- default velocity level
+phi_dot = 0 (exact zero rate from the re-stick step on; stick_level="position" holds
+phi = phi_stick instead, but then generalized-alpha leaves a decaying velocity oscillation,
+~1e-2 rad/s after a re-stick) -- its multiplier lambda = -(holding torque), which at the
+re-stick step also carries the stopping impulse; and a LoadCoordinate -dir T_F (slip).
+The hook also runs in SolveStatic (stick keeps phi; slip finds the equilibrium with T_F).
 Switching in the PostNewton hook (discontinuous iteration) after each converged step:
   stick -> slip   if |T_int| > T_break (default T_F), dir = sign(T_int);
   slip  -> stick  if phi_dot dir < 0 (velocity reversed within the step) and |T_int| <= T_break,

@@ -24,7 +24,8 @@ PARTIAL_NAME = "solution.partial.npz"
 
 
 def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None,
-                    reuse_jacobian=False, formulation="ggl", **system_options):
+                    reuse_jacobian=False, formulation="ggl", initial_friction="static",
+                    **system_options):
     """(system, integrator, initial state) ready to run from the static state at t = 0.
 
     The friction state is set to the static RBRSD state (both ends slipping at -+mu|T_m| when
@@ -37,12 +38,35 @@ def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None
                            max_iter=sv.newton_max_iterations, reuse_jacobian=reuse_jacobian)
     ga = GeneralizedAlpha(S, sv.h if h is None else h, sv.rho_inf if rho_inf is None else rho_inf,
                           friction=S.friction(), newton=newton, formulation=formulation)
-    ga.initialize(ini.q, ini.v, 0.0)
-    if np.any(ini.friction_state != 0) and np.any(ga.friction_state != ini.friction_state):
-        bound = ga.friction.bounds(0.0)
+    if initial_friction == "static" and np.any(ini.friction_state != 0):
+        # the static RBRSD state: ends at the limit slip, with the limit torque as a known force
+        bound = S.friction_bound()
+        lamT = -bound * ini.friction_state.astype(float)
+        acc, lam = _acceleration(S, ini.q, ini.v, 0.0, lamT)
+        am, af = ga.params[:2]
+        s = (am - af) * ga.h                       # perturbed start (genalpha.initialize)
+        a0, _ = _acceleration(S, ini.q + s * ini.v + 0.5 * s * s * acc, ini.v + s * acc, s, lamT)
+        ga.initialize(ini.q, ini.v, 0.0, acc0=acc, lam0=lam, a0=a0)
         ga.friction_state = ini.friction_state.copy()
-        ga.lam_T = np.where(ini.friction_state != 0, -bound * ini.friction_state, ga.lam_T)
+        ga.lam_T = lamT
+    elif initial_friction in ("static", "consistent"):
+        ga.initialize(ini.q, ini.v, 0.0)           # stick test |lam_T| <= mu |T_m| at t = 0
+    else:
+        raise ValueError("initial_friction must be 'static' or 'consistent'")
     return S, ga, ini
+
+
+def _acceleration(S, q, v, t, lamT):
+    """Consistent (acc, lam) for a known friction torque lamT on the end twists:
+    [M G^T; G 0] [acc; lam] = [-f + W_T^T lamT; c]."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+    M = S.mass(q, t)
+    rhs_q = -S.force(q, v, t)
+    rhs_q[S.i_twist] += lamT
+    A = sp.bmat([[M, S.B.T], [S.B, None]], format="csc")
+    x = spla.splu(A).solve(np.concatenate([rhs_q, S.constraint_acc_rhs(q, v, t)]))
+    return x[:S.n], x[S.n:]
 
 
 class _Progress:
@@ -66,7 +90,7 @@ class _Progress:
 
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *,
              h=None, rho_inf=None, reuse_jacobian=False, partial_every=60.0, system=None,
-             initial=None, **system_options) -> Solution:
+             initial=None, initial_friction="static", **system_options) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end; returns a Solution.
 
     output_interval defaults to scenario.output.interval; h / rho_inf override scenario.solver;
@@ -79,7 +103,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     """
     wall0 = time.perf_counter()
     S, ga, ini = make_integrator(scenario, system, initial, h=h, rho_inf=rho_inf,
-                                 reuse_jacobian=reuse_jacobian, **system_options)
+                                 reuse_jacobian=reuse_jacobian, initial_friction=initial_friction,
+                                 **system_options)
     t_static = time.perf_counter() - wall0
     dt_out = scenario.output.interval if output_interval is None else float(output_interval)
     nn = S.el.n_nodes

@@ -36,10 +36,10 @@ import scipy.sparse as sp
 from ..mesh import balance_rope_mesh
 from ..trip import Trip
 from .friction import CoulombFriction
-from .rod3 import HoistingRope
+from .rod3 import HoistingRope, natural_frequencies
 from .static import balance_rope_elements, solve_static
 
-__all__ = ["HoistSystem", "InitialState"]
+__all__ = ["HoistSystem", "InitialState", "resonance_crossings", "first_frequency"]
 
 
 class InitialState:
@@ -277,3 +277,43 @@ class HoistSystem:
         if not self.couple:
             E -= self.P @ q[self.i_conv]
         return E
+
+
+# ---------------------------------------------------------------------- resonance estimate
+def first_frequency(scenario, side, t, trip=None, include_balance_rope_mass=True):
+    """First longitudinal circular frequency [rad/s] of the left (side 0) or right (1) hoisting
+    rope at time t (rod3.natural_frequencies at l(t), v = 0). With include_balance_rope_mass the
+    end mass is M_C + rho_B x (hanging balance-rope branch carried by that conveyance), the
+    branch from the attachment to the loop at s_loop(t) = (l_B - H)/2 + s(t) (axially stiff:
+    it moves with the conveyance in the rope's first mode)."""
+    tr = Trip(scenario) if trip is None else trip
+    hr, cv, br, geo = scenario.hoisting_ropes, scenario.conveyances, scenario.balance_rope, \
+        scenario.geometry
+    s = float(tr.s(t))
+    s_loop = 0.5 * (br.length - geo.H) + s
+    if side == 0:
+        l, Qa, rho, M, branch = scenario.trip.l_left_0 - s, hr.Q_a_left, hr.rho_left, cv.M_left, s_loop
+    else:
+        l, Qa, rho, M, branch = (scenario.trip.l_right_0 + s, hr.Q_a_right, hr.rho_right,
+                                 cv.M_right, br.length - s_loop)
+    if include_balance_rope_mass:
+        M = M + br.rho * branch
+    return float(natural_frequencies(l, Qa, rho, M, hr.n_elements, 1)[0])
+
+
+def resonance_crossings(scenario, include_balance_rope_mass=True, n_samples=2000):
+    """Times [s] at which the excitation k v(t) / R crosses each rope's first natural frequency
+    along the trip (MODEL.md s.1, s.8): dict {"left": [...], "right": [...]}."""
+    from scipy.optimize import brentq
+    tr = Trip(scenario)
+    sh = scenario.sheave
+    T = tr.duration
+    out = {}
+    for side, name in ((0, "left"), (1, "right")):
+        d = lambda t: sh.k * float(tr.v(t)) / sh.R - first_frequency(
+            scenario, side, t, tr, include_balance_rope_mass)
+        ts = np.linspace(0.0, T, n_samples + 1)
+        ds = np.array([d(t) for t in ts])
+        idx = np.flatnonzero(np.sign(ds[1:]) * np.sign(ds[:-1]) < 0)
+        out[name] = [float(brentq(d, ts[i], ts[i + 1], xtol=1e-6)) for i in idx]
+    return out

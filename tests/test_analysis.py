@@ -1,0 +1,252 @@
+"""Post-processing (exuhoist.analysis) against closed forms and hand-built synthetic runs."""
+import numpy as np
+import pytest
+
+import exuhoist
+from exuhoist import analysis as A
+from exuhoist.solution import BalanceRopeHistory, Solution
+
+QA, RHO, M = 1.097e8, 6.42, 1.0e4
+C = np.sqrt(QA / RHO)
+
+
+# -- a synthetic run: a U-loop whose material slides through it, branches swinging by a known law
+def synthetic(t_end=30.0, dt=0.05, ds=0.5, amp=(0.3, 0.2, 0.15), freq=(0.38, 0.5, 0.7),
+              z_slope=1e-3, scenario=None, t0=0.0, modulation=None):
+    """A Solution on the paper geometry. Static: left branch X = 0, Z = z_slope (y - y_c); a half
+    circle of radius S_c/2 below y_c; right branch X = S_c, Z = 0. Dynamic: the left branch gets
+    dX = a0 sin(w0 t) g(y), dZ = a1 sin(w1 t) g(y), the right branch dX = a2 sin(w2 t) g_r(y), with
+    g linear in height: 0 at the attachment, 1 at y_c. Nodes sit at fixed material coordinates
+    while the travel s(t) pulls the rope through the loop. ``modulation(t)`` (optional) scales
+    the three amplitudes over time. Returns (solution, truth(t, y)) (truth without modulation)."""
+    sc = scenario or exuhoist.Scenario.paper()
+    trip = exuhoist.Trip(sc)
+    L, H, Sc = sc.balance_rope.length, sc.geometry.H, sc.geometry.S_c
+    a = 0.5 * Sc
+    d0 = 0.5 * (L - H - np.pi * a)
+    yc = -d0
+    t = np.arange(t0, t_end + 0.5 * dt, dt)
+    sig = np.linspace(0.0, L, int(round(L / ds)) + 1)
+    s = trip.s(t)[:, None]
+    w = 2 * np.pi * np.asarray(freq)
+    d = d0 + s                                   # left branch length
+    r = np.zeros((t.size, sig.size, 3))
+    left = sig[None, :] <= d
+    arc = (sig[None, :] > d) & (sig[None, :] < d + np.pi * a)
+    right = ~left & ~arc
+    y_left = s - sig[None, :]
+    ang = (sig[None, :] - d) / a
+    y_right = yc + (sig[None, :] - d - np.pi * a)
+    Y = np.where(left, y_left, np.where(arc, yc - a * np.sin(ang), y_right))
+    g_l = (s - Y) / (s - yc)
+    g_r = (H - s - Y) / (H - s - yc)
+    tt = t[:, None]
+    am = [a_ * (1.0 if modulation is None else modulation(tt)) for a_ in amp]
+    X = np.where(left, am[0] * np.sin(w[0] * tt) * g_l,
+                 np.where(arc, a - a * np.cos(ang), Sc + am[2] * np.sin(w[2] * tt) * g_r))
+    Z = np.where(left, z_slope * (Y - yc) + am[1] * np.sin(w[1] * tt) * g_l, 0.0)
+    r[..., 0], r[..., 1], r[..., 2] = X, Y, Z
+    nt = t.size
+    wave = np.exp(-0.5 * ((t - 0.6 * t_end) / (0.1 * t_end + 1e-9)) ** 2)
+    conv = np.stack([0.02 * wave * np.sin(2 * np.pi * 0.76 * t), 0.01 * np.sin(2 * np.pi * 0.6 * t)], 1)
+    sol = Solution(scenario=sc, t=t, conveyance=conv,
+                   balance_rope=BalanceRopeHistory(s=sig, r=r, phi=0.01 * np.sin(sig / 50.0)[None, :]
+                                                   * np.cos(0.3 * t)[:, None]),
+                   end_twist_rate=np.stack([0.1 * np.sin(t), 0.05 * np.cos(2 * t)], 1),
+                   rbrsd_slip=np.zeros((nt, 2)), rbrsd_torque=np.zeros((nt, 2)), backend="synthetic")
+
+    def truth(tq, y):
+        sq = trip.s(tq)
+        return (amp[0] * np.sin(w[0] * tq) * (sq - y) / (sq - yc),
+                amp[1] * np.sin(w[1] * tq) * (sq - y) / (sq - yc),
+                amp[2] * np.sin(w[2] * tq) * (H - sq - y) / (H - sq - yc))
+    return sol, truth
+
+
+# -- natural frequencies ----------------------------------------------------------------------
+def test_end_mass_roots_limits():
+    a = np.array([1e-10, 1e-4, 1e-2])
+    x = A.end_mass_rope_roots(a, 1)[:, 0]
+    # x tan x = a, x^2 (1 + x^2/3) ~ a  ->  x ~ sqrt(a) (1 - a/6)
+    np.testing.assert_allclose(x, np.sqrt(a) * (1 - a / 6), rtol=1e-4)
+    x = A.end_mass_rope_roots(np.array([1e6, 1e9]), 3)
+    np.testing.assert_allclose(x, (np.arange(3) + 0.5) * np.pi * np.ones((2, 1)), rtol=1e-5)
+    x = A.end_mass_rope_roots(np.geomspace(1e-8, 1e8, 200), 4)
+    a = np.geomspace(1e-8, 1e8, 200)[:, None]
+    resid = x * np.sin(x) - a * np.cos(x)          # x tan x = a without the poles
+    assert np.all(np.abs(resid) < 1e-12 * (x + a))
+    np.testing.assert_allclose((x * np.tan(x))[:, 0], a[:, 0], rtol=1e-8)
+    assert np.all(np.diff(x, axis=1) > 0)
+
+
+def test_rope_frequency_spring_mass_and_fixed_free_limits():
+    l = 0.5                                          # rope mass 3.2 kg << 10 t: a spring
+    w = A.rope_end_mass_omega(l, QA, RHO, M, 1)[0]
+    assert w == pytest.approx(np.sqrt(QA / (l * M)), rel=2e-4)
+    l = 5000.0                                       # rope mass 32 t; huge l: fixed-free rod
+    w = A.rope_end_mass_omega(l, QA, RHO, 1.0, 2)
+    np.testing.assert_allclose(w, np.array([0.5, 1.5]) * np.pi * C / l, rtol=1e-4)
+
+
+@pytest.mark.parametrize("l, f1", [(10.0, 5.266), (100.0, 1.649), (500.0, 0.708), (910.0, 0.504)])
+def test_rope_frequency_tabulated(l, f1):
+    f = A.rope_end_mass_omega(np.array([l]), QA, RHO, M, 2)[0] / (2 * np.pi)
+    assert f[0] == pytest.approx(f1, abs=1.5e-3)
+    assert f[1] > 2.5 * f[0]
+
+
+def test_trip_frequencies_and_crossings():
+    sc = exuhoist.Scenario.paper()
+    t = np.linspace(0, sc.t_end, 301)
+    h = A.hoisting_rope_omega(sc, t)
+    assert h["left"][0, 0] / (2 * np.pi) == pytest.approx(0.504, abs=2e-3)
+    assert h["right"][-1, 0] / (2 * np.pi) == pytest.approx(0.504, abs=2e-3)
+    hb = A.hoisting_rope_omega(sc, t, branch_mass=True)
+    assert np.all(hb["left"] < h["left"]) and np.all(hb["right"] < h["right"])
+    b = A.balance_rope_omega(sc, t)
+    L_left, L_right = A.balance_rope_branch_lengths(sc, t)
+    np.testing.assert_allclose(L_left + L_right, sc.balance_rope.length)
+    np.testing.assert_allclose(b["right"][:, 0], 0.5 * np.pi * C / L_right)
+    np.testing.assert_allclose(b["left"][:, 1], 3 * b["left"][:, 0])
+    cr = A.resonance_crossings(sc, ropes=("hoisting_left", "hoisting_right"), multiples=(1,))
+    trip = exuhoist.Trip(sc)
+    cruise = [c for c in cr if 8.0 < c["t"] < 150.0]
+    assert len(cruise) == 2
+    for c in cruise:   # at the crossing the rope frequency equals k v / R = 0.764 Hz
+        side = c["rope"].split("_")[1]
+        w = A.hoisting_rope_omega(sc, np.array([c["t"]]), 1)[side][0, 0]
+        assert w == pytest.approx(float(trip.excitation_frequency(c["t"])), rel=1e-7)
+        assert c["f"] == pytest.approx(2 * 6.0 / 2.5 / (2 * np.pi), rel=1e-7)
+    # symmetric trip, equal ropes: the two crossings are mirror images in time
+    assert cruise[0]["t"] + cruise[1]["t"] == pytest.approx(sc.t_end, abs=1e-6)
+    cb = A.campbell(sc)
+    assert cb.f_excitation.shape == (cb.t.size, 2)
+    np.testing.assert_allclose(cb.f_excitation[:, 1], 2 * cb.f_excitation[:, 0])
+
+
+# -- signals ----------------------------------------------------------------------------------
+def test_envelope_and_resonance_time_gaussian():
+    t = np.arange(0, 150, 0.05)
+    t_peak, width, a = 83.0, 9.0, 0.04
+    env = a * np.exp(-0.5 * ((t - t_peak) / width) ** 2)
+    x = 0.5 - 0.004 * t + env * np.sin(2 * np.pi * 0.76 * t)   # slow drift + modulated tone
+    e = A.envelope(t, x)
+    inner = (t > 20) & (t < 130)
+    np.testing.assert_allclose(e[inner], env[inner], atol=0.03 * a)
+    tr, amp = A.resonance_time(t, x)
+    assert tr == pytest.approx(t_peak, abs=0.5)
+    assert amp == pytest.approx(a, rel=0.03)
+    tr2, _ = A.resonance_time(t, x, window=(0, 60))            # restricted window: its edge
+    assert tr2 == pytest.approx(60.0, abs=0.1)
+    em = A.envelope(t, x, method="max", smooth=2.0)
+    assert np.max(em) == pytest.approx(a, rel=0.03)
+
+
+def test_dominant_frequency_and_spectrogram():
+    t = np.arange(0, 160, 0.05)
+    rng = np.random.default_rng(1)
+    x = 0.3 * np.sin(2 * np.pi * 0.38 * t + 0.4) + 0.05 * np.sin(2 * np.pi * 1.3 * t) \
+        + 0.02 * rng.standard_normal(t.size) + 0.001 * t
+    f = A.dominant_frequency(t, x, 100.0, 140.0)
+    assert f == pytest.approx(0.38, abs=0.25 / 40.0)
+    assert A.dominant_frequency(t, x, 100.0, 140.0, fmin=0.8) == pytest.approx(1.3, abs=0.01)
+    fr, tc, S = A.time_frequency(t, x)
+    assert fr.max() <= 2.0 and S.shape == (fr.size, tc.size)
+    assert tc[0] >= t[0] and tc[-1] <= t[-1]
+    ridge = fr[np.argmax(S, axis=0)]
+    np.testing.assert_allclose(ridge, 0.38, atol=0.03)
+    assert np.median(S.max(axis=0)) == pytest.approx(0.3, rel=0.15)   # amplitude scaling
+
+
+# -- observation points and loop swing ----------------------------------------------------------
+def test_observation_points_follow_height_not_nodes():
+    sol, truth = synthetic(t_end=40.0)
+    obs = A.observation_points(sol)
+    assert obs.y == pytest.approx(-20.0)
+    lx, lz, rx = truth(sol.t, -20.0)
+    np.testing.assert_allclose(obs.left_x, lx, atol=1e-9)
+    np.testing.assert_allclose(obs.left_z, lz, atol=1e-9)      # the static Z offset removed
+    np.testing.assert_allclose(obs.right_x, rx, atol=1e-9)
+    np.testing.assert_allclose(obs.right_z, 0.0, atol=1e-12)
+    # velocity: central differences of the displacement, vs the analytic derivative
+    h = 1e-6
+    vx = (truth(sol.t + h, -20.0)[0] - truth(sol.t - h, -20.0)[0]) / (2 * h)
+    inner = slice(1, -1)
+    np.testing.assert_allclose(obs.left_vx[inner], vx[inner], atol=0.01 * np.abs(vx).max())
+    # a node-following reading would be wrong: the material runs 6 m/s past the point
+    j = np.argmin(np.abs(sol.balance_rope.r[0, :, 1] + 20.0))
+    node = sol.balance_rope.r[:, j, 0] - sol.balance_rope.r[0, j, 0]
+    assert np.max(np.abs(node - lx)) > 0.05
+
+
+def test_observation_height_depth_and_explicit_static():
+    sol, truth = synthetic(t_end=10.0)
+    obs = A.observation_points(sol, depth=10.0, static=sol.balance_rope.r[0])
+    np.testing.assert_allclose(obs.left_x, truth(sol.t, -10.0)[0], atol=1e-9)
+    # a run that does not start at the static state uses the stored static shape
+    late, truth2 = synthetic(t_end=30.0, t0=20.0)
+    ref, _ = synthetic(t_end=0.0)
+    from exuhoist.solution import BalanceRopeState
+    late.static = BalanceRopeState(s=ref.balance_rope.s, r=ref.balance_rope.r[0],
+                                   phi=ref.balance_rope.phi[0])
+    obs = A.observation_points(late)
+    np.testing.assert_allclose(obs.left_x, truth2(late.t, -20.0)[0], atol=1e-9)
+
+
+def test_lateral_extremes_known_swing():
+    amp = (0.3, 0.2, 0.15)
+    sol, _ = synthetic(t_end=20.0, amp=amp, ds=0.25)
+    ext = A.lateral_extremes(sol)
+    w = 2 * np.pi * np.array([0.38, 0.5, 0.7])
+    t = sol.t
+    # largest dX: the lowest steep point of either branch (g -> 1 there); the bend itself is
+    # static, read by height with a chord error <= ds^2 / (8 a) / sin(63 deg) = 0.007 m
+    gl = np.maximum(amp[0] * np.sin(w[0] * t), amp[2] * np.sin(w[2] * t))
+    np.testing.assert_allclose(ext.x_right, np.maximum(gl, 0.0), atol=0.01)
+    gm = np.minimum(amp[0] * np.sin(w[0] * t), amp[2] * np.sin(w[2] * t))
+    np.testing.assert_allclose(ext.x_left, np.minimum(gm, 0.0), atol=0.01)
+    z = amp[1] * np.sin(w[1] * t)
+    np.testing.assert_allclose(ext.z_front, np.maximum(z, 0.0), atol=0.02 * amp[1])
+    np.testing.assert_allclose(ext.z_back, np.minimum(z, 0.0), atol=0.02 * amp[1])
+    assert np.all(ext.y_z_front[z > 0.05] < 0.0)
+    # the static state itself has no displacement, whichever height reference
+    for ref in ("absolute", "loop"):
+        e0 = A.lateral_extremes(sol, reference=ref)
+        assert abs(e0.x_right[0]) < 1e-12 and abs(e0.z_back[0]) < 1e-12
+
+
+def test_bend_excluded_from_inplane_measure():
+    sol, _ = synthetic(t_end=1.0, amp=(0.0, 0.0, 0.0))
+    # lift the whole loop by 3 cm: read by height at the bend this would be ~0.4 m of X motion
+    sol.balance_rope.r[1:, :, 1] += 0.03
+    ext = A.lateral_extremes(sol)
+    assert np.nanmax(np.abs(ext.x_right[1:])) < 0.03
+    dX, dZ, Y = A.loop_displacements(sol)
+    low = Y[1] < A.bend_top(sol.balance_rope.r[0])
+    assert np.all(np.isnan(dX[1][low])) and np.all(np.isfinite(dZ[1][low]))
+
+
+def test_summary_keys_and_table():
+    sol, _ = synthetic(t_end=60.0, ds=0.25)
+    s = A.summary(sol)
+    keys = {"resonance_time_left", "resonance_time_right", "resonance_amplitude_left",
+            "predicted_resonance_left", "predicted_resonance_right_branch",
+            "peak_conveyance_left", "peak_conveyance_right", "peak_twist_rate_left",
+            "peak_twist_rate_right", "max_inplane_swing", "t_max_inplane_swing",
+            "max_outofplane_swing", "t_max_outofplane_swing", "dominant_frequency_left_obs_x",
+            "max_twist", "t_max_twist"}
+    assert keys <= set(s)
+    # the Gaussian-modulated 0.76 Hz left conveyance signal peaks at 0.6 t_end = 36 s
+    assert s["resonance_time_left"] == pytest.approx(36.0, abs=0.5)
+    assert s["peak_conveyance_left"] == pytest.approx(0.02, rel=0.05)
+    assert abs(s["peak_twist_rate_left"]) == pytest.approx(0.1, rel=1e-3)
+    assert abs(s["max_inplane_swing"]) == pytest.approx(0.3 * (1 - 0.5 / 50), rel=0.03)
+    assert s["dominant_frequency_left_obs_x"] == pytest.approx(0.38, abs=0.03)
+    assert abs(s["max_twist"]) == pytest.approx(0.01, rel=0.01)
+    text = A.format_summary(s)
+    assert "resonance_time_left" in text and "Hz" in text and len(text.splitlines()) == len(s) + 2
+
+
+def test_closest_times():
+    idx, inside = A.closest_times(np.arange(0, 10, 0.5), [3.2, 117.0])
+    assert list(idx) == [6, 19] and list(inside) == [True, False]

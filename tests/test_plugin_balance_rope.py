@@ -1,0 +1,286 @@
+"""Tests of the Exudyn balance rope (plugin/balance_rope.py, plugin/static.py).
+
+Truths: finite differences of the energy / forces, the shared kernel (kinematics.py), closed
+forms of straight ropes, and the NumPy reference backend (cross-check on the paper's static
+U-loop, apples to apples with the reference's axial='engineering', and bounded against its
+Green-strain result).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+exu = pytest.importorskip("exudyn")
+import exudyn.itemInterface as eii  # noqa: E402
+
+from exuhoist import kinematics as kin  # noqa: E402
+from exuhoist.plugin.balance_rope import TorsionCoupling, add_balance_rope  # noqa: E402
+from exuhoist.plugin.cable import ancf16_permutation, dynamic_settings  # noqa: E402
+from exuhoist.scenario import Scenario  # noqa: E402
+
+P = dict(Q_a=1.097e8, Q_b=2.371e5, Q_c=2.301e5, Q_d=2.751e3, EI=52.12, rho=6.42)
+Q_BC = 0.5 * (P["Q_b"] + P["Q_c"])
+LE = np.array([0.5, 0.3, 0.8, 0.4])
+
+
+def relerr(a, b):
+    return np.abs(np.asarray(a) - np.asarray(b)).max() / max(np.abs(np.asarray(b)).max(), 1e-300)
+
+
+def fd(f, x, h):
+    cols = []
+    for j in range(x.size):
+        e = np.zeros_like(x)
+        e[j] = h
+        cols.append((f(x + e) - f(x - e)) / (2 * h))
+    return np.column_stack(cols)
+
+
+@pytest.fixture(scope="module")
+def random_state():
+    """A curved, stretched, twisted 3-D state on a non-uniform 4-element mesh, an arbitrary
+    (different) reference, random velocities; object-local vectors."""
+    rng = np.random.default_rng(0)
+    nn, n = LE.size + 1, 8 * (LE.size + 1)
+    s = np.concatenate([[0.0], np.cumsum(LE)])
+    X = np.zeros((nn, 8))
+    X[:, 0], X[:, 1], X[:, 2] = np.sin(s), 1 - np.cos(s), 0.2 * s
+    X[:, 4], X[:, 5], X[:, 6] = np.cos(s) * 1.01, np.sin(s) * 1.01, 0.2
+    X[:, 3], X[:, 7] = 0.3 * s ** 2, 0.6 * s
+    X += 0.02 * rng.standard_normal(X.shape)
+    perm = ancf16_permutation(nn)
+    x = np.empty(n)
+    x[perm] = X.ravel()
+    ref = x + 0.1 * rng.standard_normal(n)
+    tc = TorsionCoupling(LE, ref, Q_BC, P["Q_d"], 1e-3, 0.01)
+    return tc, x - ref, rng.standard_normal(n), X
+
+
+def test_energy_matches_kernel_and_force_is_its_gradient(random_state):
+    tc, q, qd, X = random_state
+    qe = X.ravel()[8 * np.arange(LE.size)[:, None] + np.arange(16)]
+    xi, wg = kin.gauss_legendre(5)
+    W = kin.energy_density(qe, LE, xi, 0.0, Q_BC, P["Q_d"], 0.0, axial="engineering", order=0)
+    assert np.isclose(tc.strain_energy(q), np.sum(W * LE[:, None] * wg), rtol=1e-13)
+    f = tc.lhs(q, np.zeros_like(q))
+    f_fd = np.array([(tc.strain_energy(q + h) - tc.strain_energy(q - h)) / 2e-6
+                     for h in 1e-6 * np.eye(q.size)])
+    assert relerr(f, f_fd) < 1e-8
+    # fast path == kernel path, at rest and moving (damping + quadratic velocity terms)
+    for v in (np.zeros_like(qd), qd):
+        assert relerr(tc.lhs(q, v), tc.lhs_kernel(q, v)) < 1e-12
+
+
+def test_jacobians_vs_finite_differences(random_state):
+    tc, q, qd, _ = random_state
+    K, D = (tc._csr(B).toarray() for B in tc.lhs_jacobians(q, qd))
+    assert relerr(K, fd(lambda x: tc.lhs(x, qd), q, 1e-7)) < 1e-6
+    assert relerr(D, fd(lambda v: tc.lhs(q, v), qd, 1e-7)) < 1e-6
+    # complex-step Jacobian == the kernel's analytic Hessians
+    Kk, Dk = (tc._csr(B).toarray() for B in tc.lhs_jacobians_kernel(q, qd))
+    assert relerr(K, Kk) < 1e-12 and relerr(D, Dk) < 1e-12
+    # the Exudyn callback returns fODE2 K + fODE2_t D (lists in, as Exudyn passes them)
+    J = tc.uf_jacobian(None, 0.0, 0, list(q), list(qd), 0.7, 0.3)
+    assert relerr(J.toarray(), 0.7 * K + 0.3 * D) < 1e-14
+    assert relerr(tc.uf_force(None, 0.0, 0, list(q), list(qd)), -tc.lhs(q, qd)) < 1e-15
+
+
+def test_quadratic_velocity_terms_are_lagrange(random_state):
+    """f_qv = dM/dt qd - d/dq (1/2 qd^T M qd) with M = the rotary mass of the mass callback."""
+    tc, q, qd, _ = random_state
+    M = lambda x: tc._csr(tc.rotary_mass_blocks(x)).toarray()
+    h = 1e-6
+    T = lambda x: 0.5 * qd @ M(x) @ qd
+    f_qv = (M(q + h * qd) - M(q - h * qd)) / (2 * h) @ qd - np.array(
+        [(T(q + e) - T(q - e)) / (2 * h) for e in h * np.eye(q.size)])
+    tc0 = TorsionCoupling(tc.le, tc.ref, Q_BC, P["Q_d"], 0.0, tc.zeta_B)
+    assert relerr(tc.lhs(q, qd) - tc0.lhs(q, qd), f_qv) < 1e-6
+    # mass symmetric positive semi-definite, twist block 2 J_m int N N
+    Mq = M(q)
+    assert np.allclose(Mq, Mq.T) and np.linalg.eigvalsh(Mq).min() > -1e-12
+
+
+def _system(le, X, g=0.0, **kw):
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    items = add_balance_rope(mbs, le, P["Q_a"], P["Q_b"], P["Q_c"], P["Q_d"], P["EI"], P["rho"],
+                             kw.pop("J_m", None), kw.pop("zeta_B", 0.0), g, X, show=False, **kw)
+    gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))
+    gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))
+    return SC, mbs, items, gm
+
+
+def _fix(mbs, gm, node, coords):
+    for c in coords:
+        m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=c))
+        mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[gm, m]))
+
+
+def _static(mbs, steps=5, verbose=0):
+    ss = exu.SimulationSettings()
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    ss.solution.file.write = False
+    ss.staticSolver.numberOfLoadSteps = steps
+    ss.staticSolver.newton.relativeTolerance = 1e-9
+    ss.staticSolver.newton.absoluteTolerance = 1e-7
+    ss.staticSolver.verboseMode = verbose
+    assert mbs.SolveStatic(ss)
+
+
+def _straight(le, direction):
+    s = np.concatenate([[0.0], np.cumsum(le)])
+    X = np.zeros((s.size, 8))
+    X[:, 0:3] = s[:, None] * np.asarray(direction, float)
+    X[:, 4:7] = direction
+    return s, X
+
+
+def test_coordinates_roundtrip_and_markers():
+    le = np.array([1.0, 0.5, 2.0])
+    s, X = _straight(le, (1.0, 0.0, 0.0))
+    X[:, 3], X[:, 7] = 0.1 * s, 0.1
+    SC, mbs, items, gm = _system(le, X)
+    mL, mR = items.phi_marker(mbs, 0), items.phi_marker(mbs, -1)
+    assert items.phi_marker(mbs, 3) == mR
+    mbs.Assemble()
+    assert np.allclose(items.coordinates(mbs), X)
+    q = items.global_vector(mbs, X + 0.01)
+    assert np.allclose(items.coordinates(mbs, q), X + 0.01)
+    assert items.phi_index(mbs, -1) == mbs.GetNodeODE2Index(items.torsion_node) + 6
+
+
+def test_uniform_twist_straight_rope_torque():
+    """Straight rope, torque T at the right end, axially free: M_t = T, N = 0 everywhere, so
+    [eps, tau] = [[Q_a, Q_bc], [Q_bc, Q_d]]^-1 [0, T]; end rotation tau L, elongation eps L."""
+    le = np.array([1.5, 0.5, 1.0, 2.0])
+    L, T = le.sum(), 20.0
+    s, X = _straight(le, (1.0, 0.0, 0.0))
+    SC, mbs, items, gm = _system(le, X)
+    _fix(mbs, gm, items.cable.nodes[0], (0, 1, 2))
+    _fix(mbs, gm, items.cable.nodes[-1], (1, 2))
+    mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[gm, items.phi_marker(mbs, 0)]))
+    mbs.AddLoad(eii.LoadCoordinate(markerNumber=items.phi_marker(mbs, -1), load=T))
+    mbs.Assemble()
+    _static(mbs)
+    eps, tau = np.linalg.solve([[P["Q_a"], Q_BC], [Q_BC, P["Q_d"]]], [0.0, T])
+    Y = items.coordinates(mbs)
+    assert np.isclose(Y[-1, 3], tau * L, rtol=1e-7)
+    assert np.allclose(Y[:, 7], tau, rtol=1e-7)
+    assert np.isclose(Y[-1, 0] - L, eps * L, rtol=1e-6)
+    assert np.abs(Y[:, [1, 2, 5, 6]]).max() < 1e-10
+    _, N, Mt = items.section_forces(mbs)
+    assert np.abs(N).max() < 1e-6 * abs(Q_BC * tau) and np.allclose(Mt, T, rtol=1e-7)
+
+
+def test_vertical_rope_end_mass_free_twist_closed_form():
+    """Rope hanging along -Y, clamped and twist-fixed at the top, end force M g at the free,
+    twist-free bottom (a LoadForceVector; the top slope direction is held, |r'| free). Closed form:
+    N(x) = (M + rho (L - x)) g; M_t = 0 -> tau = -Q_bc/Q_d eps, N = (Q_a - Q_bc^2/Q_d) eps;
+    bottom rotation phi(L) = int tau dx, bottom drop L + int eps dx."""
+    le = np.array([4.0, 6.0, 5.0, 10.0, 12.5, 12.5])
+    L, M, g = le.sum(), 1.0e4, 9.81
+    s, X = _straight(le, (0.0, -1.0, 0.0))
+    SC, mbs, items, gm = _system(le, X, g=g)
+    _fix(mbs, gm, items.cable.nodes[0], (0, 1, 2, 3, 5))   # slope direction, not |r'|
+    mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[gm, items.phi_marker(mbs, 0)]))
+    mb = items.position_marker(mbs, -1)
+    mbs.AddLoad(eii.LoadForceVector(markerNumber=mb, loadVector=[0.0, -M * g, 0.0]))
+    mbs.Assemble()
+    _static(mbs, steps=4)
+    Q_eff = P["Q_a"] - Q_BC ** 2 / P["Q_d"]
+    N_x = lambda x: (M + P["rho"] * (L - x)) * g
+    s_g, N, Mt = items.section_forces(mbs)
+    assert relerr(N, N_x(s_g)) < 1e-7
+    assert np.abs(Mt).max() < 1e-6 * Q_BC * N_x(0.0) / Q_eff
+    int_eps = g * (M * L + P["rho"] * L ** 2 / 2) / Q_eff
+    Y = items.coordinates(mbs)
+    assert np.isclose(Y[-1, 3], -Q_BC / P["Q_d"] * int_eps, rtol=1e-7)
+    assert np.isclose(-Y[-1, 1] - L, int_eps, rtol=1e-7)
+    eps_n = N_x(s) / Q_eff
+    assert np.allclose(Y[:, 7], -Q_BC / P["Q_d"] * eps_n, rtol=1e-6)
+
+
+def test_rigid_spin_dynamics_uses_rotary_inertia():
+    """Straight free-twist rope, ends pinned in position, constant torque T at one end:
+    the mean twist follows the rigid spin  T t^2 / (2 * 2 J_m L) (axial angular momentum;
+    |n_dot|^2 + |b_dot|^2 = 2 phi_dot^2 on a straight rope), whatever the torsion waves do."""
+    le = np.array([0.5, 0.25, 0.75, 0.5])
+    L, T, J_m = le.sum(), 1.0, 6.42e-4
+    s, X = _straight(le, (1.0, 0.0, 0.0))
+    SC, mbs, items, gm = _system(le, X, J_m=J_m)
+    _fix(mbs, gm, items.cable.nodes[0], (0, 1, 2))
+    _fix(mbs, gm, items.cable.nodes[-1], (0, 1, 2))
+    mbs.AddLoad(eii.LoadCoordinate(markerNumber=items.phi_marker(mbs, -1), load=T))
+    mbs.Assemble()
+    t_end = 0.02
+    ss = dynamic_settings(1e-3, t_end, spectral_radius=0.8, relative_tolerance=1e-8,
+                          absolute_tolerance=1e-8)
+    mbs.SolveDynamic(ss)
+    Y = items.coordinates(mbs)
+    # exact integral of the Hermite-interpolated phi (Eq. 31)
+    mean_phi = np.sum(le / 2 * (Y[:-1, 3] + Y[1:, 3]) + le ** 2 / 12 * (Y[:-1, 7] - Y[1:, 7])) / L
+    assert np.isclose(mean_phi, T * t_end ** 2 / (4 * J_m * L), rtol=1e-9)
+    assert items.coupling.stats["mass"] > 0 and items.coupling.stats["jacobian"] > 0
+
+
+# ---------------------------------------------------------------- cross-check, paper U-loop
+@pytest.fixture(scope="module")
+def cross(request):
+    import exuhoist
+    from exuhoist.reference.static import solve_static as ref_static
+    out = {}
+    for mu in (0.0, 0.1):
+        sc = Scenario.paper().with_updates({"rbrsd.mu": mu})
+        out[mu] = (exuhoist.solve_static(sc, backend="exudyn"), ref_static(sc, axial="engineering"))
+    return out
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.1])
+def test_cross_check_reference_engineering(cross, mu):
+    """Same strain measure: node positions within 1 mm, twist within 1e-3 rad; same RBRSD
+    states and end torques. Remaining differences: Exudyn's curvature (r' x r'')/|r'|^2 vs
+    the paper's /|r'|^3 (a factor 1 + O(eps) on EI) and its 3-point bending quadrature."""
+    ex, nu = (c.balance_rope for c in cross[mu])
+    ie, inu = cross[mu][0].info, cross[mu][1].info
+    assert np.abs(ex.r - nu.r).max() < 1e-3
+    assert np.abs(ex.phi - nu.phi).max() < 1e-3
+    assert (ie["rbrsd_left"], ie["rbrsd_right"]) == (inu["rbrsd_left"], inu["rbrsd_right"])
+    assert np.isclose(ie["end_torque_left"], inu["end_torque_left"])
+    assert np.isclose(ie["end_torque_right"], inu["end_torque_right"])
+    assert abs(ie["relative_end_twist_free"] - inu["relative_end_twist_free"]) < 1e-3
+    assert np.abs(ex.axial_force - nu.axial_force).max() < 5.0           # N, of 58.7 kN
+    assert np.abs(ex.twisting_moment - nu.twisting_moment).max() < 0.02  # N m
+    # pinned ends, zero-mean-twist gauge when not stuck
+    assert np.allclose(ex.r[0], 0, atol=1e-9) and np.allclose(ex.r[-1], [2.5, 899.2, 0], atol=1e-9)
+    assert abs(np.trapezoid(ex.phi, ex.s)) < 1e-9 * ex.s[-1]
+
+
+def test_cross_check_paper_numbers_green(cross):
+    """Against the reference's Green-strain numbers (brief): the conjugate axial force of the
+    Green strain differs from the true tension by the factor |r'| = 1 + eps (eps <= 5.4e-4),
+    so the twist driven by the coupling differs by ~eps_mean * 25.9 rad ~ 1e-2 rad; positions
+    differ by int eps^2/2 dx plus that, < 1 mm."""
+    ex0 = cross[0.0][0]
+    s_low, r_low = ex0.balance_rope.lowest_point()
+    assert np.isclose(s_low, 33.8) and abs(r_low[0] - 1.2800) < 1e-3 and abs(r_low[1] + 33.1816) < 1e-3
+    assert abs(np.abs(ex0.balance_rope.r[:, 2]).max() - 2.26e-3) < 1e-4
+    assert abs(ex0.info["relative_end_twist_free"] + 25.90) < 0.02
+    ex1 = cross[0.1][0]
+    assert ex1.info["rbrsd_left"] == ex1.info["rbrsd_right"] == "slip"
+    assert np.isclose(ex1.info["end_torque_left"], -4.0) and np.isclose(ex1.info["end_torque_right"], 4.0)
+    assert abs(np.abs(ex1.balance_rope.r[:, 2]).max() - 0.287) < 2e-3
+    assert abs(ex1.balance_rope.r[:, 1].min() + 33.1806) < 1e-3
+
+
+@pytest.mark.slow
+def test_stick_state_matches_reference():
+    """Large friction (mu = 5: limit 200 N m): both ends stick; end torques vs the reference."""
+    import exuhoist
+    from exuhoist.reference.static import solve_static as ref_static
+    sc = Scenario.paper().with_updates({"rbrsd.mu": 5.0})
+    ex, nu = exuhoist.solve_static(sc, backend="exudyn"), ref_static(sc, axial="engineering")
+    assert ex.info["rbrsd_left"] == nu.info["rbrsd_left"] == "stick"
+    assert abs(ex.info["end_torque_right"] - nu.info["end_torque_right"]) < 0.05
+    assert np.isclose(ex.info["end_torque_left"], -ex.info["end_torque_right"], atol=1e-6)
+    assert np.abs(ex.balance_rope.r - nu.balance_rope.r).max() < 1e-3
+    assert np.abs(ex.balance_rope.phi - nu.balance_rope.phi).max() < 1e-3
