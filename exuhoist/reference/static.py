@@ -146,6 +146,25 @@ def _newton(el, q, free, f_ext, M0, tol, max_iter, label, sigma0=1.0):
                            f"solver.static_load_steps (smaller continuation steps)")
 
 
+def node_section_forces(el, q):
+    """Axial force and twisting moment at the nodes: the mean of the two element end values
+    (tau jumps between C1 elements). The axial force is the tension along the tangent, N |r'|
+    for the Green strain (whose work-conjugate force is N r') and N for the engineering one."""
+    N0, M0 = el.section_forces(q, xi=np.array([0.0]))
+    N1, M1 = el.section_forces(q, xi=np.array([1.0]))
+
+    def at_nodes(a, b):
+        out = np.empty(el.n_nodes)
+        out[0], out[-1] = a[0, 0], b[-1, 0]
+        out[1:-1] = 0.5 * (b[:-1, 0] + a[1:, 0])
+        return out
+
+    N, M = at_nodes(N0, N1), at_nodes(M0, M1)
+    if el.axial == "green":
+        N = N * np.linalg.norm(np.asarray(q).reshape(-1, 8)[:, 4:7], axis=1)
+    return N, M
+
+
 def equilibrium(el, q0, fixed, f_ext, tol=1e-7, max_iterations=400, mass=None):
     """Static equilibrium f_el(q) = f_ext of an element chain with the ``fixed`` dofs held at
     their values in ``q0`` (a boolean mask or an index array). Returns (q, iterations, residual
@@ -237,10 +256,7 @@ def solve_static(scenario, axial="green", tol=1e-7, max_iterations=None, progres
 
     s_node = mesh.node_s
     qn = q.reshape(nn, 8)
-    N_g, M_g = el.section_forces(q)
-    s_g = el.gauss_arclength()
-    N_node = np.interp(s_node, s_g.ravel(), N_g.ravel())
-    M_node = np.interp(s_node, s_g.ravel(), M_g.ravel())
+    N_node, M_node = node_section_forces(el, q)
     br = BalanceRopeState(s=s_node.copy(), r=qn[:, 0:3].copy(), phi=qn[:, 3].copy(), q=q.copy(),
                           axial_force=N_node, twisting_moment=M_node)
     info = {"iterations": iterations, "wall_time": time.perf_counter() - t0,

@@ -1,0 +1,1 @@
+"""Validation notebooks and the independent references they compare exuhoist with."""
