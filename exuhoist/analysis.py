@@ -20,11 +20,12 @@ Definitions (see the functions for details):
   rope X, Z there minus the static shape's X, Z at the same height on the same branch.
 - *Loop region*: rope points below ``y_top`` (default 0, the left attachment's initial height,
   i.e. within about (l_B - H)/2 = 33.6 m of the loop bottom). Their lateral displacement is
-  dX = X - X_static(y), dZ = Z - Z_static(y) on the same branch at the same height y. dX is
-  taken only above the static bend (where the static branch is steeper than |dX/dY| = 0.5,
-  :func:`bend_top`): at the nearly horizontal bottom of the U a few cm of vertical motion would
-  read as metres of fake X motion; the swinging bottom is represented by the branches just
-  above it. dZ uses the whole region (the static Z is small and smooth). Option
+  dX = X - X_static(y), dZ = Z - Z_static(y) on the same branch at the same height y, taken
+  only above the static bend (where the static branch is steeper than |d(X,Z)/dY| = 0.5,
+  :func:`bend_top`; about 0.7 m above the lowest point in the paper case): at the nearly
+  horizontal bottom of the U a few cm of vertical motion would read as decimetres to metres of
+  fake lateral motion (the static X and, with mu > 0, Z change fastest there); the swinging
+  bottom is represented by the branches just above it. Option
   ``reference="loop"`` counts heights from the current lowest point (removes the loop's slow
   vertical drift). In plane: right = max over the region of dX (+X), left = min dX; out of
   plane: front = max dZ (+Z, towards a viewer of the X-Y plane with X right, Y up), back = min dZ.
@@ -36,14 +37,18 @@ from functools import lru_cache
 
 import numpy as np
 
+from .mesh import loop_position_estimate
+from .trip import Trip, trip_phases
+
 __all__ = [
     "end_mass_rope_roots", "rope_end_mass_omega", "hoisting_rope_omega",
-    "balance_rope_branch_lengths", "balance_rope_omega", "excitation_omega",
+    "balance_rope_branch_lengths", "branch_lengths", "balance_rope_omega", "excitation_omega",
     "resonance_crossings", "Campbell", "campbell",
-    "moving_average", "envelope", "resonance_time",
+    "moving_average", "highpass", "envelope", "resonance_time",
     "static_reference", "observation_height", "ObservationPoints", "observation_points",
     "LateralExtremes", "lateral_extremes", "loop_displacements", "bend_top",
-    "time_frequency", "dominant_frequency", "closest_times", "summary", "format_summary",
+    "time_frequency", "dominant_frequency", "closest_times", "swing_window", "conveyance_reference",
+    "summary", "format_summary",
 ]
 
 
@@ -83,8 +88,9 @@ def end_mass_rope_roots(alpha, n_modes=2, iterations=80):
 
 
 def rope_end_mass_omega(l, Q_a, rho, M, n_modes=2):
-    """Longitudinal natural frequencies [rad/s] of a rope of length l fixed at the top with an end
-    mass M: omega_n = x_n c / l, x_n tan x_n = rho l / M, c = sqrt(Q_a / rho). Shape (..., n_modes)."""
+    """Longitudinal natural frequencies [rad/s] of a rope of length l fixed at the top with an
+    end mass M: omega_n = x_n c / l, x_n tan x_n = rho l / M, c = sqrt(Q_a / rho).
+    Shape (..., n_modes)."""
     l = np.asarray(l, float)
     if np.any(l <= 0):
         raise ValueError("rope length must be positive")
@@ -94,13 +100,13 @@ def rope_end_mass_omega(l, Q_a, rho, M, n_modes=2):
 
 
 def hoisting_rope_omega(scenario, t, n_modes=2, branch_mass=False):
-    """Hoisting-rope longitudinal frequencies along the trip: {"left", "right"} -> (nt, n_modes) rad/s.
+    """Hoisting-rope longitudinal frequencies along the trip [rad/s]: {"left", "right"} ->
+    (nt, n_modes).
 
     Fixed top (sheave), the conveyance as end mass M_C. ``branch_mass=True`` adds the mass of the
     balance-rope branch hanging below the conveyance down to the (tension-free) loop,
     rho_B L_branch(t), as a rigid lumped mass (quasi-static: exact only well below the branch's
     own first frequency); by default the balance rope is neglected."""
-    from .trip import Trip
     trip, hr, cv = Trip(scenario), scenario.hoisting_ropes, scenario.conveyances
     t = np.asarray(t, float)
     Ml, Mr = cv.M_left, cv.M_right
@@ -117,10 +123,19 @@ def balance_rope_branch_lengths(scenario, t):
 
     The loop stays at a fixed height while the rope runs through it, so the left branch grows by
     the travel: L_left = (l_B - H)/2 + s(t), L_right = l_B - L_left (inextensible estimate)."""
-    from .trip import Trip
-    from .mesh import loop_position_estimate
     L_left = loop_position_estimate(scenario) + Trip(scenario).s(np.asarray(t, float))
     return L_left, scenario.balance_rope.length - L_left
+
+
+def branch_lengths(solution):
+    """Branch lengths (L_left, L_right) [m] of a run, each (nt,): polyline length of the stored
+    rope from each end to its lowest node (to check :func:`balance_rope_branch_lengths`)."""
+    r = np.asarray(solution.balance_rope.r, float)
+    seg = np.linalg.norm(np.diff(r, axis=1), axis=2)
+    cum = np.concatenate([np.zeros((r.shape[0], 1)), np.cumsum(seg, axis=1)], axis=1)
+    i = np.argmin(r[:, :, 1], axis=1)
+    L_left = cum[np.arange(r.shape[0]), i]
+    return L_left, cum[:, -1] - L_left
 
 
 def balance_rope_omega(scenario, t, n_modes=2, coupled=False):
@@ -145,7 +160,6 @@ def balance_rope_omega(scenario, t, n_modes=2, coupled=False):
 
 def excitation_omega(scenario, t, multiples=(1, 2)):
     """Excitation lines m k v(t) / R [rad/s] for each multiple m; shape (nt, len(multiples))."""
-    from .trip import Trip
     w = Trip(scenario).excitation_frequency(np.asarray(t, float))
     return np.asarray(w)[..., None] * np.asarray(multiples, float)
 
@@ -153,7 +167,8 @@ def excitation_omega(scenario, t, multiples=(1, 2)):
 def _rope_first_omega(scenario, rope, t):
     kind, side = rope.split("+")[0].split("_")
     if kind == "hoisting":
-        return hoisting_rope_omega(scenario, t, 1, branch_mass=rope.endswith("+branch"))[side][..., 0]
+        w = hoisting_rope_omega(scenario, t, 1, branch_mass=rope.endswith("+branch"))
+        return w[side][..., 0]
     return balance_rope_omega(scenario, t, 1)[side][..., 0]
 
 
@@ -192,7 +207,8 @@ def _crossings(scenario, ropes, multiples, t_end, n_grid):
     for rope in ropes:
         for m in multiples:
             def d(t, rope=rope, m=m):
-                return _rope_first_omega(scenario, rope, t) - excitation_omega(scenario, t, (m,))[..., 0]
+                return (_rope_first_omega(scenario, rope, t)
+                        - excitation_omega(scenario, t, (m,))[..., 0])
             dg = d(tg)
             idx = np.nonzero(np.sign(dg[:-1]) * np.sign(dg[1:]) < 0)[0]
             for i in idx:
@@ -267,17 +283,36 @@ def moving_average(t, x, window):
     return savgol_filter(x, n, 1, axis=0, mode="interp")
 
 
-def envelope(t, x, detrend=4.0, smooth=1.0, method="hilbert"):
+def highpass(t, x, period=8.0, order=4):
+    """Zero-phase Butterworth high-pass (``order`` poles, forward and backward) with cutoff
+    1/``period`` Hz, after removing a straight-line fit (even padding of 3 periods): removes
+    the slow quasi-static part (rope stretch changing along the trip) and keeps the vibration
+    (>= 0.38 Hz passes with < 0.1 % loss at the default 8 s). 1-D, uniform samples."""
+    from scipy.signal import butter, sosfiltfilt
+    t, x = np.asarray(t, float), np.asarray(x, float)
+    if x.shape[0] < 4:
+        return x - x.mean()
+    x = x - np.polyval(np.polyfit(t - t[0], x, 1), t - t[0])
+    dt = _dt(t)
+    wn = 2.0 * dt / period                      # cutoff / Nyquist
+    if not 0 < wn < 1:
+        return x
+    sos = butter(order, wn, btype="highpass", output="sos")
+    pad = int(min(x.shape[0] - 1, round(3 * period / dt)))
+    return sosfiltfilt(sos, x, padtype="even", padlen=pad)
+
+
+def envelope(t, x, detrend=8.0, smooth=1.0, method="hilbert"):
     """Amplitude envelope of the oscillating part of x(t).
 
-    The slow part (moving average over ``detrend`` s; None: the mean) is removed first; then the
-    envelope is |hilbert(x)| (``method="hilbert"``) or the moving max of |x| over ``smooth`` s
-    (``"max"``). ``smooth`` (s): a final moving average of the Hilbert envelope (None: none).
-    """
+    The slow part is removed first by :func:`highpass` with cutoff 1/``detrend`` Hz (None: only
+    the mean); then the envelope is |hilbert(x)| (``method="hilbert"``) or the moving max of |x|
+    over ``smooth`` s (``"max"``). ``smooth`` (s): a final moving average of the Hilbert
+    envelope (None: none)."""
     from scipy.signal import hilbert
     from scipy.ndimage import maximum_filter1d
     t, x = _uniform(t, x)
-    osc = x - (np.mean(x) if detrend is None else moving_average(t, x, detrend))
+    osc = x - np.mean(x) if detrend is None else highpass(t, x, detrend)
     if method == "max":
         n = max(1, int(round((smooth or 1.0) / _dt(t))))
         return maximum_filter1d(np.abs(osc), size=n, mode="nearest")
@@ -287,11 +322,12 @@ def envelope(t, x, detrend=4.0, smooth=1.0, method="hilbert"):
     return env if smooth is None else moving_average(t, env, smooth)
 
 
-def resonance_time(t, x, window=None, detrend=4.0, smooth=1.0):
+def resonance_time(t, x, window=None, detrend=8.0, smooth=1.0):
     """(time [s], envelope value) of the envelope's peak, optionally within ``window = (t0, t1)``.
 
-    The first and last detrend/2 + smooth seconds of the record (where the moving mean and the
-    Hilbert transform have edge effects) are not searched unless nothing else is left."""
+    The first and last detrend/2 + smooth seconds of the record (where the high-pass and the
+    Hilbert transform have edge effects of up to ~5 %) are not searched unless nothing else is
+    left."""
     t = np.asarray(t, float)
     tu, _ = _uniform(t, x)
     env = envelope(t, x, detrend=detrend, smooth=smooth)
@@ -429,8 +465,10 @@ def observation_points(solution, depth=None, static=None):
     i_low = np.argmin(r[:, :, 1], axis=1)
     (yl, xl, zl), (yr, xr, zr) = _branch_tables(r_s)
     V = r[:, :, [0, 2]]
-    L = _crossing(r[:, :, 1], V, y0, i_low, "left") - [np.interp(y0, yl, xl), np.interp(y0, yl, zl)]
-    R = _crossing(r[:, :, 1], V, y0, i_low, "right") - [np.interp(y0, yr, xr), np.interp(y0, yr, zr)]
+    L = _crossing(r[:, :, 1], V, y0, i_low, "left") - [np.interp(y0, yl, xl),
+                                                        np.interp(y0, yl, zl)]
+    R = _crossing(r[:, :, 1], V, y0, i_low, "right") - [np.interp(y0, yr, xr),
+                                                         np.interp(y0, yr, zr)]
     g = (lambda v: np.gradient(v, t)) if t.size > 1 else (lambda v: np.zeros_like(v))
     return ObservationPoints(t, y0, L[:, 0], L[:, 1], R[:, 0], R[:, 1],
                              g(L[:, 0]), g(L[:, 1]), g(R[:, 0]), g(R[:, 1]))
@@ -467,10 +505,10 @@ def _lowest_height(Y):
 
 def bend_top(r_s, y_top=0.0, max_slope=0.5):
     """Height [m] of the top of the static loop bend: the highest node below ``y_top`` next to a
-    segment flatter than |dX/dY| = ``max_slope`` (above it the branches are steep and X(y) is
-    well conditioned)."""
+    segment flatter than |d(X, Z)/dY| = ``max_slope`` (above it the branches are steep and
+    X(y), Z(y) are well conditioned)."""
     d = np.diff(r_s, axis=0)
-    flat = (np.abs(d[:, 0]) > max_slope * np.abs(d[:, 1])) & (r_s[:-1, 1] < y_top)
+    flat = (np.hypot(d[:, 0], d[:, 2]) > max_slope * np.abs(d[:, 1])) & (r_s[:-1, 1] < y_top)
     if not flat.any():
         return float(r_s[:, 1].min())
     j = np.flatnonzero(flat)
@@ -479,13 +517,17 @@ def bend_top(r_s, y_top=0.0, max_slope=0.5):
 
 def loop_displacements(solution, y_top=0.0, static=None, reference="absolute", max_slope=0.5):
     """(dX, dZ, Y), each (nt, n): lateral displacement of every node from the static shape at
-    the same height on the same branch. dZ: NaN outside the loop region Y < y_top; dX also NaN
-    in the bend (below :func:`bend_top`), where the static X(y) is too flat to compare by height.
+    the same height on the same branch; NaN outside the loop region Y < y_top and in the bend
+    (below :func:`bend_top`), where the static X(y), Z(y) are too flat to compare by height.
     ``reference="loop"`` counts heights from the current lowest point instead of absolutely."""
+    r_s = static_reference(solution, static)
+    return _loop_disp(np.asarray(solution.balance_rope.r, float), r_s, y_top, reference,
+                      bend_top(r_s, y_top, max_slope))
+
+
+def _loop_disp(r, r_s, y_top, reference, y_bend):
     if reference not in ("loop", "absolute"):
         raise ValueError(f"reference = {reference!r}: allowed 'loop', 'absolute'")
-    r = np.asarray(solution.balance_rope.r, float)
-    r_s = static_reference(solution, static)
     (yl, xl, zl), (yr, xr, zr) = _branch_tables(r_s)
     Y = r[:, :, 1]
     i_low = np.argmin(Y, axis=1)
@@ -496,26 +538,34 @@ def loop_displacements(solution, y_top=0.0, static=None, reference="absolute", m
     left = np.arange(Y.shape[1])[None, :] <= i_low[:, None]
     Xs = np.where(left, np.interp(yref, yl, xl), np.interp(yref, yr, xr))
     Zs = np.where(left, np.interp(yref, yl, zl), np.interp(yref, yr, zr))
-    region = Y < y_top
+    region = (Y < y_top) & (yref > y_bend)
+    dX = np.where(region, r[:, :, 0] - Xs, np.nan)
     dZ = np.where(region, r[:, :, 2] - Zs, np.nan)
-    dX = np.where(region & (yref > bend_top(r_s, y_top, max_slope)), r[:, :, 0] - Xs, np.nan)
     return dX, dZ, Y
 
 
-def lateral_extremes(solution, y_top=0.0, static=None, reference="absolute", max_slope=0.5):
+def lateral_extremes(solution, y_top=0.0, static=None, reference="absolute", max_slope=0.5,
+                     chunk_points=2_000_000):
     """Largest in-plane (X: right/left) and out-of-plane (Z: front/back) displacements of the
     loop region from the static shape at each time (definitions: module docstring and
-    :func:`loop_displacements`)."""
-    dX, dZ, Y = loop_displacements(solution, y_top, static, reference, max_slope)
+    :func:`loop_displacements`). Processed in time chunks of about ``chunk_points`` nodes."""
+    r_all = solution.balance_rope.r
+    r_s = static_reference(solution, static)
+    y_bend = bend_top(r_s, y_top, max_slope)
     t = np.asarray(solution.t, float)
-    res = {}
-    for name, d, fn in (("x_right", dX, np.argmax), ("x_left", dX, np.argmin),
-                        ("z_front", dZ, np.argmax), ("z_back", dZ, np.argmin)):
-        ok = np.isfinite(d).any(axis=1)
-        i = fn(np.where(np.isfinite(d), d, -np.inf if fn is np.argmax else np.inf), axis=1)
-        it = np.arange(d.shape[0])
-        res[name] = np.where(ok, d[it, i], np.nan)
-        res["y_" + name] = np.where(ok, Y[it, i], np.nan)
+    names = ("x_right", "x_left", "z_front", "z_back")
+    res = {k: np.full(t.size, np.nan) for k in names + tuple("y_" + k for k in names)}
+    step = max(1, int(chunk_points // max(1, r_all.shape[1])))
+    for c0 in range(0, t.size, step):
+        sl = slice(c0, min(t.size, c0 + step))
+        dX, dZ, Y = _loop_disp(np.asarray(r_all[sl], float), r_s, y_top, reference, y_bend)
+        it = np.arange(Y.shape[0])
+        for name, d, fn in (("x_right", dX, np.argmax), ("x_left", dX, np.argmin),
+                            ("z_front", dZ, np.argmax), ("z_back", dZ, np.argmin)):
+            ok = np.isfinite(d).any(axis=1)
+            i = fn(np.where(np.isfinite(d), d, -np.inf if fn is np.argmax else np.inf), axis=1)
+            res[name][sl] = np.where(ok, d[it, i], np.nan)
+            res["y_" + name][sl] = np.where(ok, Y[it, i], np.nan)
     return LateralExtremes(t=t, y_top=float(y_top), reference=reference, **res)
 
 
@@ -528,29 +578,54 @@ def closest_times(t, wanted):
     return idx, inside
 
 
+def swing_window(solution, half_width=10.0, static=None, extremes=None):
+    """(t0, t1): +-``half_width`` s around the largest in-plane loop swing (|dX| of
+    :func:`lateral_extremes`), clipped to the run; the whole run if there is no swing data."""
+    t = np.asarray(solution.t, float)
+    ext = lateral_extremes(solution, static=static) if extremes is None else extremes
+    m = np.fmax(np.abs(ext.x_right), np.abs(ext.x_left))
+    if not np.isfinite(m).any():
+        return float(t[0]), float(t[-1])
+    ts = t[int(np.nanargmax(m))]
+    return float(max(t[0], ts - half_width)), float(min(t[-1], ts + half_width))
+
+
 # -- summary ----------------------------------------------------------------------------------
-def _cruise_window(solution):
-    from .trip import trip_phases
+def _cruise_window(solution, margin=8.0):
+    """Cruise phase shrunk by ``margin`` s at both ends (the acceleration steps there change the
+    quasi-static rope stretch abruptly; the high-pass rings for about one cutoff period), clipped
+    to the run; the whole run if less than 10 s would be left."""
     p = trip_phases(solution.scenario.trip)
     t = solution.t
-    w = (max(p.t_acc, t[0]), min(p.t_acc + p.t_cruise, t[-1]))
+    w = (max(p.t_acc + margin, t[0]), min(p.t_acc + p.t_cruise - margin, t[-1]))
     return w if w[1] - w[0] > 10.0 else (t[0], t[-1])
+
+
+def conveyance_reference(solution):
+    """Static conveyance displacements (q_CL0, q_CR0) [m]: ``info["q_CL0"]``/``["q_CR0"]`` if
+    the backend stored them, else the first sample."""
+    q0 = np.asarray(solution.conveyance[0], float)
+    return np.array([float(solution.info.get("q_CL0", q0[0])),
+                     float(solution.info.get("q_CR0", q0[1]))])
 
 
 def summary(solution, swing_half_window=10.0, static=None):
     """Key results of a run (MODEL.md s.8) as a flat dict of floats/strings.
 
-    Resonance times: peak of the (4 s-detrended, 1 s-smoothed) Hilbert envelope of q_C within
-    the cruise phase (acceleration transients excluded); predicted ones: first-mode crossings of
-    the k v / R line in the cruise phase (M_C alone, and with the balance-rope branch mass). Swing: extremes of :func:`lateral_extremes`. Dominant lateral frequency:
-    left observation point X over +-``swing_half_window`` s around the largest in-plane swing.
+    Resonance times: peak of the (8 s high-passed, 1 s-smoothed) Hilbert envelope of q_C within
+    the cruise phase less 8 s at each end (acceleration steps excluded); predicted ones: first-mode crossings of
+    the k v / R line in the cruise phase (M_C alone, and with the balance-rope branch mass).
+    Peak conveyance displacement: the largest high-passed (dynamic) q_C; "change": the largest
+    q_C - q_C0 (includes the quasi-static drift of the rope stretch). Twist-rate resonance: the same envelope peak of the end twist rates. Swing: extremes of
+    :func:`lateral_extremes`. Dominant lateral frequency: left observation point X over
+    +-``swing_half_window`` s around the largest in-plane swing. Largest twist: max |phi| over
+    nodes and times.
     """
     t = np.asarray(solution.t, float)
     sc = solution.scenario
     out = {"backend": solution.backend, "t_start": float(t[0]), "t_end": float(t[-1]),
            "mu": sc.rbrsd.mu, "k": sc.sheave.k}
     win = _cruise_window(solution)
-    from .trip import trip_phases
     ph = trip_phases(sc.trip)
     cr = [c for c in resonance_crossings(sc, ropes=ROPES[:4], multiples=(1,))
           if ph.t_acc <= c["t"] <= ph.t_acc + ph.t_cruise]
@@ -563,15 +638,22 @@ def summary(solution, swing_half_window=10.0, static=None):
             pred = [c["t"] for c in cr if c["rope"] == f"hoisting_{side}{suffix}"]
             out[f"predicted_resonance_{side}{suffix.replace('+', '_')}"] = (
                 pred[0] if pred else float("nan"))
-        i = int(np.nanargmax(np.abs(q)))
-        out[f"peak_conveyance_{side}"] = float(q[i])
-        out[f"t_peak_conveyance_{side}"] = float(t[i])
+        tu, qu = _uniform(t, q)
+        osc = highpass(tu, qu)
+        i = int(np.argmax(np.abs(osc)))
+        out[f"peak_conveyance_{side}"] = float(osc[i])
+        out[f"t_peak_conveyance_{side}"] = float(tu[i])
+        dq = q - conveyance_reference(solution)[j]
+        i = int(np.nanargmax(np.abs(dq)))
+        out[f"peak_conveyance_change_{side}"] = float(dq[i])
         w = solution.end_twist_rate[:, j]
         i = int(np.nanargmax(np.abs(w)))
         out[f"peak_twist_rate_{side}"] = float(w[i])
         out[f"t_peak_twist_rate_{side}"] = float(t[i])
+        out[f"resonance_time_twist_rate_{side}"] = resonance_time(t, w, window=win)[0]
     ext = lateral_extremes(solution, static=static)
-    for key, a, b in (("inplane", ext.x_right, ext.x_left), ("outofplane", ext.z_front, ext.z_back)):
+    for key, a, b in (("inplane", ext.x_right, ext.x_left),
+                      ("outofplane", ext.z_front, ext.z_back)):
         if np.all(np.isnan(a)):
             out.update({f"max_{key}_swing": float("nan"), f"t_max_{key}_swing": float("nan"),
                         f"side_max_{key}_swing": ""})
@@ -585,15 +667,12 @@ def summary(solution, swing_half_window=10.0, static=None):
         out[f"t_max_{key}_swing"] = float(t[i])
         out[f"side_max_{key}_swing"] = side
     obs = observation_points(solution, static=static)
-    ts = out["t_max_inplane_swing"]
-    if np.isfinite(ts):
-        t0, t1 = max(t[0], ts - swing_half_window), min(t[-1], ts + swing_half_window)
-    else:
-        t0, t1 = t[0], t[-1]
+    t0, t1 = swing_window(solution, swing_half_window, extremes=ext)
     out["swing_window_start"], out["swing_window_end"] = float(t0), float(t1)
     out["dominant_frequency_left_obs_x"] = dominant_frequency(t, obs.left_x, t0, t1)
     out["dominant_frequency_left_obs_z"] = dominant_frequency(t, obs.left_z, t0, t1)
-    out["max_abs_left_obs_x"] = float(np.nanmax(np.abs(obs.left_x))) if np.isfinite(obs.left_x).any() else float("nan")
+    ok = np.isfinite(obs.left_x)
+    out["max_abs_left_obs_x"] = float(np.max(np.abs(obs.left_x[ok]))) if ok.any() else np.nan
     phi = np.asarray(solution.balance_rope.phi, float)
     it, jn = np.unravel_index(int(np.nanargmax(np.abs(phi))), phi.shape)
     out["max_twist"] = float(phi[it, jn])

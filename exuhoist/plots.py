@@ -1,4 +1,12 @@
-"""The paper's figures, drawn from Solutions only (never from a backend)."""
+"""The paper's figures, drawn from Solutions only (never from a backend).
+
+``plot_static`` (Fig. 2) takes StaticSolutions; the trip figures take a dynamic Solution:
+``plot_fig5`` conveyance displacements, ``plot_fig6`` end twist rates, ``plot_fig7`` largest
+lateral loop displacement, ``plot_fig8`` left observation point and its time-frequency map,
+``plot_fig9`` rope configurations, ``plot_fig10`` phase portraits, ``plot_campbell`` rope
+frequencies vs excitation lines; ``plot_all`` writes them all as PNG. Each returns the Figure
+(closed after saving when ``path`` is given). Definitions: :mod:`exuhoist.analysis`.
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -78,26 +86,30 @@ def _mark_crossings(ax, solution, side, label=True):
                        label=txt if (label and k == 0) else None)
 
 
-def plot_fig5(solution, path=None, detrend=4.0):
-    """Fig. 5: conveyance dynamic displacements q_CL, q_CR (positive down) vs time; right column:
-    the oscillating part (minus a ``detrend`` s moving average), its Hilbert envelope, the
+def plot_fig5(solution, path=None, detrend=8.0):
+    """Fig. 5: conveyance displacements q_CL, q_CR (positive down) from their static values q_C0
+    (:func:`~exuhoist.analysis.conveyance_reference`) vs time; right column:
+    the oscillating part (high-passed at 1/``detrend`` Hz), its Hilbert envelope, the
     resonance time (envelope peak) and the predicted crossings of the k v / R line."""
-    from .analysis import envelope, moving_average, resonance_time, _cruise_window, _uniform
+    from .analysis import (envelope, highpass, resonance_time, conveyance_reference,
+                           _cruise_window, _uniform)
     plt = _mpl()
     t = np.asarray(solution.t, float)
+    q0 = conveyance_reference(solution)
     fig, axes = plt.subplots(2, 2, figsize=(13, 7), sharex=True)
     for j, side in enumerate(("left", "right")):
         q = np.asarray(solution.conveyance[:, j], float)
         ax = axes[j, 0]
-        ax.plot(t, q * 1e3, lw=0.8, color="C0")
-        ax.set_ylabel(f"q_C {side} [mm]")
-        ax.set_title(f"{side.capitalize()} conveyance dynamic displacement (positive down)")
+        ax.plot(t, (q - q0[j]) * 1e3, lw=0.8, color="C0")
+        ax.set_ylabel(f"q_C - q_C0 {side} [mm]")
+        ax.set_title(f"{side.capitalize()} conveyance displacement from static "
+                     f"(q_C0 = {q0[j] * 1e3:.1f} mm, positive down)")
         tu, qu = _uniform(t, q)
-        osc = qu - moving_average(tu, qu, detrend)
+        osc = highpass(tu, qu, detrend)
         env = envelope(tu, qu, detrend=detrend)
         tr, amp = resonance_time(tu, qu, window=_cruise_window(solution), detrend=detrend)
         ax = axes[j, 1]
-        ax.plot(tu, osc * 1e3, lw=0.6, color="C0", label=f"q_C - {detrend:g} s moving mean")
+        ax.plot(tu, osc * 1e3, lw=0.6, color="C0", label=f"q_C high-passed at {1 / detrend:.3g} Hz")
         ax.plot(tu, env * 1e3, lw=1.5, color="C3", label="envelope (Hilbert)")
         ax.plot([tr], [amp * 1e3], "v", color="C3", ms=9, label=f"resonance {tr:.1f} s")
         _mark_crossings(ax, solution, side)
@@ -169,11 +181,10 @@ def plot_fig7(solution, path=None, y_top=0.0, static=None):
 def plot_fig8(solution, path=None, window=20.0, fmax=2.0, static=None):
     """Fig. 8: lateral displacement (X, Z) at the left observation point vs time and its
     time-frequency map (spectrogram, ``window`` s Hann), dominant frequency in the swing window."""
-    from .analysis import observation_points, time_frequency, dominant_frequency, summary
+    from .analysis import observation_points, time_frequency, dominant_frequency, swing_window
     plt = _mpl()
     obs = observation_points(solution, static=static)
-    s = summary(solution, static=static)
-    t0, t1 = s["swing_window_start"], s["swing_window_end"]
+    t0, t1 = swing_window(solution, static=static)
     fig, axes = plt.subplots(2, 2, figsize=(13, 7.5), sharex=True)
     for k, (x, name) in enumerate(((obs.left_x, "in plane X"), (obs.left_z, "out of plane Z"))):
         ax = axes[0, k]
@@ -217,12 +228,16 @@ def plot_fig9(solution, path=None, times=None, window=40.0, static=None):
     for ax, c in zip(axes, (0, 2)):
         ax.plot(r_s[sel, c], r_s[sel, 1], "k--", lw=1, label="static")
     notes = []
-    for k, (i, ok, want) in enumerate(zip(idx, inside, np.atleast_1d(times))):
-        ri = r[i]
-        sel = ri[:, 1] <= y_low + window
-        lab = f"t = {solution.t[i]:.2f} s" + ("" if ok else f" (closest to {want:g} s)")
+    drawn = {}
+    for i, ok, want in zip(idx, inside, np.atleast_1d(times)):
         if not ok:
             notes.append(f"{want:g} s")
+        drawn.setdefault(int(i), []).append("" if ok else f"{want:g}")
+    for k, (i, wants) in enumerate(drawn.items()):
+        ri = r[i]
+        sel = ri[:, 1] <= y_low + window
+        far = [w for w in wants if w]
+        lab = f"t = {solution.t[i]:.2f} s" + (f" (closest to {', '.join(far)} s)" if far else "")
         for ax, c in zip(axes, (0, 2)):
             ax.plot(ri[sel, c], ri[sel, 1], lw=1.5, color=f"C{k}", label=lab)
     axes[0].set_xlabel("X (in plane) [m]")
@@ -302,7 +317,8 @@ def plot_campbell(solution, path=None, fmax=3.0):
         ax.plot(cb.t, f[:, 0], color=color, lw=2, label=f"{name}, mode 1 (end mass M_C)")
         if f.shape[1] > 1:
             ax.plot(cb.t, f[:, 1], color=color, lw=1, label=f"{name}, mode 2")
-        ax.plot(cb.t, fb[:, 0], color=color, lw=1.5, ls="--", label=f"{name}, mode 1 (M_C + branch)")
+        ax.plot(cb.t, fb[:, 0], color=color, lw=1.5, ls="--",
+                label=f"{name}, mode 1 (M_C + branch)")
     for key, color in (("left", "C2"), ("right", "C4")):
         ax.plot(cb.t, getattr(cb, f"f_balance_{key}")[:, 0], color=color, lw=1.5, ls=":",
                 label=f"balance rope {key} branch, mode 1 (estimate)")
@@ -327,7 +343,8 @@ def plot_campbell(solution, path=None, fmax=3.0):
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, ncol=3)
     ax.set_title(f"Campbell chart: longitudinal rope frequencies along the trip vs the excitation "
                  f"lines (k = {sc.sheave.k:g}, R = {sc.sheave.R:g} m)\ncircles: crossings "
-                 f"(times labelled in the cruise phase); balance-rope branches: fixed-free estimate")
+                 f"(times labelled in the cruise phase); balance-rope branches: fixed-free "
+                 f"estimate")
     return _finish(fig, path, plt)
 
 

@@ -48,12 +48,14 @@ def synthetic(t_end=30.0, dt=0.05, ds=0.5, amp=(0.3, 0.2, 0.15), freq=(0.38, 0.5
     r[..., 0], r[..., 1], r[..., 2] = X, Y, Z
     nt = t.size
     wave = np.exp(-0.5 * ((t - 0.6 * t_end) / (0.1 * t_end + 1e-9)) ** 2)
-    conv = np.stack([0.02 * wave * np.sin(2 * np.pi * 0.76 * t), 0.01 * np.sin(2 * np.pi * 0.6 * t)], 1)
+    conv = np.stack([0.02 * wave * np.sin(2 * np.pi * 0.76 * t),
+                     0.01 * np.sin(2 * np.pi * 0.6 * t)], 1)
     sol = Solution(scenario=sc, t=t, conveyance=conv,
-                   balance_rope=BalanceRopeHistory(s=sig, r=r, phi=0.01 * np.sin(sig / 50.0)[None, :]
-                                                   * np.cos(0.3 * t)[:, None]),
+                   balance_rope=BalanceRopeHistory(
+                       s=sig, r=r, phi=0.01 * np.sin(sig / 50.0)[None, :] * np.cos(0.3 * t)[:, None]),
                    end_twist_rate=np.stack([0.1 * np.sin(t), 0.05 * np.cos(2 * t)], 1),
-                   rbrsd_slip=np.zeros((nt, 2)), rbrsd_torque=np.zeros((nt, 2)), backend="synthetic")
+                   rbrsd_slip=np.zeros((nt, 2)), rbrsd_torque=np.zeros((nt, 2)),
+                   backend="synthetic")
 
     def truth(tq, y):
         sq = trip.s(tq)
@@ -124,6 +126,17 @@ def test_trip_frequencies_and_crossings():
     np.testing.assert_allclose(cb.f_excitation[:, 1], 2 * cb.f_excitation[:, 0])
 
 
+def test_branch_lengths_of_a_run_match_the_estimate():
+    sol, _ = synthetic(t_end=20.0, ds=0.5)
+    L_left, L_right = A.branch_lengths(sol)
+    E_left, E_right = A.balance_rope_branch_lengths(sol.scenario, sol.t)
+    # the lowest node is within ds/2 of the lowest point; the synthetic branch's sideways offset
+    # (<= 0.3 m) jumps at the bend, adding at most 0.3 m of polyline
+    np.testing.assert_allclose(L_left, E_left, atol=0.3 + 0.25)
+    np.testing.assert_allclose(L_left + L_right, sol.scenario.balance_rope.length, atol=0.2)
+    assert np.ptp(L_left) == pytest.approx(np.ptp(E_left), abs=0.5)
+
+
 # -- signals ----------------------------------------------------------------------------------
 def test_envelope_and_resonance_time_gaussian():
     t = np.arange(0, 150, 0.05)
@@ -140,6 +153,19 @@ def test_envelope_and_resonance_time_gaussian():
     assert tr2 == pytest.approx(60.0, abs=0.1)
     em = A.envelope(t, x, method="max", smooth=2.0)
     assert np.max(em) == pytest.approx(a, rel=0.03)
+
+
+def test_highpass_keeps_vibration_removes_drift_and_skips_steps():
+    t = np.arange(0, 158, 0.05)
+    tone = 0.01 * np.sin(2 * np.pi * 0.38 * t + 0.3)
+    drift = 0.8 - 0.8 * t / 158 + 0.1 * (t / 158) ** 2
+    h = A.highpass(t, drift + tone)
+    inner = (t > 20) & (t < 138)
+    np.testing.assert_allclose(h[inner], tone[inner], atol=2e-3 * 0.01 + 1e-5)
+    # a quasi-static step (acceleration ends at 8 s) rings for about one cutoff period only:
+    # searched from 16 s on, the resonance at 60 s is found
+    q = drift + 0.06 * (t < 8) + 0.005 * np.exp(-0.5 * ((t - 60) / 8) ** 2) * np.sin(4.8 * t)
+    assert A.resonance_time(t, q, window=(16, 142))[0] == pytest.approx(60.0, abs=0.5)
 
 
 def test_dominant_frequency_and_spectrogram():
@@ -209,13 +235,16 @@ def test_lateral_extremes_known_swing():
     np.testing.assert_allclose(ext.z_front, np.maximum(z, 0.0), atol=0.02 * amp[1])
     np.testing.assert_allclose(ext.z_back, np.minimum(z, 0.0), atol=0.02 * amp[1])
     assert np.all(ext.y_z_front[z > 0.05] < 0.0)
+    chunked = A.lateral_extremes(sol, chunk_points=7 * sol.balance_rope.r.shape[1])
+    np.testing.assert_array_equal(chunked.x_left, ext.x_left)
+    np.testing.assert_array_equal(chunked.y_z_front, ext.y_z_front)
     # the static state itself has no displacement, whichever height reference
     for ref in ("absolute", "loop"):
         e0 = A.lateral_extremes(sol, reference=ref)
         assert abs(e0.x_right[0]) < 1e-12 and abs(e0.z_back[0]) < 1e-12
 
 
-def test_bend_excluded_from_inplane_measure():
+def test_bend_excluded_from_lateral_measure():
     sol, _ = synthetic(t_end=1.0, amp=(0.0, 0.0, 0.0))
     # lift the whole loop by 3 cm: read by height at the bend this would be ~0.4 m of X motion
     sol.balance_rope.r[1:, :, 1] += 0.03
@@ -223,7 +252,8 @@ def test_bend_excluded_from_inplane_measure():
     assert np.nanmax(np.abs(ext.x_right[1:])) < 0.03
     dX, dZ, Y = A.loop_displacements(sol)
     low = Y[1] < A.bend_top(sol.balance_rope.r[0])
-    assert np.all(np.isnan(dX[1][low])) and np.all(np.isfinite(dZ[1][low]))
+    assert np.all(np.isnan(dX[1][low])) and np.all(np.isnan(dZ[1][low]))
+    assert np.isfinite(dX[1][(Y[1] < -5.0) & ~low]).all()
 
 
 def test_summary_keys_and_table():
@@ -238,7 +268,10 @@ def test_summary_keys_and_table():
     assert keys <= set(s)
     # the Gaussian-modulated 0.76 Hz left conveyance signal peaks at 0.6 t_end = 36 s
     assert s["resonance_time_left"] == pytest.approx(36.0, abs=0.5)
-    assert s["peak_conveyance_left"] == pytest.approx(0.02, rel=0.05)
+    assert abs(s["peak_conveyance_left"]) == pytest.approx(0.02, rel=0.05)
+    assert abs(s["peak_conveyance_change_left"]) == pytest.approx(0.02, rel=0.05)
+    sol.info["q_CL0"] = 0.5                          # a stored static part is subtracted
+    assert A.summary(sol)["peak_conveyance_change_left"] == pytest.approx(-0.5, abs=0.021)
     assert abs(s["peak_twist_rate_left"]) == pytest.approx(0.1, rel=1e-3)
     assert abs(s["max_inplane_swing"]) == pytest.approx(0.3 * (1 - 0.5 / 50), rel=0.03)
     assert s["dominant_frequency_left_obs_x"] == pytest.approx(0.38, abs=0.03)

@@ -50,7 +50,7 @@ def test_plot_all(run, tmp_path):
 def test_figures_show_the_data(run):
     fig = plots.plot_fig5(run)
     line = fig.axes[0].lines[0]
-    np.testing.assert_allclose(line.get_ydata(), run.conveyance[:, 0] * 1e3)
+    np.testing.assert_allclose(line.get_ydata(), (run.conveyance[:, 0] - run.conveyance[0, 0]) * 1e3)
     assert "mm" in fig.axes[0].get_ylabel() and "s" in fig.axes[2].get_xlabel()
     fig = plots.plot_fig7(run)
     ext = A.lateral_extremes(run)
@@ -65,7 +65,8 @@ def test_fig9_times_outside_the_run_are_flagged(run):
     fig = plots.plot_fig9(run)                      # default 117, 120 s; the run ends at 30 s
     assert "outside the run" in fig.get_suptitle()
     labels = [l.get_label() for l in fig.axes[0].lines]
-    assert any("closest to 117" in s for s in labels)
+    assert any("closest to 117, 120" in s for s in labels)   # one curve for the shared time
+    assert len(fig.axes[0].lines) == 2                            # static + that curve
     fig = plots.plot_fig9(run, times=(10.0, 20.0))
     assert "outside" not in fig.get_suptitle()
     X = fig.axes[0].lines[1].get_xdata()
@@ -88,7 +89,8 @@ def test_save_load_keeps_what_the_plots_need(run, tmp_path):
     for name in ("t", "conveyance", "end_twist_rate", "rbrsd_slip", "rbrsd_torque"):
         np.testing.assert_array_equal(getattr(back, name), getattr(run, name))
     for name in ("s", "r", "phi"):
-        np.testing.assert_array_equal(getattr(back.balance_rope, name), getattr(run.balance_rope, name))
+        np.testing.assert_array_equal(getattr(back.balance_rope, name),
+                                      getattr(run.balance_rope, name))
         np.testing.assert_array_equal(getattr(back.static, name), getattr(run.static, name))
     assert back.scenario == run.scenario and back.backend == run.backend
     s1, s2 = A.summary(run), A.summary(back)
@@ -107,7 +109,8 @@ def test_save_load_keeps_what_the_plots_need(run, tmp_path):
 
 def test_plot_static_still_works(tmp_path):
     sol, _ = synthetic(t_end=0.0, ds=1.0)
-    br = BalanceRopeState(s=sol.balance_rope.s, r=sol.balance_rope.r[0], phi=sol.balance_rope.phi[0])
+    br = BalanceRopeState(s=sol.balance_rope.s, r=sol.balance_rope.r[0],
+                          phi=sol.balance_rope.phi[0])
     st = StaticSolution(sol.scenario, br, "synthetic")
     p = tmp_path / "static.png"
     st.plot(path=p)
