@@ -2,10 +2,12 @@
 (cable + torsion node + vectorised torsion/coupling/rotary-inertia object, plugin/balance_rope.py).
 
     python benchmarks/bench_balance_rope.py [--t-end 2] [--h 0.01] [--force 5] [--profile]
+        [--case pinned|trip] [--mass-update iteration|step|constant]
 
 Both models: the paper's Table 2 mesh (421 elements), hanging in their own static U-loop
 (plain: cable.solve_static_u_loop; full: plugin.static.solve_static, mu = 0.1, ends slipping
-statically), end positions pinned; the full rope's end twists are held at their static values
+statically), end positions pinned (--case trip: the ends follow the trip start, a = 0.75 m/s^2,
+Jacobian every step); the full rope's end twists are held at their static values
 (stuck ends, CoordinateConstraints). Kelvin-Voigt damping zeta_B = 0.005 s in both. A lateral
 force F sin(2 pi 0.4 t) in Z at the lowest node keeps Newton busy (F = 0: pure equilibrium).
 Generalized-alpha rho_inf = 0.8, h = 0.01, modified Newton (cable.dynamic_settings).
@@ -24,7 +26,8 @@ import exudyn.itemInterface as eii
 
 from exuhoist.mesh import balance_rope_mesh
 from exuhoist.plugin.balance_rope import add_balance_rope
-from exuhoist.plugin.cable import add_cable, dynamic_settings, pin_end, solve_static_u_loop
+from exuhoist.plugin.cable import (add_cable, attach_cable_end, dynamic_settings, pin_end,
+                                   solve_static_u_loop)
 from exuhoist.plugin.static import solve_static
 from exuhoist.scenario import Scenario
 
@@ -36,7 +39,20 @@ def lateral_force(mbs, node, F):
                                     [0.0, 0.0, F * np.sin(2 * np.pi * 0.4 * t)]))
 
 
-def build_plain(sc, F):
+def fix_ends(mbs, items, P0, P1, case, a_max=0.75):
+    """'pinned': SphericalJoints at the static end positions; 'trip': the ends follow the trip
+    start (left up, right down, s = a t^2 / 2) through CoordinateConstraints."""
+    if case == "pinned":
+        pin_end(mbs, items.end_markers[0], P0)
+        pin_end(mbs, items.end_markers[1], P1)
+    else:
+        attach_cable_end(mbs, items, 0, lambda t: [0.0, 0.5 * a_max * t * t, 0.0],
+                         lambda t: [0.0, a_max * t, 0.0])
+        attach_cable_end(mbs, items, -1, lambda t: [0.0, -0.5 * a_max * t * t, 0.0],
+                         lambda t: [0.0, -a_max * t, 0.0])
+
+
+def build_plain(sc, F, case="pinned"):
     br = sc.balance_rope
     le = balance_rope_mesh(sc).element_lengths
     st = solve_static_u_loop(le, right=(sc.geometry.S_c, sc.geometry.H, 0.0),
@@ -47,14 +63,13 @@ def build_plain(sc, F):
     items = add_cable(mbs, le, st.positions, st.slopes, br.rho, br.Q_a, br.EI,
                       axial_damping=br.zeta_B * br.Q_a, bending_damping=br.zeta_B * br.EI,
                       gravity=(0.0, -sc.g, 0.0), show=False)
-    pin_end(mbs, items.end_markers[0], st.positions[0])
-    pin_end(mbs, items.end_markers[1], st.positions[-1])
+    fix_ends(mbs, items, st.positions[0], st.positions[-1], case)
     lateral_force(mbs, items.nodes[int(np.argmin(st.positions[:, 1]))], F)
     mbs.Assemble()
     return SC, mbs, None
 
 
-def build_full(sc, F, jacobian_format="csr", mass_update="iteration"):
+def build_full(sc, F, jacobian_format="csr", mass_update="step", case="pinned"):
     br = sc.balance_rope
     mesh = balance_rope_mesh(sc)
     sol, ssys = solve_static(sc, return_system=True)
@@ -65,8 +80,7 @@ def build_full(sc, F, jacobian_format="csr", mass_update="iteration"):
                              br.rho, br.J_m, br.zeta_B, sc.g, X, jacobian_format=jacobian_format,
                              mass_update=mass_update,
                              show=False)
-    pin_end(mbs, items.cable.end_markers[0], X[0, 0:3])
-    pin_end(mbs, items.cable.end_markers[1], X[-1, 0:3])
+    fix_ends(mbs, items.cable, X[0, 0:3], X[-1, 0:3], case)
     gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))
     gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))
     for i in (0, -1):                            # end twists stuck at their static values
@@ -93,23 +107,28 @@ def main():
     ap.add_argument("--t-end", type=float, default=2.0)
     ap.add_argument("--h", type=float, default=0.01)
     ap.add_argument("--force", type=float, default=5.0)
-    ap.add_argument("--jac-each-step", action="store_true")
+    ap.add_argument("--case", default="pinned", choices=("pinned", "trip"))
+    ap.add_argument("--jac-each-step", action="store_true",
+                    help="Jacobian update every step (default: only for --case trip)")
     ap.add_argument("--format", default="csr", choices=("csr", "container"))
-    ap.add_argument("--mass-update", default="iteration", choices=("iteration", "step", "constant"))
+    ap.add_argument("--mass-update", default="step", choices=("iteration", "step", "constant"))
     ap.add_argument("--profile", action="store_true")
     a = ap.parse_args()
     sc = Scenario.paper()
     steps = int(round(a.t_end / a.h))
-    SCp, mbs_p, _ = build_plain(sc, a.force)
-    wp, nit_p, njac_p = run(mbs_p, a.h, a.t_end, a.jac_each_step)
+    jac_each = a.jac_each_step or a.case == "trip"
+    print(f"case {a.case}, h = {a.h}, t_end = {a.t_end}, F = {a.force} N, mass_update = "
+          f"{a.mass_update}, Jacobian each step: {jac_each}")
+    SCp, mbs_p, _ = build_plain(sc, a.force, a.case)
+    wp, nit_p, njac_p = run(mbs_p, a.h, a.t_end, jac_each)
     print(f"plain cable : {wp / a.t_end:7.3f} wall s / simulated s  ({nit_p / steps:.2f} Newton it/step, "
           f"{njac_p} Jacobians)")
-    SCf, mbs_f, items = build_full(sc, a.force, a.format, a.mass_update)
+    SCf, mbs_f, items = build_full(sc, a.force, a.format, a.mass_update, a.case)
     items.coupling.stats.update(force=0, jacobian=0, mass=0)
     if a.profile:
         pr = cProfile.Profile()
         pr.enable()
-    wf, nit_f, njac_f = run(mbs_f, a.h, a.t_end, a.jac_each_step)
+    wf, nit_f, njac_f = run(mbs_f, a.h, a.t_end, jac_each)
     if a.profile:
         pr.disable()
     print(f"full rope   : {wf / a.t_end:7.3f} wall s / simulated s  ({nit_f / steps:.2f} Newton it/step, "

@@ -78,8 +78,20 @@ def cmd_run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     sol = simulate(sc, t_end=args.t_end, backend=args.backend, progress=True, out_dir=out)
     sol.save(out / "solution.npz")
-    print(f"wrote {out / 'solution.npz'}")
+    report(sol, out)
     return 0
+
+
+def report(sol, out: Path):
+    """Summary (JSON + printed table) and the paper's figures of a solution, into ``out``."""
+    from .analysis import format_summary, summary
+    from .plots import plot_all
+    summ = summary(sol)
+    (out / "summary.json").write_text(json.dumps(summ, indent=2, default=float))
+    print(format_summary(summ))
+    paths = plot_all(sol, out)
+    print(f"wrote {out / 'solution.npz'}, {out / 'summary.json'} and {len(paths)} figures in {out}")
+    return summ, paths
 
 
 def main(argv=None) -> int:

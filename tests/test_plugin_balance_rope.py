@@ -76,9 +76,13 @@ def test_jacobians_vs_finite_differences(random_state):
     K, D = (tc._csr(B).toarray() for B in tc.lhs_jacobians(q, qd))
     assert relerr(K, fd(lambda x: tc.lhs(x, qd), q, 1e-7)) < 1e-6
     assert relerr(D, fd(lambda v: tc.lhs(q, v), qd, 1e-7)) < 1e-6
-    # complex-step Jacobian == the kernel's analytic Hessians
-    Kk, Dk = (tc._csr(B).toarray() for B in tc.lhs_jacobians_kernel(q, qd))
-    assert relerr(K, Kk) < 1e-12 and relerr(D, Dk) < 1e-12
+    # the three implementations agree: closed-form 'fast' (default), full complex step, and
+    # the kernel's analytic Hessians; at rest too (no damping / quadratic-velocity terms)
+    for v in (qd, np.zeros_like(qd)):
+        Kf, Df = (tc._csr(B).toarray() for B in tc.lhs_jacobians_fast(q, v))
+        for method in (tc.lhs_jacobians_cs, tc.lhs_jacobians_kernel):
+            Km, Dm = (tc._csr(B).toarray() for B in method(q, v))
+            assert relerr(Kf, Km) < 1e-12 and relerr(Df, Dm) < 1e-12
     # the Exudyn callback returns fODE2 K + fODE2_t D (lists in, as Exudyn passes them)
     J = tc.uf_jacobian(None, 0.0, 0, list(q), list(qd), 0.7, 0.3)
     assert relerr(J.toarray(), 0.7 * K + 0.3 * D) < 1e-14
@@ -147,6 +151,28 @@ def test_coordinates_roundtrip_and_markers():
     q = items.global_vector(mbs, X + 0.01)
     assert np.allclose(items.coordinates(mbs, q), X + 0.01)
     assert items.phi_index(mbs, -1) == mbs.GetNodeODE2Index(items.torsion_node) + 6
+
+
+def test_cable_damping_is_kelvin_voigt_zeta_B():
+    """Exudyn's cable adds axialDamping * eps_t to N and bendingDamping * kappa_t to the moment
+    (strain-rate damping, checked here through its outputs): add_balance_rope sets them to
+    zeta_B Q_a [N s] and zeta_B EI [N m^2 s], the Kelvin-Voigt parts of Eq. 13."""
+    le, zeta, v, w = np.array([2.0]), 0.01, 0.3, 0.4
+    s, X = _straight(le, (1.0, 0.0, 0.0))
+    V = np.zeros_like(X)
+    V[1, 0], V[:, 4] = v, v / 2.0          # uniform stretching rate eps_t = v / L
+    V[1, 5] = w                            # slope rate at the right end: kappa_t = (6 xi - 2) w / L
+    SC, mbs, items, gm = _system(le, X, zeta_B=zeta, initial_velocities=V)
+    mbs.Assemble()
+    o, cfg = items.cable.objects[0], exu.ConfigurationType.Initial
+    for x in (0.3, 1.0):
+        N = mbs.GetObjectOutputBody(o, exu.OutputVariableType.ForceLocal, localPosition=[x, 0, 0],
+                                    configuration=cfg)
+        M = mbs.GetObjectOutputBody(o, exu.OutputVariableType.TorqueLocal, localPosition=[x, 0, 0],
+                                    configuration=cfg)
+        assert np.isclose(float(np.atleast_1d(N)[0]), zeta * P["Q_a"] * v / 2.0, rtol=1e-10)
+        assert np.isclose(np.atleast_1d(M)[-1], zeta * P["EI"] * (6 * x / 2.0 - 2) * w / 2.0,
+                          rtol=1e-10)
 
 
 def test_uniform_twist_straight_rope_torque():
@@ -225,7 +251,7 @@ def test_rigid_spin_dynamics_uses_rotary_inertia():
 
 # ---------------------------------------------------------------- cross-check, paper U-loop
 @pytest.fixture(scope="module")
-def cross(request):
+def cross():
     import exuhoist
     from exuhoist.reference.static import solve_static as ref_static
     out = {}
@@ -248,8 +274,16 @@ def test_cross_check_reference_engineering(cross, mu):
     assert np.isclose(ie["end_torque_left"], inu["end_torque_left"])
     assert np.isclose(ie["end_torque_right"], inu["end_torque_right"])
     assert abs(ie["relative_end_twist_free"] - inu["relative_end_twist_free"]) < 1e-3
-    assert np.abs(ex.axial_force - nu.axial_force).max() < 5.0           # N, of 58.7 kN
-    assert np.abs(ex.twisting_moment - nu.twisting_moment).max() < 0.02  # N m
+    # N = Q_a eps + Q_bc tau: equal to 0.1 N away from the loop; on the loop the bending energy
+    # also carries axial force (d/d|r'| of EI |r' x r''|^2/|r'|^k: -2 EI kappa^2 for Exudyn's
+    # k = 4, -3 EI kappa^2 for the paper's k = 6), so eps differs by EI kappa^2 / Q_a there
+    dN = np.abs(ex.axial_force - nu.axial_force)
+    loop = (ex.s > 25.6) & (ex.s < 41.6)
+    assert dN[~loop].max() < 0.1
+    qe = ex.q[8 * np.arange(ex.s.size - 1)[:, None] + np.arange(16)]
+    kappa2 = kin.strains(qe, np.diff(ex.s), np.array([0.0, 1.0]), "engineering", order=0).kappa2
+    assert dN[loop].max() < 1.1 * P["EI"] * kappa2.max()           # 69.8 N vs EI kappa^2 70.6 N
+    assert np.abs(ex.twisting_moment - nu.twisting_moment).max() < 0.01  # N m (of 0.7-4.9)
     # pinned ends, zero-mean-twist gauge when not stuck
     assert np.allclose(ex.r[0], 0, atol=1e-9) and np.allclose(ex.r[-1], [2.5, 899.2, 0], atol=1e-9)
     assert abs(np.trapezoid(ex.phi, ex.s)) < 1e-9 * ex.s[-1]
@@ -284,3 +318,32 @@ def test_stick_state_matches_reference():
     assert np.isclose(ex.info["end_torque_left"], -ex.info["end_torque_right"], atol=1e-6)
     assert np.abs(ex.balance_rope.r - nu.balance_rope.r).max() < 1e-3
     assert np.abs(ex.balance_rope.phi - nu.balance_rope.phi).max() < 1e-3
+
+
+def test_mass_update_modes_agree_on_a_swinging_twisted_rope():
+    """A short rope pinned at both ends, released from a stress-free planar arc with a small
+    twist under gravity (J_m 15x the paper's, to make it visible): the rotary-mass modes
+    'step' (once per step) and 'constant' stay within 10 % of the effect of J_m itself
+    (J_m = 1e-2 vs 1e-3) from the exact 'iteration' run."""
+    le = np.array([0.5, 0.5, 0.5, 0.5])
+    s = np.concatenate([[0.0], np.cumsum(le)])
+    th = (s - 1.0) * 0.8
+    X = np.zeros((s.size, 8))
+    X[:, 0], X[:, 1] = np.sin(th) / 0.8, (np.cos(th) - np.cos(0.8)) / 0.8
+    X[:, 4], X[:, 5] = np.cos(th), -np.sin(th)
+    X[:, 3], X[:, 7] = 0.05 * np.sin(np.pi * s / 2), 0.025 * np.pi * np.cos(np.pi * s / 2)
+    out = {}
+    for mode, J_m in (("iteration", 1e-2), ("step", 1e-2), ("constant", 1e-2), ("iteration", 1e-3)):
+        SC, mbs, items, gm = _system(le, X, g=9.81, J_m=J_m, zeta_B=0.002, mass_update=mode)
+        for i in (0, -1):
+            _fix(mbs, gm, items.cable.nodes[i], (0, 1, 2))
+        mbs.Assemble()
+        mbs.SolveDynamic(dynamic_settings(1e-3, 0.05, relative_tolerance=1e-8,
+                                          absolute_tolerance=1e-8))
+        out[mode, J_m] = items.coordinates(mbs)
+    ref = out["iteration", 1e-2]
+    assert np.abs(ref - X).max() > 0.1                                   # it moves
+    effect = np.abs(out["iteration", 1e-3] - ref).max()
+    assert effect > 1e-3
+    assert np.abs(out["step", 1e-2] - ref).max() < 0.1 * effect
+    assert np.abs(out["constant", 1e-2] - ref).max() < 0.1 * effect

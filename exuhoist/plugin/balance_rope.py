@@ -14,10 +14,15 @@ Items created by ``add_balance_rope``:
         Q_bc = (Q_b + Q_c)/2) = kinematics.energy_density(Q_a=0, EI=0, axial='engineering');
         eps = |r'| - 1 is the SAME measure as the cable's, so the total density is the Eq. 25
         form 1/2[Q_a eps^2 + 2 Q_bc eps tau + Q_d tau^2] with the engineering strain. The paper's
-        Green strain (r'.r'-1)/2 = eps + eps^2/2 differs by O(eps^2) (~1e-7 absolute, eps ~ 5e-4);
-        its conjugate force differs from the true tension by the factor |r'| (O(eps) relative,
-        ~5e-4): this is what separates the two backends' twists by ~1e-2 rad over the
-        26 rad end-to-end twist (cross-check with the reference's axial='engineering').
+        Green strain (r'.r'-1)/2 = eps + eps^2/2 differs by O(eps^2) (~1.5e-7 absolute at the
+        top, eps <= 5.4e-4); its conjugate force differs from the true tension by the factor
+        |r'| (O(eps) relative, ~5e-4): this is what separates the Green reference's twist from
+        this one by 1.1e-2 rad of the 25.9 rad end-to-end twist, positions by 0.23 mm. Against
+        the reference run with axial='engineering' the paper U-loop agrees to 0.15 mm and
+        1.7e-4 rad (tests). Bending: Exudyn's curvature (r' x r'')/|r'|^2 vs the paper's
+        /|r'|^3 makes EI effectively EI |r'|^2 (relative 1e-3) and puts -2 EI kappa^2 instead
+        of -3 EI kappa^2 of axial force into the bend: N = Q_a eps + Q_bc tau at the loop bottom
+        differs from the reference by EI kappa^2 ~ 70 N (kappa = 1.16 1/m), nowhere else.
       - rotary inertia 1/2 J_m (|n_dot|^2 + |b_dot|^2) (Eq. 12): q-dependent mass through the
         massMatrixUserFunction (M_rot(q) = int B0^T M_u(r') B0, kinematics.frame_inertia) and the
         quadratic-velocity force f_qv = dM/dt q_dot - d/dq (1/2 q_dot^T M q_dot) (Lagrange; the
@@ -26,15 +31,30 @@ Items created by ``add_balance_rope``:
         zeta_B int (Q_bc eps_dot tau_dot + 1/2 Q_d tau_dot^2) dx (together with the cable's
         zeta_B Q_a eps_dot: the full Eq. 13 form, positive definite since Q_a Q_d > Q_bc^2).
     Jacobian: exact sparse fODE2 dLHS/dq + fODE2_t dLHS/dq_t (LHS = minus the returned force),
-    no numerical differentiation; the derivative of M_rot(q) q_ddot w.r.t. q is left out
-    (modified Newton; O(J_m) ~ 1e-4 of the translational inertia).
+    returned as scipy CSR on a precomputed pattern. jacobian_method 'complex' (default): the
+    pointwise closed-form forces (``TorsionCoupling._local``) differentiated by complex steps
+    (h = 1e-30: no truncation or cancellation error, exact to round-off; NOT finite
+    differences), mapped with the constant Hermite operators; 'kernel': the analytic Hessians
+    of kinematics.py (local_strains order 2, frame_inertia order 2), 2.5x slower. The tests
+    check both against each other (1e-12) and against central differences. The derivative of
+    M_rot(q) q_ddot w.r.t. q is left out (Exudyn gives the callback no q_ddot; it is
+    O(J_m |q_ddot|), ~1e-4 of the translational inertia terms; modified Newton anyway).
+    Rotary mass callback: mass_update 'step' (default: evaluated once per time step, at the
+    first call = the predictor, and returned cached for the step's other Newton iterations;
+    M_rot changes within a step by O(h |r'_dot|) ~ 5 % in the loop during the trip
+    (v kappa h = 6 * 0.8 * 0.01), on a term ~1e-4 of the inertia), 'iteration' (exact: every
+    Newton iteration; each call costs Exudyn a re-assembly of the mass matrix), 'constant'
+    (M_rot(q0) as a constant sparse massMatrix, no callback: fastest, but only for small motions
+    about the initial state: NOT for a trip, where the material runs through the loop and
+    M_rot(r') turns with the tangent). f_qv is always the exact Lagrange term of M_rot(q).
 
 Object-local coordinates: cable node i at 6i..6i+5 (r, r'), torsion coordinates at 6n + 2i
 (phi_i), 6n + 2i + 1 (phi'_i); ``cable.ancf16_permutation`` maps them to the project's 8-per-node
 order [r, phi, r', phi'] (docs/CONVENTIONS.md). Exudyn hands displacements to the user
 functions; the nodes' reference coordinates are added here.
 Signs: the force returned to Exudyn is the generalized applied force (right-hand side),
--(dU/dq + dD/dq_dot + f_qv).
+-(dU/dq + dD/dq_dot + f_qv); ``TorsionCoupling.internal_force`` keeps the last LHS (object-local)
+for the RBRSD stick/slip criterion (the internal twisting torque at an end phi is its row).
 """
 from __future__ import annotations
 
@@ -65,7 +85,7 @@ class TorsionCoupling:
     """
 
     def __init__(self, element_lengths, ref, Q_bc, Q_d, J_m, zeta_B, n_gauss=5,
-                 jacobian_format="csr", mass_update="iteration"):
+                 jacobian_format="csr", mass_update="step"):
         le = np.asarray(element_lengths, float).ravel()
         self.le, self.ne, self.nn = le, le.size, le.size + 1
         self.n = 8 * self.nn
@@ -87,6 +107,7 @@ class TorsionCoupling:
                                               for F in (N, dN, ddN))
         self._Bo = np.concatenate([self.B, self.B0[:, :, 3:4]], axis=2)   # (r', r'', phi', phi)
         self._Bow = self._Bo * self.wl[..., None, None]
+        self._BowT_flat = np.ascontiguousarray(self._Bow.transpose(0, 3, 1, 2).reshape(self.ne, 16, -1))
         self.Bw = self.B * self.wl[..., None, None]
         self.B0w = self.B0 * self.wl[..., None, None]
         self.coupling_factor = 1.0      # homotopy factor on Q_bc (static continuation only)
@@ -103,7 +124,7 @@ class TorsionCoupling:
         self.stats = {"force": 0, "jacobian": 0, "mass": 0}
         self.internal_force = None                            # last -force (LHS), object-local
         self.mass_update = mass_update
-        self.jacobian_method = "complex"
+        self.jacobian_method = "fast"
         self._mass_cache, self._mass_t = None, None
         self.nan_on_singular = False   # True: singular frame -> NaN force (static line search)
 
@@ -264,23 +285,157 @@ class TorsionCoupling:
         fa = [se * ax + sig_t * dgax, se * ay + sig_t * dgay, se * az + sig_t * dgaz]
         fc = [sig_t * dgcx, sig_t * dgcy]
         if moving and self.J_m != 0.0:
-            sd = ax * adx + ay * ady + az * adz
-            mx, my = -ay * k, ax * k
-            w = phd + mx * adx + my * ady
-            wv_ad = -ay * adx + ax * ady
-            gk_ad = gx * (sd - az * adz) + gz * adz          # grad k . r'_dot
-            aGa = wv_ad * gk_ad
-            J = self.J_m
-            c1 = -2 * sd / (A * A)
-            c2 = sd / A
-            # (G - G^T) r'_dot = wv (gk.ad) - gk (wv.ad) + 2 k (-ad_y, ad_x, 0)
-            fa[0] = fa[0] + J * (c1 * (adx - c2 * ax) + 2 * aGa * mx
-                                 + 2 * w * (-ay * gk_ad - gx * ax * wv_ad - 2 * k * ady))
-            fa[1] = fa[1] + J * (c1 * (ady - c2 * ay) + 2 * aGa * my
-                                 + 2 * w * (ax * gk_ad - gx * ay * wv_ad + 2 * k * adx))
-            fa[2] = fa[2] + J * (c1 * (adz - c2 * az) + 2 * w * (-gz * wv_ad))
-            fphi = 2 * J * aGa
+            qa, fphi = self._qv_local(a, ad, phd)
+            fa = [fa[i] + qa[i] for i in range(3)]
         return fa, fc, sig_t, fphi
+
+    def _qv_local(self, a, ad, phd):
+        """f_qv of T_rot in u = (r', phi) (component-first lists), see ``_local``."""
+        ax, ay, az = a
+        adx, ady, adz = ad
+        rho2 = ax * ax + ay * ay
+        A = rho2 + az * az
+        L = np.sqrt(A)
+        k = az / (rho2 * L)
+        gx = -k * (2 / rho2 + 1 / A)
+        gz = 1.0 / (L * A)
+        sd = ax * adx + ay * ady + az * adz
+        mx, my = -ay * k, ax * k
+        w = phd + mx * adx + my * ady
+        wv_ad = -ay * adx + ax * ady
+        gk_ad = gx * (sd - az * adz) + gz * adz          # grad k . r'_dot
+        aGa = wv_ad * gk_ad
+        J = self.J_m
+        c1 = -2 * sd / (A * A)
+        c2 = sd / A
+        # (G - G^T) r'_dot = wv (gk.ad) - gk (wv.ad) + 2 k (-ad_y, ad_x, 0)
+        fa = [J * (c1 * (adx - c2 * ax) + 2 * aGa * mx
+                   + 2 * w * (-ay * gk_ad - gx * ax * wv_ad - 2 * k * ady)),
+              J * (c1 * (ady - c2 * ay) + 2 * aGa * my
+                   + 2 * w * (ax * gk_ad - gx * ay * wv_ad + 2 * k * adx)),
+              J * (c1 * (adz - c2 * az) + 2 * w * (-gz * wv_ad))]
+        return fa, 2 * J * aGa
+
+    @staticmethod
+    def _grad_k(a):
+        """grad of k = r'_Z / (rho2 |r'|) (component-first list)."""
+        ax, ay, az = a
+        rho2 = ax * ax + ay * ay
+        A = rho2 + az * az
+        L = np.sqrt(A)
+        k = az / (rho2 * L)
+        gx = -k * (2 / rho2 + 1 / A)
+        return [gx * ax, gx * ay, 1.0 / (L * A)]
+
+    def lhs_jacobians_fast(self, q, q_t):
+        """Element blocks (K, D) (ne, 16, 16), closed form over w = (r', r'', phi'):
+        Kw = J^T Dc J + S_e H_eps + S_t H_tau + zeta_B (Dc J)^T (H wd), Cw = zeta_B J^T Dc J
+        (J = d(eps, tau)/dw, S = stresses incl. damping, H_eps = (I - t t^T)/|r'|,
+        H_tau = H_g, g = u k: u H_k + du dk^T + dk du^T + k H_u, H_k analytic); the Jacobians of
+        the small f_qv by complex steps (exact to round-off)."""
+        z, moving = self._fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float))
+        a, c, p = z[0], z[1], z[2]
+        E, G = p.shape
+        ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+        cx, cy = c[..., 0], c[..., 1]
+        rho2 = ax * ax + ay * ay
+        A = rho2 + az * az
+        L = np.sqrt(A)
+        k = az / (rho2 * L)
+        u = ax * cy - ay * cx
+        eps, tau = L - 1.0, p + u * k
+        t = a / L[..., None]
+        beta = 2 / rho2 + 1 / A
+        gx = -k * beta
+        gz = 1.0 / (L * A)
+        zero = np.zeros_like(k)
+        dk = np.stack([gx * ax, gx * ay, gz], -1)                       # grad k
+        # Hessian of k: H[x|y, i] = delta gx + a_{x|y} dgx_i, H[z, i] = -3 a_i / (L A^2)
+        rv = np.stack([ax, ay, zero], -1)
+        dgx = -dk * beta[..., None] + k[..., None] * (4 * rv / (rho2 * rho2)[..., None]
+                                                     + 2 * a / (A * A)[..., None])
+        Hk = np.empty((E, G, 3, 3))
+        Hk[..., 0, :] = ax[..., None] * dgx
+        Hk[..., 1, :] = ay[..., None] * dgx
+        Hk[..., 0, 0] += gx
+        Hk[..., 1, 1] += gx
+        Hk[..., 2, :] = -3 * a / (L * A * A)[..., None]
+        du_a = np.stack([cy, -cx, zero], -1)
+        du_c = np.stack([-ay, ax], -1)
+        dt_a = k[..., None] * du_a + u[..., None] * dk                   # d tau / d r'
+        dt_c = k[..., None] * du_c                                       # d tau / d r''_(X,Y)
+        dt = np.zeros((E, G, 7))
+        dt[..., :3], dt[..., 3:5], dt[..., 6] = dt_a, dt_c, 1.0
+        de = np.zeros((E, G, 7))
+        de[..., :3] = t
+        Cbc, Qd, zB = self.coupling_factor * self.Q_bc, self.Q_d, self.zeta_B
+        Se, St = Cbc * tau, Cbc * eps + Qd * tau
+        if moving:
+            ad, cd, pd = z[3], z[4], z[5]
+            ed = (t * ad).sum(-1)
+            td = pd + (dt_a * ad).sum(-1) + (dt_c * cd[..., :2]).sum(-1)
+            Se = Se + zB * Cbc * td
+            St = St + zB * (Cbc * ed + Qd * td)
+        outer = lambda x, y: x[..., :, None] * y[..., None, :]
+        X = outer(de, dt)
+        JDJ = Cbc * (X + np.swapaxes(X, -1, -2)) + Qd * outer(dt, dt)
+        Heps = (np.eye(3) - outer(t, t)) / L[..., None, None]
+        Y = outer(du_a, dk)
+        Htau_aa = u[..., None, None] * Hk + Y + np.swapaxes(Y, -1, -2)
+        Htau_ac = outer(dk, du_c)
+        Htau_ac[..., 0, 1] += k
+        Htau_ac[..., 1, 0] -= k
+        Kw = JDJ.copy()
+        Kw[..., :3, :3] += Se[..., None, None] * Heps + St[..., None, None] * Htau_aa
+        Kw[..., :3, 3:5] += St[..., None, None] * Htau_ac
+        Kw[..., 3:5, :3] += St[..., None, None] * np.swapaxes(Htau_ac, -1, -2)
+        Cw = zB * JDJ
+        if moving and zB != 0.0:
+            # zeta_B (Dc J)^T (H wd): rows Dc J = (Cbc dtau, Cbc deps + Qd dtau)
+            Hw0 = np.zeros((E, G, 7))
+            Hw1 = np.zeros((E, G, 7))
+            Hw0[..., :3] = (Heps @ ad[..., None])[..., 0]
+            Hw1[..., :3] = (Htau_aa @ ad[..., None])[..., 0] + (Htau_ac @ cd[..., :2, None])[..., 0]
+            Hw1[..., 3:5] = (np.swapaxes(Htau_ac, -1, -2) @ ad[..., None])[..., 0]
+            Kw += zB * (outer(Cbc * dt, Hw0) + outer(Cbc * de + Qd * dt, Hw1))
+        if moving:
+            phd = z[6]
+        h = 1e-30
+        # local blocks over o = (r', r'', phi', phi) (the rows of self._Bo)
+        Ko = np.zeros((E, G, 8, 8))
+        Do = np.zeros((E, G, 8, 8))
+        Ko[..., :7, :7] = Kw
+        Do[..., :7, :7] = Cw
+        if moving and self.J_m != 0.0:
+            # complex steps: r' perturbed with real rates (3), rates perturbed with real r' (4)
+            ac = np.empty((3, 3, E, G), complex)
+            ac[:] = np.moveaxis(a, -1, 0)[:, None]
+            ac[np.arange(3), np.arange(3)] += 1j * h
+            adT = np.moveaxis(ad, -1, 0)
+            fa, fphi = self._qv_local(list(ac), list(adT), phd)
+            Oa = np.stack(list(fa) + [fphi], -1).imag / h               # (3 in, E, G, 4 out)
+            vc = np.empty((4, 4, E, G), complex)
+            vc[:3] = adT[:, None]
+            vc[3] = phd
+            vc[np.arange(4), np.arange(4)] += 1j * h
+            fa, fphi = self._qv_local(list(np.moveaxis(a, -1, 0)), list(vc[:3]), vc[3])
+            Ov = np.stack(list(fa) + [fphi], -1).imag / h               # (4 in, E, G, 4 out)
+            Ka = np.moveaxis(Oa, 0, -1)                                 # (E, G, 4 out, 3 in)
+            Dv = np.moveaxis(Ov, 0, -1)                                 # (E, G, 4 out, 4 in)
+            # u = (r', phi) sits at o-indices (0, 1, 2, 7)
+            Ko[..., 0:3, 0:3] += Ka[..., 0:3, :]
+            Ko[..., 7, 0:3] += Ka[..., 3, :]
+            Do[..., 0:3, 0:3] += Dv[..., 0:3, 0:3]
+            Do[..., 0:3, 7] += Dv[..., 0:3, 3]
+            Do[..., 7, 0:3] += Dv[..., 3, 0:3]
+            Do[..., 7, 7] += Dv[..., 3, 3]
+        return self._map_o(Ko), self._map_o(Do)
+
+    def _map_o(self, Ko):
+        """sum_g w_g Bo^T Ko Bo -> (ne, 16, 16), with the transposed weighted operator
+        precomputed as (ne, 16, ng*8) (two batched matmuls, no copies)."""
+        Y = Ko @ self._Bo                                               # (E, G, 8, 16)
+        return self._BowT_flat @ Y.reshape(self.ne, -1, 16)
 
     def _fields(self, x, v):
         """Local variables at the Gauss points from object-local absolute x and rates v."""
@@ -353,6 +508,8 @@ class TorsionCoupling:
     def lhs_jacobians(self, q, q_t):
         """Element blocks (K, D) of d lhs/dq and d lhs/dq_t (``jacobian_method``:
         'complex' = lhs_jacobians_cs, fast; 'kernel' = lhs_jacobians_kernel)."""
+        if self.jacobian_method == "fast":
+            return self.lhs_jacobians_fast(q, q_t)
         if self.jacobian_method == "complex":
             return self.lhs_jacobians_cs(q, q_t)
         return self.lhs_jacobians_kernel(q, q_t)
@@ -492,6 +649,17 @@ class BalanceRopeItems:
         q[self.ltg(mbs)] = x - self.coupling.ref
         return q
 
+    def node_section_forces(self, mbs, q=None, Q_a=None):
+        """(N, M_t) (n,) at the nodes: mean of the two adjacent element end values (the same
+        definition as the reference's static output); N = Q_a eps + Q_bc tau is the tension
+        (engineering strain), M_t = Q_bc eps + Q_d tau."""
+        c = self.coupling
+        e, t = c.section_strains(self.object_coordinates(mbs, q), xi=np.array([0.0, 1.0]))
+        if Q_a is None:
+            Q_a = mbs.GetObjectParameter(self.cable.objects[0], "axialStiffness")
+        N, M = Q_a * e + c.Q_bc * t, c.Q_bc * e + c.Q_d * t
+        return _node_mean(N[:, 0], N[:, 1]), _node_mean(M[:, 0], M[:, 1])
+
     def section_forces(self, mbs, q=None, Q_a=None):
         """(s_gauss, N, M_t) at the Gauss points: N = Q_a eps + Q_bc tau, M_t = Q_bc eps + Q_d tau."""
         c = self.coupling
@@ -500,6 +668,15 @@ class BalanceRopeItems:
             Q_a = mbs.GetObjectParameter(self.cable.objects[0], "axialStiffness")
         s_g = self.node_s[:-1, None] + c.xi[None, :] * c.le[:, None]
         return s_g, Q_a * e + c.Q_bc * t, c.Q_bc * e + c.Q_d * t
+
+
+def _node_mean(v0, v1):
+    """Node values from element end values v0 (xi = 0), v1 (xi = 1), each (ne,): ends as they
+    are, inner nodes the mean of the two adjacent element ends (tau jumps between C1 elements)."""
+    out = np.empty(v0.size + 1)
+    out[0], out[-1] = v0[0], v1[-1]
+    out[1:-1] = 0.5 * (v1[:-1] + v0[1:])
+    return out
 
 
 def _inverse(perm):
@@ -511,7 +688,7 @@ def _inverse(perm):
 def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zeta_B, g,
                      initial_coordinates, reference_coordinates=None, initial_velocities=None,
                      strain_relative_to_reference=0.0, n_gauss=5, jacobian_format="csr",
-                     mass_update="iteration", show=True):
+                     mass_update="step", jacobian_method="fast", show=True):
     """Add the ANCF16LC balance rope (module docstring) to ``mbs``; returns BalanceRopeItems.
 
     element_lengths (ne,) arc lengths [m]; Q_a [N], Q_b, Q_c [N m], Q_d, EI [N m^2]; rho [kg/m];
@@ -520,7 +697,14 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
     (n, 8) or None (= initial): the cable nodes' reference (stress free when
     strain_relative_to_reference = 1); the torsion reference is 0 (the coupling/torsion energy is
     always measured from the absolute eps = 0, tau = 0). initial_velocities (n, 8) or None.
+    n_gauss: Gauss points of the torsion object (the cable uses Exudyn's own rules);
+    jacobian_format 'csr' | 'container' | 'dense'; mass_update 'iteration' | 'step' |
+    'constant' and jacobian_method 'complex' | 'kernel' (module docstring).
     """
+    if mass_update not in ("iteration", "step", "constant"):
+        raise ValueError(f"mass_update must be 'iteration', 'step' or 'constant', got {mass_update!r}")
+    if jacobian_method not in ("fast", "complex", "kernel"):
+        raise ValueError(f"jacobian_method must be 'fast', 'complex' or 'kernel', got {jacobian_method!r}")
     le = np.asarray(element_lengths, float).ravel()
     nn = le.size + 1
     X0 = np.asarray(initial_coordinates, float).reshape(nn, 8)
@@ -541,6 +725,7 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
     ref = np.concatenate([R0[:, [0, 1, 2, 4, 5, 6]].ravel(), np.zeros(2 * nn)])
     tc = TorsionCoupling(le, ref, 0.5 * (Q_b + Q_c), Q_d, J_m, zeta_B, n_gauss, jacobian_format,
                          mass_update)
+    tc.jacobian_method = jacobian_method
     kw = dict(nodeNumbers=cable.nodes + [tn], forceUserFunction=tc.uf_force,
               jacobianUserFunction=tc.uf_jacobian,
               visualization=eii.VObjectGenericODE2(show=False))

@@ -14,7 +14,8 @@ end positions pinned at (0, 0, 0) and (S_c, H, 0) (g5-g10, slopes free), rope hu
     CoordinateConstraint (continuation in its offset) and the end torques are the support
     reactions.
 End torques in ``info`` are the support torques applied TO the rope (about its tangent
-coordinate phi), as in the reference.
+coordinate phi), as in the reference. Node axial force (tension, N = Q_a eps + Q_bc tau) and
+twisting moment: mean of the two adjacent element end values, as in the reference.
 
 Exudyn recipe (docs/exudyn_notes.md d, cable.solve_static_u_loop): reference = stress-free U
 (two vertical branches + half circle of diameter S_c), strainIsRelativeToReference = 1, gravity
@@ -81,6 +82,41 @@ class StaticSystem:
     def coordinates(self):
         return self.items.coordinates(self.mbs)
 
+    def state(self):
+        return np.array(self.mbs.systemData.GetODE2Coordinates())
+
+    def restore(self, q):
+        sd = self.mbs.systemData
+        sd.SetODE2Coordinates(q, exu.ConfigurationType.Initial)
+        sd.SetODE2Coordinates(q, exu.ConfigurationType.Current)
+
+    def continuation(self, apply, lam1, n_steps, label, stop=None, max_cuts=8):
+        """Solve along lam = 0 -> lam1 in n_steps equal steps (``apply(lam)`` sets the loads /
+        offsets); a failed step is retried from the last converged state with half the
+        increment (up to ``max_cuts`` times in a row). ``stop()`` (optional) is checked after each
+        converged step: if true, returns (lam, state before that step, True).
+        Returns (lam, previous state, stopped)."""
+        lam, dl, cuts = 0.0, lam1 / n_steps, 0
+        q_prev = self.state()
+        while abs(lam1 - lam) > 1e-12 * abs(lam1):
+            target = lam + dl if abs(lam + dl) < abs(lam1) else lam1
+            q_prev = self.state()
+            apply(target)
+            try:
+                self.solve(f"{label} {target:.6g} (of {lam1:.6g})")
+            except StaticSolveError:
+                cuts += 1
+                if cuts > max_cuts:
+                    raise
+                self.restore(q_prev)
+                apply(lam)
+                dl *= 0.5
+                continue
+            lam, cuts = target, 0
+            if stop is not None and stop():
+                return lam, q_prev, True
+        return lam, q_prev, False
+
     def set_end_torques(self, T_left, T_right):
         self.mbs.SetLoadParameter(self.torque_loads[0], "load", float(T_left))
         self.mbs.SetLoadParameter(self.torque_loads[1], "load", float(T_right))
@@ -130,14 +166,20 @@ def static_system(scenario, mesh=None, newton_rtol=1e-6, newton_atol=1e-4, max_i
     return StaticSystem(SC, mbs, items, gauge, stick, loads, ss)
 
 
-def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0), torque_steps=None, newton_rtol=1e-6, newton_atol=1e-4,
-                 verbose=0, return_system=False):
+def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0), torque_steps=None,
+                 newton_rtol=1e-6, newton_atol=1e-4, verbose=0, return_system=False,
+                 progress=False):
     """Static equilibrium of the balance rope at t = 0 with Exudyn (module docstring).
 
+    load_steps: static load steps of the gravity stage (adaptive); coupling_steps: homotopy
+    factors of Q_bc after the release; torque_steps: continuation steps of the end-torque pair
+    (default as the reference: max(ceil(mu |T_m| / 1 N m), static_load_steps // 4), capped at
+    4 static_load_steps; failed steps are retried with half the increment).
     Returns a StaticSolution (backend "exudyn") with s, r, phi, q (8n, exuhoist order), axial
     force and twisting moment at the nodes; ``info`` as the reference's (end torques, RBRSD
     states, relative_end_twist_free, iterations, wall_time). return_system=True also returns the
     StaticSystem (its state: the equilibrium, phi_0 = 0 gauge, i.e. before the mean shift).
+    progress: accepted for API symmetry with the reference (Exudyn prints with verbose > 0).
     """
     t0 = time.perf_counter()
     mesh = balance_rope_mesh(scenario)
@@ -171,29 +213,26 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
         n_steps = torque_steps or min(max(1, int(np.ceil(limit / 1.0)),
                                           scenario.solver.static_load_steps // 4),
                                       4 * scenario.solver.static_load_steps)
-        sd = mbs.systemData
-        crossed = False
-        for k in range(1, n_steps + 1):
-            T = T_final * k / n_steps
-            q_prev = np.array(sd.GetODE2Coordinates())
-            sys_.set_end_torques(-T, T)
-            sys_.solve(f"ends slipping, torque step {k}/{n_steps}")
-            X = sys_.coordinates()
-            if np.sign(X[-1, 3] - X[0, 3]) != np.sign(twist_free):
-                crossed = True
-                break
+        sign_free = np.sign(twist_free)
+
+        def crossed_zero():
+            Y = sys_.coordinates()
+            return np.sign(Y[-1, 3] - Y[0, 3]) != sign_free
+
+        _, q_prev, crossed = sys_.continuation(lambda T: sys_.set_end_torques(-T, T), T_final,
+                                               n_steps, "ends slipping, end torque", crossed_zero)
         if not crossed:
             state, torques = ("slip", "slip"), np.array([-T_final, T_final])
         else:
             sys_.set_end_torques(0.0, 0.0)
-            sd.SetODE2Coordinates(q_prev, exu.ConfigurationType.Initial)
-            sd.SetODE2Coordinates(q_prev, exu.ConfigurationType.Current)
+            sys_.restore(q_prev)
             X = sys_.coordinates()
             rel0 = X[-1, 3] - X[0, 3]
+            mbs.SetObjectParameter(sys_.stick, "offset", float(rel0))
             mbs.SetObjectParameter(sys_.stick, "activeConnector", True)
-            for k in range(1, 6):
-                mbs.SetObjectParameter(sys_.stick, "offset", float(rel0 * (1 - k / 5)))
-                sys_.solve(f"ends stuck, twist step {k}/5")
+            sys_.continuation(lambda lam: mbs.SetObjectParameter(sys_.stick, "offset",
+                                                                 float(rel0 * (1 - lam))),
+                              1.0, 5, "ends stuck, twist released")
             f = sys_.internal_force()
             torques = np.array([f[iL], f[iR]])
             state = ("stick", "stick")
@@ -202,11 +241,9 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
     if state[0] != "stick":
         X[:, 3] -= np.trapezoid(X[:, 3], mesh.node_s) / mesh.length
     tc.nan_on_singular = False
-    s_g, N_g, M_g = items.section_forces(mbs)
+    N_node, M_node = items.node_section_forces(mbs)
     br = BalanceRopeState(s=mesh.node_s.copy(), r=X[:, 0:3].copy(), phi=X[:, 3].copy(),
-                          q=X.ravel().copy(),
-                          axial_force=np.interp(mesh.node_s, s_g.ravel(), N_g.ravel()),
-                          twisting_moment=np.interp(mesh.node_s, s_g.ravel(), M_g.ravel()))
+                          q=X.ravel().copy(), axial_force=N_node, twisting_moment=M_node)
     info = {"iterations": sys_.iterations, "wall_time": time.perf_counter() - t0,
             "end_torque_left": float(torques[0]), "end_torque_right": float(torques[1]),
             "relative_end_twist_free": float(twist_free), "rbrsd_left": state[0],
