@@ -64,9 +64,10 @@ def write_report(results, out):
     lines = ["# exuhoist validation report", "",
              "| notebook | case | quantity | exuhoist | reference | error | tolerance | pass |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    esc = lambda x: str(x).replace("|", "\\|")
     for checks, _, _ in results:
         for c in checks:
-            lines.append(f"| {c['notebook']} | {c['case']} | {c['quantity']} | {c['value']:.6g} {c['unit']} "
+            lines.append(f"| {c['notebook']} | {esc(c['case'])} | {esc(c['quantity'])} | {c['value']:.6g} {c['unit']} "
                          f"| {c['reference']:.6g} {c['unit']} | {c['error']:.3g} | {c['tolerance']:.3g} "
                          f"| {'yes' if c['passed'] else '**NO**'} |")
     lines.append("")
