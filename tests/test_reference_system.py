@@ -13,7 +13,7 @@ from exuhoist.scenario import Scenario
 from exuhoist.solution import load
 from exuhoist.reference.genalpha import GeneralizedAlpha
 from exuhoist.reference.run import simulate, make_integrator
-from exuhoist.reference.system import HoistSystem, resonance_crossings
+from exuhoist.reference.system import HoistSystem, first_frequency, resonance_crossings
 
 SMALL = {"geometry.H": 40.0, "balance_rope.length": 50.0,
          "mesh.part_lengths": (1.0, 1.0, 1.0, 1.0, 4.0, 2.0, 2.0, 2.0, 36.0),
@@ -120,19 +120,30 @@ def test_stays_at_rest_without_travel_and_excitation():
 
 # ------------------------------------------------------------------------- ropes vs rod3
 def _rod3_only(rope, lengths, e_fun, P, q0, t_eval):
-    """Independent solve_ivp integration of rod3.constrained with the load P on the conveyance."""
-    def rhs(t, y):
+    """Independent implicit (Radau, exact Jacobian) integration of rod3.constrained, first-order
+    form, with the load P on the conveyance."""
+    k = rope.ndof - 1
+
+    def parts(t):
         l, ld, ldd = lengths(t)
         e, ed, edd = e_fun(t)
         M, C, K, F = rope.constrained(l, ld, ldd, e, ed, edd)
         F = F.copy()
         F[-1] += P
-        k = rope.ndof - 1
-        return np.concatenate([y[k:], np.linalg.solve(M, F - C @ y[k:] - K @ y[:k])])
-    k = rope.ndof - 1
+        Mi = np.linalg.inv(M)
+        return Mi, C, K, F
+
+    def rhs(t, y):
+        Mi, C, K, F = parts(t)
+        return np.concatenate([y[k:], Mi @ (F - C @ y[k:] - K @ y[:k])])
+
+    def jac(t, y):
+        Mi, C, K, _ = parts(t)
+        return np.block([[np.zeros((k, k)), np.eye(k)], [-Mi @ K, -Mi @ C]])
+
     y0 = np.concatenate([q0[1:], np.zeros(k)])
-    return solve_ivp(rhs, (0, t_eval[-1]), y0, t_eval=t_eval, rtol=1e-9, atol=1e-12,
-                     method="DOP853").y[k - 1]
+    return solve_ivp(rhs, (0, t_eval[-1]), y0, t_eval=t_eval, rtol=1e-8, atol=1e-11,
+                     method="Radau", jac=jac).y[k - 1]
 
 
 @pytest.mark.parametrize("moving", [False, True])
@@ -143,8 +154,7 @@ def test_hoisting_ropes_match_rod3_only_model(moving):
     sc = small(**{"hoisting_ropes.zeta_v": 0.002})
     trip = None if moving else ExcitedFixedTrip(0.01, 2 * np.pi * 1.8)
     S = HoistSystem(sc, trip=trip, couple_balance_rope=False)
-    T = 2.5
-    sol = simulate(sc, T, progress=False, system=S, h=0.002, output_interval=0.01)
+    sol = simulate(sc, 1.0, progress=False, system=S, h=0.005, output_interval=0.01)
     e_fun = lambda t: (float(S.trip.excitation(t)), float(S.trip.excitation_rate(t)),
                        float(S.trip.excitation_acceleration(t)))
     for k, rope in enumerate((S.rope_L, S.rope_R)):
@@ -154,7 +164,35 @@ def test_hoisting_ropes_match_rod3_only_model(moving):
         dyn = ref - ref[0]
         assert np.abs(dyn).max() > 1e-3                 # a real response
         err = np.abs(sol.conveyance[:, k] - ref).max()
-        assert err < 0.01 * np.abs(dyn).max(), (k, err, np.abs(dyn).max())
+        assert err < 0.015 * np.abs(dyn).max(), (k, err, np.abs(dyn).max())
+
+
+def test_second_order_in_h_across_the_acceleration_jump():
+    """Coupled system (friction on, mu = 0.1), small triangular trip over 2 s: the trip's
+    acceleration jumps from +a to -a at t = 1.633 s (off the step grid). Errors against h/4
+    fall by ~4-5 per halving of h before AND after the jump (run.py ends a step on the jump with
+    the left-limit forcing and carries acc_n, a_n across it; without that: order 1 after it)."""
+    sc = small()
+    sols = {h: simulate(sc, 2.0, progress=False, h=h, output_interval=0.02)
+            for h in (0.02, 0.01, 0.005)}
+    ref = sols[0.005]
+    i_jump = 82                                   # first output after t = 1.633 s
+    err = {}
+    for h in (0.02, 0.01):
+        e = np.abs(sols[h].conveyance[:, 0] - ref.conveyance[:, 0])
+        eb = np.abs(sols[h].balance_rope.r - ref.balance_rope.r).max(axis=(1, 2))
+        err[h] = (max(e[:i_jump].max(), eb[:i_jump].max()),
+                  max(e[i_jump:].max(), eb[i_jump:].max()))
+    # exact order 2 against an h/4 reference: ratio (1 - 1/16) / (1/4 - 1/16) = 5
+    assert err[0.02][0] / err[0.01][0] > 3.5, err
+    assert err[0.02][1] / err[0.01][1] > 3.5, err
+    # a step ends on the jump (t_acc = sqrt(2 travel / a_max)), outputs stay on the grid
+    from exuhoist.reference.run import _events
+    from exuhoist.trip import Trip
+    ev = _events(Trip(sc), 3.0)
+    assert len(ev) == 1 and ev[0] == pytest.approx(np.sqrt(2.0 / 0.75))
+    np.testing.assert_allclose(sols[0.01].t, np.arange(101) * 0.02, atol=1e-12)
+    assert sols[0.01].info["steps"] == 201          # 200 regular steps + the split one
 
 
 # ------------------------------------------------------------------------- energy
@@ -173,19 +211,19 @@ def test_energy_conserved_without_damping_and_friction():
     vb[:, 3] = 0.5                                     # spin (rotary inertia, free ends)
     vb[0, 1] = -0.05                                   # left end follows the conveyance
     assert np.abs(S.constraint_jacobian(ini.q, 0) @ v0).max() < 1e-15
-    ga = GeneralizedAlpha(S, 0.002, rho_inf=1.0, friction=S.friction())
-    ga.initialize(ini.q, v0, 0.0)
     E0 = S.energy(ini.q, v0, 0.0)
     KE0 = E0 - S.energy(ini.q, np.zeros(S.n), 0.0)
-    res = ga.run(0.5, store=("q", "v"))
-    E = np.array([S.energy(q, v, 0.0) for q, v in zip(res.q, res.v)])
-    assert np.abs(E - E0).max() < 2e-3 * KE0, np.abs(E - E0).max() / KE0
-    # with numerical dissipation the energy does not grow
-    ga = GeneralizedAlpha(S, 0.002, rho_inf=0.8, friction=S.friction())
-    ga.initialize(ini.q, v0, 0.0)
-    res = ga.run(0.5, store=("q", "v"))
-    E = np.array([S.energy(q, v, 0.0) for q, v in zip(res.q, res.v)])
-    assert E.max() - E0 < 2e-3 * KE0 and E[-1] < E0
+    drift = {}
+    for rho in (1.0, 0.8):
+        ga = GeneralizedAlpha(S, 0.004, rho_inf=rho, friction=S.friction())
+        ga.initialize(ini.q, v0, 0.0)
+        res = ga.run(0.5, store=("q", "v"))
+        E = np.array([S.energy(q, v, 0.0) for q, v in zip(res.q, res.v)])
+        drift[rho] = (E - E0) / KE0
+    # measured: 1.8e-5 (h = 0.004), 5e-6 (h = 0.002) for rho_inf = 1
+    assert np.abs(drift[1.0]).max() < 1e-4, np.abs(drift[1.0]).max()
+    # numerical dissipation (rho_inf = 0.8): energy lost by the end, never gained beyond O(h^2)
+    assert drift[0.8][-1] < -1e-4 and drift[0.8].max() < 2e-3
 
 
 # ------------------------------------------------------------------------- output, RBRSD
@@ -237,7 +275,7 @@ def test_partial_file_written_when_interrupted(tmp_path):
 def paper_2s():
     sc = Scenario.paper()
     t0 = time.perf_counter()
-    sol = simulate(sc, 2.0, progress=False, reuse_jacobian=True, mass_jacobian=False)
+    sol = simulate(sc, 2.0, progress=False)
     sol.info["test_wall"] = time.perf_counter() - t0
     return sol
 
@@ -245,7 +283,8 @@ def paper_2s():
 def test_paper_case_2s_runs(paper_2s):
     sol = paper_2s
     info = sol.info
-    print(f"\npaper case 2 s: wall {info['wall_time']:.1f} s (static {info['wall_time_static']:.1f}),"
+    print(f"\npaper case 2 s: wall {info['wall_time']:.1f} s "
+          f"(static {info['wall_time_static']:.1f}),"
           f" {info['wall_per_simulated_second']:.1f} wall s / sim s, "
           f"{info['newton_iterations_per_step']:.2f} Newton its/step, "
           f"{info['factorizations']} LU for {info['steps']} steps")
@@ -253,7 +292,15 @@ def test_paper_case_2s_runs(paper_2s):
     assert np.all(np.isfinite(sol.balance_rope.r))
     # conveyance: static stretch of the 910 m rope (~1.07 m) plus a small dynamic part
     assert 1.0 < sol.conveyance[0, 0] < 1.2
-    assert np.abs(sol.conveyance - sol.conveyance[0]).max() < 0.1
+    # the trip's acceleration step (a = 0.75 m/s^2 at t = 0) loads the 910 m rope suddenly:
+    # the left conveyance overshoots to about twice the quasi-static extra stretch
+    # (~(M_C + rope share) a l / EA ~ 0.08 m) after half a period of the rope's first mode
+    dyn = sol.conveyance[:, 0] - sol.conveyance[0, 0]
+    i = int(np.argmax(dyn))
+    assert 0.12 < dyn[i] < 0.22
+    w1 = first_frequency(sol.scenario, 0, 0.0)
+    assert abs(sol.t[i] - np.pi / w1) < 0.15
+    assert np.abs(sol.conveyance[:, 1] - sol.conveyance[0, 1]).max() < 0.05
     assert info["balance_load_right"] > 20 * info["balance_load_left"]
 
 

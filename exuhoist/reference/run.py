@@ -25,12 +25,14 @@ PARTIAL_NAME = "solution.partial.npz"
 
 def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None,
                     reuse_jacobian=False, formulation="ggl", initial_friction="static",
-                    **system_options):
+                    start="consistent", **system_options):
     """(system, integrator, initial state) ready to run from the static state at t = 0.
 
-    The friction state is set to the static RBRSD state (both ends slipping at -+mu|T_m| when
-    the static solve found them at the limit) and the consistent accelerations are recomputed
-    for it (a zero-rate end at its limit is stick/slip ambiguous; the static path decides)."""
+    initial_friction="static": the friction state is the static RBRSD state (both ends slipping
+    at -+mu|T_m| when the static solve found them at the limit: a zero-rate end at its limit is
+    stick/slip ambiguous and the static loading path decides); the consistent accelerations
+    are computed with those torques. "consistent": genalpha's own stick test at t = 0 (an end
+    whose holding torque does not exceed the limit sticks)."""
     S = HoistSystem(scenario, **system_options) if system is None else system
     ini = S.initial_state() if initial is None else initial
     sv = scenario.solver
@@ -38,35 +40,126 @@ def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None
                            max_iter=sv.newton_max_iterations, reuse_jacobian=reuse_jacobian)
     ga = GeneralizedAlpha(S, sv.h if h is None else h, sv.rho_inf if rho_inf is None else rho_inf,
                           friction=S.friction(), newton=newton, formulation=formulation)
+    if initial_friction not in ("static", "consistent"):
+        raise ValueError("initial_friction must be 'static' or 'consistent'")
+    if start not in ("consistent", "perturbed"):
+        raise ValueError("start must be 'consistent' or 'perturbed'")
+    # start="perturbed": a0 = acc(t0 + (alpha_m - alpha_f) h) of the Taylor-shifted state, with
+    # the forcing of t = 0+ (the trip is at rest for t < 0). Measured on the paper case (60
+    # steps): 115 Newton iterations against 69 with a0 = acc0 ("consistent", default) -- the
+    # shifted state wakes the stiff, light torsional modes -- and the same q to 1e-8 m.
+    am, af = ga.params[:2]
+    s = (am - af) * ga.h
+    shift = lambda acc: (ini.q + s * ini.v + 0.5 * s * s * acc, ini.v + s * acc)
     if initial_friction == "static" and np.any(ini.friction_state != 0):
         # the static RBRSD state: ends at the limit slip, with the limit torque as a known force
-        bound = S.friction_bound()
-        lamT = -bound * ini.friction_state.astype(float)
-        acc, lam = _acceleration(S, ini.q, ini.v, 0.0, lamT)
-        am, af = ga.params[:2]
-        s = (am - af) * ga.h                       # perturbed start (genalpha.initialize)
-        a0, _ = _acceleration(S, ini.q + s * ini.v + 0.5 * s * s * acc, ini.v + s * acc, s, lamT)
+        lamT = -S.friction_bound() * ini.friction_state.astype(float)
+        acc, lam, _ = _acceleration(S, ini.q, ini.v, 0.0, lamT)
+        a0 = _acceleration(S, *shift(acc), 0.0, lamT)[0] if start == "perturbed" else acc
         ga.initialize(ini.q, ini.v, 0.0, acc0=acc, lam0=lam, a0=a0)
         ga.friction_state = ini.friction_state.copy()
         ga.lam_T = lamT
-    elif initial_friction in ("static", "consistent"):
-        ga.initialize(ini.q, ini.v, 0.0)           # stick test |lam_T| <= mu |T_m| at t = 0
-    else:
-        raise ValueError("initial_friction must be 'static' or 'consistent'")
+    else:                                          # stick test |lam_T| <= mu |T_m| at t = 0
+        ga.initialize(ini.q, ini.v, 0.0, start="consistent")
+        if start == "perturbed":
+            ga.initialize(*shift(ga.acc.copy()), 0.0, start="consistent")
+            a0 = ga.acc.copy()
+            ga.initialize(ini.q, ini.v, 0.0, a0=a0)
     return S, ga, ini
 
 
-def _acceleration(S, q, v, t, lamT):
-    """Consistent (acc, lam) for a known friction torque lamT on the end twists:
-    [M G^T; G 0] [acc; lam] = [-f + W_T^T lamT; c]."""
+def _acceleration(S, q, v, t, lamT, stick=None):
+    """Consistent (acc, lam, lam_T) for given friction states: slipping ends carry the known
+    torque lamT, stuck ends (mask ``stick``) have zero twist acceleration and a reaction torque:
+    [M G^T W_s^T; G 0 0; W_s 0 0] [acc; lam; -lam_s] = [-f + W_T^T lamT_slip; c; 0]."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
+    stick = np.zeros(2, bool) if stick is None else np.asarray(stick, bool)
+    lamT = np.where(stick, 0.0, lamT)
     M = S.mass(q, t)
     rhs_q = -S.force(q, v, t)
     rhs_q[S.i_twist] += lamT
-    A = sp.bmat([[M, S.B.T], [S.B, None]], format="csc")
-    x = spla.splu(A).solve(np.concatenate([rhs_q, S.constraint_acc_rhs(q, v, t)]))
-    return x[:S.n], x[S.n:]
+    idx = S.i_twist[stick]
+    Ws = sp.csr_matrix((np.ones(idx.size), (np.arange(idx.size), idx)), shape=(idx.size, S.n))
+    Gall = sp.vstack([S.B, Ws]).tocsr()
+    A = sp.bmat([[M, Gall.T], [Gall, None]], format="csc")
+    x = spla.splu(A).solve(np.concatenate([rhs_q, S.constraint_acc_rhs(q, v, t),
+                                           np.zeros(idx.size)]))
+    lamT = lamT.copy()
+    lamT[stick] = -x[S.n + S.m:]
+    return x[:S.n], x[S.n:S.n + S.m], lamT
+
+
+def _restart(S, ga, t):
+    """Carry the integrator across a jump of the trip's acceleration at t (a step has just
+    ended on t with the left-limit forcing): add to acc_n, a_n, lam and the stuck friction
+    torques the jumps that the forcing's jump causes at the current (q, v) and friction states,
+    i.e. the differences of the consistent values for the right and left limits. Keeping the
+    left-limit acc_n / a_n costs an O(h) velocity error (measured on the small trip: order 1
+    instead of 2 after the jump); a full restart with consistent accelerations would instead
+    wake the stiff, light torsional modes that generalized-alpha damps numerically."""
+    stick = ga.friction_state == 0
+    S.time_side = -1
+    try:
+        accL, lamL, lamTL = _acceleration(S, ga.q, ga.v, t, ga.lam_T, stick)
+    finally:
+        S.time_side = 0
+    accR, lamR, lamTR = _acceleration(S, ga.q, ga.v, t, ga.lam_T, stick)
+    d = accR - accL
+    lamT = ga.lam_T + np.where(stick, lamTR - lamTL, 0.0)
+    ga.set_state(t, ga.q, ga.v, ga.acc + d, a=ga.a + d, lam=ga.lam + (lamR - lamL))
+    ga.lam_T = lamT
+
+
+def _events(trip, t_end):
+    """Times where the trip's acceleration jumps (phase boundaries): steps end there exactly
+    and the integrator restarts there (_restart)."""
+    ph = getattr(trip, "phases", None)
+    if ph is None:
+        return []
+    ts = np.cumsum([ph.t_acc, ph.t_cruise, ph.t_dec])
+    return sorted({float(t) for t in ts if 0 < t < t_end})
+
+
+def _drive(system, ga, t_end, dt_out, callback, progress, events, progress_interval=1.0):
+    """Step ga to t_end with steps of at most ga.h that end exactly on every output time
+    k dt_out and on the events: the step ending on an event sees the left limit of the trip
+    acceleration, and the integrator restarts there with the right limit (_restart);
+    callback(ga) at t = 0 and at each output time."""
+    h = ga.h
+    eps = 1e-9 * h
+    callback(ga)
+    wall0 = last = time.perf_counter()
+    k_out = 1
+    ev = list(events)
+    while ga.t < t_end - eps:
+        t_out = min(k_out * dt_out, t_end)
+        while ev and ev[0] <= ga.t + eps:
+            ev.pop(0)
+        target = min(t_out, ev[0]) if ev else t_out
+        hs = min(h, target - ga.t)
+        if target - (ga.t + hs) < 1e-3 * h:        # do not leave a sliver before the target
+            hs = target - ga.t
+        on_event = bool(ev) and abs(ga.t + hs - ev[0]) <= eps
+        if on_event:
+            system.time_side = -1          # this step ends on the jump: left-limit forcing
+        try:
+            ga.step(hs)
+        finally:
+            system.time_side = 0
+        if on_event:
+            ga.t = ev[0]
+            _restart(system, ga, ev[0])    # right-limit forcing from here on
+        if abs(ga.t - t_out) <= eps:
+            ga.t = t_out                            # no drift of the output times
+            callback(ga)
+            k_out += 1
+        now = time.perf_counter()
+        if now - last >= progress_interval:
+            progress(ga.t, t_end, now - wall0)
+            last = now
+    progress(ga.t, t_end, time.perf_counter() - wall0)
+    return time.perf_counter() - wall0
 
 
 class _Progress:
@@ -90,13 +183,14 @@ class _Progress:
 
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *,
              h=None, rho_inf=None, reuse_jacobian=False, partial_every=60.0, system=None,
-             initial=None, initial_friction="static", **system_options) -> Solution:
+             initial=None, initial_friction="static", start="consistent",
+             **system_options) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end; returns a Solution.
 
     output_interval defaults to scenario.output.interval; h / rho_inf override scenario.solver;
-    reuse_jacobian: modified Newton (keep the LU while it converges); out_dir: write
-    ``solution.partial.npz`` there every ``partial_every`` wall seconds (an interrupted run keeps
-    what it computed); system_options go to HoistSystem (e.g. quadratic_velocity=False).
+    reuse_jacobian: modified Newton (keep the LU while it converges); initial_friction, start:
+    see make_integrator; out_dir: write ``solution.partial.npz`` there every ``partial_every``
+    wall seconds (an interrupted run keeps what it computed); system_options go to HoistSystem (e.g. quadratic_velocity=False).
     Solution.conveyance is the total q_C (= w[2n]: static + dynamic, positive down, relative to
     the rigid hoisting motion); info holds q_CL0/q_CR0 (static part), wall time, steps, Newton
     statistics and wall seconds per simulated second.
@@ -104,6 +198,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     wall0 = time.perf_counter()
     S, ga, ini = make_integrator(scenario, system, initial, h=h, rho_inf=rho_inf,
                                  reuse_jacobian=reuse_jacobian, initial_friction=initial_friction,
+                                 start=start,
                                  **system_options)
     t_static = time.perf_counter() - wall0
     dt_out = scenario.output.interval if output_interval is None else float(output_interval)
@@ -139,10 +234,10 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
             build(dict(partial=True, t_reached=float(g.t))).save(out_dir / PARTIAL_NAME)
             last_write[0] = time.perf_counter()
 
-    res = ga.run(t_end, output_interval=dt_out, output_callback=callback, store=(),
-                 progress=_Progress(progress))
+    wall_int = _drive(S, ga, t_end, dt_out, callback, _Progress(progress),
+                      _events(S.trip, t_end))
     wall = time.perf_counter() - wall0
-    st = res.stats
+    st = dict(ga.stats, wall=wall_int)
     steps = max(st["steps"], 1)
     info = dict(wall_time=wall, wall_time_static=t_static, wall_time_integration=st["wall"],
                 wall_per_simulated_second=st["wall"] / max(t_end, 1e-300),

@@ -42,6 +42,22 @@ from .static import balance_rope_elements, solve_static
 __all__ = ["HoistSystem", "InitialState", "resonance_crossings", "first_frequency"]
 
 
+def _block_diag(blocks):
+    """Block-diagonal CSR of square sparse blocks by concatenating their CSR arrays (cheaper
+    than scipy.sparse.block_diag, which goes through COO)."""
+    data, indices, indptr = [], [], [np.zeros(1, np.int64)]
+    off = nnz = 0
+    for b in blocks:
+        b = b.tocsr() if sp.issparse(b) else sp.csr_matrix(b)
+        data.append(b.data)
+        indices.append(b.indices.astype(np.int64) + off)
+        indptr.append(b.indptr[1:].astype(np.int64) + nnz)
+        off += b.shape[0]
+        nnz += b.indptr[-1]
+    return sp.csr_matrix((np.concatenate(data), np.concatenate(indices), np.concatenate(indptr)),
+                         shape=(off, off))
+
+
 class InitialState:
     """Static state at t = 0 (see HoistSystem.initial_state)."""
 
@@ -57,13 +73,14 @@ class HoistSystem:
     """DAEModel of the coupled hoist (module docstring).
 
     HoistSystem(scenario, trip=None, static=None, couple_balance_rope=True,
-                rotary_inertia=True, quadratic_velocity=True, mass_jacobian=True)
+                quadratic_velocity=True, mass_jacobian=True)
       trip     object with s, v, a, excitation, excitation_rate, excitation_acceleration
                (default exuhoist.trip.Trip(scenario)); l(t) = l_0 -/+ s(t);
       static   a StaticSolution of the balance rope (default: reference.static.solve_static);
-      rotary_inertia=False drops J_m entirely (then the twist dofs have no mass: do not);
-      quadratic_velocity / mass_jacobian switch the f_qv terms and d(M acc)/dq off (to measure
-      whether they matter).
+      quadratic_velocity=False drops f_qv (Eq. 22's dM/dt terms), mass_jacobian=False drops
+      d(M acc)/dq from the iteration matrix (both to measure whether they matter: for the
+      paper's J_m = 6.4e-4 kg m they change the state by less than the Newton tolerance).
+    Call initial_state() before integrating (it sets q_C0 and P used by the constraints).
     """
 
     mass_constant = False
@@ -99,6 +116,7 @@ class HoistSystem:
         self.P = np.zeros(2)
         self._f_grav = self.el.gravity_force()
         self._cache = {}
+        self.time_side = 0          # -1: read the trip acceleration as its left limit (run.py)
         # constraint matrix B (8, n): rows g1, g3, left end XYZ, right end XYZ
         rows = [0, 1, 2, 3, 4, 5, 6, 7]
         cols = [0, nw, *self.i_endL, *self.i_endR]
@@ -111,16 +129,21 @@ class HoistSystem:
         self.m = 8
 
     # ------------------------------------------------------------------ kinematics of the trip
+    def _ta(self, t):
+        """Time at which the piecewise-constant trip acceleration is read: t, or just before t
+        when ``time_side = -1`` (the left limit, for a step that ends on a jump of a(t))."""
+        return t - 1e-9 * max(1.0, abs(t)) if self.time_side < 0 else t
+
     def lengths(self, t):
         """(l, l_dot, l_ddot) of the left and right ropes at t, each (2,)."""
         tr, sp_ = self.trip, self.scenario.trip
-        s, v, a = float(tr.s(t)), float(tr.v(t)), float(tr.a(t))
+        s, v, a = float(tr.s(t)), float(tr.v(t)), float(tr.a(self._ta(t)))
         return (np.array([sp_.l_left_0 - s, sp_.l_right_0 + s]), np.array([-v, v]),
                 np.array([-a, a]))
 
     def rope_matrices(self, t):
         """rod3 (M, C, K, F) of both ropes at t (sparse), cached for the last few times."""
-        key = float(t)
+        key = (float(t), self.time_side)
         hit = self._cache.get(key)
         if hit is not None:
             return hit
@@ -147,8 +170,9 @@ class HoistSystem:
             v = float(tr.v(t))
             c[3], c[6] = v, -v
         else:
-            c[[0, 1]] = float(tr.excitation_acceleration(t))
-            a = float(tr.a(t))
+            ta = self._ta(t)
+            c[[0, 1]] = float(tr.excitation_acceleration(ta))
+            a = float(tr.a(ta))
             c[3], c[6] = a, -a
         return c
 
@@ -156,7 +180,7 @@ class HoistSystem:
     def mass(self, q, t):
         """M(x, t) = diag(M_L(l_L), M_R(l_R), M_B(q_B)) (rod3 with end masses; Eq. 22)."""
         (ML, *_), (MR, *_) = self.rope_matrices(t)
-        return sp.block_diag((ML, MR, self.el.mass_matrix(q[self.iB])), format="csr")
+        return _block_diag((ML, MR, self.el.mass_matrix(q[self.iB])))
 
     def force(self, q, v, t):
         """f = f_int - f_ext (rod3: C w' + K w - F; balance rope: f_el + f_damp + f_qv - f_grav)."""
@@ -190,15 +214,14 @@ class HoistSystem:
             Cb = Cq if Cb is None else Cb + Cq
         if Cb is None:
             Cb = sp.csr_matrix(Kb.shape)
-        return (sp.block_diag((KL, KR, Kb), format="csr"),
-                sp.block_diag((CL, CR, Cb), format="csr"))
+        return _block_diag((KL, KR, Kb)), _block_diag((CL, CR, Cb))
 
     def mass_jacobian(self, q, acc, t):
         """d(M(q) acc)/dq (only the balance rope's rotary mass depends on q)."""
         qb = q[self.iB]
         Ka, _ = self.el.inertia_jacobians(qb, np.zeros_like(qb), acc[self.iB])
         Z = sp.csr_matrix((2 * self.nw, 2 * self.nw))
-        return sp.block_diag((Z, Ka), format="csr")
+        return _block_diag((Z, Ka))
 
     def constraint(self, q, t):
         """g1, g3, g5-g10 (module docstring)."""
@@ -273,7 +296,8 @@ class HoistSystem:
         for M, K, F, sl in ((ML, KL, FL, self.iL), (MR, KR, FR, self.iR)):
             E += 0.5 * v[sl] @ (M @ v[sl]) + 0.5 * q[sl] @ (K @ q[sl]) - F @ q[sl]
         qb, vb = q[self.iB], v[self.iB]
-        E += self.el.kinetic_energy(qb, vb) + self.el.strain_energy(qb) + self.el.gravity_potential(qb)
+        E += (self.el.kinetic_energy(qb, vb) + self.el.strain_energy(qb)
+              + self.el.gravity_potential(qb))
         if not self.couple:
             E -= self.P @ q[self.i_conv]
         return E
@@ -292,7 +316,8 @@ def first_frequency(scenario, side, t, trip=None, include_balance_rope_mass=True
     s = float(tr.s(t))
     s_loop = 0.5 * (br.length - geo.H) + s
     if side == 0:
-        l, Qa, rho, M, branch = scenario.trip.l_left_0 - s, hr.Q_a_left, hr.rho_left, cv.M_left, s_loop
+        l, Qa, rho, M = scenario.trip.l_left_0 - s, hr.Q_a_left, hr.rho_left, cv.M_left
+        branch = s_loop
     else:
         l, Qa, rho, M, branch = (scenario.trip.l_right_0 + s, hr.Q_a_right, hr.rho_right,
                                  cv.M_right, br.length - s_loop)
