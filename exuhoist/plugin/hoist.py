@@ -1,0 +1,227 @@
+"""The whole Koepe hoist in one Exudyn system (MODEL.md s.1-6; mirrors reference/system.py).
+
+Components (items in ``HoistItems``):
+  * left rope, length l_L(t) = l_L0 - s(t) (pays IN: l_dot = -v, l_ddot = -a), right rope
+    l_R(t) = l_R0 + s(t) (pays OUT) -- plugin/hoisting_rope.py, w positive DOWN, relative to
+    the rigid hoisting motion; top node w_0 = e(t) = A0 sin(k s / R) on BOTH ropes (Eq. 17,
+    same sign); the last rope dof is the conveyance coordinate q_C (plugin/conveyance.py,
+    load M_C (g - l_ddot));
+  * the balance rope (plugin/balance_rope.py, ANCF16LC on Exudyn cables + one torsion object),
+    started in its static t = 0 equilibrium (plugin/static.py);
+  * attachments (g5-g10, MODEL.md s.5, CoordinateConstraints of cable.attach_cable_end):
+        r_B(left end)  = (0,   s(t) - (q_CL - q_CL0), 0),
+        r_B(right end) = (S_c, H - s(t) - (q_CR - q_CR0), 0),
+    q_C0 the conveyances' static displacements at t = 0 (with the balance-rope branch load P);
+    the Y constraint couples q_C, so the balance rope's end force acts on the conveyance
+    (the rope below pulls it down) through the common multiplier;
+  * RBRSD (plugin/rbrsd.py) on phi at both ends: Coulomb limit mu |T_m|, internal torque
+    T_int = minus the end-phi row of the torsion object's internal force at the current state
+    (the cable has no phi, so that row is the rope's whole twisting torque on the end);
+  * gravity -g e_Y everywhere.
+Initial state = static equilibrium at t = 0: balance rope from the static solution, RBRSD in the
+static state (slip at the limit torque -> slipping in the direction of T_int), hoisting ropes
+statically stretched under M_C g + P (P = the static balance-rope support force, Y, evaluated
+by Exudyn's own ODE2 residual of the balance rope in that state: P_L + P_R = rho_B g l_B).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import exudyn as exu
+
+from ..mesh import balance_rope_mesh
+from ..trip import Trip
+from .balance_rope import BalanceRopeItems, add_balance_rope
+from .cable import attach_cable_end
+from .conveyance import ConveyanceItems, add_conveyance
+from .hoisting_rope import HoistingRopeItems, VariableLengthRod, add_hoisting_rope
+from .rbrsd import RBRSDItems, add_rbrsd
+
+__all__ = ["HoistItems", "add_hoist", "balance_rope_support", "static_rope_displacement"]
+
+
+@dataclass
+class HoistItems:
+    """Item numbers / helper objects of the hoist built by ``add_hoist``."""
+    scenario: object
+    trip: Trip
+    rope_left: HoistingRopeItems
+    rope_right: HoistingRopeItems
+    conveyance_left: ConveyanceItems
+    conveyance_right: ConveyanceItems
+    balance_rope: BalanceRopeItems
+    rbrsd_left: RBRSDItems | None          # None when mu |T_m| = 0 (ends free in twist)
+    rbrsd_right: RBRSDItems | None
+    attachment_left: list                  # 3 CoordinateConstraints (X, Y coupled to q_CL, Z)
+    attachment_right: list
+    static: object                         # StaticSolution the state started from
+    q_C0: np.ndarray                       # (2,) static conveyance displacements [m]
+    P: np.ndarray                          # (2,) static balance-rope load on each conveyance [N]
+    end_torques: np.ndarray                # (2,) static support torque on the rope ends [N m]
+    mesh: object = None
+    sensors: dict = field(default_factory=dict)
+    cache: dict = field(default_factory=dict)     # index maps (valid after Assemble)
+
+    def item_numbers(self):
+        """{name: (kind, number)} of the main Exudyn items (for checks / the renderer)."""
+        out = {"rope_left_node": ("node", self.rope_left.node),
+               "rope_left_object": ("object", self.rope_left.object),
+               "rope_right_node": ("node", self.rope_right.node),
+               "rope_right_object": ("object", self.rope_right.object),
+               "conveyance_left_node": ("node", self.conveyance_left.node),
+               "conveyance_left_object": ("object", self.conveyance_left.object),
+               "conveyance_right_node": ("node", self.conveyance_right.node),
+               "conveyance_right_object": ("object", self.conveyance_right.object),
+               "torsion_node": ("node", self.balance_rope.torsion_node),
+               "torsion_object": ("object", self.balance_rope.torsion_object),
+               "top_left": ("object", self.rope_left.top_constraint),
+               "top_right": ("object", self.rope_right.top_constraint)}
+        for k, c in enumerate(self.attachment_left + self.attachment_right):
+            out[f"attachment_{k}"] = ("object", c)
+        for side, dev in (("left", self.rbrsd_left), ("right", self.rbrsd_right)):
+            if dev is not None:
+                out[f"rbrsd_{side}_constraint"] = ("object", dev.constraint)
+                out[f"rbrsd_{side}_load"] = ("load", dev.load)
+        for k, s in self.sensors.items():
+            out[f"sensor_{k}"] = ("sensor", s)
+        return out
+
+    def internal_end_torques(self, mbs, t=None):
+        """(T_int left, T_int right) [N m]: twisting torque of the rope on its end phi
+        coordinates = minus the torsion object's LHS rows (elastic + damping + quadratic-
+        velocity) at the current state. Not cached here: the RBRSD caches per device and
+        clears its cache when a switch repeats the step at the same t."""
+        br = self.balance_rope
+        ltg = self.cache.get("ltg")
+        if ltg is None:
+            ltg = self.cache["ltg"] = br.ltg(mbs)
+        sd = mbs.systemData
+        cur = exu.ConfigurationType.Current
+        q = np.asarray(sd.GetODE2Coordinates(configuration=cur), float)[ltg]
+        qt = np.asarray(sd.GetODE2Coordinates_t(configuration=cur), float)[ltg]
+        f = br.coupling.lhs(q, qt)
+        perm, nn = br.coupling.perm, br.n_nodes
+        return np.array([-f[perm[3]], -f[perm[8 * (nn - 1) + 3]]])
+
+
+def balance_rope_support(scenario, X, mesh=None):
+    """Static support forces of the balance rope in state X ((n, 8) exuhoist coordinates):
+    (P (2,) downward load on the left/right conveyance [N], T (2,) support torque on the end
+    phi [N m]) = minus Exudyn's ODE2 right-hand side (applied - internal forces) of the rope
+    alone at the end Y / phi coordinates (a throw-away system; no solve)."""
+    mesh = balance_rope_mesh(scenario) if mesh is None else mesh
+    br = scenario.balance_rope
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    it = add_balance_rope(mbs, mesh.element_lengths, br.Q_a, br.Q_b, br.Q_c, br.Q_d, br.EI,
+                          br.rho, br.J_m, br.zeta_B, scenario.g, np.asarray(X, float), show=False)
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    ss.solution.file.write = False
+    ss.staticSolver.verboseMode = 0
+    solver = exu.MainSolverStatic()
+    solver.InitializeSolver(mbs, ss)
+    solver.ComputeODE2RHS(mbs)
+    r = np.asarray(solver.GetSystemResidual(), float)
+    solver.FinalizeSolver(mbs, ss)
+    iL = mbs.GetNodeODE2Index(it.cable.nodes[0]) + 1
+    iR = mbs.GetNodeODE2Index(it.cable.nodes[-1]) + 1
+    P = np.array([-r[iL], -r[iR]])
+    T = np.array([-r[it.phi_index(mbs, 0)], -r[it.phi_index(mbs, -1)]])
+    return P, T
+
+
+def static_rope_displacement(rod: VariableLengthRod, l, e0, end_load):
+    """Static nodal w (v = a = 0) of a hoisting rope with w_0 = e0 and a downward end load
+    [N] on the last dof (conveyance weight + balance-rope branch): K_ff w_f = F_f - K_f0 e0."""
+    _, _, K, F = rod.matrices(l, 0.0, 0.0)
+    F = F.copy()
+    F[-1] += end_load
+    wf = np.linalg.solve(K[1:, 1:], F[1:] - K[1:, 0] * e0)
+    return np.concatenate([[e0], wf])
+
+
+def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, show=True,
+              rbrsd_stick_level="velocity"):
+    """Add the coupled hoist of ``scenario`` to ``mbs`` (module docstring); returns HoistItems.
+
+    static: a StaticSolution of the balance rope at t = 0 (default: plugin.static.solve_static);
+    trip: object with s, v, a, excitation(_rate/_acceleration) (default exuhoist.trip.Trip);
+    balance_rope_options: extra keywords for add_balance_rope (e.g. mass_update);
+    rbrsd_stick_level: 'velocity' (phi_dot = 0 while sticking) or 'position' (rbrsd.add_rbrsd).
+    Call mbs.Assemble() afterwards; use rbrsd.configure_settings(ss) (run.hoist_settings does)."""
+    sc = scenario
+    tr = Trip(sc) if trip is None else trip
+    hr, cv, br, sp = sc.hoisting_ropes, sc.conveyances, sc.balance_rope, sc.trip
+    if static is None:
+        from .static import solve_static
+        static = solve_static(sc)
+    mesh = balance_rope_mesh(sc)
+    X = np.asarray(static.balance_rope.q, float).reshape(-1, 8)
+    if X.shape[0] != mesh.n_nodes:
+        raise ValueError(f"the static solution has {X.shape[0]} nodes, the scenario's mesh "
+                         f"{mesh.n_nodes}")
+    P, T_sup = balance_rope_support(sc, X, mesh)
+
+    cache = {}
+
+    def kin(t):
+        """(s, v, a, e, e_dot, e_ddot) at t, cached for the last t (the user functions of the
+        ropes, conveyances and attachments all ask for the same t many times per iteration)."""
+        if cache.get("t") != t:
+            cache["t"] = t
+            cache["k"] = (float(tr.s(t)), float(tr.v(t)), float(tr.a(t)), float(tr.excitation(t)),
+                          float(tr.excitation_rate(t)), float(tr.excitation_acceleration(t)))
+        return cache["k"]
+
+    s_ = lambda t: kin(t)[0]
+    v_ = lambda t: kin(t)[1]
+    a_ = lambda t: kin(t)[2]
+    exc = lambda t: kin(t)[3:6]
+    len_L = lambda t: (sp.l_left_0 - s_(t), -v_(t), -a_(t))
+    len_R = lambda t: (sp.l_right_0 + s_(t), v_(t), a_(t))
+    e0 = exc(0.0)[0]
+    ropes, convs, q_C0 = [], [], np.zeros(2)
+    for k, (Qa, rho, M, lf, nm) in enumerate(((hr.Q_a_left, hr.rho_left, cv.M_left, len_L, "L"),
+                                              (hr.Q_a_right, hr.rho_right, cv.M_right, len_R, "R"))):
+        rod = VariableLengthRod(Qa, rho, hr.zeta_v, hr.n_elements, sc.g)
+        w0 = static_rope_displacement(rod, lf(0.0)[0], e0, M * sc.g + P[k])
+        q_C0[k] = w0[-1]
+        conv = add_conveyance(mbs, M, sc.g, name=f"conveyance{nm}")
+        rope = add_hoisting_rope(mbs, Qa, rho, hr.zeta_v, hr.n_elements, lf, sc.g,
+                                 top_excitation=exc, conveyance=conv, initial_w=w0,
+                                 name=f"hoistingRope{nm}")
+        ropes.append(rope)
+        convs.append(conv)
+
+    opts = dict(balance_rope_options or {})
+    bro = add_balance_rope(mbs, mesh.element_lengths, br.Q_a, br.Q_b, br.Q_c, br.Q_d, br.EI,
+                           br.rho, br.J_m, br.zeta_B, sc.g, X, show=show, **opts)
+    # attachments: displacement of the end node from its (static) reference position
+    qL0, qR0 = float(q_C0[0]), float(q_C0[1])
+    att_L = attach_cable_end(mbs, bro.cable, 0, lambda t: (0.0, s_(t) + qL0, 0.0),
+                             lambda t: (0.0, v_(t), 0.0), coupling_marker=convs[0].marker)
+    att_R = attach_cable_end(mbs, bro.cable, -1, lambda t: (0.0, -s_(t) + qR0, 0.0),
+                             lambda t: (0.0, -v_(t), 0.0), coupling_marker=convs[1].marker)
+
+    T_end = np.array([static.info.get("end_torque_left", T_sup[0]),
+                      static.info.get("end_torque_right", T_sup[1])], float)
+    items = HoistItems(sc, tr, ropes[0], ropes[1], convs[0], convs[1], bro, None, None, att_L,
+                       att_R, static, q_C0, P, T_end, mesh)
+    limit = sc.rbrsd.mu * abs(sc.rbrsd.T_m)
+    if limit > 0:
+        nn = bro.n_nodes
+        states = (static.info.get("rbrsd_left", "stick"), static.info.get("rbrsd_right", "stick"))
+        devs = []
+        for k, (coord, state) in enumerate(((0, states[0]), (2 * (nn - 1), states[1]))):
+            # static support torque on the rope end = friction torque = -dir T_F in slip
+            direction = -np.sign(items.end_torques[k]) or 1.0
+            devs.append(add_rbrsd(mbs, (bro.torsion_node, coord), limit,
+                                  lambda mbs, t, k=k: items.internal_end_torques(mbs, t)[k],
+                                  stick=(state != "slip"), direction=direction,
+                                  stick_level=rbrsd_stick_level,
+                                  name=f"RBRSD{'LR'[k]}"))
+        items.rbrsd_left, items.rbrsd_right = devs
+    return items
