@@ -587,7 +587,7 @@ class GeneralizedAlpha:
         record()
         wall0 = last = time.perf_counter()
         k_out = 1
-        eps_t = 1e-9 * h
+        eps_t = 1e-6 * h    # accumulated rounding of t over many steps exceeds 1e-9 h
         while self.t < t_end - eps_t:
             hs = min(h, t_end - self.t)
             self.step(hs)
