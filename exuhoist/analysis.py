@@ -677,7 +677,7 @@ def summary(solution, swing_half_window=10.0, static=None):
     it, jn = np.unravel_index(int(np.nanargmax(np.abs(phi))), phi.shape)
     out["max_twist"] = float(phi[it, jn])
     out["t_max_twist"] = float(t[it])
-    out["s_max_twist"] = float(solution.balance_rope.s[jn])
+    out["s_max_twist"] = float(solution.balance_rope.node_s(it)[jn])
     return out
 
 

@@ -9,7 +9,8 @@ key                          shape       meaning
 ``kind``                     ()          "static" or "dynamic"
 ``scenario_toml``            ()          the scenario, as TOML text
 ``backend``                  ()          "numpy" or "exudyn"
-``balance_rope/s``           (n,)        node material coordinates from the left end [m]
+``balance_rope/s``           (n,) or (nt,n)  node material coordinates from the left end [m]
+                                         ((nt,n): loop-following remesh, per output)
 ``balance_rope/r``           (n,3) or (nt,n,3)  node positions [m]
 ``balance_rope/phi``         (n,) or (nt,n)     node twist angles [rad]
 ``balance_rope/q``           (8n,)       full static coordinate vector (static only)
@@ -23,7 +24,8 @@ key                          shape       meaning
 ``rbrsd_torque``             (nt,2)      friction torque on the rope end [N m]
 ``static/<name>``            (n,) ...    optional: the static equilibrium the run started from
                                          (same names as ``balance_rope/``; dynamic only)
-``info/<key>``               ()          solver statistics (floats, ints, strings)
+``info/<key>``               () or (k,..)  solver statistics (floats, ints, strings; lists of
+                                         numbers, e.g. the remesh times, as arrays)
 ===========================  ==========  =================================================
 """
 from __future__ import annotations
@@ -88,10 +90,18 @@ class StaticSolution:
 
 @dataclass
 class BalanceRopeHistory:
-    """The balance rope over time: ``r`` (nt, n, 3), ``phi`` (nt, n)."""
+    """The balance rope over time: ``r`` (nt, n, 3), ``phi`` (nt, n); ``s`` (n,), or (nt, n)
+    when the mesh follows the loop (node material coordinates of each output)."""
     s: np.ndarray
     r: np.ndarray
     phi: np.ndarray
+
+    def node_s(self, i=None):
+        """(n,) node material coordinates of output i (any i when s is (n,))."""
+        s = np.asarray(self.s)
+        if s.ndim == 1:
+            return s
+        return s[-1 if i is None else i]
 
 
 @dataclass
@@ -140,6 +150,10 @@ def _save(path, sol):
     for k, v in sol.info.items():
         if isinstance(v, (int, float, str, bool)):
             data[f"info/{k}"] = np.array(v)
+        elif isinstance(v, (list, tuple, np.ndarray)):
+            a = np.asarray(v)
+            if a.dtype.kind in "biuf":             # numeric lists (e.g. remesh times)
+                data[f"info/{k}"] = a
     tmp = path.with_name(path.name + ".tmp.npz")
     np.savez_compressed(tmp, **data)
     tmp.replace(path)  # atomic: a crash never leaves half a file
@@ -152,7 +166,8 @@ def load(path):
     with np.load(Path(path), allow_pickle=False) as z:
         d = {k: z[k] for k in z.files}
     scenario = Scenario.from_dict(tomllib.loads(str(d["scenario_toml"])))
-    info = {k[5:]: d[k].item() for k in d if k.startswith("info/")}
+    info = {k[5:]: (d[k].item() if d[k].ndim == 0 else d[k].tolist())
+            for k in d if k.startswith("info/")}
     br = {k[13:]: d[k] for k in d if k.startswith("balance_rope/")}
     st = {k[7:]: d[k] for k in d if k.startswith("static/")}
     backend = str(d["backend"])

@@ -128,6 +128,30 @@ class TorsionCoupling:
         self._mass_cache, self._mass_t = None, None
         self.nan_on_singular = False   # True: singular frame -> NaN force (static line search)
 
+    def set_element_lengths(self, element_lengths):
+        """New element lengths with the same element count (loop-following remesh): recompute
+        every length-dependent precomputed operator (Hermite values at the Gauss points,
+        strain / frame operators and their weighted forms); the sparsity pattern, ref and the
+        material parameters stay; the rotary-mass cache is cleared."""
+        le = np.asarray(element_lengths, float).ravel()
+        if le.shape != self.le.shape:
+            raise ValueError(f"need {self.ne} element lengths, got {le.size}")
+        _, wg = kin.gauss_legendre(self.xi.size)
+        self.le = le
+        N, dN, ddN = kin.hermite(le, self.xi)
+        self.B = kin.strain_operator(dN, ddN)
+        self.B0 = kin.frame_operator(N, dN)
+        self.wl = le[:, None] * wg[None, :]
+        self._N, self._dN, self._ddN = N, dN, ddN
+        self._NwT, self._dNwT, self._ddNwT = (np.ascontiguousarray(np.swapaxes(F * self.wl[..., None], 1, 2))
+                                              for F in (N, dN, ddN))
+        self._Bo = np.concatenate([self.B, self.B0[:, :, 3:4]], axis=2)
+        self._Bow = self._Bo * self.wl[..., None, None]
+        self._BowT_flat = np.ascontiguousarray(self._Bow.transpose(0, 3, 1, 2).reshape(self.ne, 16, -1))
+        self.Bw = self.B * self.wl[..., None, None]
+        self.B0w = self.B0 * self.wl[..., None, None]
+        self._mass_cache, self._mass_t = None, None
+
     @property
     def Dc(self):
         """(eps, tau) quadratic form of the object: [[0, c Q_bc], [c Q_bc, Q_d]], c = coupling_factor."""

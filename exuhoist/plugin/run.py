@@ -11,6 +11,11 @@ every ``save_every`` simulated seconds the partial Solution is written to out_di
 Outputs as the NumPy reference (reference/run.py): conveyance = total q_C (static + dynamic,
 positive down, relative to the rigid motion); hoisting_left/right = nodal w; balance rope r, phi;
 end twist rates; RBRSD slip flags and the friction torque on the rope ends.
+Loop following (issue 6, default when the mesh allows it): at output times the fine part V is
+moved onto the loop (remesh_loop_following: remap, new cable lengths and torsion operators,
+Assemble) and the solver is initialised again from the remapped state at that time -- a
+restart with consistent accelerations (Exudyn's generalized-alpha state cannot be remapped from
+Python); these are the only re-initialisations of the solver during a run.
 """
 from __future__ import annotations
 
@@ -21,13 +26,16 @@ from pathlib import Path
 import numpy as np
 import exudyn as exu
 
+from ..mesh import remap, shifted_mesh
+from ..reference.run import (_node_s_history, _remesh_info, _shift_plan, loop_coordinate,
+                             loop_following_available)
 from ..solution import BalanceRopeHistory, BalanceRopeState, Solution
 from .cable import dynamic_settings
 from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
 from .rbrsd import configure_settings
 
-__all__ = ["simulate", "build_hoist", "hoist_settings", "PARTIAL_NAME"]
+__all__ = ["simulate", "build_hoist", "hoist_settings", "remesh_loop_following", "PARTIAL_NAME"]
 
 PARTIAL_NAME = "solution.partial.npz"
 
@@ -60,6 +68,99 @@ def build_hoist(scenario, static=None, **hoist_options):
     return SC, mbs, items
 
 
+def _rope_energy(mbs, items, X, V):
+    """Balance-rope strain + kinetic energy of the absolute state X, V ((n, 8), exuhoist order)
+    on the CURRENT mesh of items (the reference element chain: the same functional on both
+    sides of a remesh, Green axial strain)."""
+    from ..reference.static import balance_rope_elements
+    el = balance_rope_elements(items.scenario, items.mesh)
+    q, v = X.ravel(), V.ravel()
+    return float(el.strain_energy(q) + el.kinetic_energy(q, v))
+
+
+def _attachment_forces(mbs, items):
+    """(2,) Lagrange multipliers of the Y attachment constraints (left, right) in the current
+    configuration: the balance rope's end force on each conveyance coupling [N]."""
+    sd = mbs.systemData
+    ae = np.asarray(sd.GetAECoordinates(configuration=exu.ConfigurationType.Current), float)
+    out = []
+    for att in (items.attachment_left, items.attachment_right):
+        idx = np.asarray(sd.GetObjectLTGAE(att[1]), int)
+        out.append(float(ae[idx[0]]) if idx.size else np.nan)
+    return np.array(out)
+
+
+def remesh_loop_following(mbs, items, t, k=None):
+    """Loop-following remesh of the Exudyn hoist at time t (between SolveSteps calls).
+
+    k from the current attachment heights (reference.run.loop_coordinate; or the given k);
+    if k != 0: the pattern moves by sign(k) one coarse element at a time (mesh.shifted_mesh,
+    mesh.remap of the absolute (r, phi, r', phi') and of the velocities), the cables'
+    'length' parameters and the torsion object's operators (TorsionCoupling.
+    set_element_lengths) are updated and the system is re-assembled; the remapped state is
+    written to the Initial configuration (displacements = absolute - the unchanged node
+    reference coordinates) together with the unchanged hoisting-rope / conveyance / torsion
+    coordinates. The caller re-initialises the solver from it (a consistent restart: Exudyn's
+    generalized-alpha computes the initial accelerations of the remapped state).
+    Returns None or the same record as reference.run.remesh_loop_following (energy: strain +
+    kinetic on the reference element chain; attachment force: the Y multipliers of the
+    attachment constraints, before = last converged step, after = filled in by simulate() from
+    the restarted solver's initial (consistent) multipliers)."""
+    br = items.balance_rope
+    sd = mbs.systemData
+    cur = exu.ConfigurationType.Current
+    X, V = br.coordinates(mbs), br.velocities(mbs)
+    s_loop = loop_coordinate(items.mesh.length, X[0, 1], X[-1, 1])
+    if k is None:
+        k = _shift_plan(items.mesh, s_loop)
+    if k == 0:
+        return None
+    q = np.array(sd.GetODE2Coordinates(configuration=cur), float)
+    qt = np.array(sd.GetODE2Coordinates_t(configuration=cur), float)
+    E0 = _rope_energy(mbs, items, X, V)
+    F0 = _attachment_forces(mbs, items)
+    fields = np.stack([X, V])
+    m = items.mesh
+    for _ in range(abs(int(k))):
+        nxt = shifted_mesh(m, int(np.sign(k)))
+        fields = remap(m, fields, nxt)
+        m = nxt
+    Xn, Vn = fields
+    le_old = np.asarray(br.element_lengths, float)
+    for e in np.flatnonzero(np.abs(m.element_lengths - le_old) > 1e-12):
+        mbs.SetObjectParameter(br.cable.objects[e], "length", float(m.element_lengths[e]))
+    br.coupling.set_element_lengths(m.element_lengths)
+    br.element_lengths = m.element_lengths.copy()
+    br.node_s = m.node_s.copy()
+    br.cable.element_lengths = m.element_lengths.copy()
+    items.mesh = m
+    ltg = br.ltg(mbs)
+    qn = br.global_vector(mbs, Xn, q_template=q)
+    qtn = qt.copy()
+    x = np.empty(br.coupling.n)
+    x[br.coupling.perm] = Vn.ravel()
+    qtn[ltg] = x
+    data = np.array(sd.GetDataCoordinates(configuration=cur), float)
+    mbs.Assemble()
+    ini = exu.ConfigurationType.Initial
+    sd.SetODE2Coordinates(list(qn), configuration=ini)
+    sd.SetODE2Coordinates_t(list(qtn), configuration=ini)
+    sd.SetODE2Coordinates(list(qn), configuration=cur)
+    sd.SetODE2Coordinates_t(list(qtn), configuration=cur)
+    if data.size:
+        sd.SetDataCoordinates(list(data), configuration=ini)
+        sd.SetDataCoordinates(list(data), configuration=cur)
+    items.cache.clear()
+    for d in (items.rbrsd_left, items.rbrsd_right):
+        if d is not None:
+            d._cache.clear()
+    E1 = _rope_energy(mbs, items, Xn, Vn)
+    # attachment_force_after / force_jump: filled in by simulate() after the solver restart
+    return dict(t=float(t), k=int(k), s_loop=float(s_loop), energy_before=E0, energy_after=E1,
+                energy_jump=float((E1 - E0) / abs(E0)), attachment_force_before=F0,
+                attachment_force_after=np.full(2, np.nan), force_jump=np.nan)
+
+
 class _Progress:
     """One line on stderr: simulated time, wall time, ETA."""
 
@@ -80,7 +181,8 @@ class _Progress:
 
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *, h=None,
              rho_inf=None, newton_atol=1e-4, newton_rtol=None, modified_newton=True,
-             static=None, save_every=5.0, verbose=0, hoist_options=None) -> Solution:
+             static=None, save_every=5.0, verbose=0, hoist_options=None,
+             loop_following=None, remesh_interval=None) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end with Exudyn; returns a
     Solution (backend "exudyn", same fields as the reference backend).
 
@@ -93,6 +195,12 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     modified Newton; full Newton 2.9 iterations/step at about the same wall time).
     info: q_CL0/q_CR0 (static conveyance displacements), balance_load_left/right, static end
     torques, wall times, steps, Newton iterations, wall_per_simulated_second.
+    loop_following: move the fine part V onto the loop at output times at least
+    ``remesh_interval`` apart (default every output interval; remesh_loop_following, then a
+    solver restart from the remapped state with consistent accelerations); None = when the
+    mesh allows it. balance_rope.s becomes (nt, n) once a remesh happened; info as in the
+    reference backend
+    (remesh_times, remesh_k, remesh_energy_jump, remesh_force_jump, ...).
     """
     wall0 = time.perf_counter()
     SC, mbs, items = build_hoist(scenario, static=static, **(hoist_options or {}))
@@ -109,7 +217,20 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     br = items.balance_rope
     nn = br.n_nodes
     devs = (items.rbrsd_left, items.rbrsd_right)
-    rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque")}
+    rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s")}
+    frozen_mass = br.coupling.mass_update == "constant" and br.coupling.J_m > 0
+    if loop_following is None:
+        # the frozen rotary mass matrix (mass_update="constant") belongs to the initial mesh
+        loop_following = loop_following_available(items.mesh) and not frozen_mass
+    elif loop_following and not loop_following_available(items.mesh):
+        raise ValueError("loop_following needs equal element lengths in parts I and IX")
+    elif loop_following and frozen_mass:
+        raise ValueError("loop_following does not support mass_update='constant' (the frozen "
+                         "rotary mass matrix belongs to the initial mesh)")
+    loop_following = bool(loop_following)
+    remesh_dt = dt_out if remesh_interval is None else float(remesh_interval)
+    next_check = remesh_dt
+    remeshes = []
     st = items.static.balance_rope
     static_state = BalanceRopeState(s=np.asarray(st.s), r=np.asarray(st.r), phi=np.asarray(st.phi),
                                     q=None if st.q is None else np.asarray(st.q),
@@ -130,10 +251,11 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         rec["rate"].append([V[0, 3], V[-1, 3]])
         rec["slip"].append([0.0 if (d is None or d.stick) else 1.0 for d in devs])
         rec["torque"].append([0.0 if d is None else d.friction_torque(mbs, t) for d in devs])
+        rec["s"].append(np.asarray(br.node_s, float).copy())
 
     def build(info):
         return Solution(scenario=scenario, t=np.array(rec["t"]), conveyance=np.array(rec["conv"]),
-                        balance_rope=BalanceRopeHistory(br.node_s.copy(),
+                        balance_rope=BalanceRopeHistory(_node_s_history(rec["s"], br.node_s),
                                                         np.array(rec["r"]).reshape(-1, nn, 3),
                                                         np.array(rec["phi"]).reshape(-1, nn)),
                         end_twist_rate=np.array(rec["rate"]).reshape(-1, 2),
@@ -151,6 +273,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                      wall_time_build=wall_build, t_end=float(t_end))
     solver = exu.MainSolverImplicitSecondOrder()
     solver.InitializeSolver(mbs, ss)
+    counts = [0, 0]              # Newton iterations / Jacobians of solvers closed by a remesh
     record(0.0)
     prog = _Progress(progress)
     wall_int0 = last = time.perf_counter()
@@ -170,6 +293,25 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
             raise RuntimeError(f"Exudyn's time integration failed at t = {t_now:.6g} s "
                                f"(target {t_target:.6g} s): {solver.GetErrorString()}")
         record(t_target)
+        if loop_following and k < n_out and t_target >= next_check - 1e-9 * max(1.0, t_target):
+            next_check += remesh_dt
+            wall_r = time.perf_counter()
+            r = remesh_loop_following(mbs, items, t_target)
+            if r is not None:
+                it0 = solver.it
+                counts[0] += int(it0.newtonStepsCount)
+                counts[1] += int(it0.newtonJacobiCount)
+                solver.FinalizeSolver(mbs, ss)
+                ss.timeIntegration.startTime = t_target
+                ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
+                solver = exu.MainSolverImplicitSecondOrder()
+                solver.InitializeSolver(mbs, ss)
+                r["attachment_force_after"] = _attachment_forces(mbs, items)
+                F0, F1 = r["attachment_force_before"], r["attachment_force_after"]
+                r["force_jump"] = float(np.max(np.abs(F1 - F0))
+                                        / max(np.max(np.abs(F0)), 1e-300))
+                r["wall"] = time.perf_counter() - wall_r       # remap + Assemble + restart
+                remeshes.append(r)
         now = time.perf_counter()
         if now - last >= 1.0 or k == n_out:
             prog(t_target, t_end, now - wall_int0)
@@ -181,8 +323,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     wall_int = time.perf_counter() - wall_int0
     steps = int(round(t_now / hh))
     it = solver.it
-    newton = int(it.newtonStepsCount)
-    jac = int(it.newtonJacobiCount)
+    newton = int(it.newtonStepsCount) + counts[0]
+    jac = int(it.newtonJacobiCount) + counts[1]
     solver.FinalizeSolver(mbs, ss)
     info = dict(base_info, wall_time=time.perf_counter() - wall0, wall_time_integration=wall_int,
                 wall_per_simulated_second=wall_int / max(t_end, 1e-300), steps=steps,
@@ -191,6 +333,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 rbrsd_switches=int(sum(len(d.switches) for d in devs if d is not None)),
                 force_calls_torsion=int(br.coupling.stats["force"]),
                 jacobian_calls_torsion=int(br.coupling.stats["jacobian"]))
+    info.update(_remesh_info(loop_following, remeshes))
     sol = build(info)
     if out_dir is not None:
         partial = out_dir / PARTIAL_NAME

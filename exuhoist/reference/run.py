@@ -5,6 +5,9 @@ velocities, the static RBRSD state) and integrated by the reference generalized-
 (genalpha.GeneralizedAlpha, GGL index-2 stabilised form, semismooth Coulomb friction on the two
 end twist angles). Solver settings come from scenario.solver (h, rho_inf, Newton tolerances),
 the output interval from scenario.output.interval.
+Loop following (issue 6, default when the mesh allows it): at output times the fine part V is
+moved onto the U-loop (remesh_loop_following); q, v and the integrator's acc / algorithmic a
+are remapped with the same linear Hermite map, so the integration continues without a restart.
 """
 from __future__ import annotations
 
@@ -14,11 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..mesh import loop_following_shift, remap, shifted_mesh
 from ..solution import BalanceRopeHistory, Solution
 from .genalpha import GeneralizedAlpha, NewtonOptions
 from .system import HoistSystem
 
-__all__ = ["simulate", "make_integrator"]
+__all__ = ["simulate", "make_integrator", "loop_following_available", "loop_coordinate",
+           "remesh_loop_following"]
 
 PARTIAL_NAME = "solution.partial.npz"
 
@@ -66,6 +71,121 @@ def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None
             a0 = ga.acc.copy()
             ga.initialize(ini.q, ini.v, 0.0, a0=a0)
     return S, ga, ini
+
+
+# ---------------------------------------------------------------------- loop following (issue 6)
+def loop_following_available(mesh) -> bool:
+    """True when the part pattern can be shifted (parts I and IX with equal element length)."""
+    L, n = mesh.part_lengths, mesh.part_elements
+    return bool(np.isclose(L[0] / n[0], L[8] / n[8], rtol=1e-9))
+
+
+def loop_coordinate(length, y_left, y_right) -> float:
+    """Material coordinate of the U-loop's lowest point from the CURRENT attachment heights:
+    s_loop = (l_B - (y_R - y_L)) / 2 (loop_position_estimate with the current height
+    difference; equals (l_B - H)/2 + s(t) + (q_CR - q_CR0 - q_CL + q_CL0)/2 in the trip).
+    Chosen over the lowest node's s because the bottom of the U is a flat arc (radius S_c/2):
+    its argmin jumps by metres under small vertical oscillations and swing, while the estimate
+    is smooth in t and independent of the mesh."""
+    return 0.5 * (float(length) - (float(y_right) - float(y_left)))
+
+
+def _shift_plan(mesh, s_loop):
+    """k (whole coarse elements) to centre part V on s_loop, clamped to what parts I / IX allow."""
+    k = loop_following_shift(mesh, s_loop)
+    n0, n8 = mesh.part_elements[0], mesh.part_elements[8]
+    return int(np.clip(k, -(n0 - 1), n8 - 1))
+
+
+def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
+    """Loop-following remesh of the reference system S with integrator ga at its current time.
+
+    k = loop_following_shift(S.mesh, loop_coordinate(...)) (or the given k); if k != 0 the part
+    pattern moves by sign(k) one coarse element at a time (mesh.shifted_mesh; each one-element
+    shift refines exactly at the front of the loop and coarsens in the straight rope behind
+    it), the balance-rope q, v and the integrator's acc and algorithmic a are remapped
+    (mesh.remap, Hermite evaluation: exact at common nodes and where the new mesh refines),
+    the element chain is rebuilt (HoistSystem.set_balance_rope_mesh) and the integrator
+    continues. acceleration="remap" (default): acc and a remapped like q and v, lam and the
+    friction state kept (no restart transient: the remapped fields are the old ones wherever
+    the mesh refines); "consistent": restart with the consistent (acc, lam, stuck lam_T) of
+    the remapped (q, v) on the new mesh, a = acc.
+    Returns None (no shift) or a dict: t, k, s_loop, energy_before/after (balance-rope strain +
+    kinetic), energy_jump (relative), attachment_force_before/after (2,) (the Y multipliers of
+    the attachment constraints from the consistent acceleration problem: the force of the
+    balance rope on each conveyance) and its relative jump."""
+    if acceleration not in ("remap", "consistent"):
+        raise ValueError("acceleration must be 'remap' or 'consistent'")
+    wall0 = time.perf_counter()
+    iB, nn = S.iB, S.el.n_nodes
+    q, v = ga.q.copy(), ga.v.copy()
+    s_loop = loop_coordinate(S.mesh.length, q[S.i_endL[1]], q[S.i_endR[1]])
+    if k is None:
+        k = _shift_plan(S.mesh, s_loop)
+    if k == 0 and not force:
+        return None
+    t = ga.t
+    stick = ga.friction_state == 0
+    el0 = S.el
+    E0 = el0.strain_energy(q[iB]) + el0.kinetic_energy(q[iB], v[iB])
+    _, lam0, _ = _acceleration(S, q, v, t, ga.lam_T, stick)
+    old = S.mesh
+    fields = np.stack([q[iB], v[iB], ga.acc[iB], ga.a[iB]]).reshape(4, nn, 8)
+    step_mesh = old
+    for _ in range(abs(int(k))):       # one element at a time: each step exact where it refines
+        nxt = shifted_mesh(step_mesh, int(np.sign(k)))
+        fields = remap(step_mesh, fields, nxt)
+        step_mesh = nxt
+    fields = fields.reshape(4, -1)
+    q[iB], v[iB] = fields[0], fields[1]
+    S.set_balance_rope_mesh(step_mesh)
+    el1 = S.el
+    E1 = el1.strain_energy(q[iB]) + el1.kinetic_energy(q[iB], v[iB])
+    acc1, lam1, lamT1 = _acceleration(S, q, v, t, ga.lam_T, stick)
+    if acceleration == "remap":
+        acc, a = ga.acc.copy(), ga.a.copy()
+        acc[iB], a[iB] = fields[2], fields[3]
+        ga.set_state(t, q, v, acc, a=a, lam=ga.lam)
+    elif acceleration == "consistent":
+        ga.set_state(t, q, v, acc1, a=acc1.copy(), lam=lam1)
+        ga.lam_T = lamT1
+    ga._lu = None                       # the iteration matrix belongs to the old mesh
+    F0, F1 = lam0[[3, 6]], lam1[[3, 6]]
+    return dict(t=float(t), k=int(k), s_loop=float(s_loop), energy_before=float(E0),
+                energy_after=float(E1), energy_jump=float((E1 - E0) / abs(E0)),
+                attachment_force_before=F0, attachment_force_after=F1,
+                force_jump=float(np.max(np.abs(F1 - F0)) / max(np.max(np.abs(F0)), 1e-300)),
+                fine_part_centre_after=float(sum(step_mesh.part_lengths[:4])
+                                             + 0.5 * step_mesh.part_lengths[4]),
+                wall=time.perf_counter() - wall0)
+
+
+def _node_s_history(rows, current):
+    """Solution.balance_rope.s: (nt, n) when the node material coordinates changed during the
+    run (a loop-following remesh), else (n,) as without remeshing (backward compatible)."""
+    if rows and any(not np.array_equal(r, rows[0]) for r in rows[1:]):
+        return np.array(rows)
+    return np.asarray(rows[0] if rows else current, float).copy()
+
+
+def _remesh_info(active, remeshes):
+    """Solution.info entries of the loop-following remeshes (lists: one entry per remesh)."""
+    out = dict(loop_following=bool(active), remesh_count=len(remeshes))
+    if not active:
+        return out
+    out.update(remesh_times=[r["t"] for r in remeshes], remesh_k=[r["k"] for r in remeshes],
+               remesh_s_loop=[r["s_loop"] for r in remeshes],
+               remesh_energy_jump=[r["energy_jump"] for r in remeshes],
+               remesh_force_jump=[r["force_jump"] for r in remeshes],
+               remesh_force_before=[list(map(float, r["attachment_force_before"]))
+                                    for r in remeshes],
+               remesh_force_after=[list(map(float, r["attachment_force_after"]))
+                                   for r in remeshes],
+               remesh_max_energy_jump=max((abs(r["energy_jump"]) for r in remeshes),
+                                          default=0.0),
+               remesh_max_force_jump=max((r["force_jump"] for r in remeshes), default=0.0),
+               remesh_wall_time=float(sum(r.get("wall", 0.0) for r in remeshes)))
+    return out
 
 
 def _acceleration(S, q, v, t, lamT, stick=None):
@@ -121,11 +241,13 @@ def _events(trip, t_end):
     return sorted({float(t) for t in ts if 0 < t < t_end})
 
 
-def _drive(system, ga, t_end, dt_out, callback, progress, events, progress_interval=1.0):
+def _drive(system, ga, t_end, dt_out, callback, progress, events, progress_interval=1.0,
+           on_output=None):
     """Step ga to t_end with steps of at most ga.h that end exactly on every output time
     k dt_out and on the events: the step ending on an event sees the left limit of the trip
     acceleration, and the integrator restarts there with the right limit (_restart);
-    callback(ga) at t = 0 and at each output time."""
+    callback(ga) at t = 0 and at each output time, then on_output(ga) (if given) at each
+    output time t > 0."""
     h = ga.h
     eps = 1e-9 * h
     callback(ga)
@@ -153,6 +275,8 @@ def _drive(system, ga, t_end, dt_out, callback, progress, events, progress_inter
         if abs(ga.t - t_out) <= eps:
             ga.t = t_out                            # no drift of the output times
             callback(ga)
+            if on_output is not None:
+                on_output(ga)                       # e.g. the loop-following remesh
             k_out += 1
         now = time.perf_counter()
         if now - last >= progress_interval:
@@ -184,6 +308,7 @@ class _Progress:
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *,
              h=None, rho_inf=None, reuse_jacobian=False, partial_every=60.0, system=None,
              initial=None, initial_friction="static", start="consistent",
+             loop_following=None, remesh_interval=None, remesh_acceleration="remap",
              **system_options) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end; returns a Solution.
 
@@ -194,6 +319,15 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     Solution.conveyance is the total q_C (= w[2n]: static + dynamic, positive down, relative to
     the rigid hoisting motion); info holds q_CL0/q_CR0 (static part), wall time, steps, Newton
     statistics and wall seconds per simulated second.
+    loop_following (default: True when the mesh allows it, loop_following_available): at output
+    times at least ``remesh_interval`` apart (default: every output interval) the fine part V
+    is moved onto the loop (remesh_loop_following, ``remesh_acceleration`` = "remap" or
+    "consistent"); once a remesh has happened balance_rope.s is (nt, n) (the node material
+    coordinates of each output; (n,) as before while none did) and info holds remesh_count,
+    remesh_times, remesh_k, remesh_s_loop, remesh_energy_jump, remesh_force_jump,
+    remesh_force_before/after (lists, one entry per remesh), remesh_max_energy_jump,
+    remesh_max_force_jump and remesh_wall_time. A given ``system`` is returned to its initial
+    mesh at the end.
     """
     wall0 = time.perf_counter()
     S, ga, ini = make_integrator(scenario, system, initial, h=h, rho_inf=rho_inf,
@@ -204,14 +338,33 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     dt_out = scenario.output.interval if output_interval is None else float(output_interval)
     nn = S.el.n_nodes
     iB = S.iB
-    rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque")}
+    if loop_following is None:
+        loop_following = loop_following_available(S.mesh)
+    elif loop_following and not loop_following_available(S.mesh):
+        raise ValueError("loop_following needs equal element lengths in parts I and IX")
+    loop_following = bool(loop_following)
+    remesh_dt = dt_out if remesh_interval is None else float(remesh_interval)
+    remeshes = []
+    next_check = [remesh_dt]
+    rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s")}
     out_dir = Path(out_dir) if out_dir is not None else None
     last_write = [time.perf_counter()]
+
+    def node_s():
+        return _node_s_history(rec["s"], mesh0.node_s)
+
+    def remesh(g):
+        if g.t < next_check[0] - 1e-9 * max(1.0, g.t) or g.t >= t_end - 1e-9 * max(1.0, t_end):
+            return                          # not yet due, or the run ends here
+        next_check[0] += remesh_dt
+        r = remesh_loop_following(S, g, acceleration=remesh_acceleration)
+        if r is not None:
+            remeshes.append(r)
 
     def build(info):
         qb_r = np.array(rec["r"]) if rec["r"] else np.zeros((0, nn, 3))
         return Solution(scenario=scenario, t=np.array(rec["t"]), conveyance=np.array(rec["conv"]),
-                        balance_rope=BalanceRopeHistory(S.mesh.node_s.copy(), qb_r,
+                        balance_rope=BalanceRopeHistory(node_s(), qb_r,
                                                         np.array(rec["phi"])),
                         end_twist_rate=np.array(rec["rate"]), rbrsd_slip=np.array(rec["slip"]),
                         rbrsd_torque=np.array(rec["torque"]), hoisting_left=np.array(rec["wl"]),
@@ -229,13 +382,19 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         rec["rate"].append(v[S.i_twist].copy())
         rec["slip"].append((g.friction_state != 0).astype(float))
         rec["torque"].append(g.lam_T.copy())
+        rec["s"].append(S.mesh.node_s.copy())
         if out_dir is not None and time.perf_counter() - last_write[0] >= partial_every:
             out_dir.mkdir(parents=True, exist_ok=True)
             build(dict(partial=True, t_reached=float(g.t))).save(out_dir / PARTIAL_NAME)
             last_write[0] = time.perf_counter()
 
-    wall_int = _drive(S, ga, t_end, dt_out, callback, _Progress(progress),
-                      _events(S.trip, t_end))
+    mesh0 = S.mesh
+    try:
+        wall_int = _drive(S, ga, t_end, dt_out, callback, _Progress(progress),
+                          _events(S.trip, t_end), on_output=remesh if loop_following else None)
+    finally:
+        if S.mesh is not mesh0:           # the system (maybe the caller's) back to its mesh
+            S.set_balance_rope_mesh(mesh0)
     wall = time.perf_counter() - wall0
     st = dict(ga.stats, wall=wall_int)
     steps = max(st["steps"], 1)
@@ -251,6 +410,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 static_end_torque_left=float(ini.end_torques[0]),
                 static_end_torque_right=float(ini.end_torques[1]),
                 formulation=ga.formulation, t_end=float(t_end))
+    info.update(_remesh_info(loop_following, remeshes))
     sol = build(info)
     if out_dir is not None:
         partial = out_dir / PARTIAL_NAME

@@ -128,6 +128,17 @@ class HoistSystem:
         self.B = sp.csr_matrix((vals, (rows, cols)), shape=(8, self.n))
         self.m = 8
 
+    def set_balance_rope_mesh(self, mesh):
+        """Replace the balance-rope mesh by ``mesh`` with the same node count (loop-following
+        remesh, reference/run.py): rebuilds the element chain and its gravity force; all
+        index sets, B and the constraints are unchanged (the nodes keep their numbers)."""
+        if mesh.n_nodes != self.el.n_nodes:
+            raise ValueError(f"the new mesh has {mesh.n_nodes} nodes, the system "
+                             f"{self.el.n_nodes}")
+        self.mesh = mesh
+        self.el = balance_rope_elements(self.scenario, mesh)
+        self._f_grav = self.el.gravity_force()
+
     # ------------------------------------------------------------------ kinematics of the trip
     def _ta(self, t):
         """Time at which the piecewise-constant trip acceleration is read: t, or just before t
