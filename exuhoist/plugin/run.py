@@ -41,12 +41,20 @@ PARTIAL_NAME = "solution.partial.npz"
 
 
 def hoist_settings(scenario, t_end, h=None, rho_inf=None, newton_rtol=None, newton_atol=1e-4,
-                   jacobian_each_step=True, modified_newton=True, verbose=0):
+                   jacobian_each_step=True, modified_newton=True, verbose=0,
+                   max_modified_newton_iterations=None):
     """SimulationSettings for the hoist: generalized-alpha with the scenario's h, rho_inf,
     relative Newton tolerance and max iterations; absolute tolerance 1e-4 (N-scale residual,
     exudyn_notes d: the scenario's newton_atol is the reference's scaled tolerance); modified
     Newton with a Jacobian update per step (exudyn_notes d, trip); EigenSparse; RBRSD
-    discontinuous-iteration settings (rbrsd.configure_settings)."""
+    discontinuous-iteration settings (rbrsd.configure_settings).
+    max_modified_newton_iterations: newton.maxModifiedNewtonIterations (None: Exudyn's 8).
+    At travel speed the first iteration leaves a residual that is geometrically nonlinear
+    (stiff cable EA/T ~ 2e3 bent round the 1.25 m loop) and the Jacobian of the predictor
+    contracts only ~x0.66 per iteration; Exudyn then waits for the contractivity check at
+    iteration 3 before a new Jacobian (5 iterations, 2 Jacobians per step). 2 refreshes the
+    Jacobian from iteration 3 on: paper case 0-5 s 3.61 -> 3.29 it/step, but 1.69 -> 1.76
+    Jacobians/step and no wall-time gain (exudyn_notes d, "Newton at travel speed")."""
     sv = scenario.solver
     ss = dynamic_settings(sv.h if h is None else h, t_end,
                           spectral_radius=sv.rho_inf if rho_inf is None else rho_inf,
@@ -54,6 +62,8 @@ def hoist_settings(scenario, t_end, h=None, rho_inf=None, newton_rtol=None, newt
                           absolute_tolerance=newton_atol, jacobian_each_step=jacobian_each_step,
                           modified_newton=modified_newton, verbose=verbose)
     ss.timeIntegration.newton.maxIterations = int(sv.newton_max_iterations)
+    if max_modified_newton_iterations is not None:
+        ss.timeIntegration.newton.maxModifiedNewtonIterations = int(max_modified_newton_iterations)
     ss.timeIntegration.adaptiveStep = True        # halve on Newton failure, as Exudyn does
     configure_settings(ss)
     return ss
