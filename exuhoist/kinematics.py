@@ -406,3 +406,19 @@ def frame_inertia(r1, J_m, order=1):
         ac[..., l] += 1j * h
         ddM[..., l, :, :, :] = _frame_inertia(ac, J_m, 1)[1].imag / h[..., None, None, None]
     return M, dM, ddM
+
+
+def chain_energy(Q, V, le, rho, Q_a, Q_bc, Q_d, EI, axial="green", n_gauss=5):
+    """Strain energy (Eq. 13) plus translational kinetic energy 1/2 rho |r_dot|^2 of an element
+    chain from node coordinates Q, V (n, 8): a backend-neutral diagnostic (remesh energy jumps).
+    The rotary kinetic energy (J_m) is left out."""
+    Q, V, le = np.asarray(Q, float), np.asarray(V, float), np.asarray(le, float)
+    qe = np.concatenate([Q[:-1], Q[1:]], axis=1)
+    xi, wg = gauss_legendre(n_gauss)
+    W = energy_density(qe, le, xi, Q_a, Q_bc, Q_d, EI, axial, order=0)
+    N = hermite(le, xi)[0]                                   # (ne, ng, 4)
+    ve = np.concatenate([V[:-1], V[1:]], axis=1)
+    rd = (N[..., 0, None] * ve[:, None, 0:3] + N[..., 1, None] * ve[:, None, 4:7]
+          + N[..., 2, None] * ve[:, None, 8:11] + N[..., 3, None] * ve[:, None, 12:15])
+    wl = le[:, None] * wg[None, :]
+    return float(np.sum(wl * W) + 0.5 * rho * np.sum(wl * np.sum(rd * rd, axis=-1)))

@@ -149,3 +149,25 @@ def remap(old: BalanceRopeMesh, Q, new: BalanceRopeMesh):
     der = (dN[:, 0, None] * a[..., :4] + dN[:, 1, None] * a[..., 4:] + dN[:, 2, None] * b[..., :4]
            + dN[:, 3, None] * b[..., 4:])
     return np.concatenate([val, der], axis=-1)
+
+
+def loop_following_available(mesh: BalanceRopeMesh) -> bool:
+    """True when the part pattern can be shifted (parts I and IX with equal element length)."""
+    L, n = mesh.part_lengths, mesh.part_elements
+    return bool(np.isclose(L[0] / n[0], L[8] / n[8], rtol=1e-9))
+
+
+def loop_coordinate(length, y_left, y_right) -> float:
+    """Material coordinate of the U-loop's lowest point from the CURRENT attachment heights:
+    s_loop = (l_B - (y_R - y_L)) / 2 (loop_position_estimate with the current height difference).
+    Chosen over the lowest node's s because the bottom of the U is a flat arc (radius S_c/2):
+    its argmin jumps by metres under small vertical oscillations and swing, while the estimate
+    is smooth in t and independent of the mesh."""
+    return 0.5 * (float(length) - (float(y_right) - float(y_left)))
+
+
+def shift_plan(mesh: BalanceRopeMesh, s_loop: float) -> int:
+    """k (whole coarse elements) to centre part V on s_loop, clamped to what parts I / IX allow."""
+    k = loop_following_shift(mesh, s_loop)
+    n0, n8 = mesh.part_elements[0], mesh.part_elements[8]
+    return int(np.clip(k, -(n0 - 1), n8 - 1))

@@ -179,3 +179,31 @@ def load(path):
                     hoisting_left=d.get("hoisting_left"), hoisting_right=d.get("hoisting_right"),
                     backend=backend, info=info,
                     static=BalanceRopeState(**st) if st else None)
+
+
+def node_s_history(rows, current):
+    """Solution.balance_rope.s: (nt, n) when the node material coordinates changed during the
+    run (a loop-following remesh), else (n,) as without remeshing (backward compatible)."""
+    if rows and any(not np.array_equal(r, rows[0]) for r in rows[1:]):
+        return np.array(rows)
+    return np.asarray(rows[0] if rows else current, float).copy()
+
+
+def remesh_info(active, remeshes):
+    """Solution.info entries of the loop-following remeshes (lists: one entry per remesh)."""
+    out = dict(loop_following=bool(active), remesh_count=len(remeshes))
+    if not active:
+        return out
+    out.update(remesh_times=[r["t"] for r in remeshes], remesh_k=[r["k"] for r in remeshes],
+               remesh_s_loop=[r["s_loop"] for r in remeshes],
+               remesh_energy_jump=[r["energy_jump"] for r in remeshes],
+               remesh_force_jump=[r["force_jump"] for r in remeshes],
+               remesh_force_before=[list(map(float, r["attachment_force_before"]))
+                                    for r in remeshes],
+               remesh_force_after=[list(map(float, r["attachment_force_after"]))
+                                   for r in remeshes],
+               remesh_max_energy_jump=max((abs(r["energy_jump"]) for r in remeshes),
+                                          default=0.0),
+               remesh_max_force_jump=max((r["force_jump"] for r in remeshes), default=0.0),
+               remesh_wall_time=float(sum(r.get("wall", 0.0) for r in remeshes)))
+    return out

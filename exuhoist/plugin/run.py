@@ -26,10 +26,9 @@ from pathlib import Path
 import numpy as np
 import exudyn as exu
 
-from ..mesh import remap, shifted_mesh
-from ..reference.run import (_node_s_history, _remesh_info, _shift_plan, loop_coordinate,
-                             loop_following_available)
-from ..solution import BalanceRopeHistory, BalanceRopeState, Solution
+from ..kinematics import chain_energy
+from ..mesh import loop_coordinate, loop_following_available, remap, shift_plan, shifted_mesh
+from ..solution import BalanceRopeHistory, BalanceRopeState, Solution, node_s_history, remesh_info
 from .cable import dynamic_settings
 from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
@@ -79,13 +78,12 @@ def build_hoist(scenario, static=None, **hoist_options):
 
 
 def _rope_energy(mbs, items, X, V):
-    """Balance-rope strain + kinetic energy of the absolute state X, V ((n, 8), exuhoist order)
-    on the CURRENT mesh of items (the reference element chain: the same functional on both
-    sides of a remesh, Green axial strain)."""
-    from ..reference.static import balance_rope_elements
-    el = balance_rope_elements(items.scenario, items.mesh)
-    q, v = X.ravel(), V.ravel()
-    return float(el.strain_energy(q) + el.kinetic_energy(q, v))
+    """Balance-rope strain + translational kinetic energy of the absolute state X, V ((n, 8),
+    exuhoist order) on the CURRENT mesh of items (kinematics.chain_energy: the same functional
+    on both sides of a remesh, Green axial strain)."""
+    br = items.scenario.balance_rope
+    return chain_energy(X, V, items.mesh.element_lengths, br.rho, br.Q_a, 0.5 * (br.Q_b + br.Q_c),
+                        br.Q_d, br.EI)
 
 
 def _attachment_forces(mbs, items):
@@ -103,7 +101,7 @@ def _attachment_forces(mbs, items):
 def remesh_loop_following(mbs, items, t, k=None):
     """Loop-following remesh of the Exudyn hoist at time t (between SolveSteps calls).
 
-    k from the current attachment heights (reference.run.loop_coordinate; or the given k);
+    k from the current attachment heights (mesh.loop_coordinate; or the given k);
     if k != 0: the pattern moves by sign(k) one coarse element at a time (mesh.shifted_mesh,
     mesh.remap of the absolute (r, phi, r', phi') and of the velocities), the cables'
     'length' parameters and the torsion object's operators (TorsionCoupling.
@@ -122,7 +120,7 @@ def remesh_loop_following(mbs, items, t, k=None):
     X, V = br.coordinates(mbs), br.velocities(mbs)
     s_loop = loop_coordinate(items.mesh.length, X[0, 1], X[-1, 1])
     if k is None:
-        k = _shift_plan(items.mesh, s_loop)
+        k = shift_plan(items.mesh, s_loop)
     if k == 0:
         return None
     q = np.array(sd.GetODE2Coordinates(configuration=cur), float)
@@ -265,7 +263,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
 
     def build(info):
         return Solution(scenario=scenario, t=np.array(rec["t"]), conveyance=np.array(rec["conv"]),
-                        balance_rope=BalanceRopeHistory(_node_s_history(rec["s"], br.node_s),
+                        balance_rope=BalanceRopeHistory(node_s_history(rec["s"], br.node_s),
                                                         np.array(rec["r"]).reshape(-1, nn, 3),
                                                         np.array(rec["phi"]).reshape(-1, nn)),
                         end_twist_rate=np.array(rec["rate"]).reshape(-1, 2),
@@ -343,7 +341,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 rbrsd_switches=int(sum(len(d.switches) for d in devs if d is not None)),
                 force_calls_torsion=int(br.coupling.stats["force"]),
                 jacobian_calls_torsion=int(br.coupling.stats["jacobian"]))
-    info.update(_remesh_info(loop_following, remeshes))
+    info.update(remesh_info(loop_following, remeshes))
     sol = build(info)
     if out_dir is not None:
         partial = out_dir / PARTIAL_NAME

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..mesh import loop_following_shift, remap, shifted_mesh
-from ..solution import BalanceRopeHistory, Solution
+from ..mesh import loop_coordinate, loop_following_available, remap, shift_plan, shifted_mesh
+from ..solution import BalanceRopeHistory, Solution, node_s_history, remesh_info
 from .genalpha import GeneralizedAlpha, NewtonOptions
 from .system import HoistSystem
 
@@ -74,29 +74,6 @@ def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None
 
 
 # ---------------------------------------------------------------------- loop following (issue 6)
-def loop_following_available(mesh) -> bool:
-    """True when the part pattern can be shifted (parts I and IX with equal element length)."""
-    L, n = mesh.part_lengths, mesh.part_elements
-    return bool(np.isclose(L[0] / n[0], L[8] / n[8], rtol=1e-9))
-
-
-def loop_coordinate(length, y_left, y_right) -> float:
-    """Material coordinate of the U-loop's lowest point from the CURRENT attachment heights:
-    s_loop = (l_B - (y_R - y_L)) / 2 (loop_position_estimate with the current height
-    difference; equals (l_B - H)/2 + s(t) + (q_CR - q_CR0 - q_CL + q_CL0)/2 in the trip).
-    Chosen over the lowest node's s because the bottom of the U is a flat arc (radius S_c/2):
-    its argmin jumps by metres under small vertical oscillations and swing, while the estimate
-    is smooth in t and independent of the mesh."""
-    return 0.5 * (float(length) - (float(y_right) - float(y_left)))
-
-
-def _shift_plan(mesh, s_loop):
-    """k (whole coarse elements) to centre part V on s_loop, clamped to what parts I / IX allow."""
-    k = loop_following_shift(mesh, s_loop)
-    n0, n8 = mesh.part_elements[0], mesh.part_elements[8]
-    return int(np.clip(k, -(n0 - 1), n8 - 1))
-
-
 def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
     """Loop-following remesh of the reference system S with integrator ga at its current time.
 
@@ -121,7 +98,7 @@ def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
     q, v = ga.q.copy(), ga.v.copy()
     s_loop = loop_coordinate(S.mesh.length, q[S.i_endL[1]], q[S.i_endR[1]])
     if k is None:
-        k = _shift_plan(S.mesh, s_loop)
+        k = shift_plan(S.mesh, s_loop)
     if k == 0 and not force:
         return None
     t = ga.t
@@ -158,34 +135,6 @@ def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
                 fine_part_centre_after=float(sum(step_mesh.part_lengths[:4])
                                              + 0.5 * step_mesh.part_lengths[4]),
                 wall=time.perf_counter() - wall0)
-
-
-def _node_s_history(rows, current):
-    """Solution.balance_rope.s: (nt, n) when the node material coordinates changed during the
-    run (a loop-following remesh), else (n,) as without remeshing (backward compatible)."""
-    if rows and any(not np.array_equal(r, rows[0]) for r in rows[1:]):
-        return np.array(rows)
-    return np.asarray(rows[0] if rows else current, float).copy()
-
-
-def _remesh_info(active, remeshes):
-    """Solution.info entries of the loop-following remeshes (lists: one entry per remesh)."""
-    out = dict(loop_following=bool(active), remesh_count=len(remeshes))
-    if not active:
-        return out
-    out.update(remesh_times=[r["t"] for r in remeshes], remesh_k=[r["k"] for r in remeshes],
-               remesh_s_loop=[r["s_loop"] for r in remeshes],
-               remesh_energy_jump=[r["energy_jump"] for r in remeshes],
-               remesh_force_jump=[r["force_jump"] for r in remeshes],
-               remesh_force_before=[list(map(float, r["attachment_force_before"]))
-                                    for r in remeshes],
-               remesh_force_after=[list(map(float, r["attachment_force_after"]))
-                                   for r in remeshes],
-               remesh_max_energy_jump=max((abs(r["energy_jump"]) for r in remeshes),
-                                          default=0.0),
-               remesh_max_force_jump=max((r["force_jump"] for r in remeshes), default=0.0),
-               remesh_wall_time=float(sum(r.get("wall", 0.0) for r in remeshes)))
-    return out
 
 
 def _acceleration(S, q, v, t, lamT, stick=None):
@@ -351,7 +300,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     last_write = [time.perf_counter()]
 
     def node_s():
-        return _node_s_history(rec["s"], mesh0.node_s)
+        return node_s_history(rec["s"], mesh0.node_s)
 
     def remesh(g):
         if g.t < next_check[0] - 1e-9 * max(1.0, g.t) or g.t >= t_end - 1e-9 * max(1.0, t_end):
@@ -410,7 +359,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 static_end_torque_left=float(ini.end_torques[0]),
                 static_end_torque_right=float(ini.end_torques[1]),
                 formulation=ga.formulation, t_end=float(t_end))
-    info.update(_remesh_info(loop_following, remeshes))
+    info.update(remesh_info(loop_following, remeshes))
     sol = build(info)
     if out_dir is not None:
         partial = out_dir / PARTIAL_NAME
