@@ -36,3 +36,17 @@ def simulate(scenario, t_end=None, backend: str = "numpy", progress: bool = True
     if not t_end > 0:
         raise ValueError(f"t_end = {t_end!r}: must be positive")
     return _backend_module(backend, "run").simulate(scenario, t_end=t_end, progress=progress, **options)
+
+
+def resume(run_dir, t_end=None, progress: bool = True, **options):
+    """Continue the interrupted run stored in ``run_dir`` (``simulate(..., out_dir=run_dir)``),
+    or extend a finished one to a later ``t_end``; returns the whole Solution from t = 0.
+    Exudyn backend (the run folder records which backend wrote it)."""
+    from pathlib import Path
+    if not Path(run_dir).is_dir():
+        raise FileNotFoundError(f"{run_dir}: no such run folder")
+    if not (Path(run_dir) / "checkpoint.npz").exists():
+        raise FileNotFoundError(f"{run_dir}/checkpoint.npz not found: only runs of the exudyn "
+                                f"backend with an output folder can be resumed")
+    return _backend_module("exudyn", "run").resume(run_dir, t_end=t_end, progress=progress,
+                                                   **options)

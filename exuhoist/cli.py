@@ -1,4 +1,4 @@
-"""The ``exuhoist`` command: info, static, run."""
+"""The ``exuhoist`` command: info, static, run, modes, render."""
 from __future__ import annotations
 
 import argparse
@@ -70,13 +70,20 @@ def cmd_static(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from .api import simulate
-    sc = _scenario(args.scenario)
-    if args.output_interval is not None:
-        sc = sc.with_updates({"output.interval": args.output_interval})
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    sol = simulate(sc, t_end=args.t_end, backend=args.backend, progress=True, out_dir=out)
+    from .api import resume, simulate
+    if args.resume is not None:
+        if args.scenario is not None or args.output_interval is not None:
+            raise ScenarioError("--resume continues the stored run with its own scenario and "
+                                "output interval: leave out SCENARIO and --output-interval")
+        out = Path(args.resume)
+        sol = resume(out, t_end=args.t_end, progress=True)
+    else:
+        sc = _scenario(args.scenario)
+        if args.output_interval is not None:
+            sc = sc.with_updates({"output.interval": args.output_interval})
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        sol = simulate(sc, t_end=args.t_end, backend=args.backend, progress=True, out_dir=out)
     sol.save(out / "solution.npz")
     report(sol, out)
     return 0
@@ -113,7 +120,19 @@ def main(argv=None) -> int:
     a.add_argument("--out", default="exuhoist-run", help="output folder (default: %(default)s)")
     a.add_argument("--backend", choices=BACKENDS, default="exudyn")
     a.add_argument("--output-interval", type=float, default=None, help="output interval [s]")
+    a.add_argument("--resume", metavar="DIR", default=None,
+                   help="continue the interrupted (or extend the finished) run stored in DIR "
+                        "(exudyn backend); --t-end sets the new end time")
     a.set_defaults(func=cmd_run)
+    from . import modes, render
+    a = sub.add_parser("modes", help="natural frequencies and mode shapes about the static state "
+                       "(the paper's Fig. 3)")
+    modes.add_arguments(a)
+    a.set_defaults(func=modes.main)
+    a = sub.add_parser("render", help="replay a stored solution through Exudyn's renderer "
+                       "(PNG frames and an animation)")
+    render.add_arguments(a)
+    a.set_defaults(func=render.main)
     args = p.parse_args(argv)
     try:
         return args.func(args)
@@ -123,6 +142,11 @@ def main(argv=None) -> int:
     except NotBuiltError as exc:
         print(f"exuhoist: {exc}", file=sys.stderr)
         return 3
+    except (FileNotFoundError, ValueError) as exc:
+        if args.command != "run" or getattr(args, "resume", None) is None:
+            raise
+        print(f"exuhoist: cannot resume: {exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("exuhoist: interrupted", file=sys.stderr)
         return 130

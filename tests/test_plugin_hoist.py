@@ -125,7 +125,8 @@ def test_paper_case_2s_via_api(tmp_path):
     assert np.abs(sol.hoisting_left[:, 0] - e).max() < 1e-10
     assert np.abs(sol.hoisting_right[:, 0] - e).max() < 1e-10
     assert np.abs(sol.rbrsd_torque).max() <= 4.0 + 1e-6
-    assert not any(tmp_path.iterdir())
+    # the run folder ends with the solution and the checkpoint (no partial file)
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["checkpoint.npz", "solution.npz"]
     sol.save(tmp_path / "s.npz")
     back = load(tmp_path / "s.npz")
     assert np.array_equal(back.balance_rope.r, sol.balance_rope.r)
@@ -147,8 +148,8 @@ def test_partial_save(tmp_path, paper_static, monkeypatch):
     monkeypatch.setattr(Solution, "save", spy)
     sc = Scenario.paper().with_updates({"trip.travel": 0.0, "sheave.A0": 0.0})
     run.simulate(sc, 0.3, progress=False, out_dir=tmp_path, static=paper_static, save_every=0.1)
-    assert [w[0] for w in written] == [run.PARTIAL_NAME] * 2
-    assert [round(w[1], 6) for w in written] == [0.1, 0.2]
+    assert [w[0] for w in written] == [run.PARTIAL_NAME] * 2 + ["solution.npz"]
+    assert [round(w[1], 6) for w in written] == [0.1, 0.2, 0.3]
     assert written[0][2]["partial"] is True
     assert not (tmp_path / run.PARTIAL_NAME).exists()
 

@@ -351,8 +351,9 @@ class TorsionCoupling:
         gx = -k * (2 / rho2 + 1 / A)
         return [gx * ax, gx * ay, 1.0 / (L * A)]
 
-    def lhs_jacobians_fast(self, q, q_t):
-        """Element blocks (K, D) (ne, 16, 16), closed form over w = (r', r'', phi'):
+    def lhs_jacobians_fast(self, q, q_t, factors=None):
+        """Element blocks (K, D) (ne, 16, 16), closed form over w = (r', r'', phi'); with
+        factors = (fK, fD) the single combined block fK K + fD D, mapped once (uf_jacobian):
         Kw = J^T Dc J + S_e H_eps + S_t H_tau + zeta_B (Dc J)^T (H wd), Cw = zeta_B J^T Dc J
         (J = d(eps, tau)/dw, S = stresses incl. damping, H_eps = (I - t t^T)/|r'|,
         H_tau = H_g, g = u k: u H_k + du dk^T + dk du^T + k H_u, H_k analytic); the Jacobians of
@@ -453,6 +454,8 @@ class TorsionCoupling:
             Do[..., 0:3, 7] += Dv[..., 0:3, 3]
             Do[..., 7, 0:3] += Dv[..., 3, 0:3]
             Do[..., 7, 7] += Dv[..., 3, 3]
+        if factors is not None:
+            return self._map_o(factors[0] * Ko + factors[1] * Do)
         return self._map_o(Ko), self._map_o(Do)
 
     def _map_o(self, Ko):
@@ -586,6 +589,8 @@ class TorsionCoupling:
 
     def uf_jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
         self.stats["jacobian"] += 1
+        if self.jacobian_method == "fast":
+            return self._out(self.lhs_jacobians_fast(q, q_t, (fODE2, fODE2_t)))
         K, D = self.lhs_jacobians(q, q_t)
         return self._out(fODE2 * K + fODE2_t * D)
 

@@ -34,9 +34,11 @@ from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
 from .rbrsd import configure_settings
 
-__all__ = ["simulate", "build_hoist", "hoist_settings", "remesh_loop_following", "PARTIAL_NAME"]
+__all__ = ["simulate", "resume", "read_checkpoint", "build_hoist", "hoist_settings",
+           "remesh_loop_following", "PARTIAL_NAME", "CHECKPOINT_NAME"]
 
 PARTIAL_NAME = "solution.partial.npz"
+CHECKPOINT_NAME = "checkpoint.npz"
 
 
 def hoist_settings(scenario, t_end, h=None, rho_inf=None, newton_rtol=None, newton_atol=1e-4,
@@ -134,14 +136,7 @@ def remesh_loop_following(mbs, items, t, k=None):
         fields = remap(m, fields, nxt)
         m = nxt
     Xn, Vn = fields
-    le_old = np.asarray(br.element_lengths, float)
-    for e in np.flatnonzero(np.abs(m.element_lengths - le_old) > 1e-12):
-        mbs.SetObjectParameter(br.cable.objects[e], "length", float(m.element_lengths[e]))
-    br.coupling.set_element_lengths(m.element_lengths)
-    br.element_lengths = m.element_lengths.copy()
-    br.node_s = m.node_s.copy()
-    br.cable.element_lengths = m.element_lengths.copy()
-    items.mesh = m
+    _set_mesh(mbs, items, m)
     ltg = br.ltg(mbs)
     qn = br.global_vector(mbs, Xn, q_template=q)
     qtn = qt.copy()
@@ -169,6 +164,171 @@ def remesh_loop_following(mbs, items, t, k=None):
                 attachment_force_after=np.full(2, np.nan), force_jump=np.nan)
 
 
+def _set_mesh(mbs, items, m):
+    """Give the balance rope of an assembled hoist the element lengths of mesh m (same element
+    count): cable 'length' parameters, torsion operators, bookkeeping; the caller assembles."""
+    br = items.balance_rope
+    le_old = np.asarray(br.element_lengths, float)
+    for e in np.flatnonzero(np.abs(m.element_lengths - le_old) > 1e-12):
+        mbs.SetObjectParameter(br.cable.objects[e], "length", float(m.element_lengths[e]))
+    br.coupling.set_element_lengths(m.element_lengths)
+    br.element_lengths = m.element_lengths.copy()
+    br.node_s = m.node_s.copy()
+    br.cable.element_lengths = m.element_lengths.copy()
+    items.mesh = m
+
+
+# ---------------------------------------------------------------- checkpoints (--resume)
+def _snapshot(mbs, items, t, k_out):
+    """The state needed to continue a run from output k_out at time t (Current configuration:
+    the converged step, or the remapped state right after a remesh)."""
+    sd = mbs.systemData
+    cur = exu.ConfigurationType.Current
+    devs = [d for d in (items.rbrsd_left, items.rbrsd_right)]
+    return dict(t=float(t), k_out=int(k_out),
+                q=np.array(sd.GetODE2Coordinates(configuration=cur), float),
+                q_t=np.array(sd.GetODE2Coordinates_t(configuration=cur), float),
+                data=np.array(sd.GetDataCoordinates(configuration=cur), float),
+                element_lengths=np.asarray(items.mesh.element_lengths, float).copy(),
+                stick=np.array([1.0 if d is None or d.stick else 0.0 for d in devs]),
+                direction=np.array([1.0 if d is None else d.direction for d in devs]))
+
+
+def _write_checkpoint(out_dir, snap, meta):
+    """checkpoint.npz: the state arrays of _snapshot and a JSON string of run bookkeeping
+    (written atomically, like the solution files)."""
+    import json
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / CHECKPOINT_NAME
+    tmp = path.with_name(path.name + ".tmp.npz")
+    arrays = {k: np.asarray(v) for k, v in snap.items()}
+    np.savez_compressed(tmp, meta_json=np.array(json.dumps(meta, default=_json_default)), **arrays)
+    tmp.replace(path)
+
+
+def _json_default(x):
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(f"not JSON serialisable: {type(x)}")
+
+
+def read_checkpoint(run_dir):
+    """(snapshot dict, meta dict, partial Solution) of a run folder written by simulate(out_dir=)
+    (an interrupted run: solution.partial.npz; a finished one: solution.npz). Raises
+    FileNotFoundError / ValueError with the reason when the folder cannot be resumed."""
+    import json
+    from ..solution import load
+    run_dir = Path(run_dir)
+    path = run_dir / CHECKPOINT_NAME
+    if not path.exists():
+        raise FileNotFoundError(f"{path} not found: {run_dir} holds no resumable run (a run "
+                                f"writes its checkpoint every save_every simulated seconds)")
+    with np.load(path, allow_pickle=False) as z:
+        snap = {k: z[k] for k in z.files if k != "meta_json"}
+        meta = json.loads(str(z["meta_json"]))
+    snap["t"], snap["k_out"] = float(snap["t"]), int(snap["k_out"])
+    for name in (PARTIAL_NAME, "solution.npz"):
+        f = run_dir / name
+        if f.exists():
+            sol = load(f)
+            if sol.t.size and abs(float(sol.t[-1]) - snap["t"]) <= 1e-9 * max(1.0, snap["t"]):
+                return snap, meta, sol
+    raise ValueError(f"{run_dir}: no solution file ends at the checkpoint time t = {snap['t']:g} s "
+                     f"(expected {PARTIAL_NAME} or solution.npz)")
+
+
+def _restore(mbs, items, snap, meta):
+    """Put an assembled, freshly built hoist into the state of a checkpoint: the mesh after the
+    recorded remesh shifts, the coordinates, velocities and data coordinates, the RBRSD states."""
+    K = int(sum(r["k"] for r in meta["remeshes"]))
+    m = shifted_mesh(items.mesh, K) if K else items.mesh
+    le = np.asarray(snap["element_lengths"], float)
+    if m.element_lengths.shape != le.shape or np.max(np.abs(m.element_lengths - le)) > 1e-9:
+        raise ValueError("resume: the checkpoint's mesh is not the scenario's mesh shifted by the "
+                         f"recorded remeshes (k = {K}); was the scenario changed?")
+    sd = mbs.systemData
+    if snap["q"].size != sd.ODE2Size():
+        raise ValueError(f"resume: checkpoint has {snap['q'].size} coordinates, the hoist built "
+                         f"from its scenario {sd.ODE2Size()}")
+    _set_mesh(mbs, items, m)
+    mbs.Assemble()
+    for cfg in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
+        sd.SetODE2Coordinates(list(snap["q"]), configuration=cfg)
+        sd.SetODE2Coordinates_t(list(snap["q_t"]), configuration=cfg)
+        if snap["data"].size:
+            sd.SetDataCoordinates(list(snap["data"]), configuration=cfg)
+    items.cache.clear()
+    for d, st, dr in zip((items.rbrsd_left, items.rbrsd_right), snap["stick"], snap["direction"]):
+        if d is not None:
+            d._cache.clear()
+            d.set_stick(mbs, bool(st), direction=float(dr))
+
+
+def _restore_records(rec, sol, nn):
+    """Output lists of simulate() from a stored (partial) Solution."""
+    nt = sol.t.size
+    s = np.asarray(sol.balance_rope.s, float)
+    rows = {"t": list(map(float, sol.t)), "conv": list(sol.conveyance), "wl": list(sol.hoisting_left),
+            "wr": list(sol.hoisting_right), "r": list(sol.balance_rope.r),
+            "phi": list(sol.balance_rope.phi), "rate": list(sol.end_twist_rate),
+            "slip": list(sol.rbrsd_slip), "torque": list(sol.rbrsd_torque),
+            "s": list(s) if s.ndim == 2 else [s.copy() for _ in range(nt)]}
+    for key in rec:
+        rec[key][:] = rows[key]
+
+
+def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
+    """Continue an interrupted run (or extend a finished one) stored in run_dir by
+    simulate(out_dir=run_dir): the hoist is rebuilt from the stored scenario (static solve
+    again), put into the checkpoint's state (mesh, coordinates, velocities, RBRSD states) and
+    integrated on to t_end (default: the original run's t_end) with a solver restart (consistent
+    accelerations, as at a remesh). Returns the whole Solution from t = 0."""
+    snap, meta, part = read_checkpoint(run_dir)
+    if part.backend != "exudyn":
+        raise ValueError(f"{run_dir} holds a {part.backend!r} run; resume it with that backend")
+    t_end = float(meta["t_end"] if t_end is None else t_end)
+    options.setdefault("loop_following", meta["loop_following"])
+    options.setdefault("remesh_interval", meta["remesh_interval"])
+    return simulate(part.scenario, t_end, progress=progress, out_dir=run_dir,
+                    output_interval=meta["output_interval"], h=meta["h"],
+                    _resume=(snap, meta, part), **options)
+
+
+class _StopRequest:
+    """Ctrl-C (SIGINT) and kill (SIGTERM) during a run: the first one is remembered and the run
+    stops after the current output interval with its checkpoint written (an exception raised
+    inside SolveSteps would surface as Exudyn's ModelError from whichever user function was
+    running); a second one interrupts at once. Only in the main thread."""
+
+    def __init__(self):
+        import signal
+        import threading
+        self.requested = None
+        self._old = {}
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.getsignal(sig)
+            signal.signal(sig, self._handler)
+
+    def _handler(self, signum, frame):
+        import signal
+        if self.requested:
+            self.restore()
+            raise KeyboardInterrupt(f"signal {signum}")
+        self.requested = f"signal {signal.Signals(signum).name}"
+        sys.stderr.write(f"\n[exudyn] {self.requested}: stopping after this output interval "
+                         f"(again to stop at once)\n")
+
+    def restore(self):
+        import signal
+        for sig, h in self._old.items():
+            signal.signal(sig, h)
+        self._old = {}
+
+
 class _Progress:
     """One line on stderr: simulated time, wall time, ETA."""
 
@@ -190,14 +350,15 @@ class _Progress:
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *, h=None,
              rho_inf=None, newton_atol=1e-4, newton_rtol=None, modified_newton=True,
              static=None, save_every=5.0, verbose=0, hoist_options=None,
-             loop_following=None, remesh_interval=None) -> Solution:
+             loop_following=None, remesh_interval=None, _resume=None) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end with Exudyn; returns a
     Solution (backend "exudyn", same fields as the reference backend).
 
     output_interval: default scenario.output.interval (rounded to whole steps); h / rho_inf
     override scenario.solver; static: a StaticSolution to start from (default:
     plugin.static.solve_static); out_dir: ``solution.partial.npz`` written every
-    ``save_every`` simulated seconds (removed at the end); hoist_options: keywords for add_hoist;
+    ``save_every`` simulated seconds (removed at the end, when ``solution.npz`` is written
+    there); hoist_options: keywords for add_hoist;
     newton_rtol (default scenario.solver.newton_rtol), newton_atol, modified_newton: Newton
     settings (measured: ~2 iterations/step while the rope is slow, ~5 at 6 m/s travel with the
     modified Newton; full Newton 2.9 iterations/step at about the same wall time).
@@ -209,6 +370,10 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     mesh allows it. balance_rope.s becomes (nt, n) once a remesh happened; info as in the
     reference backend
     (remesh_times, remesh_k, remesh_energy_jump, remesh_force_jump, ...).
+    Checkpoints: with out_dir, ``checkpoint.npz`` (the full state at the last output, see
+    _snapshot) is written with every partial file, at the end, and when the run is interrupted
+    (KeyboardInterrupt, e.g. Ctrl-C, or SIGTERM through the CLI): ``resume(out_dir)``
+    continues it (or extends a finished run to a later t_end).
     """
     wall0 = time.perf_counter()
     SC, mbs, items = build_hoist(scenario, static=static, **(hoist_options or {}))
@@ -261,15 +426,16 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         rec["torque"].append([0.0 if d is None else d.friction_torque(mbs, t) for d in devs])
         rec["s"].append(np.asarray(br.node_s, float).copy())
 
-    def build(info):
-        return Solution(scenario=scenario, t=np.array(rec["t"]), conveyance=np.array(rec["conv"]),
-                        balance_rope=BalanceRopeHistory(node_s_history(rec["s"], br.node_s),
-                                                        np.array(rec["r"]).reshape(-1, nn, 3),
-                                                        np.array(rec["phi"]).reshape(-1, nn)),
-                        end_twist_rate=np.array(rec["rate"]).reshape(-1, 2),
-                        rbrsd_slip=np.array(rec["slip"]).reshape(-1, 2),
-                        rbrsd_torque=np.array(rec["torque"]).reshape(-1, 2),
-                        hoisting_left=np.array(rec["wl"]), hoisting_right=np.array(rec["wr"]),
+    def build(info, n=None):
+        R = {key: v[:n] for key, v in rec.items()}
+        return Solution(scenario=scenario, t=np.array(R["t"]), conveyance=np.array(R["conv"]),
+                        balance_rope=BalanceRopeHistory(node_s_history(R["s"], br.node_s),
+                                                        np.array(R["r"]).reshape(-1, nn, 3),
+                                                        np.array(R["phi"]).reshape(-1, nn)),
+                        end_twist_rate=np.array(R["rate"]).reshape(-1, 2),
+                        rbrsd_slip=np.array(R["slip"]).reshape(-1, 2),
+                        rbrsd_torque=np.array(R["torque"]).reshape(-1, 2),
+                        hoisting_left=np.array(R["wl"]), hoisting_right=np.array(R["wr"]),
                         backend="exudyn", info=info, static=static_state)
 
     base_info = dict(q_CL0=float(items.q_C0[0]), q_CR0=float(items.q_C0[1]),
@@ -279,56 +445,110 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                      h=hh, rho_inf=float(ss.timeIntegration.generalizedAlpha.spectralRadius),
                      output_interval=dt_out, n_coordinates=int(mbs.systemData.ODE2Size()),
                      wall_time_build=wall_build, t_end=float(t_end))
+    counts = [0, 0]              # Newton iterations / Jacobians of solvers closed by a remesh
+    next_save = save_every
+    t_now, k_start, wall_before, switches_before = 0.0, 0, 0.0, 0
+    if _resume is not None:
+        snap0, meta, part = _resume
+        t_now, k_start = snap0["t"], snap0["k_out"]
+        if abs(meta["output_interval"] - dt_out) > 1e-12 or abs(meta["h"] - hh) > 1e-15:
+            raise ValueError(f"resume: the run used h = {meta['h']:g} s and output interval "
+                             f"{meta['output_interval']:g} s; got {hh:g} s and {dt_out:g} s")
+        if not t_end > t_now + 0.5 * hh:
+            raise ValueError(f"resume: the run already reached t = {t_now:g} s >= t_end = "
+                             f"{t_end:g} s (pass a later t_end to extend it)")
+        _restore(mbs, items, snap0, meta)
+        _restore_records(rec, part, nn)
+        remeshes = [dict(r, attachment_force_before=np.asarray(r["attachment_force_before"]),
+                         attachment_force_after=np.asarray(r["attachment_force_after"]))
+                    for r in meta["remeshes"]]
+        counts = list(meta["counts"])
+        next_check, next_save = meta["next_check"], meta["next_save"]
+        wall_before, switches_before = meta["wall_integration"], meta["rbrsd_switches"]
+        ss.timeIntegration.startTime = t_now
+        ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_now) / hh)))
     solver = exu.MainSolverImplicitSecondOrder()
     solver.InitializeSolver(mbs, ss)
-    counts = [0, 0]              # Newton iterations / Jacobians of solvers closed by a remesh
-    record(0.0)
+    if _resume is None:
+        record(0.0)
     prog = _Progress(progress)
     wall_int0 = last = time.perf_counter()
-    next_save = save_every
-    t_now = 0.0
-    for k in range(1, n_out + 1):
-        t_target = min(k * dt_out, t_end)
-        solver.it.endTime = t_target
-        ok = solver.SolveSteps(mbs, ss)
-        t_now = float(solver.it.currentTime)
-        if not ok or t_now < t_target - 1e-9 * max(1.0, t_target):
-            solver.FinalizeSolver(mbs, ss)
-            if out_dir is not None:
-                out_dir.mkdir(parents=True, exist_ok=True)
-                build(dict(base_info, partial=True, failed=True, t_reached=t_now)).save(
-                    out_dir / PARTIAL_NAME)
-            raise RuntimeError(f"Exudyn's time integration failed at t = {t_now:.6g} s "
-                               f"(target {t_target:.6g} s): {solver.GetErrorString()}")
-        record(t_target)
-        if loop_following and k < n_out and t_target >= next_check - 1e-9 * max(1.0, t_target):
-            next_check += remesh_dt
-            wall_r = time.perf_counter()
-            r = remesh_loop_following(mbs, items, t_target)
-            if r is not None:
-                it0 = solver.it
-                counts[0] += int(it0.newtonStepsCount)
-                counts[1] += int(it0.newtonJacobiCount)
+    snap = _snapshot(mbs, items, t_now, k_start)
+
+    def meta_now():
+        it_now = solver.it
+        return dict(t_end=float(t_end), h=hh, output_interval=dt_out,
+                    counts=[counts[0] + int(it_now.newtonStepsCount),
+                            counts[1] + int(it_now.newtonJacobiCount)],
+                    loop_following=loop_following, remesh_interval=remesh_dt,
+                    next_check=next_check, next_save=next_save,
+                    remeshes=[{k: v for k, v in r.items()} for r in remeshes],
+                    wall_integration=wall_before + time.perf_counter() - wall_int0,
+                    rbrsd_switches=switches_before + int(sum(len(d.switches) for d in devs
+                                                             if d is not None)),
+                    n_coordinates=int(mbs.systemData.ODE2Size()))
+
+    def save_partial(**extra):
+        """solution.partial.npz + checkpoint.npz, both ending at the last snapshot."""
+        n_rec = snap["k_out"] + 1                 # outputs 0..k_out
+        out_dir.mkdir(parents=True, exist_ok=True)
+        build(dict(base_info, partial=True, t_reached=snap["t"], **extra), n_rec).save(
+            out_dir / PARTIAL_NAME)
+        _write_checkpoint(out_dir, snap, meta_now())
+
+    stop = _StopRequest()
+    try:
+        for k in range(k_start + 1, n_out + 1):
+            if stop.requested:
+                raise KeyboardInterrupt(stop.requested)
+            t_target = min(k * dt_out, t_end)
+            solver.it.endTime = t_target
+            ok = solver.SolveSteps(mbs, ss)
+            t_now = float(solver.it.currentTime)
+            if not ok or t_now < t_target - 1e-9 * max(1.0, t_target):
                 solver.FinalizeSolver(mbs, ss)
-                ss.timeIntegration.startTime = t_target
-                ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
-                solver = exu.MainSolverImplicitSecondOrder()
-                solver.InitializeSolver(mbs, ss)
-                r["attachment_force_after"] = _attachment_forces(mbs, items)
-                F0, F1 = r["attachment_force_before"], r["attachment_force_after"]
-                r["force_jump"] = float(np.max(np.abs(F1 - F0))
-                                        / max(np.max(np.abs(F0)), 1e-300))
-                r["wall"] = time.perf_counter() - wall_r       # remap + Assemble + restart
-                remeshes.append(r)
-        now = time.perf_counter()
-        if now - last >= 1.0 or k == n_out:
-            prog(t_target, t_end, now - wall_int0)
-            last = now
-        if out_dir is not None and t_target >= next_save - 1e-9 and k < n_out:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            build(dict(base_info, partial=True, t_reached=t_target)).save(out_dir / PARTIAL_NAME)
-            next_save += save_every
-    wall_int = time.perf_counter() - wall_int0
+                if out_dir is not None:
+                    save_partial(failed=True, t_failed=t_now)
+                raise RuntimeError(f"Exudyn's time integration failed at t = {t_now:.6g} s "
+                                   f"(target {t_target:.6g} s): {solver.GetErrorString()}")
+            record(t_target)
+            if loop_following and k < n_out and t_target >= next_check - 1e-9 * max(1.0, t_target):
+                next_check += remesh_dt
+                wall_r = time.perf_counter()
+                r = remesh_loop_following(mbs, items, t_target)
+                if r is not None:
+                    it0 = solver.it
+                    counts[0] += int(it0.newtonStepsCount)
+                    counts[1] += int(it0.newtonJacobiCount)
+                    solver.FinalizeSolver(mbs, ss)
+                    ss.timeIntegration.startTime = t_target
+                    ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
+                    solver = exu.MainSolverImplicitSecondOrder()
+                    solver.InitializeSolver(mbs, ss)
+                    r["attachment_force_after"] = _attachment_forces(mbs, items)
+                    F0, F1 = r["attachment_force_before"], r["attachment_force_after"]
+                    r["force_jump"] = float(np.max(np.abs(F1 - F0))
+                                            / max(np.max(np.abs(F0)), 1e-300))
+                    r["wall"] = time.perf_counter() - wall_r       # remap + Assemble + restart
+                    remeshes.append(r)
+            now = time.perf_counter()
+            if now - last >= 1.0 or k == n_out:
+                prog(t_target, t_end, now - wall_int0)
+                last = now
+            snap = _snapshot(mbs, items, t_target, k)
+            if out_dir is not None and t_target >= next_save - 1e-9 and k < n_out:
+                next_save += save_every
+                save_partial()
+    except KeyboardInterrupt:
+        stop.restore()
+        if out_dir is not None:
+            save_partial(interrupted=True)
+            sys.stderr.write(f"\n[exudyn] interrupted at t = {snap['t']:g} s: kept in {out_dir} "
+                             f"(continue with: exuhoist run --resume {out_dir})\n")
+        raise
+    finally:
+        stop.restore()
+    wall_int = time.perf_counter() - wall_int0 + wall_before
     steps = int(round(t_now / hh))
     it = solver.it
     newton = int(it.newtonStepsCount) + counts[0]
@@ -338,12 +558,18 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 wall_per_simulated_second=wall_int / max(t_end, 1e-300), steps=steps,
                 newton_iterations=newton, newton_iterations_per_step=newton / max(steps, 1),
                 jacobians=jac,
-                rbrsd_switches=int(sum(len(d.switches) for d in devs if d is not None)),
+                rbrsd_switches=switches_before + int(sum(len(d.switches) for d in devs
+                                                         if d is not None)),
                 force_calls_torsion=int(br.coupling.stats["force"]),
                 jacobian_calls_torsion=int(br.coupling.stats["jacobian"]))
     info.update(remesh_info(loop_following, remeshes))
+    if _resume is not None:
+        info.update(resumed_from=float(_resume[0]["t"]))
     sol = build(info)
     if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        sol.save(out_dir / "solution.npz")
+        _write_checkpoint(out_dir, snap, meta_now())     # a finished run can be extended
         partial = out_dir / PARTIAL_NAME
         if partial.exists():
             partial.unlink()
