@@ -42,3 +42,30 @@ def test_static_command_writes_results(tmp_path):
     with np.load(out / "static.npz") as z:
         assert z["balance_rope/r"].shape == (422, 3)
     assert (out / "fig2_static.png").stat().st_size > 10000
+
+
+def test_run_short_trip_end_to_end(tmp_path):
+    """``exuhoist run`` (Exudyn backend) on 0.5 s of the paper trip: the solution file, the
+    summary with the keys the issue asks for, and the paper's figures, all non-empty."""
+    import json
+    import numpy as np
+    import pytest
+    pytest.importorskip("exudyn")
+    from exuhoist.solution import load
+    out = tmp_path / "run"
+    r = run("run", "--t-end", "0.5", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "t =    0.500 / 0.5 s" in r.stderr           # the progress line (sim, wall, ETA)
+    sol = load(out / "solution.npz")
+    assert sol.backend == "exudyn" and sol.t[-1] == pytest.approx(0.5) and sol.t.size == 11
+    assert np.all(np.isfinite(sol.balance_rope.r))
+    summ = json.loads((out / "summary.json").read_text())
+    for key in ("resonance_time_left", "resonance_time_right", "peak_conveyance_left",
+                "peak_conveyance_right", "peak_twist_rate_left", "peak_twist_rate_right",
+                "max_inplane_swing", "t_max_inplane_swing", "max_outofplane_swing",
+                "t_max_outofplane_swing", "dominant_frequency_left_obs_x", "max_twist"):
+        assert key in summ, key
+    assert summ["peak_conveyance_change_left"] > 0.01        # the hoisting start loads it
+    for name in ("fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "campbell"):
+        assert (out / f"{name}.png").stat().st_size > 10000, name
+    assert "max_inplane_swing" in r.stdout                   # the printed table
