@@ -76,6 +76,9 @@ def build_hoist(scenario, static=None, **hoist_options):
     mbs = SC.AddSystem()
     items = add_hoist(mbs, scenario, static=static, **hoist_options)
     mbs.Assemble()
+    if hasattr(SC, "renderer") and hasattr(SC.renderer, "Attach"):
+        SC.renderer.Attach()     # the renderer links to the first SystemContainer made (the
+                                 # static solve makes its own): SC.renderer.Start() needs this one
     return SC, mbs, items
 
 

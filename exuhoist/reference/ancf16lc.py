@@ -184,10 +184,22 @@ class BalanceRopeElements:
         qd = np.asarray(qd, float)
         return 0.5 * float(qd @ (self.mass_matrix(q) @ qd))
 
+    def _frame_inertia(self, a, order):
+        """kinematics.frame_inertia(a, J_m, order) as a tuple (M_u, dM_u, ddM_u up to order),
+        memoised on the last r' field: one iteration matrix asks for it up to three times
+        (mass matrix, inertia force, inertia Jacobians) at the same q."""
+        key = (self.J_m, a.shape, a.tobytes())
+        c = getattr(self, "_fi_cache", None)
+        if c is None or c[0] != key or c[1] < order:
+            out = kin.frame_inertia(a, self.J_m, order)
+            out = (out,) if order == 0 else tuple(out)
+            self._fi_cache = c = (key, order, out)
+        return c[2]
+
     def mass_matrix(self, q):
         """M(q) = rho int S_t^T S_t + int B0^T M_u(r') B0 (kinematics.frame_inertia)."""
         a = self._u(q)[..., :3]
-        Mu = kin.frame_inertia(a, self.J_m, 0)
+        Mu = self._frame_inertia(a, 0)[0]
         X = np.matmul(np.swapaxes(self.B0w, -1, -2), Mu)
         Me = self.M_trans_e + np.einsum("egik,egkj->eij", X, self.B0)
         return self.assemble_matrix(Me)
@@ -196,9 +208,9 @@ class BalanceRopeElements:
         """Rotary inertia force M_u udd + f_qv in u-space and its Jacobians (u-space)."""
         a, ad = u[..., :3], ud[..., :3]
         if jac:
-            Mu, dM, ddM = kin.frame_inertia(a, self.J_m, 2)
+            Mu, dM, ddM = self._frame_inertia(a, 2)
         else:
-            Mu, dM = kin.frame_inertia(a, self.J_m, 1)
+            Mu, dM = self._frame_inertia(a, 1)[:2]
         Mdot = np.einsum("...kij,...k->...ij", dM, ad)
         X = np.einsum("...mij,...j->...mi", dM, ud)                 # X[m, i] = (dM_m ud)_i
         c = np.einsum("...mi,...i->...m", X, ud)                    # ud^T dM_m ud
