@@ -71,33 +71,46 @@ def cmd_static(args) -> int:
 
 def cmd_run(args) -> int:
     from .api import resume, simulate
-    if args.resume is not None:
-        if args.scenario is not None or args.output_interval is not None:
-            raise ScenarioError("--resume continues the stored run with its own scenario and "
-                                "output interval: leave out SCENARIO and --output-interval")
-        out = Path(args.resume)
-        sol = resume(out, t_end=args.t_end, progress=True)
-    else:
-        sc = _scenario(args.scenario)
-        if args.output_interval is not None:
-            sc = sc.with_updates({"output.interval": args.output_interval})
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        sol = simulate(sc, t_end=args.t_end, backend=args.backend, progress=True, out_dir=out)
+    try:
+        if args.resume is not None:
+            if args.scenario is not None or args.output_interval is not None:
+                raise ScenarioError("--resume continues the stored run with its own scenario and "
+                                    "output interval: leave out SCENARIO and --output-interval")
+            out = Path(args.resume)
+            sol = resume(out, t_end=args.t_end, progress=True)
+        else:
+            sc = _scenario(args.scenario)
+            if args.output_interval is not None:
+                sc = sc.with_updates({"output.interval": args.output_interval})
+            out = Path(args.out)
+            out.mkdir(parents=True, exist_ok=True)
+            sol = simulate(sc, t_end=args.t_end, backend=args.backend, progress=True, out_dir=out)
+    except RuntimeError as exc:
+        partial = getattr(exc, "partial", None)      # plugin.run.SimulationError
+        if partial is None:
+            raise
+        print(f"\nexuhoist: {exc}", file=sys.stderr)
+        if partial.t.size > 2:
+            print(f"exuhoist: summary and figures of the run up to t = {partial.t[-1]:g} s:",
+                  file=sys.stderr)
+            report(partial, out, solution_name="solution.partial.npz")
+        return 4
     sol.save(out / "solution.npz")
     report(sol, out)
     return 0
 
 
-def report(sol, out: Path):
+def report(sol, out: Path, solution_name="solution.npz"):
     """Summary (JSON + printed table) and the paper's figures of a solution, into ``out``."""
     from .analysis import format_summary, summary
     from .plots import plot_all
     summ = summary(sol)
+    if sol.info.get("failed"):
+        summ.update(failed=True, t_failed=sol.info.get("t_failed"), error=sol.info.get("error"))
     (out / "summary.json").write_text(json.dumps(summ, indent=2, default=float))
     print(format_summary(summ))
     paths = plot_all(sol, out)
-    print(f"wrote {out / 'solution.npz'}, {out / 'summary.json'} and {len(paths)} figures in {out}")
+    print(f"wrote {out / solution_name}, {out / 'summary.json'} and {len(paths)} figures in {out}")
     return summ, paths
 
 

@@ -85,3 +85,55 @@ def test_cli_resume_bad_folder(tmp_path):
     from exuhoist.cli import main
     assert main(["run", "--resume", str(tmp_path / "nothing")]) == 2
     assert main(["run", "--resume", str(tmp_path)]) == 2
+
+
+def test_failure_keeps_results_and_says_why(tmp_path, paper_static, monkeypatch):
+    """A failure inside Exudyn's integration (here: the frame singularity of Eq. 8 raised by
+    the torsion object's force after a few hundred calls, as when the loop rotates 90 degrees
+    out of plane) stops the run with a SimulationError that names the cause and the kept
+    time; the partial solution and the checkpoint are on disk and can be resumed."""
+    from exuhoist.plugin import balance_rope as bmod
+    from exuhoist.plugin.run import SimulationError, read_checkpoint, simulate
+    orig = bmod.TorsionCoupling.lhs
+    calls = {"n": 0}
+
+    def failing(self, q, q_t):
+        calls["n"] += 1
+        if calls["n"] > 120:
+            raise ValueError("ANCF16LC frame singular: tangent r' (nearly) along Z (Eq. 8)")
+        return orig(self, q, q_t)
+
+    monkeypatch.setattr(bmod.TorsionCoupling, "lhs", failing)
+    with pytest.raises(SimulationError) as info:
+        simulate(Scenario.paper(), 1.0, progress=False, out_dir=tmp_path, static=paper_static)
+    err = info.value
+    assert "frame singular" in str(err) and "out of its plane" in str(err)
+    assert "kept in" in str(err) and 0 < err.t_kept <= err.t_failed < 1.0
+    assert err.partial.t[-1] == pytest.approx(err.t_kept)
+    snap, meta, part = read_checkpoint(tmp_path)
+    assert part.info["failed"] is True and "frame singular" in part.info["error"]
+    assert snap["t"] == pytest.approx(err.t_kept) and part.t.size == err.partial.t.size
+
+
+def test_cli_reports_a_failed_run(tmp_path, monkeypatch, capsys):
+    """exuhoist run on a failing integration: exit 4, the reason on stderr, and the summary
+    and figures of what was computed (never lost results)."""
+    import exuhoist.api
+    from exuhoist import cli
+    from exuhoist.plugin.run import SimulationError
+
+    def fake(sc, t_end=None, backend="exudyn", progress=True, out_dir=None, **kw):
+        from exuhoist.plugin.run import simulate
+        part = simulate(sc, 0.4, progress=False)
+        part.info.update(failed=True, t_failed=0.43, error="ValueError: test")
+        raise SimulationError("integration failed at t = 0.43 s (test)", 0.43, 0.4, part)
+
+    monkeypatch.setattr(exuhoist.api, "simulate", fake)
+    out = tmp_path / "run"
+    assert cli.main(["run", "--out", str(out)]) == 4
+    err = capsys.readouterr().err
+    assert "integration failed at t = 0.43 s" in err
+    import json
+    summ = json.loads((out / "summary.json").read_text())
+    assert summ["failed"] is True and summ["t_failed"] == 0.43
+    assert (out / "fig5.png").stat().st_size > 10000

@@ -42,6 +42,15 @@ def fine_scenario(scenario, t_end, margin=12.8, h_fine=0.2):
     return sc
 
 
+def long_fine_part(scenario):
+    """Table 2's element sizes with a 64.4 m part V (0.2 m) and one element in each left
+    transition, so that the loop region (about 33 m up each branch from the bottom) is fine
+    while the pattern follows the loop; on the 3.2 m lattice, so loop following works."""
+    lengths = (3.2, 1.6, 0.8, 0.4, 64.4, 6.4, 6.4, 6.4)
+    rest = round(float(scenario.balance_rope.length - sum(lengths)), 9)
+    return scenario.with_updates({"mesh.mode": "explicit", "mesh.part_lengths": lengths + (rest,)})
+
+
 def _series(sol):
     t = sol.t
     q0 = conveyance_reference(sol)
@@ -79,13 +88,15 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--t-end", type=float, default=30.0)
     ap.add_argument("--out", default="validation/report/mesh_convergence")
-    ap.add_argument("--only", choices=("loop_following", "fine"), default=None)
+    ap.add_argument("--only", choices=("loop_following", "fine", "loop_following_long"),
+                    default=None)
     a = ap.parse_args(argv)
     from exuhoist.plugin.run import resume, simulate
     from exuhoist.solution import load
     out = Path(a.out)
     sc = Scenario.paper()
-    runs = {"loop_following": (sc, True), "fine": (fine_scenario(sc, a.t_end), False)}
+    runs = {"loop_following": (sc, True), "fine": (fine_scenario(sc, a.t_end), False),
+            "loop_following_long": (long_fine_part(sc), True)}
     sols = {}
     for name, (s, lf) in runs.items():
         d = out / name

@@ -34,7 +34,7 @@ from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
 from .rbrsd import configure_settings
 
-__all__ = ["simulate", "resume", "read_checkpoint", "build_hoist", "hoist_settings",
+__all__ = ["simulate", "resume", "read_checkpoint", "SimulationError", "build_hoist", "hoist_settings",
            "remesh_loop_following", "PARTIAL_NAME", "CHECKPOINT_NAME"]
 
 PARTIAL_NAME = "solution.partial.npz"
@@ -299,6 +299,38 @@ def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
                     _resume=(snap, meta, part), **options)
 
 
+class SimulationError(RuntimeError):
+    """The time integration stopped before t_end. ``partial`` is the Solution up to the last
+    output before the failure (t_kept); with an out_dir it is also written there with the
+    checkpoint (``exuhoist run --resume DIR`` can continue after a change of settings)."""
+
+    def __init__(self, message, t_failed, t_kept, partial):
+        super().__init__(message)
+        self.t_failed, self.t_kept, self.partial = t_failed, t_kept, partial
+
+
+def _first_line(text):
+    lines = [ln.strip() for ln in str(text).splitlines() if ln.strip()]
+    for ln in lines:
+        if ln.startswith(("ValueError", "RuntimeError", "FloatingPointError")):
+            return ln
+    return lines[0] if lines else str(text)
+
+
+def _failure_message(t_failed, t_target, reason, snap, out_dir):
+    why = _first_line(reason)
+    msg = (f"Exudyn's time integration failed at t = {t_failed:.6g} s (output interval ending "
+           f"at {t_target:.6g} s): {why}")
+    if "frame singular" in str(reason):
+        msg += (". The balance rope's tangent turned (nearly) along Z, where the ANCF16LC frame "
+                "of MODEL.md Eq. 8 (angles of the tangent about the Z axis) is singular: the "
+                "loop has rotated out of its plane by about 90 degrees about the vertical")
+    kept = f"results up to t = {snap['t']:g} s are kept"
+    if out_dir is not None:
+        kept += f" in {Path(out_dir) / PARTIAL_NAME} (with {CHECKPOINT_NAME})"
+    return msg + "; " + kept
+
+
 class _StopRequest:
     """Ctrl-C (SIGINT) and kill (SIGTERM) during a run: the first one is remembered and the run
     stops after the current output interval with its checkpoint written (an exception raised
@@ -506,14 +538,26 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 raise KeyboardInterrupt(stop.requested)
             t_target = min(k * dt_out, t_end)
             solver.it.endTime = t_target
-            ok = solver.SolveSteps(mbs, ss)
+            try:
+                ok, reason = solver.SolveSteps(mbs, ss), None
+            except Exception as exc:   # noqa: BLE001 - a user function raised inside Exudyn
+                ok, reason = False, str(exc)
             t_now = float(solver.it.currentTime)
             if not ok or t_now < t_target - 1e-9 * max(1.0, t_target):
-                solver.FinalizeSolver(mbs, ss)
+                if reason is None:
+                    reason = solver.GetErrorString()
+                try:
+                    solver.FinalizeSolver(mbs, ss)
+                except Exception:      # noqa: BLE001 - the failure itself is reported below
+                    pass
+                err = dict(failed=True, t_failed=t_now, error=_first_line(reason))
                 if out_dir is not None:
-                    save_partial(failed=True, t_failed=t_now)
-                raise RuntimeError(f"Exudyn's time integration failed at t = {t_now:.6g} s "
-                                   f"(target {t_target:.6g} s): {solver.GetErrorString()}")
+                    save_partial(**err)
+                raise SimulationError(_failure_message(t_now, t_target, reason, snap, out_dir),
+                                      t_failed=t_now, t_kept=snap["t"],
+                                      partial=build(dict(base_info, partial=True,
+                                                         t_reached=snap["t"], **err),
+                                                    snap["k_out"] + 1))
             record(t_target)
             if loop_following and k < n_out and t_target >= next_check - 1e-9 * max(1.0, t_target):
                 next_check += remesh_dt
