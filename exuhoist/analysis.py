@@ -47,6 +47,7 @@ __all__ = [
     "moving_average", "highpass", "envelope", "resonance_time",
     "static_reference", "observation_height", "ObservationPoints", "observation_points",
     "LateralExtremes", "lateral_extremes", "loop_displacements", "bend_top",
+    "BranchClearance", "branch_clearance",
     "time_frequency", "dominant_frequency", "closest_times", "swing_window", "conveyance_reference",
     "summary", "format_summary",
 ]
@@ -569,6 +570,74 @@ def lateral_extremes(solution, y_top=0.0, static=None, reference="absolute", max
     return LateralExtremes(t=t, y_top=float(y_top), reference=reference, **res)
 
 
+@dataclass
+class BranchClearance:
+    """Per time: the smallest distance [m] between two points of the loop region that lie more
+    than ``min_arc`` apart along the rope (so the two sides of the bend count, neighbours do
+    not), the height y [m] and the arc coordinates s1 < s2 [m] of that pair."""
+    t: np.ndarray
+    distance: np.ndarray
+    y: np.ndarray
+    s1: np.ndarray
+    s2: np.ndarray
+    min_arc: float
+    y_top: float
+
+
+def _segment_distances(P0, P1, Q0, Q1):
+    """Closest distances between all segment pairs [P0_i, P1_i] x [Q0_j, Q1_j] (3-D, clamped
+    closed form) and the parameters (u, w) in [0, 1] of the closest points; arrays (m, n)."""
+    d1, d2 = (P1 - P0)[:, None, :], (Q1 - Q0)[None, :, :]
+    r = P0[:, None, :] - Q0[None, :, :]
+    a, e = (d1 * d1).sum(-1), (d2 * d2).sum(-1)
+    b, c, f = (d1 * d2).sum(-1), (d1 * r).sum(-1), (d2 * r).sum(-1)
+    den = a * e - b * b
+    tiny = 1e-14 * np.maximum(a * e, 1e-300)
+    u = np.where(den > tiny, np.clip((b * f - c * e) / np.where(den > tiny, den, 1.0), 0, 1), 0.0)
+    w = (b * u + f) / np.maximum(e, 1e-300)
+    lo, hi = w < 0, w > 1
+    w = np.clip(w, 0, 1)
+    u = np.where(lo, np.clip(-c / np.maximum(a, 1e-300), 0, 1),
+                 np.where(hi, np.clip((b - c) / np.maximum(a, 1e-300), 0, 1), u))
+    dv = r + u[..., None] * d1 - w[..., None] * d2
+    return np.sqrt((dv * dv).sum(-1)), u, w
+
+
+def branch_clearance(solution, y_top=0.0, min_arc=6.0):
+    """How close the loop comes to itself (the collision check users run the model for): at each
+    output, the rope below ``y_top`` as the polyline through its nodes (chords of elements of
+    0.2 m on the loop, up to 3.2 m on the straight branches) and the closest pair of segments
+    more than ``min_arc`` m apart along the rope (so the two sides of the bend count, neighbours
+    do not), by exact segment-segment distances. The model has no rope-rope contact: a distance
+    below the rope diameter means the branches collided (and pass through each other in the
+    simulation). The static U of the paper case gives about 2.4 m (2.5 m attachment spacing)."""
+    r_all = solution.balance_rope.r
+    t = np.asarray(solution.t, float)
+    n = t.size
+    out = {k: np.full(n, np.nan) for k in ("distance", "y", "s1", "s2")}
+    for i in range(n):
+        R = np.asarray(r_all[i], float)
+        si = np.asarray(solution.balance_rope.node_s(i), float)
+        idx = np.flatnonzero(R[:, 1] < y_top)
+        if idx.size < 2:
+            continue
+        k0, k1 = max(idx[0] - 1, 0), min(idx[-1] + 1, R.shape[0] - 1)
+        P, sp = R[k0:k1 + 1], si[k0:k1 + 1]
+        D, u, w = _segment_distances(P[:-1], P[1:], P[:-1], P[1:])
+        sa = sp[:-1, None] + u * np.diff(sp)[:, None]
+        sb = sp[None, :-1] + w * np.diff(sp)[None, :]
+        X = P[:-1, None, :] + u[..., None] * (P[1:] - P[:-1])[:, None, :]
+        D = np.where((np.abs(sa - sb) > min_arc) & (X[..., 1] < y_top), D, np.inf)
+        j = int(np.argmin(D))
+        a, b = divmod(j, D.shape[1])
+        if not np.isfinite(D[a, b]):
+            continue
+        out["distance"][i] = D[a, b]
+        out["y"][i] = X[a, b, 1]
+        out["s1"][i], out["s2"][i] = sorted((float(sa[a, b]), float(sb[a, b])))
+    return BranchClearance(t=t, min_arc=float(min_arc), y_top=float(y_top), **out)
+
+
 def closest_times(t, wanted):
     """Indices of the output times closest to ``wanted`` and whether each was inside the run."""
     t = np.asarray(t, float)
@@ -609,7 +678,7 @@ def conveyance_reference(solution):
                      float(solution.info.get("q_CR0", q0[1]))])
 
 
-def summary(solution, swing_half_window=10.0, static=None):
+def summary(solution, swing_half_window=10.0, static=None, contact_distance=0.04):
     """Key results of a run (MODEL.md s.8) as a flat dict of floats/strings.
 
     Resonance times: peak of the (8 s high-passed, 1 s-smoothed) Hilbert envelope of q_C within
@@ -618,7 +687,10 @@ def summary(solution, swing_half_window=10.0, static=None):
     Peak conveyance displacement: the largest high-passed (dynamic) q_C; "change": the largest
     q_C - q_C0 (includes the quasi-static drift of the rope stretch). Twist-rate resonance: the same envelope peak of the end twist rates. Swing: extremes of
     :func:`lateral_extremes`. Dominant lateral frequency: left observation point X over
-    +-``swing_half_window`` s around the largest in-plane swing. Largest twist: max |phi| over
+    +-``swing_half_window`` s around the largest in-plane swing. Branch clearance
+    (:func:`branch_clearance`): the smallest distance of the loop to itself, when it happens,
+    and the first time it drops below ``contact_distance`` (default 0.04 m, the 40 mm rope of
+    the J_m default: contact, which the model does not resolve). Largest twist: max |phi| over
     nodes and times.
     """
     t = np.asarray(solution.t, float)
@@ -673,6 +745,15 @@ def summary(solution, swing_half_window=10.0, static=None):
     out["dominant_frequency_left_obs_z"] = dominant_frequency(t, obs.left_z, t0, t1)
     ok = np.isfinite(obs.left_x)
     out["max_abs_left_obs_x"] = float(np.max(np.abs(obs.left_x[ok]))) if ok.any() else np.nan
+    cl = branch_clearance(solution)
+    ok = np.isfinite(cl.distance)
+    if ok.any():
+        i = int(np.nanargmin(cl.distance))
+        out["min_branch_clearance"] = float(cl.distance[i])
+        out["t_min_branch_clearance"] = float(t[i])
+        out["y_min_branch_clearance"] = float(cl.y[i])
+        hit = np.flatnonzero(ok & (cl.distance < contact_distance))
+        out["t_first_branch_contact"] = float(t[hit[0]]) if hit.size else float("nan")
     phi = np.asarray(solution.balance_rope.phi, float)
     it, jn = np.unravel_index(int(np.nanargmax(np.abs(phi))), phi.shape)
     out["max_twist"] = float(phi[it, jn])
@@ -684,7 +765,7 @@ def summary(solution, swing_half_window=10.0, static=None):
 def _unit(key):
     if key.startswith(("t_", "predicted_resonance", "resonance_time", "swing_window")):
         return "s"
-    if key.startswith("s_"):
+    if key.startswith(("s_", "y_")) or "clearance" in key:
         return "m"
     for part, unit in (("twist_rate", "rad/s"), ("frequency", "Hz"), ("twist", "rad"),
                        ("amplitude", "m"), ("conveyance", "m"), ("swing", "m"), ("obs_", "m")):

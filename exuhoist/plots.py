@@ -57,7 +57,7 @@ def plot_static(solutions, path=None, labels=None, window=40.0):
 
 
 # -- the trip figures (paper Figs. 5-10 and a Campbell chart), from a Solution only ------------
-FIGURES = ("fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "campbell")
+FIGURES = ("fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "campbell", "clearance")
 
 
 def _finish(fig, path, plt):
@@ -348,13 +348,51 @@ def plot_campbell(solution, path=None, fmax=3.0):
     return _finish(fig, path, plt)
 
 
+def plot_clearance(solution, path=None, contact_distance=0.04):
+    """The loop's clearance to itself over time (analysis.branch_clearance): the collision
+    check; the model has no rope-rope contact, so below the rope diameter the result after
+    that time is not physical."""
+    from .analysis import branch_clearance
+    plt = _mpl()
+    cl = branch_clearance(solution)
+    fig, ax = plt.subplots(2, 1, figsize=(11, 5.5), sharex=True,
+                           gridspec_kw=dict(height_ratios=(2, 1)))
+    ax[0].semilogy(cl.t, np.maximum(cl.distance, 1e-3), lw=1, color="C0",
+                   label="smallest distance between points > %g m apart along the rope" % cl.min_arc)
+    ax[0].axhline(contact_distance, color="C3", ls="--", lw=1,
+                  label=f"contact: {contact_distance * 1e3:g} mm (rope diameter)")
+    ok = np.isfinite(cl.distance)
+    if ok.any():
+        i = int(np.nanargmin(cl.distance))
+        ax[0].plot(cl.t[i], max(cl.distance[i], 1e-3), "ko")
+        ax[0].annotate(f"{cl.distance[i]:.3f} m at {cl.t[i]:.2f} s (y = {cl.y[i]:.1f} m)",
+                       (cl.t[i], max(cl.distance[i], 1e-3)), textcoords="offset points",
+                       xytext=(-200, 10), fontsize=8)
+        hit = np.flatnonzero(ok & (cl.distance < contact_distance))
+        if hit.size:
+            for a in ax:
+                a.axvspan(cl.t[hit[0]], cl.t[-1], color="C3", alpha=0.1)
+    ax[0].set_ylabel("clearance [m]")
+    ax[0].legend(fontsize=8, loc="lower left")
+    ax[0].grid(alpha=0.3, which="both")
+    ax[1].plot(cl.t, cl.y, lw=1, color="C2")
+    ax[1].set_ylabel("height of the\nclosest pair [m]")
+    ax[1].set_xlabel("time t [s]")
+    ax[1].grid(alpha=0.3)
+    fig.suptitle(f"Balance-rope loop: clearance between its branches (the loop region, Y < "
+                 f"{cl.y_top:g} m) ({_case(solution)})", fontsize=11)
+    fig.tight_layout()
+    return _finish(fig, path, plt)
+
+
 def plot_all(solution, out_dir, prefix=""):
     """Write all trip figures (fig5..fig10, campbell) as PNG into ``out_dir``; returns the paths."""
     from pathlib import Path
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     funcs = {"fig5": plot_fig5, "fig6": plot_fig6, "fig7": plot_fig7, "fig8": plot_fig8,
-             "fig9": plot_fig9, "fig10": plot_fig10, "campbell": plot_campbell}
+             "fig9": plot_fig9, "fig10": plot_fig10, "campbell": plot_campbell,
+             "clearance": plot_clearance}
     paths = []
     for name in FIGURES:
         p = out / f"{prefix}{name}.png"

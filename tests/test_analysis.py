@@ -283,3 +283,43 @@ def test_summary_keys_and_table():
 def test_closest_times():
     idx, inside = A.closest_times(np.arange(0, 10, 0.5), [3.2, 117.0])
     assert list(idx) == [6, 19] and list(inside) == [True, False]
+
+
+def test_branch_clearance_straight_u_and_known_swing():
+    """A static U (branches 2.5 m apart) has clearance S_c; with the branches swinging towards
+    each other the clearance equals a brute-force minimum over the analytic shapes (pairs more
+    than min_arc apart along the rope), and the height of the pair is at the bottom of the
+    admissible range."""
+    sol0, _ = synthetic(t_end=1.0, dt=0.5, amp=(0.0, 0.0, 0.0), z_slope=0.0)
+    cl = A.branch_clearance(sol0)
+    assert np.allclose(cl.distance, 2.5, atol=1e-9)
+    f = 0.5
+    sol, _ = synthetic(t_end=2.0, dt=0.1, amp=(1.0, 0.0, -1.2), freq=(f, f, f), z_slope=0.0)
+    cl = A.branch_clearance(sol, min_arc=6.0)
+    sc = sol.scenario
+    L, H, Sc = sc.balance_rope.length, sc.geometry.H, sc.geometry.S_c
+    a = 0.5 * Sc
+    yc = -0.5 * (L - H - np.pi * a)
+    trip = exuhoist.Trip(sc)
+    for k, tq in enumerate(sol.t):
+        sq = float(trip.s(tq))
+        amp = np.sin(2 * np.pi * f * tq)
+        y = np.linspace(yc, 0.0, 3301)
+        xl = 1.0 * amp * (sq - y) / (sq - yc)
+        xr = Sc - 1.2 * amp * (H - sq - y) / (H - sq - yc)
+        arc = (y[:, None] - yc) + (y[None, :] - yc) + np.pi * a   # left at y1, right at y2
+        D = np.hypot(xr[None, :] - xl[:, None], y[None, :] - y[:, None])
+        D[arc <= 6.0] = np.inf
+        # whole segment pairs are kept or dropped by the arc distance of their closest points,
+        # so at the min_arc boundary the result can sit up to (d gap / d y) x ds = 2.2/33 x 0.5 m
+        # above the constrained minimum; away from it the two agree to round-off
+        assert D.min() - 1e-3 <= cl.distance[k] <= D.min() + 0.035, tq   # 1 cm truth grid
+    i = int(np.argmin(cl.distance))
+    assert cl.distance[i] < 0.5 and cl.y[i] < yc + 2.0          # just above the bend
+
+
+def test_summary_reports_contact():
+    sol, _ = synthetic(t_end=2.0, dt=0.1, amp=(1.4, 0.0, -1.2), freq=(0.5, 0.5, 0.5), z_slope=0.0)
+    summ = A.summary(sol)
+    assert summ["min_branch_clearance"] < 0.04
+    assert 0.0 < summ["t_first_branch_contact"] <= summ["t_min_branch_clearance"] + 1e-9
