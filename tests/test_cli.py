@@ -66,6 +66,6 @@ def test_run_short_trip_end_to_end(tmp_path):
                 "t_max_outofplane_swing", "dominant_frequency_left_obs_x", "max_twist"):
         assert key in summ, key
     assert summ["peak_conveyance_change_left"] > 0.01        # the hoisting start loads it
-    for name in ("fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "campbell"):
+    for name in ("fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "campbell", "clearance"):
         assert (out / f"{name}.png").stat().st_size > 10000, name
     assert "max_inplane_swing" in r.stdout                   # the printed table

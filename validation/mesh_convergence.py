@@ -4,7 +4,8 @@ with the loop (421 elements) against a fixed mesh that is at least as fine every
 
     python -m validation.mesh_convergence [--t-end 30] [--out validation/report/mesh_convergence]
 
-Quantities (each compared as max_t |loop-following - fine| / max_t |fine|, tolerance 2 %):
+Quantities (each compared as max_t |loop-following - fine| / max_t |fine|, tolerance 2 %; the
+loop's extremes against the loop's peak in that direction, either side):
 conveyance dynamic displacements q_C - q_C0 (left, right); the lateral displacements at the two
 observation points (X and Z, analysis.observation_points); the loop's largest in-plane and
 out-of-plane displacements from the static shape (analysis.lateral_extremes, Fig. 7).
@@ -73,10 +74,17 @@ def compare(sol_lf, sol_fine):
     if not np.allclose(t1[:n], t2[:n]):
         raise ValueError("the two runs have different output times")
     rows = []
+    # the peak a difference is measured against: the quantity's own, except for the loop's
+    # extremes, measured against the peak of the loop's displacement in that direction (either
+    # side): "2 % of the peak lateral displacement"
+    family = {"loop_x_right": ("loop_x_right", "loop_x_left"),
+              "loop_x_left": ("loop_x_right", "loop_x_left"),
+              "loop_z_front": ("loop_z_front", "loop_z_back"),
+              "loop_z_back": ("loop_z_front", "loop_z_back")}
     for k in a:
         x, y = np.asarray(a[k][:n]), np.asarray(b[k][:n])
         ok = np.isfinite(x) & np.isfinite(y)
-        peak = float(np.max(np.abs(y[ok]))) if ok.any() else float("nan")
+        peak = max(float(np.nanmax(np.abs(np.asarray(b[j][:n])))) for j in family.get(k, (k,)))
         err = float(np.max(np.abs(x[ok] - y[ok]))) if ok.any() else float("nan")
         rows.append(dict(quantity=k, peak_fine=peak, max_difference=err,
                          relative=err / peak if peak > 0 else float("nan"),
@@ -114,20 +122,29 @@ def main(argv=None):
         else:
             sols[name] = simulate(s, a.t_end, out_dir=d, loop_following=lf)
         print(f"  wall {sols[name].info['wall_per_simulated_second']:.2f} s per simulated s")
-    if len(sols) < 2:
+    if "fine" not in sols:
         return 0
-    rows = compare(sols["loop_following"], sols["fine"])
-    print(f"{'quantity':22s} {'peak (fine)':>12s} {'max diff':>10s} {'relative':>9s}  pass")
-    for r in rows:
-        print(f"{r['quantity']:22s} {r['peak_fine']:12.4g} {r['max_difference']:10.3g} "
-              f"{r['relative']:9.2%}  {r['passed']}")
+    result, ok_all = {}, True
+    for name in ("loop_following", "loop_following_long"):
+        if name not in sols:
+            continue
+        rows = compare(sols[name], sols["fine"])
+        result[name] = rows
+        print(f"\n{name} ({balance_rope_mesh(sols[name].scenario).n_elements} elements) vs fine "
+              f"({balance_rope_mesh(sols['fine'].scenario).n_elements} elements), 0-{a.t_end:g} s")
+        print(f"{'quantity':22s} {'peak (fine)':>12s} {'max diff':>10s} {'relative':>9s}  pass")
+        for r in rows:
+            print(f"{r['quantity']:22s} {r['peak_fine']:12.4g} {r['max_difference']:10.3g} "
+                  f"{r['relative']:9.2%}  {r['passed']}")
+        ok_all &= all(r["passed"] for r in rows)
     info = {n: {k: s.info.get(k) for k in ("n_coordinates", "wall_per_simulated_second",
                                            "remesh_count", "remesh_max_energy_jump",
                                            "remesh_max_force_jump")} for n, s in sols.items()}
-    (out / "mesh_convergence.json").write_text(json.dumps(dict(t_end=a.t_end, rows=rows,
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "mesh_convergence.json").write_text(json.dumps(dict(t_end=a.t_end, comparisons=result,
                                                                runs=info), indent=2))
     _plot(sols, out / "mesh_convergence.png")
-    return 0 if all(r["passed"] for r in rows) else 1
+    return 0 if ok_all else 1
 
 
 def _plot(sols, path):
@@ -137,7 +154,7 @@ def _plot(sols, path):
     fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     for name, sol in sols.items():
         t, s = _series(sol)
-        ls = "-" if name == "fine" else "--"
+        ls = {"fine": "-", "loop_following": "--"}.get(name, ":")
         ax[0].plot(t, s["conveyance_left"], ls, label=f"left, {name}")
         ax[0].plot(t, s["conveyance_right"], ls, label=f"right, {name}")
         ax[1].plot(t, s["obs_left_x"], ls, label=f"X, {name}")
