@@ -118,3 +118,13 @@ def test_auto_mesh_moves_with_the_loop():
     s_loop = (966.4 - 880.0) / 2
     a, b = sum(m.part_lengths[:4]), sum(m.part_lengths[:5])
     assert math.isclose((a + b) / 2, s_loop)
+
+
+def test_every_example_scenario_loads():
+    """Every examples/*.toml is a valid scenario (the checks of Scenario run on it)."""
+    from pathlib import Path
+    from exuhoist.mesh import balance_rope_mesh
+    files = sorted((Path(__file__).parents[1] / "examples").glob("*.toml"))
+    assert len(files) >= 2
+    for f in files:
+        assert balance_rope_mesh(Scenario.from_toml(f)).n_elements > 0
