@@ -226,3 +226,17 @@ def test_released_ends_mu0():
     assert np.all(sol.rbrsd_torque == 0) and np.all(sol.rbrsd_slip == 0)
     assert np.abs(sol.balance_rope.r - sol.balance_rope.r[0]).max() < 1e-3
     assert np.abs(sol.end_twist_rate).max() < 1e-3
+
+
+@pytest.mark.slow
+def test_stuck_ends_have_zero_twist_rate(paper_static):
+    """Paper case 0-8.7 s (several RBRSD re-sticks, one at 8.60 s on the last step of an output
+    interval right after a remesh restart): wherever an output says 'stuck' the end twist rate
+    is zero, as the velocity-level stick constraint demands (before the solver was attached to
+    the RBRSD hook, that sample read -2.44 rad/s: the modified Newton repeated the switch step
+    with the old active set's Jacobian)."""
+    from exuhoist.plugin.run import simulate
+    sol = simulate(Scenario.paper(), 8.7, progress=False, static=paper_static)
+    stuck = sol.rbrsd_slip == 0
+    assert stuck.sum() > 20 and (~stuck).sum() > 20
+    assert np.abs(sol.end_twist_rate[stuck]).max() < 1e-9

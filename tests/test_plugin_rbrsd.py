@@ -328,3 +328,32 @@ def test_static_solve_with_rbrsd(stick_level, applied):
         assert dev.stick and phi() == 0.1
     else:
         assert not dev.stick and np.isclose(phi(), (applied + 1.0 - 4.0) / 10.0, rtol=1e-10)
+
+
+def test_switch_requests_a_jacobian_for_the_repeated_step():
+    """rbrsd_post_newton asks the attached solver for a new Jacobian when a device switches
+    (Exudyn's modified Newton would otherwise repeat the step with the old active set's
+    Jacobian), and leaves the flag alone without a switch or without a solver."""
+    from exuhoist.plugin.rbrsd import attach_solver
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    n, m, gm = _oscillator(mbs)
+    dev = add_rbrsd(mbs, (n, 0), T_F, lambda mbs, t: 10.0 * T_F, stick=True)
+    mbs.Assemble()
+
+    class Conv:
+        jacobianUpdateRequested = False
+
+    class FakeSolver:
+        conv = Conv()
+
+    fake = FakeSolver()
+    attach_solver(mbs, fake)
+    assert rbrsd_post_newton(mbs, 0.01)[0] > 0 and not dev.stick        # stick -> slip
+    assert fake.conv.jacobianUpdateRequested is True
+    fake.conv.jacobianUpdateRequested = False
+    assert rbrsd_post_newton(mbs, 0.01)[0] == 0                          # same step: no switch
+    assert fake.conv.jacobianUpdateRequested is False
+    attach_solver(mbs, None)
+    dev.set_stick(mbs, True)
+    assert rbrsd_post_newton(mbs, 0.02)[0] > 0                           # no solver: no error

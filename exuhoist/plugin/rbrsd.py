@@ -24,6 +24,9 @@ An optional breakaway torque T_break > T_F (static > kinetic friction) is suppor
 paper's model is T_break = T_F (default). One PostNewton hook per mbs serves all devices
 (registry in mbs.variables); call `rbrsd_post_newton(mbs, t)` from your own hook if you need one.
 Switch instants are resolved to O(h) (no event location).
+With Exudyn's modified Newton, register the solver object with `attach_solver(mbs, solver)`
+(plugin/run.py does): a switch then requests a new Jacobian for the repeated step, without
+which the newly active stick constraint is not enforced in that step.
 """
 from __future__ import annotations
 
@@ -34,11 +37,12 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
-__all__ = ["RBRSDItems", "add_rbrsd", "add_rbrsd_sensor", "rbrsd_post_newton",
+__all__ = ["RBRSDItems", "add_rbrsd", "add_rbrsd_sensor", "rbrsd_post_newton", "attach_solver",
            "configure_settings", "SWITCH_ERROR"]
 
 SWITCH_ERROR = 1.0e3
 _REGISTRY = "_exuhoist_rbrsd"
+_SOLVER = "_exuhoist_rbrsd_solver"
 
 
 @dataclass
@@ -125,12 +129,31 @@ class RBRSDItems:
 
 
 def rbrsd_post_newton(mbs, t):
-    """PostNewton hook for all RBRSDs of mbs: [discontinuous error, recommended step (-1)]."""
+    """PostNewton hook for all RBRSDs of mbs: [discontinuous error, recommended step (-1)].
+
+    With the solver attached (:func:`attach_solver`), a switch also requests a new Jacobian for
+    the repeated step: with the modified Newton, Exudyn would repeat the step with the Jacobian
+    of the old active set, in which the newly active stick constraint is not enforced
+    (measured on the paper hoist: phi_dot = -2.44 rad/s at the re-stick step instead of 0,
+    stuck only from the next step on; full Newton gives 0)."""
     err = 0.0
     for dev in mbs.variables.get(_REGISTRY, []):
         if dev._update(mbs, t):
             err = SWITCH_ERROR
+    solver = mbs.variables.get(_SOLVER)
+    if err > 0.0 and solver is not None:
+        solver.conv.jacobianUpdateRequested = True
     return [err, -1.0]
+
+
+def attach_solver(mbs, solver):
+    """Register the Exudyn solver object that integrates mbs, so that an RBRSD switch can
+    request a Jacobian update for the repeated step (rbrsd_post_newton); call it again for a
+    new solver object (e.g. after a restart); None detaches."""
+    if solver is None:
+        mbs.variables.pop(_SOLVER, None)
+    else:
+        mbs.variables[_SOLVER] = solver
 
 
 def add_rbrsd(mbs, coordinate, torque_limit, internal_torque, breakaway_torque=None,

@@ -32,7 +32,7 @@ from ..solution import BalanceRopeHistory, BalanceRopeState, Solution, node_s_hi
 from .cable import dynamic_settings
 from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
-from .rbrsd import configure_settings
+from .rbrsd import attach_solver, configure_settings
 
 __all__ = ["simulate", "resume", "read_checkpoint", "SimulationError", "build_hoist", "hoist_settings",
            "remesh_loop_following", "PARTIAL_NAME", "CHECKPOINT_NAME"]
@@ -504,6 +504,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_now) / hh)))
     solver = exu.MainSolverImplicitSecondOrder()
     solver.InitializeSolver(mbs, ss)
+    attach_solver(mbs, solver)
     if _resume is None:
         record(0.0)
     prog = _Progress(progress)
@@ -572,6 +573,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                     ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
                     solver = exu.MainSolverImplicitSecondOrder()
                     solver.InitializeSolver(mbs, ss)
+                    attach_solver(mbs, solver)
                     r["attachment_force_after"] = _attachment_forces(mbs, items)
                     F0, F1 = r["attachment_force_before"], r["attachment_force_after"]
                     r["force_jump"] = float(np.max(np.abs(F1 - F0))
@@ -601,6 +603,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     newton = int(it.newtonStepsCount) + counts[0]
     jac = int(it.newtonJacobiCount) + counts[1]
     solver.FinalizeSolver(mbs, ss)
+    attach_solver(mbs, None)
     info = dict(base_info, wall_time=time.perf_counter() - wall0, wall_time_integration=wall_int,
                 wall_per_simulated_second=wall_int / max(t_end, 1e-300), steps=steps,
                 newton_iterations=newton, newton_iterations_per_step=newton / max(steps, 1),
