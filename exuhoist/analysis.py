@@ -585,10 +585,11 @@ class BranchClearance:
 
 
 def _segment_distances(P0, P1, Q0, Q1):
-    """Closest distances between all segment pairs [P0_i, P1_i] x [Q0_j, Q1_j] (3-D, clamped
-    closed form) and the parameters (u, w) in [0, 1] of the closest points; arrays (m, n)."""
-    d1, d2 = (P1 - P0)[:, None, :], (Q1 - Q0)[None, :, :]
-    r = P0[:, None, :] - Q0[None, :, :]
+    """Closest distances between the segment pairs [P0_k, P1_k], [Q0_k, Q1_k] (3-D, clamped
+    closed form; arrays (..., 3) broadcast against each other) and the parameters (u, w) in
+    [0, 1] of the closest points."""
+    d1, d2 = P1 - P0, Q1 - Q0
+    r = P0 - Q0
     a, e = (d1 * d1).sum(-1), (d2 * d2).sum(-1)
     b, c, f = (d1 * d2).sum(-1), (d1 * r).sum(-1), (d2 * r).sum(-1)
     den = a * e - b * b
@@ -601,6 +602,13 @@ def _segment_distances(P0, P1, Q0, Q1):
                  np.where(hi, np.clip((b - c) / np.maximum(a, 1e-300), 0, 1), u))
     dv = r + u[..., None] * d1 - w[..., None] * d2
     return np.sqrt((dv * dv).sum(-1)), u, w
+
+
+@lru_cache(maxsize=8)
+def _segment_pairs(m):
+    """Index arrays (a, b), a < b, of all pairs of m segments (cached per m)."""
+    a, b = np.triu_indices(m, k=1)
+    return a, b
 
 
 def branch_clearance(solution, y_top=0.0, min_arc=6.0):
@@ -623,18 +631,24 @@ def branch_clearance(solution, y_top=0.0, min_arc=6.0):
             continue
         k0, k1 = max(idx[0] - 1, 0), min(idx[-1] + 1, R.shape[0] - 1)
         P, sp = R[k0:k1 + 1], si[k0:k1 + 1]
-        D, u, w = _segment_distances(P[:-1], P[1:], P[:-1], P[1:])
-        sa = sp[:-1, None] + u * np.diff(sp)[:, None]
-        sb = sp[None, :-1] + w * np.diff(sp)[None, :]
-        X = P[:-1, None, :] + u[..., None] * (P[1:] - P[:-1])[:, None, :]
-        D = np.where((np.abs(sa - sb) > min_arc) & (X[..., 1] < y_top), D, np.inf)
-        j = int(np.argmin(D))
-        a, b = divmod(j, D.shape[1])
-        if not np.isfinite(D[a, b]):
+        # segment pairs a < b that can lie more than min_arc apart along the rope (each pair once)
+        a, b = _segment_pairs(P.shape[0] - 1)
+        far = sp[b + 1] - sp[a] > min_arc
+        a, b = a[far], b[far]
+        if a.size == 0:
             continue
-        out["distance"][i] = D[a, b]
-        out["y"][i] = X[a, b, 1]
-        out["s1"][i], out["s2"][i] = sorted((float(sa[a, b]), float(sb[a, b])))
+        D, u, w = _segment_distances(P[a], P[a + 1], P[b], P[b + 1])
+        sa = sp[a] + u * (sp[a + 1] - sp[a])
+        sb = sp[b] + w * (sp[b + 1] - sp[b])
+        ya = P[a, 1] + u * (P[a + 1, 1] - P[a, 1])
+        yb = P[b, 1] + w * (P[b + 1, 1] - P[b, 1])
+        D = np.where((sb - sa > min_arc) & ((ya < y_top) | (yb < y_top)), D, np.inf)
+        j = int(np.argmin(D))
+        if not np.isfinite(D[j]):
+            continue
+        out["distance"][i] = D[j]
+        out["y"][i] = ya[j] if ya[j] < y_top else yb[j]
+        out["s1"][i], out["s2"][i] = float(sa[j]), float(sb[j])
     return BranchClearance(t=t, min_arc=float(min_arc), y_top=float(y_top), **out)
 
 

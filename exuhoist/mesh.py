@@ -166,6 +166,18 @@ def loop_coordinate(length, y_left, y_right) -> float:
     return 0.5 * (float(length) - (float(y_right) - float(y_left)))
 
 
+def shift_and_remap(mesh: BalanceRopeMesh, fields, k: int):
+    """(new mesh, fields on it): the pattern moved by k coarse elements one element at a time
+    (shifted_mesh), the nodal fields ((..., n, 8), e.g. stacked q and v) remapped at each step
+    (remap: each one-element step is exact where it refines the previous mesh)."""
+    m = mesh
+    for _ in range(abs(int(k))):
+        nxt = shifted_mesh(m, int(np.sign(k)))
+        fields = remap(m, fields, nxt)
+        m = nxt
+    return m, fields
+
+
 def shift_plan(mesh: BalanceRopeMesh, s_loop: float) -> int:
     """k (whole coarse elements) to centre part V on s_loop, clamped to what parts I / IX allow."""
     k = loop_following_shift(mesh, s_loop)

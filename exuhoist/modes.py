@@ -173,13 +173,9 @@ def rope_end_mass_roots(mass_ratio, n):
     """First n roots beta of beta tan(beta) = mass_ratio: longitudinal modes u ~ sin(beta x / l)
     of the continuum rope of MODEL.md s.3 (x down from the sheave, u = 0 there) with the end
     mass M: EA u'(l) = M omega^2 u(l); omega = beta c / l, c = sqrt(EA / rho), ratio rho l / M.
-    Used to place search windows (module docstring), not as a result."""
-    from scipy.optimize import brentq
-    out = []
-    for j in range(int(n)):
-        lo, hi = j * np.pi + 1e-12, (j + 0.5) * np.pi - 1e-12
-        out.append(brentq(lambda b: b * np.sin(b) - mass_ratio * np.cos(b), lo, hi, xtol=1e-14))
-    return np.array(out)
+    Used to place search windows (module docstring), not as a result; analysis.end_mass_rope_roots."""
+    from .analysis import end_mass_rope_roots
+    return end_mass_rope_roots(float(mass_ratio), int(n))
 
 
 # ---------------------------------------------------------------------------------- linear system
@@ -813,7 +809,8 @@ def natural_frequencies(scenario, t=None, H=None, n=120, f_max=None, backend="nu
     for c in find:
         ci = CLASSES.index(c)
         for w_est in _estimates(system, split, c, n_find):
-            if len(pool.families(ci)) >= n_find and w_est ** 2 > pool.families(ci)[n_find - 1][0]:
+            fam = pool.families(ci)
+            if len(fam) >= n_find and w_est ** 2 > fam[n_find - 1][0]:
                 break
             if any(lo <= w_est ** 2 <= hi for lo, hi in covered):
                 continue

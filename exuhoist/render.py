@@ -42,10 +42,12 @@ Exudyn's OpenGL window on the same view presets (plugin/graphics.py: start_rende
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from .analysis import conveyance_reference
 
 __all__ = ["add_arguments", "main", "Replay", "render_solution", "lateral_exaggeration",
            "lateral_displacement", "bend_top", "frame_indices", "write_gif", "live",
@@ -169,7 +171,6 @@ class _History:
     slip: np.ndarray | None     # (nt, 2) or None (no RBRSD)
     q_CL0: float
     kind: str = "dynamic"
-    info: dict = field(default_factory=dict)
 
 
 def _history(sol) -> _History:
@@ -182,14 +183,13 @@ def _history(sol) -> _History:
             slip = np.array([[float(sol.info.get("rbrsd_left", "stick") == "slip"),
                               float(sol.info.get("rbrsd_right", "stick") == "slip")]])
         return _History(sc, np.zeros(1), r[None], r, slip, float(sol.info.get("q_CL0", 0.0)),
-                        "static", dict(sol.info))
+                        "static")
     r = np.asarray(sol.balance_rope.r, float)
     r_static = (np.asarray(sol.static.r, float) if getattr(sol, "static", None) is not None
                 and np.shape(sol.static.r) == r.shape[1:] else r[0])
     slip = np.asarray(sol.rbrsd_slip, float) if has_rbrsd and sol.rbrsd_slip is not None else None
-    q0 = sol.info.get("q_CL0", float(np.asarray(sol.conveyance)[0, 0]) if len(sol.t) else 0.0)
-    return _History(sc, np.asarray(sol.t, float), r, r_static, slip, float(q0), "dynamic",
-                    dict(sol.info))
+    q0 = conveyance_reference(sol)[0]
+    return _History(sc, np.asarray(sol.t, float), r, r_static, slip, float(q0), "dynamic")
 
 
 def frame_indices(t, times=None, t_start=None, t_end=None, every=None, max_frames=200):
@@ -251,7 +251,6 @@ class Replay:
         if isinstance(solution, (str, Path)):
             from .solution import load
             solution = load(resolve_solution_path(solution))
-        self.solution = solution
         self.h = _history(solution)
         self.view = view
         self.exaggerate = float(exaggerate)
@@ -270,7 +269,6 @@ class Replay:
         self.index = 0
         self.SC = exu.SystemContainer()
         self.mbs = self.SC.AddSystem()
-        self._g = g
 
         def uf(mbs, itemNumber):
             return g.replay_graphics(self.frame(self.index), self.camera,

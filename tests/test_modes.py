@@ -117,7 +117,13 @@ def test_hoist_modes_and_classification(modes_t0):
     # the balance rope's long branch: about a quarter wave at the axial wave speed
     fB, SB = m.longitudinal("balance_longitudinal")
     c = m.info["axial_wave_speed"]
-    assert abs(c / np.sqrt(1.097e8 / 6.42) - 1.0125) < 1e-3         # Costello coupling
+    # independent: the faster wave of the linear coupled rod, [[Q_a, Q_bc], [Q_bc, Q_d]] v =
+    # c^2 diag(rho, 2 J_m) v (polar inertia 2 J_m, J_m = rho d^2 / 16, d = 40 mm; Table 1)
+    from scipy.linalg import eigh
+    rho, Qbc = 6.42, 0.5 * (2.371e5 + 2.301e5)
+    c_rod = np.sqrt(eigh(np.array([[1.097e8, Qbc], [Qbc, 2.751e3]]),
+                         np.diag([rho, 2 * rho * 0.04 ** 2 / 16]), eigvals_only=True).max())
+    assert abs(c / c_rod - 1) < 1e-3                                  # Costello coupling
     assert 0.9 < fB[0] / (c / (4 * (966.4 - 33.6))) < 1.0 and SB[0] > 0.5
     # the energy shares of an elastic mode add up to one and the shapes are mass-normalised
     i = m.of_class("hoisting_left")[0]

@@ -340,17 +340,6 @@ class TorsionCoupling:
               J * (c1 * (adz - c2 * az) + 2 * w * (-gz * wv_ad))]
         return fa, 2 * J * aGa
 
-    @staticmethod
-    def _grad_k(a):
-        """grad of k = r'_Z / (rho2 |r'|) (component-first list)."""
-        ax, ay, az = a
-        rho2 = ax * ax + ay * ay
-        A = rho2 + az * az
-        L = np.sqrt(A)
-        k = az / (rho2 * L)
-        gx = -k * (2 / rho2 + 1 / A)
-        return [gx * ax, gx * ay, 1.0 / (L * A)]
-
     def lhs_jacobians_fast(self, q, q_t, factors=None):
         """Element blocks (K, D) (ne, 16, 16), closed form over w = (r', r'', phi'); with
         factors = (fK, fD) the single combined block fK K + fD D, mapped once (uf_jacobian):

@@ -375,9 +375,7 @@ def hoist_graphics_data(mbs, items, configuration=None, conveyance_height=4.0,
         col = gfx.color.grey if dev is None else (gfx.color.green if dev.stick else gfx.color.red)
         out.append(gfx.Sphere(point=[X, y_att, 0.0], radius=0.3, color=col, nTiles=12))
     if balance_rope_radius is not None:
-        nodes = items.balance_rope.cable.nodes
-        pts = np.array([mbs.GetNodeOutput(n, exu.OutputVariableType.Position, configuration=cfg)
-                        for n in nodes], float)
+        pts = items.balance_rope.coordinates(mbs, configuration=cfg)[:, :3]
         out += rope_tube(pts, balance_rope_radius, ROPE_COLOR)
     return out
 

@@ -27,7 +27,8 @@ import numpy as np
 import exudyn as exu
 
 from ..kinematics import chain_energy
-from ..mesh import loop_coordinate, loop_following_available, remap, shift_plan, shifted_mesh
+from ..mesh import (loop_coordinate, loop_following_available, shift_and_remap, shift_plan,
+                    shifted_mesh)
 from ..solution import BalanceRopeHistory, BalanceRopeState, Solution, node_s_history, remesh_info
 from .cable import dynamic_settings
 from .hoist import add_hoist
@@ -132,13 +133,7 @@ def remesh_loop_following(mbs, items, t, k=None):
     qt = np.array(sd.GetODE2Coordinates_t(configuration=cur), float)
     E0 = _rope_energy(mbs, items, X, V)
     F0 = _attachment_forces(mbs, items)
-    fields = np.stack([X, V])
-    m = items.mesh
-    for _ in range(abs(int(k))):
-        nxt = shifted_mesh(m, int(np.sign(k)))
-        fields = remap(m, fields, nxt)
-        m = nxt
-    Xn, Vn = fields
+    m, (Xn, Vn) = shift_and_remap(items.mesh, np.stack([X, V]), k)
     _set_mesh(mbs, items, m)
     ltg = br.ltg(mbs)
     qn = br.global_vector(mbs, Xn, q_template=q)
@@ -518,7 +513,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                             counts[1] + int(it_now.newtonJacobiCount)],
                     loop_following=loop_following, remesh_interval=remesh_dt,
                     next_check=next_check, next_save=next_save,
-                    remeshes=[{k: v for k, v in r.items()} for r in remeshes],
+                    remeshes=remeshes,
                     wall_integration=wall_before + time.perf_counter() - wall_int0,
                     rbrsd_switches=switches_before + int(sum(len(d.switches) for d in devs
                                                              if d is not None)),

@@ -17,13 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..mesh import loop_coordinate, loop_following_available, remap, shift_plan, shifted_mesh
+from ..mesh import (fine_part_centre, loop_coordinate, loop_following_available,
+                    shift_and_remap, shift_plan)
 from ..solution import BalanceRopeHistory, Solution, node_s_history, remesh_info
 from .genalpha import GeneralizedAlpha, NewtonOptions
 from .system import HoistSystem
 
-__all__ = ["simulate", "make_integrator", "loop_following_available", "loop_coordinate",
-           "remesh_loop_following"]
+__all__ = ["simulate", "make_integrator", "remesh_loop_following"]
 
 PARTIAL_NAME = "solution.partial.npz"
 
@@ -77,7 +77,7 @@ def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None
 def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
     """Loop-following remesh of the reference system S with integrator ga at its current time.
 
-    k = loop_following_shift(S.mesh, loop_coordinate(...)) (or the given k); if k != 0 the part
+    k = shift_plan(S.mesh, loop_coordinate(...)) (or the given k); if k != 0 the part
     pattern moves by sign(k) one coarse element at a time (mesh.shifted_mesh; each one-element
     shift refines exactly at the front of the loop and coarsens in the straight rope behind
     it), the balance-rope q, v and the integrator's acc and algorithmic a are remapped
@@ -108,11 +108,7 @@ def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
     _, lam0, _ = _acceleration(S, q, v, t, ga.lam_T, stick)
     old = S.mesh
     fields = np.stack([q[iB], v[iB], ga.acc[iB], ga.a[iB]]).reshape(4, nn, 8)
-    step_mesh = old
-    for _ in range(abs(int(k))):       # one element at a time: each step exact where it refines
-        nxt = shifted_mesh(step_mesh, int(np.sign(k)))
-        fields = remap(step_mesh, fields, nxt)
-        step_mesh = nxt
+    step_mesh, fields = shift_and_remap(old, fields, k)
     fields = fields.reshape(4, -1)
     q[iB], v[iB] = fields[0], fields[1]
     S.set_balance_rope_mesh(step_mesh)
@@ -132,8 +128,7 @@ def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
                 energy_after=float(E1), energy_jump=float((E1 - E0) / abs(E0)),
                 attachment_force_before=F0, attachment_force_after=F1,
                 force_jump=float(np.max(np.abs(F1 - F0)) / max(np.max(np.abs(F0)), 1e-300)),
-                fine_part_centre_after=float(sum(step_mesh.part_lengths[:4])
-                                             + 0.5 * step_mesh.part_lengths[4]),
+                fine_part_centre_after=fine_part_centre(step_mesh),
                 wall=time.perf_counter() - wall0)
 
 
