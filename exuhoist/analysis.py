@@ -37,6 +37,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .contact import segment_distances
 from .mesh import loop_position_estimate
 from .trip import Trip, trip_phases
 
@@ -584,26 +585,6 @@ class BranchClearance:
     y_top: float
 
 
-def _segment_distances(P0, P1, Q0, Q1):
-    """Closest distances between the segment pairs [P0_k, P1_k], [Q0_k, Q1_k] (3-D, clamped
-    closed form; arrays (..., 3) broadcast against each other) and the parameters (u, w) in
-    [0, 1] of the closest points."""
-    d1, d2 = P1 - P0, Q1 - Q0
-    r = P0 - Q0
-    a, e = (d1 * d1).sum(-1), (d2 * d2).sum(-1)
-    b, c, f = (d1 * d2).sum(-1), (d1 * r).sum(-1), (d2 * r).sum(-1)
-    den = a * e - b * b
-    tiny = 1e-14 * np.maximum(a * e, 1e-300)
-    u = np.where(den > tiny, np.clip((b * f - c * e) / np.where(den > tiny, den, 1.0), 0, 1), 0.0)
-    w = (b * u + f) / np.maximum(e, 1e-300)
-    lo, hi = w < 0, w > 1
-    w = np.clip(w, 0, 1)
-    u = np.where(lo, np.clip(-c / np.maximum(a, 1e-300), 0, 1),
-                 np.where(hi, np.clip((b - c) / np.maximum(a, 1e-300), 0, 1), u))
-    dv = r + u[..., None] * d1 - w[..., None] * d2
-    return np.sqrt((dv * dv).sum(-1)), u, w
-
-
 @lru_cache(maxsize=8)
 def _segment_pairs(m):
     """Index arrays (a, b), a < b, of all pairs of m segments (cached per m)."""
@@ -637,7 +618,7 @@ def branch_clearance(solution, y_top=0.0, min_arc=6.0):
         a, b = a[far], b[far]
         if a.size == 0:
             continue
-        D, u, w = _segment_distances(P[a], P[a + 1], P[b], P[b + 1])
+        D, u, w = segment_distances(P[a], P[a + 1], P[b], P[b + 1])
         sa = sp[a] + u * (sp[a + 1] - sp[a])
         sb = sp[b] + w * (sp[b + 1] - sp[b])
         ya = P[a, 1] + u * (P[a + 1, 1] - P[a, 1])
@@ -692,7 +673,7 @@ def conveyance_reference(solution):
                      float(solution.info.get("q_CR0", q0[1]))])
 
 
-def summary(solution, swing_half_window=10.0, static=None, contact_distance=0.04):
+def summary(solution, swing_half_window=10.0, static=None, contact_distance=None):
     """Key results of a run (MODEL.md s.8) as a flat dict of floats/strings.
 
     Resonance times: peak of the (8 s high-passed, 1 s-smoothed) Hilbert envelope of q_C within
@@ -703,10 +684,15 @@ def summary(solution, swing_half_window=10.0, static=None, contact_distance=0.04
     :func:`lateral_extremes`. Dominant lateral frequency: left observation point X over
     +-``swing_half_window`` s around the largest in-plane swing. Branch clearance
     (:func:`branch_clearance`): the smallest distance of the loop to itself, when it happens,
-    and the first time it drops below ``contact_distance`` (default 0.04 m, the 40 mm rope of
-    the J_m default: contact, which the model does not resolve). Largest twist: max |phi| over
-    nodes and times.
+    and the first time it drops below ``contact_distance`` (default: scenario.contact.diameter,
+    0.04 m). Rope-rope contact (exuhoist/contact.py, when it was on): the first output with a
+    touching pair, the largest overlap D - d (a check of the penalty: it should stay a small
+    part of D) and the largest total normal force. Chart switches of the frame
+    (kinematics.py "Charts"): their number. Largest twist: max |phi| over nodes and times
+    (phi in the paper's chart).
     """
+    if contact_distance is None:
+        contact_distance = solution.scenario.contact.diameter
     t = np.asarray(solution.t, float)
     sc = solution.scenario
     out = {"backend": solution.backend, "t_start": float(t[0]), "t_end": float(t[-1]),
@@ -768,6 +754,16 @@ def summary(solution, swing_half_window=10.0, static=None, contact_distance=0.04
         out["y_min_branch_clearance"] = float(cl.y[i])
         hit = np.flatnonzero(ok & (cl.distance < contact_distance))
         out["t_first_branch_contact"] = float(t[hit[0]]) if hit.size else float("nan")
+    info = solution.info
+    if "contact_count" in info:
+        cnt = np.asarray(info["contact_count"], float)
+        hit = np.flatnonzero(cnt > 0)
+        out["t_first_contact"] = float(t[hit[0]]) if hit.size else float("nan")
+        out["contact_outputs"] = int(hit.size)
+        out["max_contact_overlap"] = float(np.max(info["contact_overlap"], initial=0.0))
+        out["max_contact_force"] = float(np.max(info["contact_force"], initial=0.0))
+    if "chart_switch_count" in info:
+        out["chart_switches"] = int(info["chart_switch_count"])
     phi = np.asarray(solution.balance_rope.phi, float)
     it, jn = np.unravel_index(int(np.nanargmax(np.abs(phi))), phi.shape)
     out["max_twist"] = float(phi[it, jn])
@@ -779,8 +775,12 @@ def summary(solution, swing_half_window=10.0, static=None, contact_distance=0.04
 def _unit(key):
     if key.startswith(("t_", "predicted_resonance", "resonance_time", "swing_window")):
         return "s"
-    if key.startswith(("s_", "y_")) or "clearance" in key:
+    if key.startswith(("s_", "y_")) or "clearance" in key or "overlap" in key:
         return "m"
+    if key == "max_contact_force":
+        return "N"
+    if key in ("contact_outputs", "chart_switches"):
+        return "-"
     for part, unit in (("twist_rate", "rad/s"), ("frequency", "Hz"), ("twist", "rad"),
                        ("amplitude", "m"), ("conveyance", "m"), ("swing", "m"), ("obs_", "m")):
         if part in key:

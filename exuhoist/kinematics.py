@@ -14,6 +14,15 @@ Strain stack order everywhere: s = (eps, tau, kappa2) with
   tau    = phi' - theta3' sin(theta2) = phi' + r'_Z (r'_X r''_Y - r'_Y r''_X) / (rho2 |r'|)
          with rho2 = r'_X^2 + r'_Y^2 (equals n'.b of the Eq. 8 frame),
   kappa2 = kappa^2 = |r' x r''|^2 / |r'|^6 (Eq. 15 squared: smooth at kappa = 0).
+
+Charts (the Eq. 8 frame is singular where the tangent is along Z): a chart psi is the Eq. 8
+construction applied in coordinates rotated by psi about the vertical Y, i.e. with the
+singular axis e = (sin psi, 0, cos psi) instead of Z; psi = 0 is the paper's frame. The
+reference normal of chart e is n0 = e x t / |e x t| (b0 = t x n0) and phi is the angle of n
+from n0 about t, so phi and the term tau - phi' depend on the chart while tau = n'.b, the
+frame and all energies do not. ``chart_rotation``, ``to_chart``/``from_chart_*`` rotate
+element arrays; ``remap_chart`` carries a state from one chart to another; ``choose_chart``
+picks the chart farthest from every tangent.
 """
 from typing import NamedTuple, Optional
 
@@ -72,6 +81,7 @@ def position_operator(N):
 
 
 def _check_not_along_z(r1):
+    """Raise where r' is (nearly) along Z (in the coordinates of the chart being evaluated)."""
     r1 = np.real(r1)
     A = np.einsum("...i,...i->...", r1, r1)
     rho2 = r1[..., 0] ** 2 + r1[..., 1] ** 2
@@ -79,16 +89,22 @@ def _check_not_along_z(r1):
     if np.any(bad):
         raise ValueError(
             f"ANCF16LC frame singular: tangent r' (nearly) along Z at {int(bad.sum())} point(s) "
-            "(Eq. 8 Tait-Bryan 3-2-1 angles undefined); also raised for r' = 0")
+            "(Eq. 8 Tait-Bryan 3-2-1 angles undefined; in chart psi: along its axis e); "
+            "also raised for r' = 0")
 
 
-def frame(r1, phi):
+def frame(r1, phi, psi=0.0):
     """Material frame rows of Eq. 8: t = r'/|r'|, n, b (each (..., 3)) from r' (..., 3), phi (...).
 
     theta3 = atan2(r'_Y, r'_X), theta2 = atan2(-r'_Z, rho), theta1 = phi; n x b = t.
-    Raises ValueError if r' is (nearly) along Z.
+    psi: chart (module docstring; the angles are taken in the coordinates rotated by psi about
+    Y). Raises ValueError if r' is (nearly) along the chart's singular axis.
     """
     r1 = np.asarray(r1, float)
+    if psi:
+        R = chart_rotation(psi)
+        t, n, b = frame(r1 @ R, phi)
+        return t @ R.T, n @ R.T, b @ R.T
     _check_not_along_z(r1)
     ax, ay, az = r1[..., 0], r1[..., 1], r1[..., 2]
     rho2 = ax * ax + ay * ay
@@ -305,12 +321,21 @@ def _interp(qe, le, xi):
     return qe, B, w, phi
 
 
-def strains(qe, le, xi, axial="green", order=2):
+def strains(qe, le, xi, axial="green", order=2, psi=0.0):
     """Strains of elements qe (ne, 16), lengths le (ne,), at xi (ng,) in [0, 1].
 
     Returns ``Strains``; grad/hess are the exact derivatives w.r.t. the 16 element coordinates
     (None above ``order``). kappa = sqrt(kappa2) (value only: not differentiable at 0).
+    psi: the chart of phi (module docstring); r1, r2, t, n, b, grad, hess in global components.
     """
+    if psi:
+        st = strains(to_chart(np.atleast_2d(np.asarray(qe, float)), psi), le, xi, axial, order)
+        R = chart_rotation(psi)
+        rot = lambda v: v @ R.T
+        grad = None if st.grad is None else from_chart_vector(st.grad, psi)
+        hess = None if st.hess is None else from_chart_blocks(st.hess, psi)
+        return st._replace(r1=rot(st.r1), r2=rot(st.r2), t=rot(st.t), n=rot(st.n), b=rot(st.b),
+                           grad=grad, hess=hess)
     qe, B, w, phi = _interp(qe, le, xi)
     out = local_strains(w, axial, order)
     s = out if order == 0 else out[0]
@@ -324,20 +349,21 @@ def strains(qe, le, xi, axial="green", order=2):
                    w[..., 0:3], w[..., 3:6], phi, w[..., 6], t, n, b, grad, hess)
 
 
-def energy_density(qe, le, xi, Q_a, Q_bc, Q_d, EI, axial="green", order=2):
+def energy_density(qe, le, xi, Q_a, Q_bc, Q_d, EI, axial="green", order=2, psi=0.0):
     """Strain energy density W (ne, ng) of Eq. 13/25 with exact dW (ne, ng, 16), d2W (ne, ng, 16, 16).
 
     W = 1/2 [Q_a eps^2 + 2 Q_bc eps tau + Q_d tau^2 + EI kappa^2], Q_bc = (Q_b + Q_c)/2.
     The element energy is le * sum_g w_g W. Exudyn plugin: Q_a = 0, EI = 0, axial='engineering'.
+    psi: the chart of phi (module docstring); derivatives in global components.
     """
-    qe, B, w, _ = _interp(qe, le, xi)
+    qe, B, w, _ = _interp(to_chart(np.atleast_2d(np.asarray(qe, float)), psi), le, xi)
     out = local_energy_density(w, Q_a, Q_bc, Q_d, EI, axial, order)
     if order == 0:
         return out
-    dW = np.einsum("egi,egij->egj", out[1], B)
+    dW = from_chart_vector(np.einsum("egi,egij->egj", out[1], B), psi)
     if order == 1:
         return out[0], dW
-    d2W = np.swapaxes(B, -1, -2) @ out[2] @ B
+    d2W = from_chart_blocks(np.swapaxes(B, -1, -2) @ out[2] @ B, psi)
     return out[0], dW, d2W
 
 
@@ -408,12 +434,12 @@ def frame_inertia(r1, J_m, order=1):
     return M, dM, ddM
 
 
-def chain_energy(Q, V, le, rho, Q_a, Q_bc, Q_d, EI, axial="green", n_gauss=5):
+def chain_energy(Q, V, le, rho, Q_a, Q_bc, Q_d, EI, axial="green", n_gauss=5, psi=0.0):
     """Strain energy (Eq. 13) plus translational kinetic energy 1/2 rho |r_dot|^2 of an element
-    chain from node coordinates Q, V (n, 8): a backend-neutral diagnostic (remesh energy jumps).
-    The rotary kinetic energy (J_m) is left out."""
+    chain from node coordinates Q, V (n, 8) whose phi is in chart psi: a backend-neutral
+    diagnostic (remesh energy jumps). The rotary kinetic energy (J_m) is left out."""
     Q, V, le = np.asarray(Q, float), np.asarray(V, float), np.asarray(le, float)
-    qe = np.concatenate([Q[:-1], Q[1:]], axis=1)
+    qe = to_chart(np.concatenate([Q[:-1], Q[1:]], axis=1), psi)
     xi, wg = gauss_legendre(n_gauss)
     W = energy_density(qe, le, xi, Q_a, Q_bc, Q_d, EI, axial, order=0)
     N = hermite(le, xi)[0]                                   # (ne, ng, 4)
@@ -422,3 +448,182 @@ def chain_energy(Q, V, le, rho, Q_a, Q_bc, Q_d, EI, axial="green", n_gauss=5):
           + N[..., 2, None] * ve[:, None, 8:11] + N[..., 3, None] * ve[:, None, 12:15])
     wl = le[:, None] * wg[None, :]
     return float(np.sum(wl * W) + 0.5 * rho * np.sum(wl * np.sum(rd * rd, axis=-1)))
+
+
+# ---------------------------------------------------------------- charts (module docstring)
+
+def chart_rotation(psi):
+    """R (3, 3): rotation by psi [rad] about Y. Chart psi evaluates Eq. 8 on R^T r' (row form
+    r' @ R), so its singular axis is e = R e_Z = (sin psi, 0, cos psi)."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def chart_axis(psi):
+    """Singular axis e = (sin psi, 0, cos psi) of chart psi."""
+    return np.array([np.sin(psi), 0.0, np.cos(psi)])
+
+
+def to_chart(qe, psi):
+    """Element (or node-pair) arrays (..., 16) in exuhoist order with their r and r' parts
+    rotated into chart psi (r @ R); phi entries unchanged. psi = 0: returned as is."""
+    if not psi:
+        return qe
+    R = chart_rotation(psi)
+    x = np.array(qe, dtype=np.result_type(qe, float)).reshape(qe.shape[:-1] + (4, 4))
+    x[..., :3] = x[..., :3] @ R
+    return x.reshape(qe.shape)
+
+
+def from_chart_vector(fe, psi):
+    """Element force vectors (..., 16) computed in chart psi back to global components."""
+    if not psi:
+        return fe
+    R = chart_rotation(psi)
+    x = np.array(fe, float).reshape(fe.shape[:-1] + (4, 4))
+    x[..., :3] = x[..., :3] @ R.T
+    return x.reshape(fe.shape)
+
+
+def chart_matrix(psi):
+    """P (16, 16) with qe_chart = P qe: kron(I4, blockdiag(R^T, 1))."""
+    P1 = np.eye(4)
+    P1[:3, :3] = chart_rotation(psi).T
+    return np.kron(np.eye(4), P1)
+
+
+def from_chart_blocks(Ke, psi):
+    """Element blocks (..., 16, 16) computed in chart psi back to global: P^T K P."""
+    if not psi:
+        return Ke
+    P = chart_matrix(psi)
+    return P.T @ Ke @ P
+
+
+def singular_distance(r1, psi):
+    """|e x t| (...): sine of the angle between the tangent r' (..., 3) and the singular axis of
+    chart psi (1 = perpendicular, 0 = singular)."""
+    r1 = np.asarray(r1, float)
+    ct = (r1 @ chart_axis(psi)) / np.linalg.norm(r1, axis=-1)
+    return np.sqrt(np.maximum(1.0 - ct * ct, 0.0))
+
+
+def choose_chart(r1, psi, switch_below=0.5, step=np.radians(5.0)):
+    """New chart for the tangents r1 (..., 3), or None to keep psi.
+
+    Keeps psi while every tangent is farther than asin(switch_below) (default 30 deg) from its
+    singular axis; otherwise returns the psi on a ``step`` grid over [0, pi) whose smallest
+    |e x t| is largest (if that improves on the current chart)."""
+    r1 = np.asarray(r1, float).reshape(-1, 3)
+    cur = float(np.min(singular_distance(r1, psi)))
+    if cur >= switch_below:
+        return None
+    cands = np.arange(0.0, np.pi, step)
+    t = r1 / np.linalg.norm(r1, axis=-1, keepdims=True)
+    E = np.stack([np.sin(cands), np.zeros_like(cands), np.cos(cands)], -1)      # (nc, 3)
+    ct = t @ E.T                                                                  # (n, nc)
+    best = np.sqrt(np.maximum(1.0 - ct * ct, 0.0)).min(axis=0)
+    j = int(np.argmax(best))
+    return float(cands[j]) if best[j] > cur else None
+
+
+def chart_term(r1, r2, psi=0.0):
+    """g = tau - phi' of chart psi (= -theta3' sin(theta2) of Eq. 8 in that chart) at r', r''."""
+    w = np.concatenate([np.asarray(r1, float), np.asarray(r2, float),
+                        np.zeros(np.shape(r1)[:-1] + (1,))], -1)
+    if psi:
+        R = chart_rotation(psi)
+        w[..., 0:3] = w[..., 0:3] @ R
+        w[..., 3:6] = w[..., 3:6] @ R
+    _check_not_along_z(w[..., 0:3])
+    return _twist(w[..., 0:3], w[..., 3:6], w[..., 6])[0]
+
+
+def chart_offset(r1, psi_from, psi_to):
+    """alpha (...) with phi_to = phi_from + alpha: the angle about t from the reference normal
+    n0 = e x t / |e x t| of chart psi_to to that of chart psi_from."""
+    r1 = np.asarray(r1, float)
+    t = r1 / np.linalg.norm(r1, axis=-1, keepdims=True)
+    n_from = np.cross(chart_axis(psi_from), t)
+    n_to = np.cross(chart_axis(psi_to), t)
+    for n in (n_from, n_to):
+        n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-300)
+    return np.arctan2(np.einsum("...i,...i->...", np.cross(n_to, n_from), t),
+                      np.einsum("...i,...i->...", n_to, n_from))
+
+
+def node_curvature_vectors(X, le):
+    """r'' (n, 3) at the nodes of a chain (X (n, 8) exuhoist order): the mean of the two
+    adjacent elements' Hermite r'' at the shared node (an end node: its element's value)."""
+    X, le = np.asarray(X, float), np.asarray(le, float)
+    ddN = hermite(le, np.array([0.0, 1.0]))[2]              # (ne, 2, 4)
+    Xr = np.stack([X[:-1, 0:3], X[:-1, 4:7], X[1:, 0:3], X[1:, 4:7]], axis=1)   # (ne, 4, 3)
+    c = ddN @ Xr                                             # (ne, 2, 3): r'' at xi = 0, 1
+    out = np.empty((X.shape[0], 3))
+    out[0], out[-1] = c[0, 0], c[-1, 1]
+    out[1:-1] = 0.5 * (c[:-1, 1] + c[1:, 0])
+    return out
+
+
+def remap_chart(X, V, le, psi_from, psi_to, h=1e-6):
+    """(X, V) (n, 8) of a chain in chart psi_from carried to chart psi_to.
+
+    Positions, slopes and their rates are unchanged; at each node phi += alpha(r')
+    (chart_offset) and phi' += g_from - g_to (chart_term at the node's r' and mean r'', so that
+    tau = phi' + g is kept); phi_dot and phi'_dot get the time derivatives of those offsets
+    (central differences along (r'_dot, r''_dot), step h relative to |r'|: O(h^2))."""
+    X, V = np.array(X, float), np.array(V, float)
+    a, ad = X[:, 4:7], V[:, 4:7]
+    c, cd = node_curvature_vectors(X, le), node_curvature_vectors(V, le)
+
+    def offsets(s):
+        aa, cc = a + s * ad, c + s * cd
+        return (chart_offset(aa, psi_from, psi_to),
+                chart_term(aa, cc, psi_from) - chart_term(aa, cc, psi_to))
+
+    al, dg = offsets(0.0)
+    scale = h / max(float(np.max(np.linalg.norm(ad, axis=1))), 1e-300)
+    (alp, dgp), (alm, dgm) = offsets(scale), offsets(-scale)
+    dal = np.angle(np.exp(1j * (alp - alm))) / (2 * scale)
+    X[:, 3] += al
+    X[:, 7] += dg
+    V[:, 3] += dal
+    V[:, 7] += (dgp - dgm) / (2 * scale)
+    return X, V
+
+
+def twist_in_chart(X, V, psi_from, psi_to=0.0, h=1e-6):
+    """(phi, phi_dot) (n,) at the nodes of X, V (n, 8) (phi in chart psi_from) expressed in
+    chart psi_to (default the paper's Eq. 8 chart): phi - alpha, phi_dot - d alpha/dt with
+    alpha = chart_offset(r', psi_to, psi_from). Undefined where r' is along e(psi_to)."""
+    X, V = np.asarray(X, float), np.asarray(V, float)
+    if psi_from == psi_to:
+        return X[:, 3].copy(), V[:, 3].copy()
+    a, ad = X[:, 4:7], V[:, 4:7]
+    scale = h / max(float(np.max(np.linalg.norm(ad, axis=1))), 1e-300)
+    al = chart_offset(a, psi_to, psi_from)
+    dal = np.angle(np.exp(1j * (chart_offset(a + scale * ad, psi_to, psi_from)
+                                - chart_offset(a - scale * ad, psi_to, psi_from)))) / (2 * scale)
+    return X[:, 3] - al, V[:, 3] - dal
+
+
+def chart_schedule(chart_following):
+    """psi-or-None function of the output time: None (choose_chart decides) for True; the
+    forced switches of a list of (t, psi) pairs, each once at the first output at or after t
+    (never a free switch then); callers skip the check entirely for False."""
+    if chart_following is True or chart_following is False:
+        return lambda t: None
+    pending = sorted((float(t), float(p)) for t, p in chart_following)
+
+    def forced(t):
+        if pending and t >= pending[0][0] - 1e-9 * max(1.0, t):
+            return pending.pop(0)[1]
+        return _NO_SWITCH
+    return forced
+
+
+class NoSwitch(float):
+    """Marker for 'no switch at this output' in a forced chart schedule."""
+
+
+_NO_SWITCH = NoSwitch("nan")

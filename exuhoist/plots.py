@@ -348,15 +348,20 @@ def plot_campbell(solution, path=None, fmax=3.0):
     return _finish(fig, path, plt)
 
 
-def plot_clearance(solution, path=None, contact_distance=0.04):
+def plot_clearance(solution, path=None, contact_distance=None):
     """The loop's clearance to itself over time (analysis.branch_clearance): the collision
-    check; the model has no rope-rope contact, so below the rope diameter the result after
-    that time is not physical."""
+    check. With rope-rope contact on (scenario.contact, exuhoist/contact.py) a third panel
+    shows the total contact force; without it, a clearance below the rope diameter means the
+    rope passed through itself and the result after that time is not physical."""
     from .analysis import branch_clearance
     plt = _mpl()
+    if contact_distance is None:
+        contact_distance = solution.scenario.contact.diameter
     cl = branch_clearance(solution)
-    fig, ax = plt.subplots(2, 1, figsize=(11, 5.5), sharex=True,
-                           gridspec_kw=dict(height_ratios=(2, 1)))
+    force = solution.info.get("contact_force")
+    rows = 3 if force is not None else 2
+    fig, ax = plt.subplots(rows, 1, figsize=(11, 5.5 + 2 * (rows - 2)), sharex=True,
+                           gridspec_kw=dict(height_ratios=(2, 1, 1)[:rows]))
     ax[0].semilogy(cl.t, np.maximum(cl.distance, 1e-3), lw=1, color="C0",
                    label="smallest distance between points > %g m apart along the rope" % cl.min_arc)
     ax[0].axhline(contact_distance, color="C3", ls="--", lw=1,
@@ -377,8 +382,16 @@ def plot_clearance(solution, path=None, contact_distance=0.04):
     ax[0].grid(alpha=0.3, which="both")
     ax[1].plot(cl.t, cl.y, lw=1, color="C2")
     ax[1].set_ylabel("height of the\nclosest pair [m]")
-    ax[1].set_xlabel("time t [s]")
     ax[1].grid(alpha=0.3)
+    if force is not None:
+        f = np.asarray(force, float)
+        ax[2].plot(solution.t[:f.size], f * 1e-3, lw=1, color="C3")
+        ov = np.asarray(solution.info.get("contact_overlap", [0.0]), float)
+        ax[2].set_ylabel("contact force\n[kN]")
+        ax[2].set_title(f"rope-rope contact (penalty): largest overlap {1e3 * ov.max():.1f} mm "
+                        f"of the {1e3 * contact_distance:g} mm diameter", fontsize=9)
+        ax[2].grid(alpha=0.3)
+    ax[-1].set_xlabel("time t [s]")
     fig.suptitle(f"Balance-rope loop: clearance between its branches (the loop region, Y < "
                  f"{cl.y_top:g} m) ({_case(solution)})", fontsize=11)
     fig.tight_layout()

@@ -20,7 +20,7 @@ from typing import Any, get_type_hints
 
 __all__ = [
     "Scenario", "ScenarioError", "HoistingRopes", "Conveyances", "Sheave", "TripSpec",
-    "Geometry", "BalanceRope", "RBRSD", "MeshSpec", "SolverSettings", "OutputSettings",
+    "Geometry", "BalanceRope", "RBRSD", "Contact", "MeshSpec", "SolverSettings", "OutputSettings",
     "field_source", "iter_fields",
 ]
 
@@ -114,6 +114,22 @@ class RBRSD:
     T_m: float = _f(40.0, "N m", PAPER + " (T_m)", "torque scale: static limit mu |T_m|", min=0)
 
 
+@dataclass(frozen=True)
+class Contact:
+    """Rope-rope contact of the balance rope with itself (exuhoist/contact.py; not in the
+    paper): frictionless penalty contact of the node chords of rope parts far apart along it."""
+    enabled: bool = _f(True, "-", CHOICE + ": the paper case's branches meet at about 117 s",
+                       "rope-rope contact on (Exudyn backend and reference)")
+    diameter: float = _f(0.04, "m", CHOICE + " (the 40 mm section behind the J_m default)",
+                         "rope diameter: centrelines closer than this touch", min_open=0)
+    stiffness: float = _f(1.0e6, "N/m", CHOICE + ": 5 mm overlap under 5 kN",
+                          "penalty stiffness per contact pair", min_open=0)
+    damping: float = _f(5.0e3, "N s/m", CHOICE + ": about twice critical for a 0.2 m loop element",
+                        "contact damping (never pulls)", min=0)
+    min_arc: float = _f(6.0, "m", CHOICE, "only rope parts farther apart than this along the "
+                        "rope can touch", min_open=0)
+
+
 TABLE2_LENGTHS = (6.4, 6.4, 6.4, 6.4, 16.0, 6.4, 6.4, 6.4, 905.6)
 TABLE2_ELEMENT_LENGTHS = (3.2, 1.6, 0.8, 0.4, 0.2, 0.4, 0.8, 1.6, 3.2)
 
@@ -162,7 +178,7 @@ class OutputSettings:
 SECTIONS = {
     "hoisting_ropes": HoistingRopes, "conveyances": Conveyances, "sheave": Sheave,
     "trip": TripSpec, "geometry": Geometry, "balance_rope": BalanceRope, "rbrsd": RBRSD,
-    "mesh": MeshSpec, "solver": SolverSettings, "output": OutputSettings,
+    "contact": Contact, "mesh": MeshSpec, "solver": SolverSettings, "output": OutputSettings,
 }
 
 
@@ -178,6 +194,7 @@ class Scenario:
     geometry: Geometry = field(default_factory=Geometry)
     balance_rope: BalanceRope = field(default_factory=BalanceRope)
     rbrsd: RBRSD = field(default_factory=RBRSD)
+    contact: Contact = field(default_factory=Contact)
     mesh: MeshSpec = field(default_factory=MeshSpec)
     solver: SolverSettings = field(default_factory=SolverSettings)
     output: OutputSettings = field(default_factory=OutputSettings)
@@ -369,6 +386,10 @@ def _coerce(path, value, hint, problems):
                 problems.append(f"{path} = {value!r}: expected an integer (write {int(value)})")
             else:
                 problems.append(f"{path} = {value!r}: expected an integer")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            problems.append(f"{path} = {value!r}: expected true or false")
         return value
     if hint is str:
         if not isinstance(value, str):

@@ -207,3 +207,24 @@ def remesh_info(active, remeshes):
                remesh_max_force_jump=max((r["force_jump"] for r in remeshes), default=0.0),
                remesh_wall_time=float(sum(r.get("wall", 0.0) for r in remeshes)))
     return out
+
+
+def chart_info(charts):
+    """Solution.info entries of the frame's chart switches (kinematics.py "Charts"; lists,
+    one entry per switch; psi in degrees)."""
+    return dict(chart_switch_count=len(charts),
+                chart_switch_times=[float(c["t"]) for c in charts],
+                chart_switch_psi_deg=[float(np.degrees(c["psi_to"])) for c in charts],
+                chart_switch_distance_before=[float(c["distance_before"]) for c in charts],
+                chart_switch_energy_jump=[float(c["energy_jump"]) for c in charts],
+                chart_switch_force_jump=[float(c["force_jump"]) for c in charts])
+
+
+def contact_info(rows):
+    """Solution.info entries of the rope-rope contact from per-output rows (count, largest
+    overlap [m], total normal force [N]) (exuhoist/contact.py); empty when contact is off."""
+    if not rows:
+        return {}
+    a = np.asarray(rows, float).reshape(-1, 3)
+    return dict(contact_count=a[:, 0].tolist(), contact_overlap=a[:, 1].tolist(),
+                contact_force=a[:, 2].tolist())

@@ -66,6 +66,7 @@ import exudyn as exu
 import exudyn.itemInterface as eii
 
 from .. import kinematics as kin
+from . import torsion_kernel as tk
 from .cable import CableItems, add_cable, ancf16_permutation
 
 __all__ = ["TorsionCoupling", "BalanceRopeItems", "add_balance_rope", "default_J_m"]
@@ -127,6 +128,17 @@ class TorsionCoupling:
         self.jacobian_method = "fast"
         self._mass_cache, self._mass_t = None, None
         self.nan_on_singular = False   # True: singular frame -> NaN force (static line search)
+        self.psi, self._R = 0.0, None  # chart of phi (kinematics.py "Charts"; 0 = Eq. 8 as is)
+        self.use_kernel = tk.AVAILABLE  # compiled callbacks (plugin/torsion_kernel.py, numba)
+
+    def set_chart(self, psi):
+        """Evaluate the frame in chart psi (kinematics.py, "Charts"): r, r' enter the pointwise
+        functions rotated by -psi about Y and the forces, Jacobian and mass blocks are rotated
+        back, so only the meaning of the phi coordinates changes (kinematics.remap_chart carries
+        a state across). The rotary-mass cache is cleared."""
+        self.psi = float(psi)
+        self._R = kin.chart_rotation(self.psi) if self.psi else None
+        self._mass_cache, self._mass_t = None, None
 
     def set_element_lengths(self, element_lengths):
         """New element lengths with the same element count (loop-following remesh): recompute
@@ -160,13 +172,20 @@ class TorsionCoupling:
 
     # ------------------------------------------------------------------ helpers
     def _elem(self, q, with_ref=True):
+        """Element coordinates (ne, 16) in the chart (r, r' rotated into it)."""
         x = np.asarray(q, float)
         if with_ref:
             x = x + self.ref
-        return x[self.idx]
+        return kin.to_chart(x[self.idx], self.psi)
 
     def _vec(self, fe):
+        """Object-local vector from chart element vectors (ne, 16)."""
+        fe = kin.from_chart_vector(fe, self.psi)
         return np.bincount(self.idx.ravel(), weights=fe.ravel(), minlength=self.n)
+
+    def _blocks(self, Ke):
+        """Chart element blocks (ne, 16, 16) in global components (P^T K P)."""
+        return kin.from_chart_blocks(Ke, self.psi)
 
     def _csr(self, Ke):
         data = np.bincount(self._inv, weights=Ke.ravel(), minlength=self.nnz)
@@ -249,10 +268,15 @@ class TorsionCoupling:
         X = x[self.perm].reshape(self.nn, 8)
         Xr = np.stack([X[:-1, 0:3], X[:-1, 4:7], X[1:, 0:3], X[1:, 4:7]], axis=1)
         Xp = np.stack([X[:-1, 3], X[:-1, 7], X[1:, 3], X[1:, 7]], axis=1)
+        if self._R is not None:
+            Xr = Xr @ self._R                                  # into the chart
         return Xr, Xp
 
     def _gather(self, fr, fp):
-        """Object-local vector from element r-forces (ne, 4, 3) and phi-forces (ne, 4)."""
+        """Object-local vector from element r-forces (ne, 4, 3) (chart components) and
+        phi-forces (ne, 4)."""
+        if self._R is not None:
+            fr = fr @ self._R.T                                # back to global components
         F = np.zeros((self.nn, 8))
         F[:-1, 0:3] += fr[:, 0]
         F[:-1, 4:7] += fr[:, 1]
@@ -444,8 +468,8 @@ class TorsionCoupling:
             Do[..., 7, 0:3] += Dv[..., 3, 0:3]
             Do[..., 7, 7] += Dv[..., 3, 3]
         if factors is not None:
-            return self._map_o(factors[0] * Ko + factors[1] * Do)
-        return self._map_o(Ko), self._map_o(Do)
+            return self._blocks(self._map_o(factors[0] * Ko + factors[1] * Do))
+        return self._blocks(self._map_o(Ko)), self._blocks(self._map_o(Do))
 
     def _map_o(self, Ko):
         """sum_g w_g Bo^T Ko Bo -> (ne, 16, 16), with the transposed weighted operator
@@ -474,7 +498,8 @@ class TorsionCoupling:
         a = z[0]
         rho2 = a[..., 0] ** 2 + a[..., 1] ** 2
         if np.any(rho2 <= kin.Z_TOL * (rho2 + a[..., 2] ** 2)):
-            raise ValueError("ANCF16LC frame singular: tangent r' (nearly) along Z (Eq. 8)")
+            raise ValueError("ANCF16LC frame singular: tangent r' (nearly) along the chart's "
+                             f"axis (Eq. 8; chart psi = {np.degrees(self.psi):.0f} deg about Y)")
         zc = [np.moveaxis(v, -1, 0) if (v is not None and v.ndim == 3) else v for v in z]
         fa, fc, fp, fphi = self._local(*zc, moving=moving)
         fr = self._dNwT @ np.stack(fa, -1)
@@ -511,7 +536,8 @@ class TorsionCoupling:
         Bo = self._Bo
         Kw = dO[..., 0:7]                                           # inputs r', r'', phi'
         Dw = dO[..., 7:15]                                          # r'_dot, r''_dot, phi'_dot, phi_dot
-        return self._map_mat(self._Bow, Kw, Bo[:, :, :7]), self._map_mat(self._Bow, Dw, Bo)
+        return (self._blocks(self._map_mat(self._Bow, Kw, Bo[:, :, :7])),
+                self._blocks(self._map_mat(self._Bow, Dw, Bo)))
 
     def lhs_kernel(self, q, q_t):
         """``lhs`` through the shared kernel (kinematics.local_strains / frame_inertia): reference
@@ -538,13 +564,13 @@ class TorsionCoupling:
         _, Ka, Da = self._inertia_part(qe, qde, 2)
         if Ka is not None:
             K, D = K + Ka, D + Da
-        return K, D
+        return self._blocks(K), self._blocks(D)
 
     def rotary_mass_blocks(self, q):
         """Element blocks of M_rot(q) = int B0^T M_u(r') B0 dx (Eq. 12, 22)."""
         a = np.einsum("egij,ej->egi", self.B0[..., :3, :], self._elem(q))
         Mu = kin.frame_inertia(a, self.J_m, 0)
-        return self._map_mat(self.B0w, Mu, self.B0)
+        return self._blocks(self._map_mat(self.B0w, Mu, self.B0))
 
     def strain_energy(self, q):
         """int Q_bc eps tau + 1/2 Q_d tau^2 dx (the object's potential; the cable holds the rest)."""
@@ -565,10 +591,22 @@ class TorsionCoupling:
         return s[..., 0], s[..., 1]
 
     # ------------------------------------------------------------------ Exudyn callbacks
+    def _kernel_args(self, q, q_t):
+        z, moving = tk.fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float), self.idx,
+                              self._N, self._dN, self._ddN, R=self._R)
+        return (z, moving, self.coupling_factor * self.Q_bc, self.Q_d, self.zeta_B, self.J_m)
+
     def uf_force(self, mbs, t, itemNumber, q, q_t):
+        """Applied force -lhs (compiled kernel when ``use_kernel``; the same numbers as
+        ``lhs`` to round-off, tests/test_torsion_kernel.py)."""
         self.stats["force"] += 1
         try:
-            f = self.lhs(q, q_t)
+            if self.use_kernel:
+                fr, fpe = tk.force_elements(*self._kernel_args(q, q_t), self._N, self._dN,
+                                            self._ddN, self.wl)
+                f = self._gather(fr, fpe)
+            else:
+                f = self.lhs(q, q_t)
         except ValueError:   # frame singular in a diverging Newton iterate: let Newton fail
             if not self.nan_on_singular:
                 raise
@@ -579,6 +617,13 @@ class TorsionCoupling:
     def uf_jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
         self.stats["jacobian"] += 1
         if self.jacobian_method == "fast":
+            if self.use_kernel:
+                args = self._kernel_args(q, q_t) + (fODE2, fODE2_t, self._N, self._dN, self._ddN,
+                                                     self.wl)
+                if self._R is None and self.jacobian_format == "csr":
+                    data = tk.jacobian_csr_data(*args, self._inv, self.nnz)
+                    return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n, self.n))
+                return self._out(self._blocks(tk.jacobian_blocks(*args)))
             return self._out(self.lhs_jacobians_fast(q, q_t, (fODE2, fODE2_t)))
         K, D = self.lhs_jacobians(q, q_t)
         return self._out(fODE2 * K + fODE2_t * D)

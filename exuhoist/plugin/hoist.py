@@ -17,6 +17,8 @@ Components (items in ``HoistItems``):
   * RBRSD (plugin/rbrsd.py) on phi at both ends: Coulomb limit mu |T_m|, internal torque
     T_int = minus the end-phi row of the torsion object's internal force at the current state
     (the cable has no phi, so that row is the rope's whole twisting torque on the end);
+  * rope-rope contact of the balance rope with itself (plugin/contact.py, exuhoist/contact.py)
+    when scenario.contact.enabled;
   * gravity -g e_Y everywhere.
 Initial state = static equilibrium at t = 0: balance rope from the static solution, RBRSD in the
 static state (slip at the limit torque -> slipping in the direction of T_int), hoisting ropes
@@ -30,10 +32,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import exudyn as exu
 
+from ..contact import ContactParameters
 from ..mesh import balance_rope_mesh
 from ..trip import Trip
 from .balance_rope import BalanceRopeItems, add_balance_rope
 from .cable import attach_cable_end
+from .contact import add_rope_contact
 from .conveyance import ConveyanceItems, add_conveyance
 from .hoisting_rope import HoistingRopeItems, VariableLengthRod, add_hoisting_rope
 from .rbrsd import RBRSDItems, add_rbrsd
@@ -60,6 +64,7 @@ class HoistItems:
     P: np.ndarray                          # (2,) static balance-rope load on each conveyance [N]
     end_torques: np.ndarray                # (2,) static support torque on the rope ends [N m]
     mesh: object = None
+    contact: object = None                 # RopeContactItems (scenario.contact.enabled)
     sensors: dict = field(default_factory=dict)
     cache: dict = field(default_factory=dict)     # index maps (valid after Assemble)
 
@@ -224,4 +229,8 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
                                   stick_level=rbrsd_stick_level,
                                   name=f"RBRSD{'LR'[k]}"))
         items.rbrsd_left, items.rbrsd_right = devs
+    ct = sc.contact
+    if ct.enabled:
+        items.contact = add_rope_contact(mbs, bro, ContactParameters(
+            diameter=ct.diameter, stiffness=ct.stiffness, damping=ct.damping, min_arc=ct.min_arc))
     return items

@@ -26,17 +26,19 @@ from pathlib import Path
 import numpy as np
 import exudyn as exu
 
-from ..kinematics import chain_energy
+from ..kinematics import (NoSwitch, chain_energy, chart_schedule, choose_chart, remap_chart,
+                          singular_distance, twist_in_chart)
 from ..mesh import (loop_coordinate, loop_following_available, shift_and_remap, shift_plan,
                     shifted_mesh)
-from ..solution import BalanceRopeHistory, BalanceRopeState, Solution, node_s_history, remesh_info
+from ..solution import (BalanceRopeHistory, BalanceRopeState, Solution, chart_info, contact_info,
+                        node_s_history, remesh_info)
 from .cable import dynamic_settings
 from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
 from .rbrsd import attach_solver, configure_settings
 
 __all__ = ["simulate", "resume", "read_checkpoint", "SimulationError", "build_hoist", "hoist_settings",
-           "remesh_loop_following", "PARTIAL_NAME", "CHECKPOINT_NAME"]
+           "remesh_loop_following", "switch_chart", "PARTIAL_NAME", "CHECKPOINT_NAME"]
 
 PARTIAL_NAME = "solution.partial.npz"
 CHECKPOINT_NAME = "checkpoint.npz"
@@ -89,7 +91,7 @@ def _rope_energy(mbs, items, X, V):
     on both sides of a remesh, Green axial strain)."""
     br = items.scenario.balance_rope
     return chain_energy(X, V, items.mesh.element_lengths, br.rho, br.Q_a, 0.5 * (br.Q_b + br.Q_c),
-                        br.Q_d, br.EI)
+                        br.Q_d, br.EI, psi=items.balance_rope.coupling.psi)
 
 
 def _attachment_forces(mbs, items):
@@ -121,20 +123,68 @@ def remesh_loop_following(mbs, items, t, k=None):
     attachment constraints, before = last converged step, after = filled in by simulate() from
     the restarted solver's initial (consistent) multipliers)."""
     br = items.balance_rope
-    sd = mbs.systemData
-    cur = exu.ConfigurationType.Current
     X, V = br.coordinates(mbs), br.velocities(mbs)
     s_loop = loop_coordinate(items.mesh.length, X[0, 1], X[-1, 1])
     if k is None:
         k = shift_plan(items.mesh, s_loop)
     if k == 0:
         return None
-    q = np.array(sd.GetODE2Coordinates(configuration=cur), float)
-    qt = np.array(sd.GetODE2Coordinates_t(configuration=cur), float)
     E0 = _rope_energy(mbs, items, X, V)
     F0 = _attachment_forces(mbs, items)
     m, (Xn, Vn) = shift_and_remap(items.mesh, np.stack([X, V]), k)
     _set_mesh(mbs, items, m)
+    _write_rope_state(mbs, items, Xn, Vn, assemble=True)
+    E1 = _rope_energy(mbs, items, Xn, Vn)
+    # attachment_force_after / force_jump: filled in by simulate() after the solver restart
+    return dict(t=float(t), k=int(k), s_loop=float(s_loop), energy_before=E0, energy_after=E1,
+                energy_jump=float((E1 - E0) / abs(E0)), attachment_force_before=F0,
+                attachment_force_after=np.full(2, np.nan), force_jump=np.nan)
+
+
+def switch_chart(mbs, items, t, psi=None):
+    """Move the balance rope's frame to another chart (kinematics.py "Charts") at time t
+    (between SolveSteps calls), if the current one comes within 30 degrees of a tangent.
+
+    psi None: kinematics.choose_chart over the node slopes (None = no switch); the phi
+    coordinates and rates are carried over (kinematics.remap_chart: positions and slopes
+    unchanged, the twist tau kept at the nodes), the torsion object evaluates in the new chart
+    (TorsionCoupling.set_chart) and the state is written to the Initial and Current
+    configurations; the caller restarts the solver, as after a remesh. Returns None or a
+    record: t, psi_from, psi_to [rad], distance_before/after (smallest |e x t| of the nodes),
+    energy_before/after/jump (as for a remesh) and the attachment forces."""
+    if isinstance(psi, NoSwitch):
+        return None
+    br = items.balance_rope
+    tc = br.coupling
+    X, V = br.coordinates(mbs), br.velocities(mbs)
+    if psi is None:
+        psi = choose_chart(X[:, 4:7], tc.psi)
+        if psi is None:
+            return None
+    psi0 = tc.psi
+    d0 = float(np.min(singular_distance(X[:, 4:7], psi0)))
+    E0 = _rope_energy(mbs, items, X, V)
+    F0 = _attachment_forces(mbs, items)
+    Xn, Vn = remap_chart(X, V, items.mesh.element_lengths, psi0, psi)
+    tc.set_chart(psi)
+    _write_rope_state(mbs, items, Xn, Vn, assemble=False)
+    E1 = _rope_energy(mbs, items, Xn, Vn)
+    return dict(t=float(t), psi_from=float(psi0), psi_to=float(psi), distance_before=d0,
+                distance_after=float(np.min(singular_distance(X[:, 4:7], psi))),
+                energy_before=E0, energy_after=E1, energy_jump=float((E1 - E0) / abs(E0)),
+                attachment_force_before=F0, attachment_force_after=np.full(2, np.nan),
+                force_jump=np.nan)
+
+
+def _write_rope_state(mbs, items, Xn, Vn, assemble):
+    """Write the balance rope's absolute state Xn, Vn ((n, 8), exuhoist order) with the other
+    coordinates unchanged to the Initial and Current configurations (after an Assemble if the
+    parameters changed) and clear the state caches; the solver is then re-initialised."""
+    br = items.balance_rope
+    sd = mbs.systemData
+    cur = exu.ConfigurationType.Current
+    q = np.array(sd.GetODE2Coordinates(configuration=cur), float)
+    qt = np.array(sd.GetODE2Coordinates_t(configuration=cur), float)
     ltg = br.ltg(mbs)
     qn = br.global_vector(mbs, Xn, q_template=q)
     qtn = qt.copy()
@@ -142,7 +192,8 @@ def remesh_loop_following(mbs, items, t, k=None):
     x[br.coupling.perm] = Vn.ravel()
     qtn[ltg] = x
     data = np.array(sd.GetDataCoordinates(configuration=cur), float)
-    mbs.Assemble()
+    if assemble:
+        mbs.Assemble()
     ini = exu.ConfigurationType.Initial
     sd.SetODE2Coordinates(list(qn), configuration=ini)
     sd.SetODE2Coordinates_t(list(qtn), configuration=ini)
@@ -155,11 +206,6 @@ def remesh_loop_following(mbs, items, t, k=None):
     for d in (items.rbrsd_left, items.rbrsd_right):
         if d is not None:
             d._cache.clear()
-    E1 = _rope_energy(mbs, items, Xn, Vn)
-    # attachment_force_after / force_jump: filled in by simulate() after the solver restart
-    return dict(t=float(t), k=int(k), s_loop=float(s_loop), energy_before=E0, energy_after=E1,
-                energy_jump=float((E1 - E0) / abs(E0)), attachment_force_before=F0,
-                attachment_force_after=np.full(2, np.nan), force_jump=np.nan)
 
 
 def _set_mesh(mbs, items, m):
@@ -173,6 +219,8 @@ def _set_mesh(mbs, items, m):
     br.element_lengths = m.element_lengths.copy()
     br.node_s = m.node_s.copy()
     br.cable.element_lengths = m.element_lengths.copy()
+    if items.contact is not None:
+        items.contact.contact.set_arc(m.node_s)
     items.mesh = m
 
 
@@ -188,6 +236,7 @@ def _snapshot(mbs, items, t, k_out):
                 q_t=np.array(sd.GetODE2Coordinates_t(configuration=cur), float),
                 data=np.array(sd.GetDataCoordinates(configuration=cur), float),
                 element_lengths=np.asarray(items.mesh.element_lengths, float).copy(),
+                psi=float(items.balance_rope.coupling.psi),
                 stick=np.array([1.0 if d is None or d.stick else 0.0 for d in devs]),
                 direction=np.array([1.0 if d is None else d.direction for d in devs]))
 
@@ -251,6 +300,7 @@ def _restore(mbs, items, snap, meta):
         raise ValueError(f"resume: checkpoint has {snap['q'].size} coordinates, the hoist built "
                          f"from its scenario {sd.ODE2Size()}")
     _set_mesh(mbs, items, m)
+    items.balance_rope.coupling.set_chart(float(snap.get("psi", 0.0)))
     mbs.Assemble()
     for cfg in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
         sd.SetODE2Coordinates(list(snap["q"]), configuration=cfg)
@@ -264,7 +314,7 @@ def _restore(mbs, items, snap, meta):
             d.set_stick(mbs, bool(st), direction=float(dr))
 
 
-def _restore_records(rec, sol, nn):
+def _restore_records(rec, sol, nn, with_contact):
     """Output lists of simulate() from a stored (partial) Solution."""
     nt = sol.t.size
     s = np.asarray(sol.balance_rope.s, float)
@@ -273,6 +323,12 @@ def _restore_records(rec, sol, nn):
             "phi": list(sol.balance_rope.phi), "rate": list(sol.end_twist_rate),
             "slip": list(sol.rbrsd_slip), "torque": list(sol.rbrsd_torque),
             "s": list(s) if s.ndim == 2 else [s.copy() for _ in range(nt)]}
+    inf = sol.info
+    if "contact_count" in inf:
+        rows["contact"] = [tuple(r) for r in zip(inf["contact_count"], inf["contact_overlap"],
+                                                inf["contact_force"])]
+    else:                       # a run without contact records (contact off, or older)
+        rows["contact"] = [(0, 0.0, 0.0)] * nt if with_contact else []
     for key in rec:
         rec[key][:] = rows[key]
 
@@ -380,7 +436,8 @@ class _Progress:
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *, h=None,
              rho_inf=None, newton_atol=1e-4, newton_rtol=None, modified_newton=True,
              static=None, save_every=5.0, verbose=0, hoist_options=None,
-             loop_following=None, remesh_interval=None, _resume=None) -> Solution:
+             loop_following=None, remesh_interval=None, chart_following=True,
+             _resume=None) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end with Exudyn; returns a
     Solution (backend "exudyn", same fields as the reference backend).
 
@@ -400,6 +457,14 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     mesh allows it. balance_rope.s becomes (nt, n) once a remesh happened; info as in the
     reference backend
     (remesh_times, remesh_k, remesh_energy_jump, remesh_force_jump, ...).
+    chart_following: at every output check whether a node's tangent came within 30 degrees of
+    the singular axis of the frame's chart and if so move to the best chart (switch_chart,
+    kinematics.py "Charts"; a solver restart as after a remesh): the loop may turn about the
+    vertical in a big swing, and the paper's Eq. 8 frame is singular for a tangent along Z.
+    Stored phi and end twist rates are always in the paper's chart (kinematics.twist_in_chart;
+    undefined only where the tangent is along Z); info chart_switches lists the switches.
+    A list of (t, psi) pairs instead forces those switches (at the first output at or after
+    each t; for tests and studies) and no others.
     Checkpoints: with out_dir, ``checkpoint.npz`` (the full state at the last output, see
     _snapshot) is written with every partial file, at the end, and when the run is interrupted
     (KeyboardInterrupt, e.g. Ctrl-C, or SIGTERM through the CLI): ``resume(out_dir)``
@@ -420,7 +485,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     br = items.balance_rope
     nn = br.n_nodes
     devs = (items.rbrsd_left, items.rbrsd_right)
-    rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s")}
+    rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s",
+                           "contact")}
     frozen_mass = br.coupling.mass_update == "constant" and br.coupling.J_m > 0
     if loop_following is None:
         # the frozen rotary mass matrix (mass_update="constant") belongs to the initial mesh
@@ -434,6 +500,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     remesh_dt = dt_out if remesh_interval is None else float(remesh_interval)
     next_check = remesh_dt
     remeshes = []
+    charts = []
+    forced_chart = chart_schedule(chart_following)
     st = items.static.balance_rope
     static_state = BalanceRopeState(s=np.asarray(st.s), r=np.asarray(st.r), phi=np.asarray(st.phi),
                                     q=None if st.q is None else np.asarray(st.q),
@@ -450,11 +518,14 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         rec["wl"].append(wl)
         rec["wr"].append(wr)
         rec["r"].append(X[:, 0:3].copy())
-        rec["phi"].append(X[:, 3].copy())
-        rec["rate"].append([V[0, 3], V[-1, 3]])
+        phi, rate = twist_in_chart(X, V, br.coupling.psi)        # in the paper's chart
+        rec["phi"].append(phi)
+        rec["rate"].append([rate[0], rate[-1]])
         rec["slip"].append([0.0 if (d is None or d.stick) else 1.0 for d in devs])
         rec["torque"].append([0.0 if d is None else d.friction_torque(mbs, t) for d in devs])
         rec["s"].append(np.asarray(br.node_s, float).copy())
+        if items.contact is not None:
+            rec["contact"].append(items.contact.contact.state(X[:, 0:3], V[:, 0:3]))
 
     def build(info, n=None):
         R = {key: v[:n] for key, v in rec.items()}
@@ -466,7 +537,9 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                         rbrsd_slip=np.array(R["slip"]).reshape(-1, 2),
                         rbrsd_torque=np.array(R["torque"]).reshape(-1, 2),
                         hoisting_left=np.array(R["wl"]), hoisting_right=np.array(R["wr"]),
-                        backend="exudyn", info=info, static=static_state)
+                        backend="exudyn", info=dict(info, **contact_info(R["contact"]),
+                                                    **chart_info(charts)),
+                        static=static_state)
 
     base_info = dict(q_CL0=float(items.q_C0[0]), q_CR0=float(items.q_C0[1]),
                      balance_load_left=float(items.P[0]), balance_load_right=float(items.P[1]),
@@ -488,10 +561,13 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
             raise ValueError(f"resume: the run already reached t = {t_now:g} s >= t_end = "
                              f"{t_end:g} s (pass a later t_end to extend it)")
         _restore(mbs, items, snap0, meta)
-        _restore_records(rec, part, nn)
+        _restore_records(rec, part, nn, items.contact is not None)
         remeshes = [dict(r, attachment_force_before=np.asarray(r["attachment_force_before"]),
                          attachment_force_after=np.asarray(r["attachment_force_after"]))
                     for r in meta["remeshes"]]
+        charts = [dict(c, attachment_force_before=np.asarray(c["attachment_force_before"]),
+                       attachment_force_after=np.asarray(c["attachment_force_after"]))
+                  for c in meta.get("chart_switches", [])]
         counts = list(meta["counts"])
         next_check, next_save = meta["next_check"], meta["next_save"]
         wall_before, switches_before = meta["wall_integration"], meta["rbrsd_switches"]
@@ -513,7 +589,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                             counts[1] + int(it_now.newtonJacobiCount)],
                     loop_following=loop_following, remesh_interval=remesh_dt,
                     next_check=next_check, next_save=next_save,
-                    remeshes=remeshes,
+                    remeshes=remeshes, chart_switches=charts,
                     wall_integration=wall_before + time.perf_counter() - wall_int0,
                     rbrsd_switches=switches_before + int(sum(len(d.switches) for d in devs
                                                              if d is not None)),
@@ -555,26 +631,36 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                                                          t_reached=snap["t"], **err),
                                                     snap["k_out"] + 1))
             record(t_target)
+            changed = []
+            wall_r = time.perf_counter()
+            if chart_following and k < n_out:
+                c = switch_chart(mbs, items, t_target, psi=forced_chart(t_target))
+                if c is not None:
+                    changed.append(c)
+                    charts.append(c)
             if loop_following and k < n_out and t_target >= next_check - 1e-9 * max(1.0, t_target):
                 next_check += remesh_dt
-                wall_r = time.perf_counter()
                 r = remesh_loop_following(mbs, items, t_target)
                 if r is not None:
-                    it0 = solver.it
-                    counts[0] += int(it0.newtonStepsCount)
-                    counts[1] += int(it0.newtonJacobiCount)
-                    solver.FinalizeSolver(mbs, ss)
-                    ss.timeIntegration.startTime = t_target
-                    ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
-                    solver = exu.MainSolverImplicitSecondOrder()
-                    solver.InitializeSolver(mbs, ss)
-                    attach_solver(mbs, solver)
-                    r["attachment_force_after"] = _attachment_forces(mbs, items)
-                    F0, F1 = r["attachment_force_before"], r["attachment_force_after"]
+                    changed.append(r)
+                    remeshes.append(r)
+            if changed:
+                it0 = solver.it
+                counts[0] += int(it0.newtonStepsCount)
+                counts[1] += int(it0.newtonJacobiCount)
+                solver.FinalizeSolver(mbs, ss)
+                ss.timeIntegration.startTime = t_target
+                ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
+                solver = exu.MainSolverImplicitSecondOrder()
+                solver.InitializeSolver(mbs, ss)
+                attach_solver(mbs, solver)
+                F1 = _attachment_forces(mbs, items)
+                for r in changed:
+                    F0 = r["attachment_force_before"]
+                    r["attachment_force_after"] = F1
                     r["force_jump"] = float(np.max(np.abs(F1 - F0))
                                             / max(np.max(np.abs(F0)), 1e-300))
-                    r["wall"] = time.perf_counter() - wall_r       # remap + Assemble + restart
-                    remeshes.append(r)
+                    r["wall"] = time.perf_counter() - wall_r   # remap + Assemble + restart
             now = time.perf_counter()
             if now - last >= 1.0 or k == n_out:
                 prog(t_target, t_end, now - wall_int0)
@@ -608,6 +694,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 force_calls_torsion=int(br.coupling.stats["force"]),
                 jacobian_calls_torsion=int(br.coupling.stats["jacobian"]))
     info.update(remesh_info(loop_following, remeshes))
+    info.update(chart_info(charts))
+    info.update(contact_info(rec["contact"]))
     if _resume is not None:
         info.update(resumed_from=float(_resume[0]["t"]))
     sol = build(info)

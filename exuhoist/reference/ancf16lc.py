@@ -78,6 +78,14 @@ class BalanceRopeElements:
         fg[..., 1] = -self.rho * self.g
         self._f_grav = self.assemble_vector(np.einsum("eg,egc,egci->ei", self.wl, fg, self.S))
         self.D = kin.constitutive_matrix(self.Q_a, self.Q_bc, self.Q_d, self.EI)
+        self.psi = 0.0     # chart of phi (kinematics.py "Charts"); set_chart
+
+    def set_chart(self, psi):
+        """Evaluate the frame in chart psi: every element function sees r, r' rotated into the
+        chart (kinematics.to_chart) and its vectors/matrices are rotated back, so only the
+        meaning of phi changes (kinematics.remap_chart carries a state across)."""
+        self.psi = float(psi)
+        self._fi_cache = None
 
     # ---------------------------------------------------------------- assembly helpers
     def assemble_vector(self, fe):
@@ -96,21 +104,28 @@ class BalanceRopeElements:
             raise ValueError(f"q must have shape ({self.ndof},), got {q.shape}")
         return q[self.dofs]
 
+    def _qe(self, q):
+        """Element coordinates in the chart (r, r' rotated into it)."""
+        return kin.to_chart(self.element_coordinates(q), self.psi)
+
     def _w(self, q):
-        return np.einsum("egij,ej->egi", self.B, self.element_coordinates(q))
+        return np.einsum("egij,ej->egi", self.B, self._qe(q))
 
     def _u(self, q):
-        return np.einsum("egij,ej->egi", self.B0, self.element_coordinates(q))
+        return np.einsum("egij,ej->egi", self.B0, self._qe(q))
 
     def _map_vec(self, Bw, fw):
-        return self.assemble_vector(np.einsum("egki,egk->ei", Bw, fw))
+        """Assembled vector of chart element forces sum_g Bw^T fw (rotated back)."""
+        return self.assemble_vector(kin.from_chart_vector(np.einsum("egki,egk->ei", Bw, fw),
+                                                          self.psi))
 
     def _map_mat(self, Bw_left, Kw, B_right):
+        """Assembled matrix of chart element blocks sum_g Bw^T Kw B (rotated back)."""
         X = np.matmul(np.swapaxes(Bw_left, -1, -2), Kw)            # (ne, ng, 16, k)
         ne, ng, _, k = X.shape
         X = X.transpose(0, 2, 1, 3).reshape(ne, 16, ng * k)
         Y = B_right.reshape(ne, ng * B_right.shape[2], 16)
-        return self.assemble_matrix(X @ Y)
+        return self.assemble_matrix(kin.from_chart_blocks(X @ Y, self.psi))
 
     # ---------------------------------------------------------------- configurations
     def node_arclength(self):
@@ -154,7 +169,8 @@ class BalanceRopeElements:
 
     def strains(self, q, order=0):
         """kinematics.Strains at the Gauss points (grad/hess over element coordinates if order>0)."""
-        return kin.strains(self.element_coordinates(q), self.le, self.xi, self.axial, order)
+        return kin.strains(self.element_coordinates(q), self.le, self.xi, self.axial, order,
+                           psi=self.psi)
 
     def section_forces(self, q, xi=None):
         """Axial force N = Q_a eps + Q_bc tau [N] and twisting moment M_t = Q_bc eps + Q_d tau [N m],
@@ -163,7 +179,7 @@ class BalanceRopeElements:
             s = kin.local_strains(self._w(q), self.axial, 0)
             e, t = s[..., 0], s[..., 1]
         else:
-            st = kin.strains(self.element_coordinates(q), self.le, xi, self.axial, 0)
+            st = kin.strains(self.element_coordinates(q), self.le, xi, self.axial, 0, psi=self.psi)
             e, t = st.eps, st.tau
         return self.Q_a * e + self.Q_bc * t, self.Q_bc * e + self.Q_d * t
 
@@ -201,7 +217,7 @@ class BalanceRopeElements:
         a = self._u(q)[..., :3]
         Mu = self._frame_inertia(a, 0)[0]
         X = np.matmul(np.swapaxes(self.B0w, -1, -2), Mu)
-        Me = self.M_trans_e + np.einsum("egik,egkj->eij", X, self.B0)
+        Me = self.M_trans_e + kin.from_chart_blocks(np.einsum("egik,egkj->eij", X, self.B0), self.psi)
         return self.assemble_matrix(Me)
 
     def _qv_local(self, u, ud, udd, jac):
@@ -290,5 +306,5 @@ class BalanceRopeElements:
     # ---------------------------------------------------------------- outputs
     def frames(self, q):
         """t, n, b (ne, n_gauss, 3) at the Gauss points."""
-        u = self._u(q)
-        return kin.frame(u[..., :3], u[..., 3])
+        u = np.einsum("egij,ej->egi", self.B0, self.element_coordinates(q))
+        return kin.frame(u[..., :3], u[..., 3], self.psi)

@@ -17,13 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..kinematics import NoSwitch, chart_schedule, choose_chart, remap_chart, singular_distance, twist_in_chart
 from ..mesh import (fine_part_centre, loop_coordinate, loop_following_available,
                     shift_and_remap, shift_plan)
-from ..solution import BalanceRopeHistory, Solution, node_s_history, remesh_info
+from ..solution import BalanceRopeHistory, Solution, chart_info, contact_info, node_s_history, remesh_info
 from .genalpha import GeneralizedAlpha, NewtonOptions
 from .system import HoistSystem
 
-__all__ = ["simulate", "make_integrator", "remesh_loop_following"]
+__all__ = ["simulate", "make_integrator", "remesh_loop_following", "switch_chart"]
 
 PARTIAL_NAME = "solution.partial.npz"
 
@@ -130,6 +131,44 @@ def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
                 force_jump=float(np.max(np.abs(F1 - F0)) / max(np.max(np.abs(F0)), 1e-300)),
                 fine_part_centre_after=fine_part_centre(step_mesh),
                 wall=time.perf_counter() - wall0)
+
+
+def switch_chart(S, ga, psi=None):
+    """Move the balance rope's frame to another chart (kinematics.py "Charts") at the
+    integrator's current time, if a node tangent came within 30 degrees of the current chart's
+    singular axis (kinematics.choose_chart; or to the given psi). q, v are carried over by
+    kinematics.remap_chart and the integrator restarts with the consistent (acc, lam, stuck
+    lam_T) of the new chart. Returns None or the record of plugin.run.switch_chart."""
+    if isinstance(psi, NoSwitch):
+        return None
+    iB, nn = S.iB, S.el.n_nodes
+    q, v = ga.q.copy(), ga.v.copy()
+    X, V = q[iB].reshape(nn, 8), v[iB].reshape(nn, 8)
+    psi0 = S.el.psi
+    if psi is None:
+        psi = choose_chart(X[:, 4:7], psi0)
+        if psi is None:
+            return None
+    t = ga.t
+    stick = ga.friction_state == 0
+    E0 = S.el.strain_energy(q[iB]) + S.el.kinetic_energy(q[iB], v[iB])
+    _, lam0, _ = _acceleration(S, q, v, t, ga.lam_T, stick)
+    Xn, Vn = remap_chart(X, V, S.mesh.element_lengths, psi0, psi)
+    q[iB], v[iB] = Xn.ravel(), Vn.ravel()
+    S.set_chart(psi)
+    E1 = S.el.strain_energy(q[iB]) + S.el.kinetic_energy(q[iB], v[iB])
+    acc1, lam1, lamT1 = _acceleration(S, q, v, t, ga.lam_T, stick)
+    ga.set_state(t, q, v, acc1, a=acc1.copy(), lam=lam1)
+    ga.lam_T = lamT1
+    ga._lu = None
+    F0, F1 = lam0[[3, 6]], lam1[[3, 6]]
+    return dict(t=float(t), psi_from=float(psi0), psi_to=float(psi),
+                distance_before=float(np.min(singular_distance(X[:, 4:7], psi0))),
+                distance_after=float(np.min(singular_distance(X[:, 4:7], psi))),
+                energy_before=float(E0), energy_after=float(E1),
+                energy_jump=float((E1 - E0) / abs(E0)),
+                attachment_force_before=F0, attachment_force_after=F1,
+                force_jump=float(np.max(np.abs(F1 - F0)) / max(np.max(np.abs(F0)), 1e-300)))
 
 
 def _acceleration(S, q, v, t, lamT, stick=None):
@@ -253,7 +292,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
              h=None, rho_inf=None, reuse_jacobian=False, partial_every=60.0, system=None,
              initial=None, initial_friction="static", start="consistent",
              loop_following=None, remesh_interval=None, remesh_acceleration="remap",
-             **system_options) -> Solution:
+             chart_following=True, **system_options) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end; returns a Solution.
 
     output_interval defaults to scenario.output.interval; h / rho_inf override scenario.solver;
@@ -271,7 +310,11 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     remesh_times, remesh_k, remesh_s_loop, remesh_energy_jump, remesh_force_jump,
     remesh_force_before/after (lists, one entry per remesh), remesh_max_energy_jump,
     remesh_max_force_jump and remesh_wall_time. A given ``system`` is returned to its initial
-    mesh at the end.
+    mesh and chart at the end.
+    chart_following: at every output time switch_chart (as in the Exudyn backend; a list of
+    (t, psi) forces switches instead, see plugin.run.simulate); stored phi
+    and end twist rates are in the paper's chart (kinematics.twist_in_chart); info
+    chart_switches lists the switches.
     """
     wall0 = time.perf_counter()
     S, ga, ini = make_integrator(scenario, system, initial, h=h, rho_inf=rho_inf,
@@ -289,17 +332,30 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     loop_following = bool(loop_following)
     remesh_dt = dt_out if remesh_interval is None else float(remesh_interval)
     remeshes = []
+    charts = []
+    forced_chart = chart_schedule(chart_following)
     next_check = [remesh_dt]
-    rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s")}
+    rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s",
+                           "contact")}
     out_dir = Path(out_dir) if out_dir is not None else None
     last_write = [time.perf_counter()]
 
     def node_s():
         return node_s_history(rec["s"], mesh0.node_s)
 
+    def on_output(g):
+        if g.t >= t_end - 1e-9 * max(1.0, t_end):
+            return                          # the run ends here
+        if chart_following:
+            c = switch_chart(S, g, psi=forced_chart(g.t))
+            if c is not None:
+                charts.append(c)
+        if loop_following:
+            remesh(g)
+
     def remesh(g):
-        if g.t < next_check[0] - 1e-9 * max(1.0, g.t) or g.t >= t_end - 1e-9 * max(1.0, t_end):
-            return                          # not yet due, or the run ends here
+        if g.t < next_check[0] - 1e-9 * max(1.0, g.t):
+            return                          # not yet due
         next_check[0] += remesh_dt
         r = remesh_loop_following(S, g, acceleration=remesh_acceleration)
         if r is not None:
@@ -322,11 +378,14 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         rec["wl"].append(q[S.iL].copy())
         rec["wr"].append(q[S.iR].copy())
         rec["r"].append(qb[:, 0:3].copy())
-        rec["phi"].append(qb[:, 3].copy())
-        rec["rate"].append(v[S.i_twist].copy())
+        phi, rate = twist_in_chart(qb, v[iB].reshape(nn, 8), S.el.psi)   # the paper's chart
+        rec["phi"].append(phi)
+        rec["rate"].append(rate[[0, -1]])
         rec["slip"].append((g.friction_state != 0).astype(float))
         rec["torque"].append(g.lam_T.copy())
         rec["s"].append(S.mesh.node_s.copy())
+        if S.contact is not None:
+            rec["contact"].append(S.contact.state(qb[:, 0:3], v[iB].reshape(nn, 8)[:, 0:3]))
         if out_dir is not None and time.perf_counter() - last_write[0] >= partial_every:
             out_dir.mkdir(parents=True, exist_ok=True)
             build(dict(partial=True, t_reached=float(g.t))).save(out_dir / PARTIAL_NAME)
@@ -335,10 +394,12 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     mesh0 = S.mesh
     try:
         wall_int = _drive(S, ga, t_end, dt_out, callback, _Progress(progress),
-                          _events(S.trip, t_end), on_output=remesh if loop_following else None)
+                          _events(S.trip, t_end),
+                          on_output=on_output if (loop_following or chart_following) else None)
     finally:
         if S.mesh is not mesh0:           # the system (maybe the caller's) back to its mesh
             S.set_balance_rope_mesh(mesh0)
+        S.set_chart(0.0)
     wall = time.perf_counter() - wall0
     st = dict(ga.stats, wall=wall_int)
     steps = max(st["steps"], 1)
@@ -355,6 +416,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 static_end_torque_right=float(ini.end_torques[1]),
                 formulation=ga.formulation, t_end=float(t_end))
     info.update(remesh_info(loop_following, remeshes))
+    info.update(chart_info(charts))
+    info.update(contact_info(rec["contact"]))
     sol = build(info)
     if out_dir is not None:
         partial = out_dir / PARTIAL_NAME

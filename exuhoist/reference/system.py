@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ..contact import ContactParameters, RopeContact, assemble_blocks
 from ..mesh import balance_rope_mesh
 from ..trip import Trip
 from .friction import CoulombFriction
@@ -115,6 +116,10 @@ class HoistSystem:
         self.q_C0 = np.zeros(2)
         self.P = np.zeros(2)
         self._f_grav = self.el.gravity_force()
+        ct = sc.contact
+        self.contact = (RopeContact(self.mesh.node_s, ContactParameters(
+            diameter=ct.diameter, stiffness=ct.stiffness, damping=ct.damping, min_arc=ct.min_arc))
+            if ct.enabled else None)
         self._cache = {}
         self.time_side = 0          # -1: read the trip acceleration as its left limit (run.py)
         # constraint matrix B (8, n): rows g1, g3, left end XYZ, right end XYZ
@@ -136,8 +141,17 @@ class HoistSystem:
             raise ValueError(f"the new mesh has {mesh.n_nodes} nodes, the system "
                              f"{self.el.n_nodes}")
         self.mesh = mesh
+        psi = self.el.psi
         self.el = balance_rope_elements(self.scenario, mesh)
+        self.el.set_chart(psi)
         self._f_grav = self.el.gravity_force()
+        if self.contact is not None:
+            self.contact.set_arc(mesh.node_s)
+
+    def set_chart(self, psi):
+        """Evaluate the balance rope's frame in chart psi (kinematics.py "Charts"); the caller
+        remaps the state (kinematics.remap_chart)."""
+        self.el.set_chart(psi)
 
     # ------------------------------------------------------------------ kinematics of the trip
     def _ta(self, t):
@@ -205,6 +219,10 @@ class HoistSystem:
             fb += self.el.damping_force(qb, vb)
         if self.use_qv:
             fb += self.el.quadratic_velocity_force(qb, vb)
+        if self.contact is not None:      # applied contact forces on the node positions
+            nn = self.el.n_nodes
+            Fc = self.contact.forces(qb.reshape(nn, 8)[:, :3], vb.reshape(nn, 8)[:, :3])
+            fb.reshape(nn, 8)[:, :3] -= Fc
         f[self.iB] = fb
         if not self.couple:
             f[self.i_conv] -= self.P
@@ -225,6 +243,14 @@ class HoistSystem:
             Cb = Cq if Cb is None else Cb + Cq
         if Cb is None:
             Cb = sp.csr_matrix(Kb.shape)
+        if self.contact is not None:
+            nn = self.el.n_nodes
+            self.contact.forces(qb.reshape(nn, 8)[:, :3], vb.reshape(nn, 8)[:, :3])
+            blocks = self.contact.jacobian_blocks()
+            if blocks is not None:
+                nodes, Kx, Kv = blocks
+                Kb = Kb - assemble_blocks(nodes, Kx, 8, Kb.shape[0])
+                Cb = Cb - assemble_blocks(nodes, Kv, 8, Kb.shape[0])
         return _block_diag((KL, KR, Kb)), _block_diag((CL, CR, Cb))
 
     def mass_jacobian(self, q, acc, t):

@@ -1,0 +1,195 @@
+"""Rope-rope contact of the balance rope with itself (not in the paper, MODEL.md has none):
+frictionless penalty contact between the node chords of parts of the rope that lie far apart
+along it (the two sides of the loop), so that a big swing in which the branches meet (the
+paper case at about 117 s) is carried on instead of letting the rope pass through itself.
+
+Geometry: the rope as the polyline of its nodes (the chords of the elements: 0.2 m on the
+loop, sagitta le^2 kappa / 8 < 1 mm there); for a pair of segments [A0, A1], [B0, B1] the
+closest points A = (1-u) A0 + u A1, B = (1-w) B0 + w B1 (segment_distances),
+distance d = |A - B|, normal n = (A - B)/d, gap g = d - D (D the rope diameter: centrelines
+closer than D overlap). Pairs count when they lie more than ``min_arc`` apart along the rope.
+Force on the rope at A (and -F n at B), Kelvin-Voigt and never pulling:
+    F = max(0, k (D - d) - c g_dot),  g_dot = n . (A_dot - B_dot),
+distributed to the four nodes' positions with the chord weights (1-u, u, -(1-w), -w) (the
+chord point's virtual work; the slopes get nothing). Jacobian of the applied nodal forces
+f_i = c_i F n with the closest-point parameters held (standard for segment contact):
+    d f_i / d x_j = c_i c_j [-k n n^T - c n ((I - n n^T) g_rel / d)^T + (F/d)(I - n n^T)],
+    d f_i / d x_dot_j = -c c_i c_j n n^T      (g_rel = A_dot - B_dot; the c terms where F > 0). Defaults: D = 40 mm (the section behind the J_m
+default), k = 1e6 N/m per contact pair (5 mm overlap under 5 kN), c = 5e3 N s/m (about twice
+critical for the 1.3 kg of a 0.2 m loop element: a contact that does not bounce).
+The broad phase (candidate pairs) is refreshed when a node has moved more than a quarter of
+``margin`` since the last one; only segments within ``height`` of the lowest node are searched
+(the loop region)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+__all__ = ["RopeContact", "ContactParameters", "segment_distances", "assemble_blocks"]
+
+
+def segment_distances(P0, P1, Q0, Q1):
+    """Closest distances between the segment pairs [P0_k, P1_k], [Q0_k, Q1_k] (3-D, clamped
+    closed form; arrays (..., 3) broadcast against each other) and the parameters (u, w) in
+    [0, 1] of the closest points."""
+    d1, d2 = P1 - P0, Q1 - Q0
+    r = P0 - Q0
+    a, e = (d1 * d1).sum(-1), (d2 * d2).sum(-1)
+    b, c, f = (d1 * d2).sum(-1), (d1 * r).sum(-1), (d2 * r).sum(-1)
+    den = a * e - b * b
+    tiny = 1e-14 * np.maximum(a * e, 1e-300)
+    u = np.where(den > tiny, np.clip((b * f - c * e) / np.where(den > tiny, den, 1.0), 0, 1), 0.0)
+    w = (b * u + f) / np.maximum(e, 1e-300)
+    lo, hi = w < 0, w > 1
+    w = np.clip(w, 0, 1)
+    u = np.where(lo, np.clip(-c / np.maximum(a, 1e-300), 0, 1),
+                 np.where(hi, np.clip((b - c) / np.maximum(a, 1e-300), 0, 1), u))
+    dv = r + u[..., None] * d1 - w[..., None] * d2
+    return np.sqrt((dv * dv).sum(-1)), u, w
+
+
+@dataclass(frozen=True)
+class ContactParameters:
+    """Rope-rope contact parameters (module docstring): diameter D [m], stiffness k [N/m],
+    damping c [N s/m], min_arc [m] along the rope, margin [m] of the broad phase, height [m]
+    of the searched region above the lowest node."""
+    diameter: float = 0.04
+    stiffness: float = 1.0e6
+    damping: float = 5.0e3
+    min_arc: float = 6.0
+    margin: float = 0.5
+    height: float = 60.0
+
+    def __post_init__(self):
+        for name in ("diameter", "stiffness", "min_arc", "margin", "height"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"contact {name} must be positive, got {getattr(self, name)!r}")
+        if not self.damping >= 0:
+            raise ValueError(f"contact damping must be >= 0, got {self.damping!r}")
+
+
+class RopeContact:
+    """Self-contact of one rope (module docstring). s (n,) the nodes' arc lengths (set_arc
+    after a remesh). ``forces(R, V)`` gives the applied nodal forces (n, 3) and keeps the active
+    contacts for ``jacobian_blocks``; ``stats`` counts broad phases and the largest overlap."""
+
+    def __init__(self, s, params=None):
+        self.p = ContactParameters() if params is None else params
+        self.set_arc(s)
+        self.stats = {"broad_phases": 0, "max_overlap": 0.0, "contacts": 0}
+
+    def set_arc(self, s):
+        self.s = np.asarray(s, float).ravel()
+        self._R_bp = None
+        self._pairs = (np.zeros(0, int), np.zeros(0, int))
+        self.active = None
+
+    # ---------------------------------------------------------------- broad phase
+    def _broad(self, R):
+        p = self.p
+        y0 = R[:, 1].min()
+        low = R[:, 1] < y0 + p.height
+        seg = np.flatnonzero(low[:-1] | low[1:])
+        a, b = np.triu_indices(seg.size, k=1)
+        a, b = seg[a], seg[b]
+        far = self.s[b] - self.s[a + 1] > p.min_arc
+        a, b = a[far], b[far]
+        if a.size:
+            d, _, _ = segment_distances(R[a], R[a + 1], R[b], R[b + 1])
+            keep = d < p.diameter + p.margin
+            a, b = a[keep], b[keep]
+        self._pairs = (a, b)
+        self._R_bp = R.copy()
+        self.stats["broad_phases"] += 1
+
+    def candidates(self, R):
+        """Segment pairs (a, b) that may touch before the next broad phase."""
+        if self._R_bp is None or self._R_bp.shape != R.shape or \
+                np.max(np.abs(R - self._R_bp)) > 0.25 * self.p.margin:
+            self._broad(R)
+        return self._pairs
+
+    # ---------------------------------------------------------------- narrow phase and forces
+    def forces(self, R, V=None):
+        """Applied contact forces (n, 3) on the node positions R (n, 3) moving at V (n, 3)."""
+        R = np.asarray(R, float)
+        F = np.zeros_like(R)
+        a, b = self.candidates(R)
+        self.active = None
+        if a.size == 0:
+            return F
+        p = self.p
+        d, u, w = segment_distances(R[a], R[a + 1], R[b], R[b + 1])
+        on = d < p.diameter
+        if not np.any(on):
+            return F
+        a, b, d, u, w = a[on], b[on], d[on], u[on], w[on]
+        A = (1 - u)[:, None] * R[a] + u[:, None] * R[a + 1]
+        B = (1 - w)[:, None] * R[b] + w[:, None] * R[b + 1]
+        n = (A - B) / np.maximum(d, 1e-12)[:, None]
+        Fn = p.stiffness * (p.diameter - d)
+        damped = np.zeros(d.size, bool)
+        rel = np.zeros_like(n)
+        if V is not None and p.damping > 0:
+            V = np.asarray(V, float)
+            Ad = (1 - u)[:, None] * V[a] + u[:, None] * V[a + 1]
+            Bd = (1 - w)[:, None] * V[b] + w[:, None] * V[b + 1]
+            rel = Ad - Bd
+            gd = np.einsum("ki,ki->k", n, rel)
+            Fd = Fn - p.damping * gd
+            damped = Fd > 0
+            Fn = np.maximum(Fd, 0.0)
+        nodes = np.stack([a, a + 1, b, b + 1], 1)                       # (m, 4)
+        coef = np.stack([1 - u, u, -(1 - w), -w], 1)                     # (m, 4)
+        f = coef[..., None] * (Fn[:, None] * n)[:, None, :]             # (m, 4, 3)
+        np.add.at(F, nodes.ravel(), f.reshape(-1, 3))
+        self.active = dict(nodes=nodes, coef=coef, n=n, d=d, F=Fn, damped=damped, rel=rel)
+        self.stats["contacts"] = int(d.size)
+        self.stats["max_overlap"] = max(self.stats["max_overlap"], float(p.diameter - d.min()))
+        return F
+
+    def state(self, R, V=None):
+        """(number of touching pairs, largest overlap D - d [m], total normal force [N]) at
+        R, V (a diagnostic: evaluates ``forces``)."""
+        self.forces(R, V)
+        act = self.active
+        if act is None:
+            return 0, 0.0, 0.0
+        return int(act["d"].size), float(self.p.diameter - act["d"].min()), float(act["F"].sum())
+
+    def jacobian_blocks(self):
+        """(nodes (m, 4), Kx (m, 4, 4, 3, 3), Kv (m, 4, 4, 3, 3)): derivatives of the applied
+        nodal forces of the last ``forces`` call w.r.t. the node positions and velocities
+        (module docstring); None without active contacts."""
+        act = self.active
+        if act is None:
+            return None
+        p = self.p
+        n, d, Fn = act["n"], act["d"], act["F"]
+        nn = n[:, :, None] * n[:, None, :]
+        I = np.eye(3)
+        live = (Fn > 0)[:, None, None]
+        di = 1.0 / np.maximum(d, 1e-12)
+        G = -p.stiffness * nn + (Fn * di)[:, None, None] * (I - nn)
+        # damping force -c n.g_dot also turns with n: d(n.rel)/dDelta = (I - n n^T) rel / d
+        tr = np.einsum("kij,kj->ki", I - nn, act["rel"]) * di[:, None]
+        G = G - np.where(act["damped"][:, None, None], p.damping * n[:, :, None] * tr[:, None, :], 0.0)
+        G = np.where(live, G, 0.0)
+        H = np.where(act["damped"][:, None, None], -p.damping * nn, 0.0)
+        cc = act["coef"][:, :, None] * act["coef"][:, None, :]           # (m, 4, 4)
+        return (act["nodes"], cc[..., None, None] * G[:, None, None],
+                cc[..., None, None] * H[:, None, None])
+
+
+def assemble_blocks(nodes, blocks, stride, size):
+    """CSR (size, size) of node blocks (m, 4, 4, 3, 3) at nodes (m, 4), the position of node i at
+    rows stride * i + (0, 1, 2) (6 for Exudyn's cable nodes, 8 in the exuhoist order)."""
+    import scipy.sparse as sp
+    m = nodes.shape[0]
+    ri = stride * nodes[:, :, None, None, None] + np.arange(3)[None, None, None, :, None]
+    ci = stride * nodes[:, None, :, None, None] + np.arange(3)[None, None, None, None, :]
+    ri = np.broadcast_to(ri, (m, 4, 4, 3, 3)).ravel()
+    ci = np.broadcast_to(ci, (m, 4, 4, 3, 3)).ravel()
+    return sp.csr_matrix((np.asarray(blocks).ravel(), (ri, ci)), shape=(size, size))

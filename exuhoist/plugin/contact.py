@@ -1,0 +1,60 @@
+"""Rope-rope contact of the balance rope as a native Exudyn item (exuhoist/contact.py physics):
+ONE ObjectGenericODE2 over the rope's cable nodes with a vectorised force user function (the
+applied contact forces on the node positions) and its exact Jacobian user function
+(fODE2 dLHS/dq + fODE2_t dLHS/dq_t, LHS = minus the applied force, as TorsionCoupling)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import exudyn.itemInterface as eii
+
+from ..contact import ContactParameters, RopeContact, assemble_blocks
+
+__all__ = ["RopeContactItems", "add_rope_contact"]
+
+
+@dataclass
+class RopeContactItems:
+    object: int
+    contact: RopeContact
+
+
+class _Callbacks:
+    def __init__(self, contact, ref, nn):
+        self.contact, self.ref, self.nn = contact, np.asarray(ref, float), nn
+        self.n = 6 * nn
+
+    def _state(self, q, q_t):
+        x = (np.asarray(q, float) + self.ref).reshape(self.nn, 6)
+        v = np.asarray(q_t, float).reshape(self.nn, 6)
+        return x[:, :3], v[:, :3]
+
+    def force(self, mbs, t, itemNumber, q, q_t):
+        F = self.contact.forces(*self._state(q, q_t))
+        out = np.zeros((self.nn, 6))
+        out[:, :3] = F
+        return out.ravel()
+
+    def jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
+        self.contact.forces(*self._state(q, q_t))
+        blocks = self.contact.jacobian_blocks()
+        if blocks is None:
+            return sp.csr_matrix((self.n, self.n))
+        nodes, Kx, Kv = blocks
+        return assemble_blocks(nodes, -(fODE2 * Kx + fODE2_t * Kv), 6, self.n)
+
+
+def add_rope_contact(mbs, balance_rope, params=None, **kw):
+    """Add the self-contact of ``balance_rope`` (BalanceRopeItems) to mbs; returns
+    RopeContactItems. params: ContactParameters (default), or keywords of it."""
+    if params is None:
+        params = ContactParameters(**kw)
+    nn = balance_rope.n_nodes
+    contact = RopeContact(balance_rope.node_s, params)
+    cb = _Callbacks(contact, balance_rope.coupling.ref[:6 * nn], nn)
+    obj = int(mbs.AddObject(eii.ObjectGenericODE2(
+        nodeNumbers=list(balance_rope.cable.nodes), forceUserFunction=cb.force,
+        jacobianUserFunction=cb.jacobian, visualization=eii.VObjectGenericODE2(show=False))))
+    return RopeContactItems(object=obj, contact=contact)

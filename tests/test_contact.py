@@ -1,0 +1,127 @@
+"""Rope-rope contact (exuhoist/contact.py, plugin/contact.py, reference HoistSystem).
+
+Truths: the closed-form geometry of two crossing chords, Newton's third law and the moment
+balance of the contact pair, an independent re-implementation of the force law with its
+finite-difference Jacobian, and the Exudyn item's callbacks against the kernel."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from exuhoist.contact import ContactParameters, RopeContact, assemble_blocks, segment_distances
+
+
+def crossing_rope(gap, angle=np.radians(60.0), n_side=5, seg=0.2):
+    """A rope whose first part runs along X at height 0 and whose last part (far along the
+    rope) crosses above it at the given centreline gap, at ``angle`` in the horizontal plane.
+    Returns R (n, 3) and arc lengths s (the middle part is a long detour, not searched)."""
+    x = (np.arange(n_side + 1) - n_side / 2) * seg
+    A = np.stack([x, np.zeros_like(x), np.zeros_like(x)], -1)
+    d = np.array([np.cos(angle), 0.0, np.sin(angle)])
+    B = x[:, None] * d + np.array([0.013, gap, 0.007])
+    R = np.concatenate([A, B])
+    s = np.concatenate([x - x[0], 20.0 + (x - x[0])])
+    return R, s
+
+
+def test_segment_distance_closed_form():
+    R, _ = crossing_rope(0.031)
+    d, u, w = segment_distances(R[2], R[3], R[8], R[9])
+    assert np.isclose(d, 0.031, rtol=1e-12)
+    P = (1 - u) * R[2] + u * R[3]
+    Q = (1 - w) * R[8] + w * R[9]
+    assert np.isclose(np.linalg.norm(P - Q), d)
+
+
+def test_force_law_third_law_and_moments():
+    p = ContactParameters(diameter=0.04, stiffness=1e6, damping=0.0)
+    R, s = crossing_rope(0.031)
+    c = RopeContact(s, p)
+    F = c.forces(R)
+    total = np.linalg.norm(F, axis=1).reshape(2, -1).sum(axis=1)
+    assert np.allclose(total, 1e6 * 0.009)                    # k (D - d) on each side
+    assert np.allclose(F.sum(0), 0.0, atol=1e-9)              # equal and opposite
+    assert np.allclose(np.cross(R, F).sum(0), 0.0, atol=1e-9)  # along the common normal
+    assert F[:6, 1].sum() < 0 < F[6:, 1].sum()                # pushes the upper part up
+    # no contact at a gap above D, none between neighbours along the rope
+    assert not np.any(c.forces(crossing_rope(0.041)[0]))
+    c2 = RopeContact(np.arange(12) * 0.2, p)                  # all within min_arc along it
+    assert not np.any(c2.forces(R))
+    with pytest.raises(ValueError, match="stiffness"):
+        ContactParameters(stiffness=0.0)
+
+
+def _independent_forces(R, V, pairs_uv, k, c, D):
+    """Re-implementation of the force law for fixed closest-point parameters."""
+    F = np.zeros_like(R)
+    for (a, b, u, w) in pairs_uv:
+        cf = np.array([1 - u, u, -(1 - w), -w])
+        idx = [a, a + 1, b, b + 1]
+        delta = cf @ R[idx]
+        d = np.linalg.norm(delta)
+        n = delta / d
+        Fn = max(0.0, k * (D - d) - c * n @ (cf @ V[idx]))
+        for ci, i in zip(cf, idx):
+            F[i] += ci * Fn * n
+    return F
+
+
+def test_jacobian_against_independent_force_law():
+    p = ContactParameters(diameter=0.04, stiffness=1e6, damping=2e3)
+    R, s = crossing_rope(0.031)
+    rng = np.random.default_rng(1)
+    V = 0.05 * rng.standard_normal(R.shape)
+    c = RopeContact(s, p)
+    F = c.forces(R, V)
+    act = c.active
+    pairs = [(nd[0], nd[2], cf[1], -cf[3]) for nd, cf in zip(act["nodes"], act["coef"])]
+    assert np.allclose(F, _independent_forces(R, V, pairs, 1e6, 2e3, 0.04), rtol=1e-12, atol=1e-9)
+    nodes, Kx, Kv = c.jacobian_blocks()
+    n3 = R.size
+    Jx = assemble_blocks(nodes, Kx, 3, n3).toarray()
+    Jv = assemble_blocks(nodes, Kv, 3, n3).toarray()
+    h = 1e-7
+    fx = lambda x: _independent_forces(x.reshape(-1, 3), V, pairs, 1e6, 2e3, 0.04).ravel()
+    fv = lambda v: _independent_forces(R, v.reshape(-1, 3), pairs, 1e6, 2e3, 0.04).ravel()
+    Ex = np.column_stack([(fx(R.ravel() + e) - fx(R.ravel() - e)) / (2 * h) for e in h * np.eye(n3)])
+    Ev = np.column_stack([(fv(V.ravel() + e) - fv(V.ravel() - e)) / (2 * h) for e in h * np.eye(n3)])
+    assert np.abs(Jx - Ex).max() < 1e-5 * np.abs(Ex).max()
+    assert np.abs(Jv - Ev).max() < 1e-5 * np.abs(Ev).max()
+
+
+def test_broad_phase_refreshes_when_the_rope_moves():
+    p = ContactParameters(margin=0.2)
+    R, s = crossing_rope(0.5)
+    c = RopeContact(s, p)
+    assert not np.any(c.forces(R))
+    n0 = c.stats["broad_phases"]
+    R2 = R.copy()
+    R2[6:, 1] -= 0.47                                   # moved into contact: 0.03 gap
+    assert np.any(c.forces(R2))
+    assert c.stats["broad_phases"] == n0 + 1
+    assert np.isclose(c.stats["max_overlap"], 0.01)
+
+
+exu = pytest.importorskip("exudyn")
+
+
+def test_exudyn_item_callbacks_match_the_kernel():
+    from exuhoist.plugin.contact import _Callbacks
+    p = ContactParameters(damping=1e3)
+    R, s = crossing_rope(0.035)
+    nn = R.shape[0]
+    ref = np.zeros((nn, 6))
+    ref[:, :3] = R + 0.1                                  # reference + displacement = R
+    cb = _Callbacks(RopeContact(s, p), ref.ravel(), nn)
+    q = np.zeros((nn, 6))
+    q[:, :3] = -0.1
+    rng = np.random.default_rng(2)
+    qt = np.zeros((nn, 6))
+    qt[:, :3] = 0.02 * rng.standard_normal((nn, 3))
+    f = cb.force(None, 0.0, 0, list(q.ravel()), list(qt.ravel())).reshape(nn, 6)
+    F = RopeContact(s, p).forces(R, qt[:, :3])
+    assert np.allclose(f[:, :3], F) and not np.any(f[:, 3:])
+    J = cb.jacobian(None, 0.0, 0, list(q.ravel()), list(qt.ravel()), 0.7, 0.2).toarray()
+    nodes, Kx, Kv = cb.contact.jacobian_blocks()
+    E = -(0.7 * assemble_blocks(nodes, Kx, 6, 6 * nn) + 0.2 * assemble_blocks(nodes, Kv, 6, 6 * nn))
+    assert np.allclose(J, E.toarray()) and np.abs(J).max() > 1e5
