@@ -508,10 +508,10 @@ def singular_distance(r1, psi):
     return np.sqrt(np.maximum(1.0 - ct * ct, 0.0))
 
 
-def choose_chart(r1, psi, switch_below=0.5, step=np.radians(5.0)):
+def choose_chart(r1, psi, switch_below=0.6, step=np.radians(5.0)):
     """New chart for the tangents r1 (..., 3), or None to keep psi.
 
-    Keeps psi while every tangent is farther than asin(switch_below) (default 30 deg) from its
+    Keeps psi while every tangent is farther than asin(switch_below) (default 37 deg) from its
     singular axis; otherwise returns the psi on a ``step`` grid over [0, pi) whose smallest
     |e x t| is largest (if that improves on the current chart)."""
     r1 = np.asarray(r1, float).reshape(-1, 3)
@@ -571,7 +571,9 @@ def remap_chart(X, V, le, psi_from, psi_to, h=1e-6):
     Positions, slopes and their rates are unchanged; at each node phi += alpha(r')
     (chart_offset) and phi' += g_from - g_to (chart_term at the node's r' and mean r'', so that
     tau = phi' + g is kept); phi_dot and phi'_dot get the time derivatives of those offsets
-    (central differences along (r'_dot, r''_dot), step h relative to |r'|: O(h^2))."""
+    (central differences along (r'_dot, r''_dot), step h relative to |r'|: O(h^2)). alpha is
+    unwrapped along the node sequence (its change over one element is far below pi): an
+    offset that jumped by 2 pi between two nodes would put a spurious 2 pi / le into tau."""
     X, V = np.array(X, float), np.array(V, float)
     a, ad = X[:, 4:7], V[:, 4:7]
     c, cd = node_curvature_vectors(X, le), node_curvature_vectors(V, le)
@@ -582,6 +584,7 @@ def remap_chart(X, V, le, psi_from, psi_to, h=1e-6):
                 chart_term(aa, cc, psi_from) - chart_term(aa, cc, psi_to))
 
     al, dg = offsets(0.0)
+    al = np.unwrap(al)          # continuous along the rope: no 2 pi jump between nodes
     scale = h / max(float(np.max(np.linalg.norm(ad, axis=1))), 1e-300)
     (alp, dgp), (alm, dgm) = offsets(scale), offsets(-scale)
     dal = np.angle(np.exp(1j * (alp - alm))) / (2 * scale)
@@ -601,7 +604,7 @@ def twist_in_chart(X, V, psi_from, psi_to=0.0, h=1e-6):
         return X[:, 3].copy(), V[:, 3].copy()
     a, ad = X[:, 4:7], V[:, 4:7]
     scale = h / max(float(np.max(np.linalg.norm(ad, axis=1))), 1e-300)
-    al = chart_offset(a, psi_to, psi_from)
+    al = np.unwrap(chart_offset(a, psi_to, psi_from))     # continuous along the rope
     dal = np.angle(np.exp(1j * (chart_offset(a + scale * ad, psi_to, psi_from)
                                 - chart_offset(a - scale * ad, psi_to, psi_from)))) / (2 * scale)
     return X[:, 3] - al, V[:, 3] - dal

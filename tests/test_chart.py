@@ -274,3 +274,32 @@ def test_chart_switch_during_a_reference_run():
     a = simulate(sc, 0.2, chart_following=False, **kw)
     b = simulate(sc, 0.2, chart_following=[(0.1, np.radians(60.0))], **kw)
     _compare_switch(a, b, 0.1)
+
+
+def test_remap_chart_is_continuous_along_a_u_loop():
+    """The offsets of a U-loop (down-going branch +psi, up-going branch -psi) meet at +-pi for
+    psi near pi: they are unwrapped along the rope, so no 2 pi jump enters tau between two
+    nodes (it did on the paper trip at 118 s: torsion energy -957 J -> 3.2e5 J)."""
+    R0, ne = 1.25, 120
+    s = np.linspace(0.0, 4.0 + np.pi * R0 + 4.0, ne + 1)
+    X = np.zeros((s.size, 8))
+    for i, x in enumerate(s):
+        if x < 4.0:                                   # down the left branch
+            X[i, 0:3], X[i, 4:7] = (0.0, -x, 0.0), (0.0, -1.0, 0.0)
+        elif x < 4.0 + np.pi * R0:                    # round the bottom
+            th = (x - 4.0) / R0
+            X[i, 0:3] = (R0 - R0 * np.cos(th), -4.0 - R0 * np.sin(th), 0.0)
+            X[i, 4:7] = (np.sin(th), -np.cos(th), 0.0)
+        else:                                         # up the right branch
+            X[i, 0:3], X[i, 4:7] = (2 * R0, -4.0 + (x - 4.0 - np.pi * R0), 0.0), (0.0, 1.0, 0.0)
+    X[:, 3], X[:, 7] = 0.3 * s, 0.3
+    le = np.diff(s)
+    Q = dict(rho=0.0, Q_a=0.0, Q_bc=0.0, Q_d=2751.0, EI=0.0)
+    E0 = kin.chain_energy(X, 0 * X, le, **Q)
+    for deg in (150.0, 175.0):
+        psi = np.radians(deg)
+        Y, _ = kin.remap_chart(X, np.zeros_like(X), le, 0.0, psi)
+        assert np.abs(np.diff(Y[:, 3])).max() < 1.0          # no 2 pi steps between nodes
+        assert np.isclose(kin.chain_energy(Y, 0 * Y, le, **Q, psi=psi), E0, rtol=1e-3)
+        phi, _ = kin.twist_in_chart(Y, np.zeros_like(Y), psi)
+        assert np.allclose(phi, X[:, 3], atol=1e-9)           # back in the paper's chart

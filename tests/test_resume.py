@@ -88,30 +88,31 @@ def test_cli_resume_bad_folder(tmp_path):
 
 
 def test_failure_keeps_results_and_says_why(tmp_path, paper_static, monkeypatch):
-    """A failure inside Exudyn's integration (here: the frame singularity of Eq. 8 raised by
-    the torsion object's force after a few hundred calls, as when the loop rotates 90 degrees
-    out of plane) stops the run with a SimulationError that names the cause and the kept
-    time; the partial solution and the checkpoint are on disk and can be resumed."""
+    """A failure inside Exudyn's integration (here: an error raised by the torsion object's
+    force callback after a hundred calls) stops the run with a SimulationError that names the
+    cause and the kept time; the partial solution and the checkpoint are on disk and can be
+    resumed. (A singular frame in a Newton iterate does not stop the run: it gives a NaN force
+    and Exudyn halves the step.)"""
     from exuhoist.plugin import balance_rope as bmod
     from exuhoist.plugin.run import SimulationError, read_checkpoint, simulate
-    orig = bmod.TorsionCoupling.lhs
+    orig = bmod.TorsionCoupling.uf_force
     calls = {"n": 0}
 
-    def failing(self, q, q_t):
+    def failing(self, *args):
         calls["n"] += 1
         if calls["n"] > 120:
-            raise ValueError("ANCF16LC frame singular: tangent r' (nearly) along Z (Eq. 8)")
-        return orig(self, q, q_t)
+            raise RuntimeError("injected failure in the torsion force")
+        return orig(self, *args)
 
-    monkeypatch.setattr(bmod.TorsionCoupling, "lhs", failing)
+    monkeypatch.setattr(bmod.TorsionCoupling, "uf_force", failing)
     with pytest.raises(SimulationError) as info:
         simulate(Scenario.paper(), 1.0, progress=False, out_dir=tmp_path, static=paper_static)
     err = info.value
-    assert "frame singular" in str(err) and "out of its plane" in str(err)
+    assert "injected failure" in str(err)
     assert "kept in" in str(err) and 0 < err.t_kept <= err.t_failed < 1.0
     assert err.partial.t[-1] == pytest.approx(err.t_kept)
     snap, meta, part = read_checkpoint(tmp_path)
-    assert part.info["failed"] is True and "frame singular" in part.info["error"]
+    assert part.info["failed"] is True and "injected failure" in part.info["error"]
     assert snap["t"] == pytest.approx(err.t_kept) and part.t.size == err.partial.t.size
 
 

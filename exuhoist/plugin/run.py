@@ -143,7 +143,7 @@ def remesh_loop_following(mbs, items, t, k=None):
 
 def switch_chart(mbs, items, t, psi=None):
     """Move the balance rope's frame to another chart (kinematics.py "Charts") at time t
-    (between SolveSteps calls), if the current one comes within 30 degrees of a tangent.
+    (between SolveSteps calls), if the current one comes within 37 degrees (asin 0.6) of a tangent.
 
     psi None: kinematics.choose_chart over the node slopes (None = no switch); the phi
     coordinates and rates are carried over (kinematics.remap_chart: positions and slopes
@@ -373,9 +373,11 @@ def _failure_message(t_failed, t_target, reason, snap, out_dir):
     msg = (f"Exudyn's time integration failed at t = {t_failed:.6g} s (output interval ending "
            f"at {t_target:.6g} s): {why}")
     if "frame singular" in str(reason):
-        msg += (". The balance rope's tangent turned (nearly) along Z, where the ANCF16LC frame "
-                "of MODEL.md Eq. 8 (angles of the tangent about the Z axis) is singular: the "
-                "loop has rotated out of its plane by about 90 degrees about the vertical")
+        msg += (". The balance rope's tangent turned (nearly) along the singular axis of the "
+                "ANCF16LC frame (MODEL.md Eq. 8: Z, or the axis of the chart in use, "
+                "kinematics.py 'Charts'); with chart_following the chart is changed long before "
+                "that, so the tangents turned within one output interval (or the iteration "
+                "diverged)")
     kept = f"results up to t = {snap['t']:g} s are kept"
     if out_dir is not None:
         kept += f" in {Path(out_dir) / PARTIAL_NAME} (with {CHECKPOINT_NAME})"
@@ -418,13 +420,15 @@ class _StopRequest:
 class _Progress:
     """One line on stderr: simulated time, wall time, ETA."""
 
-    def __init__(self, enabled):
-        self.enabled = enabled
+    def __init__(self, enabled, t_start=0.0):
+        self.enabled, self.t_start = enabled, float(t_start)
 
     def __call__(self, t, t_end, wall, extra=""):
+        """wall: seconds since t_start (a resumed run's ETA counts from where it resumed)."""
         if not self.enabled:
             return
-        frac = min(1.0, t / t_end) if t_end > 0 else 1.0
+        span = t_end - self.t_start
+        frac = min(1.0, (t - self.t_start) / span) if span > 0 else 1.0
         eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
         sys.stderr.write(f"\r[exudyn] t = {t:8.3f} / {t_end:g} s | wall {wall:8.1f} s | "
                          f"ETA {eta:8.1f} s {extra}")
@@ -457,7 +461,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     mesh allows it. balance_rope.s becomes (nt, n) once a remesh happened; info as in the
     reference backend
     (remesh_times, remesh_k, remesh_energy_jump, remesh_force_jump, ...).
-    chart_following: at every output check whether a node's tangent came within 30 degrees of
+    chart_following: at every output check whether a node's tangent came within 37 degrees (asin 0.6) of
     the singular axis of the frame's chart and if so move to the best chart (switch_chart,
     kinematics.py "Charts"; a solver restart as after a remesh): the loop may turn about the
     vertical in a big swing, and the paper's Eq. 8 frame is singular for a tangent along Z.
@@ -483,6 +487,11 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                         newton_rtol=newton_rtol, modified_newton=modified_newton, verbose=verbose)
     ss.timeIntegration.numberOfSteps = max(1, int(round(t_end / hh)))
     br = items.balance_rope
+    # a singular frame in a Newton iterate (a diverging first step after a restart, say) gives
+    # a NaN force, so that Exudyn halves the step instead of stopping the run; a state that
+    # really reaches the chart's axis then ends in the minimum step size (and chart_following
+    # switches charts long before that)
+    br.coupling.nan_on_singular = True
     nn = br.n_nodes
     devs = (items.rbrsd_left, items.rbrsd_right)
     rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s",
@@ -578,7 +587,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     attach_solver(mbs, solver)
     if _resume is None:
         record(0.0)
-    prog = _Progress(progress)
+    prog = _Progress(progress, t_now)
     wall_int0 = last = time.perf_counter()
     snap = _snapshot(mbs, items, t_now, k_start)
 

@@ -135,7 +135,7 @@ def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
 
 def switch_chart(S, ga, psi=None):
     """Move the balance rope's frame to another chart (kinematics.py "Charts") at the
-    integrator's current time, if a node tangent came within 30 degrees of the current chart's
+    integrator's current time, if a node tangent came within 37 degrees (asin 0.6) of the current chart's
     singular axis (kinematics.choose_chart; or to the given psi). q, v are carried over by
     kinematics.remap_chart and the integrator restarts with the consistent (acc, lam, stuck
     lam_T) of the new chart. Returns None or the record of plugin.run.switch_chart."""
