@@ -303,3 +303,13 @@ def test_remap_chart_is_continuous_along_a_u_loop():
         assert np.isclose(kin.chain_energy(Y, 0 * Y, le, **Q, psi=psi), E0, rtol=1e-3)
         phi, _ = kin.twist_in_chart(Y, np.zeros_like(Y), psi)
         assert np.allclose(phi, X[:, 3], atol=1e-9)           # back in the paper's chart
+
+
+def test_end_phi_rows_from_the_end_elements(turned):
+    """TorsionCoupling.end_phi_lhs (the RBRSD's internal torque) = the end-phi rows of lhs."""
+    tc, q, qd, _ = turned
+    perm, nn = tc.perm, tc.nn
+    for v in (qd, np.zeros_like(qd)):
+        f = tc.lhs(q, v)
+        assert np.allclose(tc.end_phi_lhs(q, v), [f[perm[3]], f[perm[8 * (nn - 1) + 3]]],
+                           rtol=1e-12, atol=1e-12 * np.abs(f).max())

@@ -509,6 +509,32 @@ class TorsionCoupling:
             fpe += (self._NwT @ fphi[..., None])[..., 0]
         return self._gather(fr, fpe)
 
+    def end_phi_lhs(self, q, q_t):
+        """(2,) the rows of ``lhs`` at the phi of the first and last node, from the two end
+        elements only (the RBRSD's internal torque, asked for after every step: the whole lhs
+        would cost 400 elements for two numbers)."""
+        x = np.asarray(q, float) + self.ref
+        v = np.asarray(q_t, float)
+        out = np.empty(2)
+        for k, (e, j) in enumerate(((0, 0), (self.ne - 1, 2))):
+            xe, ve = x[self.idx[e]].reshape(4, 4), v[self.idx[e]].reshape(4, 4)
+            Xr = xe[:, :3].copy()
+            Vr = ve[:, :3].copy()
+            if self._R is not None:
+                Xr, Vr = Xr @ self._R, Vr @ self._R
+            Xp, Vp = xe[:, 3], ve[:, 3]
+            N, dN, ddN = self._N[e], self._dN[e], self._ddN[e]          # (ng, 4)
+            a, c, p = (dN @ Xr).T, (ddN @ Xr).T, dN @ Xp
+            ad, cd, pd, phd = (dN @ Vr).T, (ddN @ Vr).T, dN @ Vp, N @ Vp
+            moving = bool(np.any(v))
+            _, _, fp, fphi = self._local(list(a), list(c), p, list(ad), list(cd), pd, phd,
+                                         moving=moving)
+            val = self._dNwT[e][j] @ fp
+            if moving and self.J_m != 0.0:
+                val += self._NwT[e][j] @ fphi
+            out[k] = val
+        return out
+
     def lhs_jacobians_cs(self, q, q_t):
         """Element blocks (K, D) (ne, 16, 16) of d lhs/dq, d lhs/dq_t: complex-step derivatives
         of the pointwise ``_local`` w.r.t. its 7 + 8 local variables (exact to round-off, no

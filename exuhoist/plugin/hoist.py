@@ -105,9 +105,7 @@ class HoistItems:
         cur = exu.ConfigurationType.Current
         q = np.asarray(sd.GetODE2Coordinates(configuration=cur), float)[ltg]
         qt = np.asarray(sd.GetODE2Coordinates_t(configuration=cur), float)[ltg]
-        f = br.coupling.lhs(q, qt)
-        perm, nn = br.coupling.perm, br.n_nodes
-        return np.array([-f[perm[3]], -f[perm[8 * (nn - 1) + 3]]])
+        return -br.coupling.end_phi_lhs(q, qt)
 
 
 def balance_rope_support(scenario, X, mesh=None):
