@@ -7,7 +7,9 @@ Geometry: the rope as the polyline of its nodes (the chords of the elements: 0.2
 loop, sagitta le^2 kappa / 8 < 1 mm there); for a pair of segments [A0, A1], [B0, B1] the
 closest points A = (1-u) A0 + u A1, B = (1-w) B0 + w B1 (segment_distances),
 distance d = |A - B|, normal n = (A - B)/d, gap g = d - D (D the rope diameter: centrelines
-closer than D overlap). Pairs count when they lie more than ``min_arc`` apart along the rope.
+closer than D overlap). Pairs count when their closest points lie more than ``min_arc`` apart
+along the rope (default 1 m: neighbours never touch, a fold of the loop onto itself does; on
+the paper trip the loop folds so that points 3-8 m apart along the rope meet).
 Force on the rope at A (and -F n at B), Kelvin-Voigt and never pulling:
     F = max(0, k (D - d) - c g_dot),  g_dot = n . (A_dot - B_dot),
 distributed to the four nodes' positions with the chord weights (1-u, u, -(1-w), -w) (the
@@ -58,7 +60,7 @@ class ContactParameters:
     diameter: float = 0.04
     stiffness: float = 1.0e6
     damping: float = 5.0e3
-    min_arc: float = 6.0
+    min_arc: float = 1.0
     margin: float = 0.5
     height: float = 60.0
 
@@ -94,7 +96,7 @@ class RopeContact:
         seg = np.flatnonzero(low[:-1] | low[1:])
         a, b = np.triu_indices(seg.size, k=1)
         a, b = seg[a], seg[b]
-        far = self.s[b] - self.s[a + 1] > p.min_arc
+        far = self.s[b + 1] - self.s[a] > p.min_arc          # may hold points min_arc apart
         a, b = a[far], b[far]
         if a.size:
             d, _, _ = segment_distances(R[a], R[a + 1], R[b], R[b + 1])
@@ -123,6 +125,13 @@ class RopeContact:
         p = self.p
         d, u, w = segment_distances(R[a], R[a + 1], R[b], R[b + 1])
         on = d < p.diameter
+        if not np.any(on):
+            return F
+        # the closest points must lie more than min_arc apart along the rope (the criterion of
+        # analysis.branch_clearance: a fold of the rope onto itself counts, neighbours do not)
+        sa = self.s[a] + u * (self.s[a + 1] - self.s[a])
+        sb = self.s[b] + w * (self.s[b + 1] - self.s[b])
+        on &= sb - sa > p.min_arc
         if not np.any(on):
             return F
         a, b, d, u, w = a[on], b[on], d[on], u[on], w[on]

@@ -513,7 +513,8 @@ def choose_chart(r1, psi, switch_below=0.6, step=np.radians(5.0)):
 
     Keeps psi while every tangent is farther than asin(switch_below) (default 37 deg) from its
     singular axis; otherwise returns the psi on a ``step`` grid over [0, pi) whose smallest
-    |e x t| is largest (if that improves on the current chart)."""
+    |e x t| is largest, if that improves on the current chart by more than 0.02 (a switch is
+    a solver restart: none to the same axis)."""
     r1 = np.asarray(r1, float).reshape(-1, 3)
     cur = float(np.min(singular_distance(r1, psi)))
     if cur >= switch_below:
@@ -524,7 +525,8 @@ def choose_chart(r1, psi, switch_below=0.6, step=np.radians(5.0)):
     ct = t @ E.T                                                                  # (n, nc)
     best = np.sqrt(np.maximum(1.0 - ct * ct, 0.0)).min(axis=0)
     j = int(np.argmax(best))
-    return float(cands[j]) if best[j] > cur else None
+    same = abs(np.angle(np.exp(2j * (cands[j] - psi)))) < 1e-9      # the axis it already has
+    return float(cands[j]) if best[j] > cur + 0.02 and not same else None
 
 
 def chart_term(r1, r2, psi=0.0):

@@ -126,8 +126,9 @@ class Contact:
                           "penalty stiffness per contact pair", min_open=0)
     damping: float = _f(5.0e3, "N s/m", CHOICE + ": about twice critical for a 0.2 m loop element",
                         "contact damping (never pulls)", min=0)
-    min_arc: float = _f(6.0, "m", CHOICE, "only rope parts farther apart than this along the "
-                        "rope can touch", min_open=0)
+    min_arc: float = _f(1.0, "m", CHOICE + ": the loop folds (points 3-8 m apart along the rope "
+                        "meet on the paper trip)", "only rope points farther apart than this "
+                        "along the rope can touch", min_open=0)
 
 
 TABLE2_LENGTHS = (6.4, 6.4, 6.4, 6.4, 16.0, 6.4, 6.4, 6.4, 905.6)

@@ -45,8 +45,10 @@ def test_force_law_third_law_and_moments():
     assert F[:6, 1].sum() < 0 < F[6:, 1].sum()                # pushes the upper part up
     # no contact at a gap above D, none between neighbours along the rope
     assert not np.any(c.forces(crossing_rope(0.041)[0]))
-    c2 = RopeContact(np.arange(12) * 0.2, p)                  # all within min_arc along it
+    c2 = RopeContact(np.arange(12) * 0.08, p)                 # all within min_arc along it
     assert not np.any(c2.forces(R))
+    c3 = RopeContact(np.arange(12) * 0.2, p)                  # the crossing points 1.2 m apart
+    assert np.any(c3.forces(R))
     with pytest.raises(ValueError, match="stiffness"):
         ContactParameters(stiffness=0.0)
 
