@@ -127,3 +127,42 @@ def test_exudyn_item_callbacks_match_the_kernel():
     nodes, Kx, Kv = cb.contact.jacobian_blocks()
     E = -(0.7 * assemble_blocks(nodes, Kx, 6, 6 * nn) + 0.2 * assemble_blocks(nodes, Kv, 6, 6 * nn))
     assert np.allclose(J, E.toarray()) and np.abs(J).max() > 1e5
+
+
+def test_reference_hoist_system_applies_the_contact():
+    """HoistSystem (NumPy reference): with two balance-rope nodes far apart along the rope put
+    into contact, its force holds minus the kernel's contact forces on the node positions and
+    its stiffness minus the kernel's blocks (df/dq, f = internal - external)."""
+    from exuhoist.reference.system import HoistSystem
+    from exuhoist.scenario import Scenario
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_reference_system import small                  # the small hoist of those tests
+    sc = small()
+    S_on = HoistSystem(sc)
+    S_off = HoistSystem(sc.with_updates({"contact.enabled": False}))
+    nn = S_on.el.n_nodes
+    rng = np.random.default_rng(4)
+    q = rng.normal(scale=0.01, size=S_on.n)
+    v = rng.normal(scale=0.01, size=S_on.n)
+    qb = q[S_on.iB].reshape(nn, 8)
+    s = S_on.mesh.node_s
+    i, j = 2, int(np.searchsorted(s, s[2] + 5.0))
+    qb[:, 0:3] = np.stack([np.zeros(nn), -s, np.zeros(nn)], -1)      # a straight vertical rope
+    qb[j, 0:3] = qb[i, 0:3] + (0.03, 0.0, 0.0)                        # ... with a fold: j at i
+    qb[j + 1, 0:3] = qb[i + 1, 0:3] + (0.03, 0.0, 0.0)
+    q[S_on.iB] = qb.ravel()
+    df = S_on.force(q, v, 0.0) - S_off.force(q, v, 0.0)
+    ker = RopeContact(s, ContactParameters(min_arc=sc.contact.min_arc))
+    F = ker.forces(qb[:, 0:3], v[S_on.iB].reshape(nn, 8)[:, 0:3])
+    assert np.abs(F).max() > 1e3
+    expect = np.zeros((nn, 8))
+    expect[:, 0:3] = -F
+    assert np.abs(df[S_on.iB] - expect.ravel()).max() < 1e-9 * np.abs(F).max(), np.abs(df[S_on.iB] - expect.ravel()).max()
+    assert np.allclose(np.delete(df, np.arange(S_on.n)[S_on.iB]), 0.0)
+    (K1, C1), (K0, C0) = S_on.force_jacobians(q, v, 0.0), S_off.force_jacobians(q, v, 0.0)
+    nodes, Kx, Kv = ker.jacobian_blocks()
+    nb = 8 * nn
+    assert np.allclose((K1 - K0).toarray()[S_on.iB, S_on.iB], -assemble_blocks(nodes, Kx, 8, nb).toarray())
+    assert np.allclose((C1 - C0).toarray()[S_on.iB, S_on.iB], -assemble_blocks(nodes, Kv, 8, nb).toarray())
