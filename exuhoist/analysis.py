@@ -364,7 +364,8 @@ def dominant_frequency(t, x, t0=None, t1=None, fmin=0.05, fmax=2.0):
     """Frequency [Hz] of the largest spectral peak of x in [t0, t1] within [fmin, fmax].
 
     Linear detrend, Hann window, 16x zero padding, parabolic peak interpolation (error well
-    below the resolution 1/(t1 - t0))."""
+    below the resolution 1/(t1 - t0)). A peak is a local maximum of the spectrum: the slope of
+    content below fmin (a slow drift) at the band edge does not count (NaN if there is none)."""
     t, x = _uniform(t, x)
     sel = np.ones(t.size, bool)
     if t0 is not None:
@@ -379,7 +380,9 @@ def dominant_frequency(t, x, t0=None, t1=None, fmin=0.05, fmax=2.0):
     nfft = 1 << int(np.ceil(np.log2(16 * xs.size)))
     A = np.abs(np.fft.rfft(xs * w, nfft))
     f = np.fft.rfftfreq(nfft, _dt(ts))
-    band = np.flatnonzero((f >= fmin) & (f <= fmax))
+    band = np.flatnonzero((f >= fmin) & (f <= fmax) & (np.arange(f.size) > 0)
+                          & (np.arange(f.size) < f.size - 1))
+    band = band[(A[band] > A[band - 1]) & (A[band] >= A[band + 1])]      # local maxima only
     if band.size == 0 or not np.any(A[band] > 0):
         return float("nan")
     i = band[np.argmax(A[band])]

@@ -176,6 +176,9 @@ def test_dominant_frequency_and_spectrogram():
     f = A.dominant_frequency(t, x, 100.0, 140.0)
     assert f == pytest.approx(0.38, abs=0.25 / 40.0)
     assert A.dominant_frequency(t, x, 100.0, 140.0, fmin=0.8) == pytest.approx(1.3, abs=0.01)
+    # a large slow swing (0.02 Hz, below the band) does not pass for a peak at fmin
+    drift = x + 3.0 * np.sin(2 * np.pi * 0.02 * t)
+    assert A.dominant_frequency(t, drift, 100.0, 140.0) == pytest.approx(0.38, abs=0.25 / 40.0)
     fr, tc, S = A.time_frequency(t, x)
     assert fr.max() <= 2.0 and S.shape == (fr.size, tc.size)
     assert tc[0] >= t[0] and tc[-1] <= t[-1]
