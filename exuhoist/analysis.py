@@ -37,7 +37,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .contact import segment_distances
+from .contact import segment_distances, segment_pairs
 from .mesh import loop_position_estimate
 from .trip import Trip, trip_phases
 
@@ -588,13 +588,6 @@ class BranchClearance:
     y_top: float
 
 
-@lru_cache(maxsize=8)
-def _segment_pairs(m):
-    """Index arrays (a, b), a < b, of all pairs of m segments (cached per m)."""
-    a, b = np.triu_indices(m, k=1)
-    return a, b
-
-
 def branch_clearance(solution, y_top=0.0, min_arc=6.0):
     """How close the loop comes to itself (the collision check users run the model for): at each
     output, the rope below ``y_top`` as the polyline through its nodes (chords of elements of
@@ -616,7 +609,7 @@ def branch_clearance(solution, y_top=0.0, min_arc=6.0):
         k0, k1 = max(idx[0] - 1, 0), min(idx[-1] + 1, R.shape[0] - 1)
         P, sp = R[k0:k1 + 1], si[k0:k1 + 1]
         # segment pairs a < b that can lie more than min_arc apart along the rope (each pair once)
-        a, b = _segment_pairs(P.shape[0] - 1)
+        a, b = segment_pairs(P.shape[0] - 1)
         far = sp[b + 1] - sp[a] > min_arc
         a, b = a[far], b[far]
         if a.size == 0:

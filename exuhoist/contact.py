@@ -25,11 +25,13 @@ The broad phase (candidate pairs) is refreshed when a node has moved more than a
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 
-__all__ = ["RopeContact", "ContactParameters", "segment_distances", "assemble_blocks"]
+__all__ = ["RopeContact", "ContactParameters", "segment_distances", "segment_pairs",
+           "assemble_blocks"]
 
 
 def segment_distances(P0, P1, Q0, Q1):
@@ -50,6 +52,12 @@ def segment_distances(P0, P1, Q0, Q1):
                  np.where(hi, np.clip((b - c) / np.maximum(a, 1e-300), 0, 1), u))
     dv = r + u[..., None] * d1 - w[..., None] * d2
     return np.sqrt((dv * dv).sum(-1)), u, w
+
+
+@lru_cache(maxsize=8)
+def segment_pairs(m):
+    """Index arrays (a, b), a < b, of all pairs of m segments (cached per m)."""
+    return np.triu_indices(m, k=1)
 
 
 @dataclass(frozen=True)
@@ -94,7 +102,7 @@ class RopeContact:
         y0 = R[:, 1].min()
         low = R[:, 1] < y0 + p.height
         seg = np.flatnonzero(low[:-1] | low[1:])
-        a, b = np.triu_indices(seg.size, k=1)
+        a, b = segment_pairs(seg.size)
         a, b = seg[a], seg[b]
         far = self.s[b + 1] - self.s[a] > p.min_arc          # may hold points min_arc apart
         a, b = a[far], b[far]

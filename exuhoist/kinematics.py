@@ -579,43 +579,49 @@ def remap_chart(X, V, le, psi_from, psi_to, h=1e-6):
     X, V = np.array(X, float), np.array(V, float)
     a, ad = X[:, 4:7], V[:, 4:7]
     c, cd = node_curvature_vectors(X, le), node_curvature_vectors(V, le)
+    al, dal = _offset_and_rate(a, ad, psi_from, psi_to, h)
 
-    def offsets(s):
+    def dg(s):                  # g_from - g_to at the state moved by s along the rates
         aa, cc = a + s * ad, c + s * cd
-        return (chart_offset(aa, psi_from, psi_to),
-                chart_term(aa, cc, psi_from) - chart_term(aa, cc, psi_to))
+        return chart_term(aa, cc, psi_from) - chart_term(aa, cc, psi_to)
 
-    al, dg = offsets(0.0)
-    al = np.unwrap(al)          # continuous along the rope: no 2 pi jump between nodes
-    scale = h / max(float(np.max(np.linalg.norm(ad, axis=1))), 1e-300)
-    (alp, dgp), (alm, dgm) = offsets(scale), offsets(-scale)
-    dal = np.angle(np.exp(1j * (alp - alm))) / (2 * scale)
+    scale = _rate_step(ad, h)
     X[:, 3] += al
-    X[:, 7] += dg
+    X[:, 7] += dg(0.0)
     V[:, 3] += dal
-    V[:, 7] += (dgp - dgm) / (2 * scale)
+    V[:, 7] += (dg(scale) - dg(-scale)) / (2 * scale)
     return X, V
+
+
+def _rate_step(ad, h):
+    """Time step of the central differences along the rates ad: moves r' by at most h."""
+    return h / max(float(np.max(np.linalg.norm(ad, axis=1))), 1e-300)
+
+
+def _offset_and_rate(a, ad, psi_from, psi_to, h):
+    """(alpha, d alpha/dt) (n,) of chart_offset(r', psi_from, psi_to) at node slopes a moving
+    at ad: alpha unwrapped along the nodes, its rate by central differences (_rate_step)."""
+    scale = _rate_step(ad, h)
+    al = np.unwrap(chart_offset(a, psi_from, psi_to))   # continuous along the rope
+    d = chart_offset(a + scale * ad, psi_from, psi_to) - chart_offset(a - scale * ad, psi_from, psi_to)
+    return al, np.angle(np.exp(1j * d)) / (2 * scale)
 
 
 def twist_in_chart(X, V, psi_from, psi_to=0.0, h=1e-6):
     """(phi, phi_dot) (n,) at the nodes of X, V (n, 8) (phi in chart psi_from) expressed in
-    chart psi_to (default the paper's Eq. 8 chart): phi - alpha, phi_dot - d alpha/dt with
-    alpha = chart_offset(r', psi_to, psi_from). Undefined where r' is along e(psi_to)."""
+    chart psi_to (default the paper's Eq. 8 chart): phi + alpha, phi_dot + d alpha/dt with
+    alpha = chart_offset(r', psi_from, psi_to). Undefined where r' is along e(psi_to)."""
     X, V = np.asarray(X, float), np.asarray(V, float)
     if psi_from == psi_to:
         return X[:, 3].copy(), V[:, 3].copy()
-    a, ad = X[:, 4:7], V[:, 4:7]
-    scale = h / max(float(np.max(np.linalg.norm(ad, axis=1))), 1e-300)
-    al = np.unwrap(chart_offset(a, psi_to, psi_from))     # continuous along the rope
-    dal = np.angle(np.exp(1j * (chart_offset(a + scale * ad, psi_to, psi_from)
-                                - chart_offset(a - scale * ad, psi_to, psi_from)))) / (2 * scale)
-    return X[:, 3] - al, V[:, 3] - dal
+    al, dal = _offset_and_rate(X[:, 4:7], V[:, 4:7], psi_from, psi_to, h)
+    return X[:, 3] + al, V[:, 3] + dal
 
 
 def chart_schedule(chart_following):
-    """psi-or-None function of the output time: None (choose_chart decides) for True; the
-    forced switches of a list of (t, psi) pairs, each once at the first output at or after t
-    (never a free switch then); callers skip the check entirely for False."""
+    """Function of the output time giving what switch_chart is asked for: None (choose_chart
+    decides) for True; for a list of (t, psi) pairs the forced psi once at the first output at
+    or after each t, and False (no switch) otherwise; callers skip the check for False."""
     if chart_following is True or chart_following is False:
         return lambda t: None
     pending = sorted((float(t), float(p)) for t, p in chart_following)
@@ -623,12 +629,5 @@ def chart_schedule(chart_following):
     def forced(t):
         if pending and t >= pending[0][0] - 1e-9 * max(1.0, t):
             return pending.pop(0)[1]
-        return _NO_SWITCH
+        return False
     return forced
-
-
-class NoSwitch(float):
-    """Marker for 'no switch at this output' in a forced chart schedule."""
-
-
-_NO_SWITCH = NoSwitch("nan")

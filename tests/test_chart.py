@@ -96,11 +96,17 @@ def test_remap_chart_keeps_tau_and_converges():
         tau0 = X[:, 7] + kin.chart_term(X[:, 4:7], c, 0.0)
         tau1 = Y[:, 7] + kin.chart_term(Y[:, 4:7], c, psi)
         assert relerr(tau1, tau0) < 1e-13
-        # phi_dot offset = d alpha/dt along the slope rates: finite difference in time
+        # the frame's spin about the tangent, n_dot . b (time differences of the frame
+        # itself), is the same at every node in both charts with the remapped phi_dot
         h = 1e-6
-        dal = (kin.chart_offset(X[:, 4:7] + h * V[:, 4:7], 0.0, psi)
-               - kin.chart_offset(X[:, 4:7] - h * V[:, 4:7], 0.0, psi)) / (2 * h)
-        assert np.allclose(W[:, 3] - V[:, 3], dal, atol=1e-8)
+
+        def spin(A, B, p):
+            a, ad = A[:, 4:7], B[:, 4:7]
+            _, n1, _ = kin.frame(a + h * ad, A[:, 3] + h * B[:, 3], p)
+            _, n0, b = kin.frame(a - h * ad, A[:, 3] - h * B[:, 3], p)
+            return np.einsum("ij,ij->i", (n1 - n0) / (2 * h), kin.frame(a, A[:, 3], p)[2])
+
+        assert np.allclose(spin(Y, W, psi), spin(X, V, 0.0), atol=1e-7)
         E0 = kin.chain_energy(X, np.zeros_like(X), le, 0.0, **Q, psi=0.0)
         E1 = kin.chain_energy(Y, np.zeros_like(Y), le, 0.0, **Q, psi=psi)
         errs.append(abs(E1 - E0) / E0)
@@ -111,6 +117,7 @@ def test_remap_chart_keeps_tau_and_converges():
 # ---------------------------------------------------------------- the Exudyn torsion object
 exu = pytest.importorskip("exudyn")
 from exuhoist.plugin.balance_rope import TorsionCoupling  # noqa: E402
+from rope_states import bent_twisted_chain  # noqa: E402
 from exuhoist.plugin.cable import ancf16_permutation  # noqa: E402
 
 LE = np.array([0.5, 0.3, 0.8, 0.4])
@@ -124,21 +131,10 @@ def _fd(f, x, h):
 @pytest.fixture(scope="module")
 def turned():
     """A curved, twisted, moving 3-D state; torsion object in chart 70 deg."""
-    rng = np.random.default_rng(0)
-    nn, n = LE.size + 1, 8 * (LE.size + 1)
-    s = np.concatenate([[0.0], np.cumsum(LE)])
-    X = np.zeros((nn, 8))
-    X[:, 0], X[:, 1], X[:, 2] = np.sin(s), 1 - np.cos(s), 0.2 * s
-    X[:, 4], X[:, 5], X[:, 6] = np.cos(s) * 1.01, np.sin(s) * 1.01, 0.2
-    X[:, 3], X[:, 7] = 0.3 * s ** 2, 0.6 * s
-    X += 0.02 * rng.standard_normal(X.shape)
-    perm = ancf16_permutation(nn)
-    x = np.empty(n)
-    x[perm] = X.ravel()
-    ref = x + 0.1 * rng.standard_normal(n)
+    X, x, ref, qd = bent_twisted_chain(LE, seed=0)
     tc = TorsionCoupling(LE, ref, Q_BC, Q_D, 1e-3, 0.01)
     tc.set_chart(np.radians(70.0))
-    return tc, x - ref, rng.standard_normal(n), X
+    return tc, x - ref, qd, X
 
 
 def test_torsion_object_in_a_chart_is_consistent(turned):

@@ -134,10 +134,6 @@ def test_reference_hoist_system_applies_the_contact():
     into contact, its force holds minus the kernel's contact forces on the node positions and
     its stiffness minus the kernel's blocks (df/dq, f = internal - external)."""
     from exuhoist.reference.system import HoistSystem
-    from exuhoist.scenario import Scenario
-    import sys
-    from pathlib import Path
-    sys.path.insert(0, str(Path(__file__).parent))
     from test_reference_system import small                  # the small hoist of those tests
     sc = small()
     S_on = HoistSystem(sc)

@@ -15,7 +15,8 @@ import exudyn.itemInterface as eii  # noqa: E402
 
 from exuhoist import kinematics as kin  # noqa: E402
 from exuhoist.plugin.balance_rope import TorsionCoupling, add_balance_rope  # noqa: E402
-from exuhoist.plugin.cable import ancf16_permutation, dynamic_settings  # noqa: E402
+from rope_states import bent_twisted_chain  # noqa: E402
+from exuhoist.plugin.cable import dynamic_settings  # noqa: E402
 from exuhoist.scenario import Scenario  # noqa: E402
 
 P = dict(Q_a=1.097e8, Q_b=2.371e5, Q_c=2.301e5, Q_d=2.751e3, EI=52.12, rho=6.42)
@@ -40,20 +41,9 @@ def fd(f, x, h):
 def random_state():
     """A curved, stretched, twisted 3-D state on a non-uniform 4-element mesh, an arbitrary
     (different) reference, random velocities; object-local vectors."""
-    rng = np.random.default_rng(0)
-    nn, n = LE.size + 1, 8 * (LE.size + 1)
-    s = np.concatenate([[0.0], np.cumsum(LE)])
-    X = np.zeros((nn, 8))
-    X[:, 0], X[:, 1], X[:, 2] = np.sin(s), 1 - np.cos(s), 0.2 * s
-    X[:, 4], X[:, 5], X[:, 6] = np.cos(s) * 1.01, np.sin(s) * 1.01, 0.2
-    X[:, 3], X[:, 7] = 0.3 * s ** 2, 0.6 * s
-    X += 0.02 * rng.standard_normal(X.shape)
-    perm = ancf16_permutation(nn)
-    x = np.empty(n)
-    x[perm] = X.ravel()
-    ref = x + 0.1 * rng.standard_normal(n)
+    X, x, ref, qd = bent_twisted_chain(LE, seed=0)
     tc = TorsionCoupling(LE, ref, Q_BC, P["Q_d"], 1e-3, 0.01)
-    return tc, x - ref, rng.standard_normal(n), X
+    return tc, x - ref, qd, X
 
 
 def test_energy_matches_kernel_and_force_is_its_gradient(random_state):

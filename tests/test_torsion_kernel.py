@@ -18,7 +18,7 @@ pytest.importorskip("exudyn")
 
 from exuhoist.plugin import torsion_kernel as tk  # noqa: E402
 from exuhoist.plugin.balance_rope import TorsionCoupling  # noqa: E402
-from exuhoist.plugin.cable import ancf16_permutation  # noqa: E402
+from rope_states import bent_twisted_chain  # noqa: E402
 
 Q_BC, Q_D, J_M, ZETA = 2.336e5, 2.751e3, 1e-3, 0.01
 LE = np.array([0.5, 0.3, 0.8, 0.4, 0.6, 0.25])
@@ -33,19 +33,9 @@ def relerr(a, b):
 def _coupling(Q_bc=Q_BC, Q_d=Q_D, J_m=J_M, zeta_B=ZETA, le=LE, seed=0):
     """A bent (helix-like), stretched, twisted 3-D state on a non-uniform mesh, a different
     reference, random velocities (seeded); object-local q, q_t."""
-    rng = np.random.default_rng(seed)
-    nn, n = le.size + 1, 8 * (le.size + 1)
-    s = np.concatenate([[0.0], np.cumsum(le)])
-    X = np.zeros((nn, 8))
-    X[:, 0], X[:, 1], X[:, 2] = np.sin(s), 1 - np.cos(s), 0.2 * s
-    X[:, 4], X[:, 5], X[:, 6] = np.cos(s) * 1.01, np.sin(s) * 1.01, 0.2
-    X[:, 3], X[:, 7] = 0.3 * s ** 2, 0.6 * s
-    X += 0.02 * rng.standard_normal(X.shape)
-    x = np.empty(n)
-    x[ancf16_permutation(nn)] = X.ravel()
-    ref = x + 0.1 * rng.standard_normal(n)
+    _, x, ref, qd = bent_twisted_chain(le, seed)
     tc = TorsionCoupling(le, ref, Q_bc, Q_d, J_m, zeta_B)
-    return tc, x - ref, rng.standard_normal(n)
+    return tc, x - ref, qd
 
 
 @pytest.fixture(scope="module")

@@ -516,6 +516,7 @@ class TorsionCoupling:
         x = np.asarray(q, float) + self.ref
         v = np.asarray(q_t, float)
         out = np.empty(2)
+        moving = bool(np.any(v))
         for k, (e, j) in enumerate(((0, 0), (self.ne - 1, 2))):
             xe, ve = x[self.idx[e]].reshape(4, 4), v[self.idx[e]].reshape(4, 4)
             Xr = xe[:, :3].copy()
@@ -526,7 +527,6 @@ class TorsionCoupling:
             N, dN, ddN = self._N[e], self._dN[e], self._ddN[e]          # (ng, 4)
             a, c, p = (dN @ Xr).T, (ddN @ Xr).T, dN @ Xp
             ad, cd, pd, phd = (dN @ Vr).T, (ddN @ Vr).T, dN @ Vp, N @ Vp
-            moving = bool(np.any(v))
             _, _, fp, fphi = self._local(list(a), list(c), p, list(ad), list(cd), pd, phd,
                                          moving=moving)
             val = self._dNwT[e][j] @ fp

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import exudyn as exu
 
-from ..kinematics import (NoSwitch, chain_energy, chart_schedule, choose_chart, remap_chart,
+from ..kinematics import (chain_energy, chart_schedule, choose_chart, remap_chart,
                           singular_distance, twist_in_chart)
 from ..mesh import (loop_coordinate, loop_following_available, shift_and_remap, shift_plan,
                     shifted_mesh)
@@ -152,7 +152,7 @@ def switch_chart(mbs, items, t, psi=None):
     configurations; the caller restarts the solver, as after a remesh. Returns None or a
     record: t, psi_from, psi_to [rad], distance_before/after (smallest |e x t| of the nodes),
     energy_before/after/jump (as for a remesh) and the attachment forces."""
-    if isinstance(psi, NoSwitch):
+    if psi is False:
         return None
     br = items.balance_rope
     tc = br.coupling

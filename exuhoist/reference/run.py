@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..kinematics import NoSwitch, chart_schedule, choose_chart, remap_chart, singular_distance, twist_in_chart
+from ..kinematics import chart_schedule, choose_chart, remap_chart, singular_distance, twist_in_chart
 from ..mesh import (fine_part_centre, loop_coordinate, loop_following_available,
                     shift_and_remap, shift_plan)
 from ..solution import BalanceRopeHistory, Solution, chart_info, contact_info, node_s_history, remesh_info
@@ -139,7 +139,7 @@ def switch_chart(S, ga, psi=None):
     singular axis (kinematics.choose_chart; or to the given psi). q, v are carried over by
     kinematics.remap_chart and the integrator restarts with the consistent (acc, lam, stuck
     lam_T) of the new chart. Returns None or the record of plugin.run.switch_chart."""
-    if isinstance(psi, NoSwitch):
+    if psi is False:
         return None
     iB, nn = S.iB, S.el.n_nodes
     q, v = ga.q.copy(), ga.v.copy()
