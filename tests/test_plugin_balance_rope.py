@@ -216,14 +216,16 @@ def test_vertical_rope_end_mass_free_twist_closed_form():
     assert np.allclose(Y[:, 7], -Q_BC / P["Q_d"] * eps_n, rtol=1e-6)
 
 
-def test_rigid_spin_dynamics_uses_rotary_inertia():
+@pytest.mark.parametrize("mass", ["split", "callback"])
+def test_rigid_spin_dynamics_uses_rotary_inertia(mass):
     """Straight free-twist rope, ends pinned in position, constant torque T at one end:
     the mean twist follows the rigid spin  T t^2 / (2 * 2 J_m L) (axial angular momentum;
-    |n_dot|^2 + |b_dot|^2 = 2 phi_dot^2 on a straight rope), whatever the torsion waves do."""
+    |n_dot|^2 + |b_dot|^2 = 2 phi_dot^2 on a straight rope), whatever the torsion waves do.
+    Split mass: the whole J_m sits in the constant M0 (r' does not change)."""
     le = np.array([0.5, 0.25, 0.75, 0.5])
     L, T, J_m = le.sum(), 1.0, 6.42e-4
     s, X = _straight(le, (1.0, 0.0, 0.0))
-    SC, mbs, items, gm = _system(le, X, J_m=J_m)
+    SC, mbs, items, gm = _system(le, X, J_m=J_m, mass=mass)
     _fix(mbs, gm, items.cable.nodes[0], (0, 1, 2))
     _fix(mbs, gm, items.cable.nodes[-1], (0, 1, 2))
     mbs.AddLoad(eii.LoadCoordinate(markerNumber=items.phi_marker(mbs, -1), load=T))
@@ -236,7 +238,8 @@ def test_rigid_spin_dynamics_uses_rotary_inertia():
     # exact integral of the Hermite-interpolated phi (Eq. 31)
     mean_phi = np.sum(le / 2 * (Y[:-1, 3] + Y[1:, 3]) + le ** 2 / 12 * (Y[:-1, 7] - Y[1:, 7])) / L
     assert np.isclose(mean_phi, T * t_end ** 2 / (4 * J_m * L), rtol=1e-9)
-    assert items.coupling.stats["mass"] > 0 and items.coupling.stats["jacobian"] > 0
+    assert items.coupling.stats["jacobian"] > 0
+    assert items.coupling.stats["mass" if mass == "callback" else "mass_evaluations"] > 0
 
 
 # ---------------------------------------------------------------- cross-check, paper U-loop
@@ -337,3 +340,29 @@ def test_mass_update_modes_agree_on_a_swinging_twisted_rope():
     assert effect > 1e-3
     assert np.abs(out["step", 1e-2] - ref).max() < 0.1 * effect
     assert np.abs(out["constant", 1e-2] - ref).max() < 0.1 * effect
+
+
+def test_split_mass_equals_callback_on_a_swinging_twisted_rope():
+    """The swinging twisted rope above (r' turns, so M_rot(q) - M0 does not vanish): the split
+    mass (constant M0 + remainder force, plugin/split_mass.py) and the mass callback give the
+    same run to round-off, for mass_update 'iteration' and 'step'."""
+    le = np.array([0.5, 0.5, 0.5, 0.5])
+    s = np.concatenate([[0.0], np.cumsum(le)])
+    th = (s - 1.0) * 0.8
+    X = np.zeros((s.size, 8))
+    X[:, 0], X[:, 1] = np.sin(th) / 0.8, (np.cos(th) - np.cos(0.8)) / 0.8
+    X[:, 4], X[:, 5] = np.cos(th), -np.sin(th)
+    X[:, 3], X[:, 7] = 0.05 * np.sin(np.pi * s / 2), 0.025 * np.pi * np.cos(np.pi * s / 2)
+    for mode in ("iteration", "step"):
+        out = {}
+        for mass in ("split", "callback"):
+            SC, mbs, items, gm = _system(le, X, g=9.81, J_m=1e-2, zeta_B=0.002,
+                                         mass_update=mode, mass=mass)
+            for i in (0, -1):
+                _fix(mbs, gm, items.cable.nodes[i], (0, 1, 2))
+            mbs.Assemble()
+            mbs.SolveDynamic(dynamic_settings(1e-3, 0.05, relative_tolerance=1e-8,
+                                              absolute_tolerance=1e-8))
+            out[mass] = items.coordinates(mbs)
+        assert np.abs(out["callback"] - X).max() > 0.1                   # it moves
+        assert np.abs(out["split"] - out["callback"]).max() < 1e-9

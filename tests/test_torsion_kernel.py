@@ -114,6 +114,19 @@ def test_csr_data_and_scatter_equal_the_class_assembly(state):
         tk.jacobian_csr_data(*_args(tc, q, qd), 1.0, 0.5, *_ops(tc), tc._inv[:-1], tc.nnz)
 
 
+def test_rotary_mass_equals_class_blocks(state):
+    """The compiled M_rot (Eq. 12/22) against the class's NumPy assembly of
+    kinematics.frame_inertia (B0^T M_u B0); the class's split-mass path uses it."""
+    tc, q, qd = state
+    ref = np.bincount(tc._inv, weights=tc.rotary_mass_blocks(q).ravel(), minlength=tc.nnz)
+    z, _ = tc._fields(q + tc.ref, qd)
+    data = tk.rotary_mass_csr_data(z[0], tc.J_m, tc._N, tc._dN, tc.wl, tc._inv, tc.nnz)
+    assert relerr(data, ref) < TOL
+    assert relerr(tc._rotary_mass_data(q), ref) < TOL
+    with pytest.raises(ValueError):
+        tk.rotary_mass_csr_data(z[0][:, :2], tc.J_m, tc._N, tc._dN, tc.wl, tc._inv, tc.nnz)
+
+
 def test_force_equals_lhs(state):
     tc, q, qd = state
     for v in (qd, np.zeros_like(qd)):

@@ -23,8 +23,11 @@ Items created by ``add_balance_rope``:
         /|r'|^3 makes EI effectively EI |r'|^2 (relative 1e-3) and puts -2 EI kappa^2 instead
         of -3 EI kappa^2 of axial force into the bend: N = Q_a eps + Q_bc tau at the loop bottom
         differs from the reference by EI kappa^2 ~ 70 N (kappa = 1.16 1/m), nowhere else.
-      - rotary inertia 1/2 J_m (|n_dot|^2 + |b_dot|^2) (Eq. 12): q-dependent mass through the
-        massMatrixUserFunction (M_rot(q) = int B0^T M_u(r') B0, kinematics.frame_inertia) and the
+      - rotary inertia 1/2 J_m (|n_dot|^2 + |b_dot|^2) (Eq. 12): q-dependent mass
+        M_rot(q) = int B0^T M_u(r') B0 (kinematics.frame_inertia), by default split
+        (mass='split', plugin/split_mass.py): M0 = M_rot(q0) as the object's constant massMatrix
+        and (M_rot(q) - M0) q_tt in the force callback, so that Exudyn's system mass matrix
+        stays constant (mass='callback': a massMatrixUserFunction; the same residual), and the
         quadratic-velocity force f_qv = dM/dt q_dot - d/dq (1/2 q_dot^T M q_dot) (Lagrange; the
         term Eq. 20 omits) in the forceUserFunction, with its exact q and q_dot Jacobians.
       - damping zeta_B of the coupling/torsion part, dissipation
@@ -39,14 +42,14 @@ Items created by ``add_balance_rope``:
     check both against each other (1e-12) and against central differences. The derivative of
     M_rot(q) q_ddot w.r.t. q is left out (Exudyn gives the callback no q_ddot; it is
     O(J_m |q_ddot|), ~1e-4 of the translational inertia terms; modified Newton anyway).
-    Rotary mass callback: mass_update 'step' (default: evaluated once per time step, at the
-    first call = the predictor, and returned cached for the step's other Newton iterations;
-    M_rot changes within a step by O(h |r'_dot|) ~ 5 % in the loop during the trip
+    Rotary mass (split remainder or callback): mass_update 'step' (default: evaluated once per
+    time step, at the first call = the predictor, and kept for the step's other Newton
+    iterations; M_rot changes within a step by O(h |r'_dot|) ~ 5 % in the loop during the trip
     (v kappa h = 6 * 0.8 * 0.01), on a term ~1e-4 of the inertia), 'iteration' (exact: every
-    Newton iteration; each call costs Exudyn a re-assembly of the mass matrix), 'constant'
-    (M_rot(q0) as a constant sparse massMatrix, no callback: fastest, but only for small motions
-    about the initial state: NOT for a trip, where the material runs through the loop and
-    M_rot(r') turns with the tangent). f_qv is always the exact Lagrange term of M_rot(q).
+    Newton iteration; with mass='callback' each call costs Exudyn a re-assembly of the system
+    mass matrix), 'constant' (M_rot(q0) as a constant sparse massMatrix, no remainder: only
+    for small motions about the initial state: NOT for a trip, where the material runs
+    through the loop and M_rot(r') turns with the tangent). f_qv is always the exact Lagrange term of M_rot(q).
 
 Object-local coordinates: cable node i at 6i..6i+5 (r, r'), torsion coordinates at 6n + 2i
 (phi_i), 6n + 2i + 1 (phi'_i); ``cable.ancf16_permutation`` maps them to the project's 8-per-node
@@ -68,8 +71,10 @@ import exudyn.itemInterface as eii
 from .. import kinematics as kin
 from . import torsion_kernel as tk
 from .cable import CableItems, add_cable, ancf16_permutation
+from .split_mass import current_accelerations, mass_container, newton_mass_factor
 
-__all__ = ["TorsionCoupling", "BalanceRopeItems", "add_balance_rope", "default_J_m"]
+__all__ = ["TorsionCoupling", "BalanceRopeItems", "add_balance_rope", "rebase_rotary_mass",
+           "default_J_m"]
 
 
 def default_J_m(rho, d=0.04):
@@ -127,6 +132,9 @@ class TorsionCoupling:
         self.mass_update = mass_update
         self.jacobian_method = "fast"
         self._mass_cache, self._mass_t = None, None
+        # split mass (plugin/split_mass.py): Exudyn holds the constant M0 (CSR data _M0 on the
+        # pattern), the force/jacobian callbacks the remainder M_rot(q) - M0
+        self.mass_split, self._M0, self._dM, self._ltg = False, None, None, None
         self.nan_on_singular = False   # True: singular frame -> NaN force (static line search)
         self.psi, self._R = 0.0, None  # chart of phi (kinematics.py "Charts"; 0 = Eq. 8 as is)
         self.use_kernel = tk.AVAILABLE  # compiled callbacks (plugin/torsion_kernel.py, numba)
@@ -138,7 +146,7 @@ class TorsionCoupling:
         a state across). The rotary-mass cache is cleared."""
         self.psi = float(psi)
         self._R = kin.chart_rotation(self.psi) if self.psi else None
-        self._mass_cache, self._mass_t = None, None
+        self._mass_cache, self._mass_t, self._dM = None, None, None
 
     def set_element_lengths(self, element_lengths):
         """New element lengths with the same element count (loop-following remesh): recompute
@@ -162,7 +170,7 @@ class TorsionCoupling:
         self._BowT_flat = np.ascontiguousarray(self._Bow.transpose(0, 3, 1, 2).reshape(self.ne, 16, -1))
         self.Bw = self.B * self.wl[..., None, None]
         self.B0w = self.B0 * self.wl[..., None, None]
-        self._mass_cache, self._mass_t = None, None
+        self._mass_cache, self._mass_t, self._dM = None, None, None
 
     @property
     def Dc(self):
@@ -188,19 +196,10 @@ class TorsionCoupling:
         return kin.from_chart_blocks(Ke, self.psi)
 
     def _csr(self, Ke):
-        data = np.bincount(self._inv, weights=Ke.ravel(), minlength=self.nnz)
-        return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n, self.n))
+        return self._csr_data(self._data(Ke))
 
     def _out(self, Ke):
-        if self.jacobian_format == "dense":
-            return self._csr(Ke).toarray()
-        if self.jacobian_format == "container":
-            data = np.bincount(self._inv, weights=Ke.ravel(), minlength=self.nnz)
-            mc = exu.MatrixContainer()
-            mc.SetWithSparseMatrix(np.column_stack([self._rows_t, self._cols_t, data]),
-                                   self.n, self.n, useDenseMatrix=False)
-            return mc
-        return self._csr(Ke)
+        return self._out_data(self._data(Ke))
 
     @staticmethod
     def _map_mat(BwL, Kw, BR):
@@ -624,7 +623,8 @@ class TorsionCoupling:
 
     def uf_force(self, mbs, t, itemNumber, q, q_t):
         """Applied force -lhs (compiled kernel when ``use_kernel``; the same numbers as
-        ``lhs`` to round-off, tests/test_torsion_kernel.py)."""
+        ``lhs`` to round-off, tests/test_torsion_kernel.py); with the split mass also
+        -(M_rot(q) - M0) q_tt (plugin/split_mass.py; not part of internal_force)."""
         self.stats["force"] += 1
         try:
             if self.use_kernel:
@@ -638,21 +638,33 @@ class TorsionCoupling:
                 raise
             f = np.full(self.n, np.nan)
         self.internal_force = f
+        if self.mass_split:
+            acc = current_accelerations(mbs, self._object_ltg(mbs, itemNumber))
+            if acc.any():
+                return -f - self._csr_data(self._mass_remainder(q, t)) @ acc
         return -f
 
     def uf_jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
         self.stats["jacobian"] += 1
+        fM = newton_mass_factor(fODE2, fODE2_t) if self.mass_split else 0.0
         if self.jacobian_method == "fast":
             if self.use_kernel:
                 args = self._kernel_args(q, q_t) + (fODE2, fODE2_t, self._N, self._dN, self._ddN,
                                                      self.wl)
                 if self._R is None and self.jacobian_format == "csr":
                     data = tk.jacobian_csr_data(*args, self._inv, self.nnz)
+                    if fM:
+                        data += fM * self._mass_remainder(q, t)
                     return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n, self.n))
-                return self._out(self._blocks(tk.jacobian_blocks(*args)))
-            return self._out(self.lhs_jacobians_fast(q, q_t, (fODE2, fODE2_t)))
-        K, D = self.lhs_jacobians(q, q_t)
-        return self._out(fODE2 * K + fODE2_t * D)
+                Ke = self._blocks(tk.jacobian_blocks(*args))
+            else:
+                Ke = self.lhs_jacobians_fast(q, q_t, (fODE2, fODE2_t))
+        else:
+            K, D = self.lhs_jacobians(q, q_t)
+            Ke = fODE2 * K + fODE2_t * D
+        if fM:
+            return self._out_data(self._data(Ke) + fM * self._mass_remainder(q, t))
+        return self._out(Ke)
 
     def uf_mass(self, mbs, t, itemNumber, q, q_t):
         """M_rot(q); mass_update 'iteration': every call (exact), 'step': once per time t (the
@@ -660,10 +672,59 @@ class TorsionCoupling:
         self.stats["mass"] += 1
         mode = self.mass_update
         if self._mass_cache is None or mode == "iteration" or (mode == "step" and t != self._mass_t):
-            self._mass_cache = self._out(self.rotary_mass_blocks(q))
+            self._mass_cache = self._out_data(self._rotary_mass_data(q))
             self._mass_t = t
             self.stats["mass_evaluations"] = self.stats.get("mass_evaluations", 0) + 1
         return self._mass_cache
+
+    # ------------------------------------------------------------------ split mass
+    def _object_ltg(self, mbs, itemNumber):
+        if self._ltg is None:
+            self._ltg = np.asarray(mbs.systemData.GetObjectLTGODE2(itemNumber), int)
+        return self._ltg
+
+    def _mass_remainder(self, q, t):
+        """CSR data (nnz,) of M_rot(q) - M0, evaluated as uf_mass would (mass_update 'step':
+        once per time t; 'iteration': every call)."""
+        if (self._dM is None or self.mass_update == "iteration" or t != self._mass_t):
+            self._dM = self._rotary_mass_data(q) - self._M0
+            self._mass_t = t
+            self.stats["mass_evaluations"] = self.stats.get("mass_evaluations", 0) + 1
+        return self._dM
+
+    def rebase_mass(self, mbs, obj, q):
+        """Split mass: M0 = M_rot(q) (object-local displacements q), written to the object's
+        constant massMatrix; call before (re)initialising a solver (Exudyn's initial
+        accelerations see M0 only)."""
+        self._M0 = self._rotary_mass_data(np.asarray(q, float))
+        self._dM, self._mass_t, self._ltg = None, None, None
+        mbs.SetObjectParameter(obj, "massMatrix", mass_container(self._csr_data(self._M0)))
+
+    def _rotary_mass_data(self, q):
+        """CSR data (nnz,) of M_rot(q) (``rotary_mass_blocks``; the compiled kernel when
+        ``use_kernel`` and no chart rotation)."""
+        if self.use_kernel and self._R is None:
+            x = np.asarray(q, float) + self.ref
+            z, _ = tk.fields(x, np.zeros_like(x), self.idx, self._N, self._dN, self._ddN)
+            return tk.rotary_mass_csr_data(z[0], self.J_m, self._N, self._dN, self.wl,
+                                           self._inv, self.nnz)
+        return self._data(self.rotary_mass_blocks(q))
+
+    def _data(self, Ke):
+        return np.bincount(self._inv, weights=Ke.ravel(), minlength=self.nnz)
+
+    def _csr_data(self, data):
+        return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n, self.n))
+
+    def _out_data(self, data):
+        if self.jacobian_format == "dense":
+            return self._csr_data(data).toarray()
+        if self.jacobian_format == "container":
+            mc = exu.MatrixContainer()
+            mc.SetWithSparseMatrix(np.column_stack([self._rows_t, self._cols_t, data]),
+                                   self.n, self.n, useDenseMatrix=False)
+            return mc
+        return self._csr_data(data)
 
 
 @dataclass
@@ -777,7 +838,7 @@ def _inverse(perm):
 def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zeta_B, g,
                      initial_coordinates, reference_coordinates=None, initial_velocities=None,
                      strain_relative_to_reference=0.0, n_gauss=5, jacobian_format="csr",
-                     mass_update="step", jacobian_method="fast", show=True):
+                     mass_update="step", jacobian_method="fast", mass="split", show=True):
     """Add the ANCF16LC balance rope (module docstring) to ``mbs``; returns BalanceRopeItems.
 
     element_lengths (ne,) arc lengths [m]; Q_a [N], Q_b, Q_c [N m], Q_d, EI [N m^2]; rho [kg/m];
@@ -789,7 +850,15 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
     n_gauss: Gauss points of the torsion object (the cable uses Exudyn's own rules);
     jacobian_format 'csr' | 'container' | 'dense'; mass_update 'iteration' | 'step' |
     'constant' and jacobian_method 'complex' | 'kernel' (module docstring).
+    mass (with mass_update 'step' or 'iteration'): 'split' (default; constant massMatrix
+    M0 = M_rot(q0) and the remainder (M_rot(q) - M0) q_tt in the force callback,
+    plugin/split_mass.py, so that Exudyn keeps the system mass matrix constant; call
+    ``rebase_rotary_mass`` before re-initialising a solver after a remesh or a chart switch) or
+    'callback' (massMatrixUserFunction; Exudyn re-assembles the system mass matrix at every
+    residual evaluation). The same residual either way.
     """
+    if mass not in ("split", "callback"):
+        raise ValueError(f"mass must be 'split' or 'callback', got {mass!r}")
     if mass_update not in ("iteration", "step", "constant"):
         raise ValueError(f"mass_update must be 'iteration', 'step' or 'constant', got {mass_update!r}")
     if jacobian_method not in ("fast", "complex", "kernel"):
@@ -818,16 +887,30 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
     kw = dict(nodeNumbers=cable.nodes + [tn], forceUserFunction=tc.uf_force,
               jacobianUserFunction=tc.uf_jacobian,
               visualization=eii.VObjectGenericODE2(show=False))
+    q0 = np.asarray(X0.ravel(), float)[_inverse(tc.perm)] - ref     # object-local displacements
     if J_m > 0 and mass_update == "constant":
         # frozen rotary mass M_rot(q0) as a constant sparse massMatrix (no per-iteration
         # callback; f_qv is still evaluated exactly in the force user function)
-        Mc = tc._csr(tc.rotary_mass_blocks(np.asarray(X0.ravel(), float)[_inverse(tc.perm)] - ref)).tocoo()
-        mc = exu.MatrixContainer()
-        mc.SetWithSparseMatrix(np.column_stack([Mc.row, Mc.col, Mc.data]), tc.n, tc.n,
-                               useDenseMatrix=False)
-        kw["massMatrix"] = mc
+        kw["massMatrix"] = mass_container(tc._csr(tc.rotary_mass_blocks(q0)))
+    elif J_m > 0 and mass == "split":
+        tc.mass_split = True
+        tc._M0 = tc._data(tc.rotary_mass_blocks(q0))
+        kw["massMatrix"] = mass_container(tc._csr_data(tc._M0))
     elif J_m > 0:
         kw["massMatrixUserFunction"] = tc.uf_mass
     obj = int(mbs.AddObject(eii.ObjectGenericODE2(**kw)))
     return BalanceRopeItems(cable=cable, torsion_node=tn, torsion_object=obj, coupling=tc,
                             element_lengths=le, node_s=np.concatenate([[0.0], np.cumsum(le)]))
+
+
+def rebase_rotary_mass(mbs, items):
+    """Split mass (add_balance_rope(mass="split")): M0 = M_rot of the current configuration,
+    so that the remainder vanishes there; call before (re)initialising a solver, e.g. after a
+    remesh or a chart switch (Exudyn's initial accelerations see M0 only). No-op otherwise."""
+    tc = items.coupling
+    if not tc.mass_split:
+        return
+    ltg = np.asarray(mbs.systemData.GetObjectLTGODE2(items.torsion_object), int)
+    q = np.asarray(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Current),
+                   float)[ltg]
+    tc.rebase_mass(mbs, items.torsion_object, q)

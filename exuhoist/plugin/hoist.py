@@ -35,11 +35,12 @@ import exudyn as exu
 from ..contact import ContactParameters
 from ..mesh import balance_rope_mesh
 from ..trip import Trip
-from .balance_rope import BalanceRopeItems, add_balance_rope
+from .balance_rope import BalanceRopeItems, add_balance_rope, rebase_rotary_mass
 from .cable import attach_cable_end
 from .contact import add_rope_contact
 from .conveyance import ConveyanceItems, add_conveyance
-from .hoisting_rope import HoistingRopeItems, VariableLengthRod, add_hoisting_rope
+from .hoisting_rope import (HoistingRopeItems, VariableLengthRod, add_hoisting_rope,
+                            rebase_rope_mass)
 from .rbrsd import RBRSDItems, add_rbrsd
 
 __all__ = ["HoistItems", "add_hoist", "balance_rope_support", "static_rope_displacement"]
@@ -92,11 +93,19 @@ class HoistItems:
             out[f"sensor_{k}"] = ("sensor", s)
         return out
 
+    def rebase_mass(self, mbs, t):
+        """Re-base the split masses (plugin/split_mass.py: hoisting ropes M(l(t)), balance rope
+        M_rot(q)) to the current configuration at time t; call before (re)initialising a
+        solver there (start, resume, remesh, chart switch)."""
+        rebase_rope_mass(mbs, self.rope_left, t)
+        rebase_rope_mass(mbs, self.rope_right, t)
+        rebase_rotary_mass(mbs, self.balance_rope)
+
     def internal_end_torques(self, mbs, t=None):
         """(T_int left, T_int right) [N m]: twisting torque of the rope on its end phi
         coordinates = minus the torsion object's LHS rows (elastic + damping + quadratic-
-        velocity) at the current state. Not cached here: the RBRSD caches per device and
-        clears its cache when a switch repeats the step at the same t."""
+        velocity) at the current state; kept for the next call while the state (q, q_t) and
+        the chart are the same (the two RBRSDs ask for it one after the other)."""
         br = self.balance_rope
         ltg = self.cache.get("ltg")
         if ltg is None:
@@ -105,7 +114,14 @@ class HoistItems:
         cur = exu.ConfigurationType.Current
         q = np.asarray(sd.GetODE2Coordinates(configuration=cur), float)[ltg]
         qt = np.asarray(sd.GetODE2Coordinates_t(configuration=cur), float)[ltg]
-        return -br.coupling.end_phi_lhs(q, qt)
+        last = self.cache.get("end_torques")
+        psi = br.coupling.psi
+        if (last is not None and last[0] == psi and np.array_equal(last[1], q)
+                and np.array_equal(last[2], qt)):
+            return last[3].copy()
+        T = -br.coupling.end_phi_lhs(q, qt)
+        self.cache["end_torques"] = (psi, q, qt, T)
+        return T.copy()
 
 
 def balance_rope_support(scenario, X, mesh=None):
@@ -147,13 +163,16 @@ def static_rope_displacement(rod: VariableLengthRod, l, e0, end_load):
 
 
 def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, show=True,
-              rbrsd_stick_level="velocity"):
+              rbrsd_stick_level="velocity", mass="split"):
     """Add the coupled hoist of ``scenario`` to ``mbs`` (module docstring); returns HoistItems.
 
     static: a StaticSolution of the balance rope at t = 0 (default: plugin.static.solve_static);
     trip: object with s, v, a, excitation(_rate/_acceleration) (default exuhoist.trip.Trip);
     balance_rope_options: extra keywords for add_balance_rope (e.g. mass_update);
     rbrsd_stick_level: 'velocity' (phi_dot = 0 while sticking) or 'position' (rbrsd.add_rbrsd).
+    mass: 'split' (default) or 'callback', for the hoisting ropes and the balance rope's rotary
+    inertia (plugin/split_mass.py; split: a constant system mass matrix, the same residual;
+    call ``items.rebase_mass(mbs, t)`` before a solver restart at t != 0, plugin.run does).
     Call mbs.Assemble() afterwards; use rbrsd.configure_settings(ss) (run.hoist_settings does)."""
     sc = scenario
     tr = Trip(sc) if trip is None else trip
@@ -195,11 +214,11 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
         conv = add_conveyance(mbs, M, sc.g, name=f"conveyance{nm}")
         rope = add_hoisting_rope(mbs, Qa, rho, hr.zeta_v, hr.n_elements, lf, sc.g,
                                  top_excitation=exc, conveyance=conv, initial_w=w0,
-                                 name=f"hoistingRope{nm}")
+                                 mass=mass, name=f"hoistingRope{nm}")
         ropes.append(rope)
         convs.append(conv)
 
-    opts = dict(balance_rope_options or {})
+    opts = dict(dict(mass=mass), **(balance_rope_options or {}))
     bro = add_balance_rope(mbs, mesh.element_lengths, br.Q_a, br.Q_b, br.Q_c, br.Q_d, br.EI,
                            br.rho, br.J_m, br.zeta_B, sc.g, X, show=show, **opts)
     # attachments: displacement of the end node from its (static) reference position

@@ -32,8 +32,10 @@ from typing import Callable
 import numpy as np
 import exudyn.itemInterface as eii
 
-__all__ = ["VariableLengthRod", "HoistingRopeItems", "add_hoisting_rope", "prescribe_coordinate",
-           "static_stretch", "rope_coordinates", "top_tension"]
+from .split_mass import current_accelerations, mass_container, newton_mass_factor
+
+__all__ = ["VariableLengthRod", "HoistingRopeItems", "add_hoisting_rope", "rebase_rope_mass",
+           "prescribe_coordinate", "static_stretch", "rope_coordinates", "top_tension"]
 
 _XG3, _WG3 = np.polynomial.legendre.leggauss(3)      # 3 points: all integrands have degree <= 4
 
@@ -126,11 +128,12 @@ class HoistingRopeItems:
     n_dof: int
     conveyance_node: int = -1
     cache: dict = field(default_factory=dict)
+    mass_split: bool = False   # mass="split" (plugin/split_mass.py); see rebase_rope_mass
 
 
 def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81,
                       top_excitation=None, conveyance=None, initial_w="static",
-                      initial_w_t=None, damping_rate="material", name=""):
+                      initial_w_t=None, damping_rate="material", mass="split", name=""):
     """Add one hoisting rope (MODEL.md s.3) to mbs; returns HoistingRopeItems.
 
     length_function: t -> (l, l_dot, l_ddot) rope length sheave -> conveyance.
@@ -144,8 +147,14 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
     initial_w: "static" (static w of l(0), e(0) under rope + conveyance weight only; written to
         the conveyance node too; SolveStatic for anything else hanging on q_C), None
         (zeros) or an array (2n+1); initial_w_t: None (zeros; rope at rest) or array.
+    mass: "split" (default: constant massMatrix M(l(0)) and the remainder (M(l(t)) - M0) w_tt in
+        the force user function, plugin/split_mass.py; keeps the system mass matrix constant;
+        `rebase_rope_mass` at a solver restart at t != 0) or "callback" (massMatrixUserFunction
+        M(l(t)); Exudyn then re-assembles the system mass matrix at every residual evaluation).
     Object-local coordinates = [w_0..w_{2n-1} | q_C] (or w_0..w_2n).
     """
+    if mass not in ("split", "callback"):
+        raise ValueError("mass must be 'split' or 'callback'")
     rod = VariableLengthRod(Q_a, rho, zeta_v, n_elements, g, 0.0, damping_rate)
     nd = rod.ndof
     exc = top_excitation if top_excitation is not None else (lambda t: (0.0, 0.0, 0.0))
@@ -183,20 +192,46 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
     def mass_uf(mbs, t, itemNumber, q, q_t):
         return _mats(t)["M"]
 
-    def force_uf(mbs, t, itemNumber, q, q_t):
+    def _remainder(mbs, itemNumber, t):
+        # (M(l(t)) - M0) of the split mass, or None while it vanishes
         c = _mats(t)
-        return c["F"] - c["C"] @ np.asarray(q_t) - c["K"] @ np.asarray(q)
+        if "ltg" not in cache:
+            cache["ltg"] = np.asarray(mbs.systemData.GetObjectLTGODE2(itemNumber), int)
+        if cache.get("dM_t") != t:
+            dM = c["M"] - cache["M0"]
+            cache.update(dM_t=t, dM=dM if np.any(dM) else None)
+        return cache["dM"]
+
+    def force_uf(mbs, t, itemNumber, q, q_t):
+        # MODEL.md s.3 (rod Eq. of motion, applied-force sign): F - C w_t - K w [- dM w_tt]
+        c = _mats(t)
+        f = c["F"] - c["C"] @ np.asarray(q_t) - c["K"] @ np.asarray(q)
+        if split:
+            dM = _remainder(mbs, itemNumber, t)
+            if dM is not None:
+                f = f - dM @ current_accelerations(mbs, cache["ltg"])
+        return f
 
     def jac_uf(mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
         # exact: force is linear in q, q_t; Exudyn wants fODE2 dLHS/dq + fODE2_t dLHS/dq_t
+        # (+ fM dM for the split mass's remainder, fM = split_mass.newton_mass_factor)
         c = _mats(t)
-        return fODE2 * c["K"] + fODE2_t * c["C"]
+        J = fODE2 * c["K"] + fODE2_t * c["C"]
+        if split:
+            dM = _remainder(mbs, itemNumber, t)
+            if dM is not None:
+                J = J + newton_mass_factor(fODE2, fODE2_t) * dM
+        return J
 
-    obj = mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=nodes, massMatrixUserFunction=mass_uf,
-                                              forceUserFunction=force_uf,
-                                              jacobianUserFunction=jac_uf,
-                                              visualization=eii.VObjectGenericODE2(show=False),
-                                              name=name))
+    split = mass == "split"
+    kw = dict(nodeNumbers=nodes, forceUserFunction=force_uf, jacobianUserFunction=jac_uf,
+              visualization=eii.VObjectGenericODE2(show=False), name=name)
+    if split:
+        cache["M0"] = np.array(_mats(0.0)["M"], float)
+        kw["massMatrix"] = mass_container(cache["M0"])
+    else:
+        kw["massMatrixUserFunction"] = mass_uf
+    obj = mbs.AddObject(eii.ObjectGenericODE2(**kw))
     markers = [int(mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=k)))
                for k in range(n_own)]
     if conveyance is not None:
@@ -204,7 +239,21 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
     gn, gm, tc = prescribe_coordinate(mbs, markers[0], lambda t: exc(t)[0], lambda t: exc(t)[1])
     return HoistingRopeItems(int(node), int(obj), markers, markers[0], markers[-1], tc, gn, gm,
                              rod, length_function, nd,
-                             int(conveyance.node) if conveyance is not None else -1, cache)
+                             int(conveyance.node) if conveyance is not None else -1, cache,
+                             split)
+
+
+def rebase_rope_mass(mbs, items, t):
+    """Split mass (add_hoisting_rope(mass="split")): make M0 = M(l(t)), so that the remainder
+    vanishes at t; call before (re)initialising a solver at time t (Exudyn's initial
+    accelerations see M0 only). No-op for mass="callback"."""
+    if not items.mass_split:
+        return
+    M = np.array(items.rod.matrices(*items.length_function(t))[0], float)
+    items.cache["M0"] = M
+    items.cache.pop("dM_t", None)
+    items.cache.pop("ltg", None)
+    mbs.SetObjectParameter(items.object, "massMatrix", mass_container(M))
 
 
 def prescribe_coordinate(mbs, marker, value, value_t):

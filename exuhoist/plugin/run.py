@@ -582,6 +582,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         wall_before, switches_before = meta["wall_integration"], meta["rbrsd_switches"]
         ss.timeIntegration.startTime = t_now
         ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_now) / hh)))
+    items.rebase_mass(mbs, t_now)
     solver = exu.MainSolverImplicitSecondOrder()
     solver.InitializeSolver(mbs, ss)
     attach_solver(mbs, solver)
@@ -660,6 +661,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 solver.FinalizeSolver(mbs, ss)
                 ss.timeIntegration.startTime = t_target
                 ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
+                items.rebase_mass(mbs, t_target)
                 solver = exu.MainSolverImplicitSecondOrder()
                 solver.InitializeSolver(mbs, ss)
                 attach_solver(mbs, solver)

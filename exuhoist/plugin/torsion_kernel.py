@@ -36,6 +36,8 @@ the caller keeps TorsionCoupling's NumPy path then; no slow pure-Python fallback
       -> (nnz,) CSR data of the same, scattered in the kernel (= np.bincount(inv,
          weights=blocks.ravel(), minlength=nnz)); only without a chart rotation
   scatter_csr(Ke, inv, nnz, out=None) -> (nnz,)  that scatter for given (e.g. rotated) blocks
+  rotary_mass_csr_data(a, J_m, N, dN, wl, inv, nnz, out=None)
+      -> (nnz,) CSR data of M_rot (= TorsionCoupling.rotary_mass_blocks scattered; no rotation)
   force_elements(z, moving, Cbc, Q_d, zeta_B, J_m, N, dN, ddN, wl, z_tol=Z_TOL)
       -> fr (ne, 4, 3), fpe (ne, 4): ``TorsionCoupling.lhs`` before ``_gather``
   gather(fr, fpe, idx, n) -> (n,)       = ``TorsionCoupling._gather`` without rotation
@@ -70,7 +72,8 @@ except ImportError:
     AVAILABLE = False
 
 __all__ = ["AVAILABLE", "Z_TOL", "jacobian_blocks", "jacobian_csr_data", "scatter_csr",
-           "force_elements", "force_vector", "gather", "fields", "coupling_jacobian",
+           "rotary_mass_csr_data", "force_elements", "force_vector", "gather", "fields",
+           "coupling_jacobian",
            "coupling_force"]
 
 
@@ -399,6 +402,48 @@ def _scatter_kernel(Kflat, inv, data):
 
 
 @_jit
+def _rotary_mass_kernel(a, Jm, N, dN, wl, inv, data):
+    """CSR data of M_rot = sum_g w_g B0^T M_u(r') B0 (Eq. 12/22, kinematics.frame_inertia
+    order 0): M_u = J_m [[P + 2 m m^T, 2 m], [2 m^T, 2]], P = I/A - r' r'^T/A^2, A = |r'|^2,
+    m = r'_Z/(rho2 |r'|) (-r'_Y, r'_X, 0); B0 rows r' (dN) and phi (N) on element dof 4 m + comp."""
+    ne, ng = wl.shape
+    for i in range(data.size):
+        data[i] = 0.0
+    Mu = np.empty((4, 4))
+    s = np.empty((4, 4))
+    for e in range(ne):
+        base = e * 256
+        for g in range(ng):
+            ax, ay, az = a[e, g, 0], a[e, g, 1], a[e, g, 2]
+            rho2 = ax * ax + ay * ay
+            A = rho2 + az * az
+            f = az / (rho2 * np.sqrt(A))
+            m0, m1 = -f * ay, f * ax
+            aa = (ax, ay, az)
+            mm = (m0, m1, 0.0)
+            for i in range(3):
+                for j in range(3):
+                    Mu[i, j] = Jm * ((1.0 / A if i == j else 0.0) - aa[i] * aa[j] / (A * A)
+                                     + 2.0 * mm[i] * mm[j])
+                Mu[i, 3] = Jm * 2.0 * mm[i]
+                Mu[3, i] = Mu[i, 3]
+            Mu[3, 3] = 2.0 * Jm
+            w = wl[e, g]
+            for k in range(4):
+                for c in range(3):
+                    s[k, c] = dN[e, g, k]
+                s[k, 3] = N[e, g, k]
+            for k in range(4):
+                for c in range(4):
+                    wk = w * s[k, c]
+                    row = base + (4 * k + c) * 16
+                    for l in range(4):
+                        for d in range(4):
+                            data[inv[row + 4 * l + d]] += wk * Mu[c, d] * s[l, d]
+    return data
+
+
+@_jit
 def _force_kernel(a, c, p, ad, cd, pd, phd, moving, Cbc, Qd, zB, Jm, N, dN, ddN, wl, z_tol,
                   fr, fpe):
     """fr (ne, 4, 3), fpe (ne, 4): TorsionCoupling.lhs before _gather (``_local`` mapped)."""
@@ -613,6 +658,23 @@ def jacobian_csr_data(z, moving, Cbc, Q_d, zeta_B, J_m, fK, fD, N, dN, ddN, wl, 
         raise ValueError("torsion_kernel: out must be a float64 (nnz,) array")
     return _jac_core(*zz, bool(moving), float(Cbc), float(Q_d), float(zeta_B), float(J_m),
                      float(fK), float(fD), *ops, inv, out, True)
+
+
+def rotary_mass_csr_data(a, J_m, N, dN, wl, inv, nnz, out=None):
+    """(nnz,) CSR data of the rotary mass M_rot (Eq. 12/22) on TorsionCoupling's pattern
+    (= np.bincount(inv, weights=tc.rotary_mass_blocks(q).ravel(), minlength=nnz) without a
+    chart rotation); a = r' at the Gauss points (ne, ng, 3), e.g. ``fields(...)[0][0]``."""
+    _require()
+    a, N, dN, wl = _f3(a), _f3(N), _f3(dN), _f3(wl)
+    ne, ng = wl.shape
+    if a.shape != (ne, ng, 3) or N.shape != (ne, ng, 4) or dN.shape != N.shape:
+        raise ValueError("torsion_kernel: rotary mass needs a (ne, ng, 3), N, dN (ne, ng, 4)")
+    inv = np.ascontiguousarray(inv, dtype=np.int64).ravel()
+    if inv.size != 256 * ne:
+        raise ValueError(f"torsion_kernel: inv has {inv.size} entries, expected 256 ne")
+    if out is None:
+        out = np.empty(int(nnz))
+    return _rotary_mass_kernel(a, float(J_m), N, dN, wl, inv, out)
 
 
 def scatter_csr(Ke, inv, nnz, out=None):
