@@ -20,8 +20,9 @@ f_i = c_i F n with the closest-point parameters held (standard for segment conta
 default), k = 1e6 N/m per contact pair (5 mm overlap under 5 kN), c = 5e3 N s/m (about twice
 critical for the 1.3 kg of a 0.2 m loop element: a contact that does not bounce).
 The broad phase (candidate pairs) is refreshed when a node has moved more than a quarter of
-``margin`` since the last one; only segments within ``height`` of the lowest node are searched
-(the loop region)."""
+``margin`` since the last one; its candidates come from a uniform grid over the segments'
+bounding boxes (near_segment_pairs), over the whole rope by default (``height``: only the
+segments within that height of the lowest node)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ import numpy as np
 
 
 __all__ = ["RopeContact", "ContactParameters", "segment_distances", "segment_pairs",
-           "assemble_blocks"]
+           "near_segment_pairs", "assemble_blocks"]
 
 
 def segment_distances(P0, P1, Q0, Q1):
@@ -60,17 +61,60 @@ def segment_pairs(m):
     return np.triu_indices(m, k=1)
 
 
+def near_segment_pairs(P0, P1, reach):
+    """Index arrays (a, b), a < b, of the segments [P0_k, P1_k] whose bounding boxes, grown by
+    ``reach`` on every side, overlap: every pair closer than 2 reach is among them. A uniform
+    grid with the largest grown box as cell (each box then meets at most 2 cells per axis)
+    gives the candidates in O(m) instead of all m (m - 1)/2 pairs."""
+    P0, P1 = np.asarray(P0, float), np.asarray(P1, float)
+    m = P0.shape[0]
+    if m < 2:
+        return np.zeros(0, int), np.zeros(0, int)
+    lo, hi = np.minimum(P0, P1) - reach, np.maximum(P0, P1) + reach
+    cell = float(np.max(hi - lo))
+    c0 = np.floor(lo / cell).astype(np.int64)
+    c1 = np.floor(hi / cell).astype(np.int64)
+    cmin = c0.min(0)
+    c0, c1 = c0 - cmin, c1 - cmin
+    dim = c1.max(0) + 2
+    seg, key = [], []
+    for off in np.ndindex(2, 2, 2):
+        c = c0 + np.array(off)
+        ok = np.all(c <= c1, axis=1)
+        seg.append(np.flatnonzero(ok))
+        cc = c[ok]
+        key.append((cc[:, 0] * dim[1] + cc[:, 1]) * dim[2] + cc[:, 2])
+    seg, key = np.concatenate(seg), np.concatenate(key)
+    order = np.argsort(key, kind="stable")
+    seg, key = seg[order], key[order]
+    start = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    count = np.diff(np.r_[start, key.size])
+    end = np.repeat(start + count, count)                       # group end of each entry
+    partners = end - np.arange(key.size) - 1                    # later entries in its cell
+    first = np.repeat(np.arange(key.size), partners)
+    base = np.repeat(np.cumsum(partners) - partners, partners)
+    second = first + 1 + (np.arange(first.size) - base)
+    a, b = seg[first], seg[second]
+    a, b = np.minimum(a, b), np.maximum(a, b)
+    keep = a != b
+    pk = np.unique(a[keep] * m + b[keep])
+    a, b = pk // m, pk % m
+    touch = np.all((lo[a] <= hi[b]) & (lo[b] <= hi[a]), axis=1)
+    return a[touch], b[touch]
+
+
 @dataclass(frozen=True)
 class ContactParameters:
     """Rope-rope contact parameters (module docstring): diameter D [m], stiffness k [N/m],
     damping c [N s/m], min_arc [m] along the rope, margin [m] of the broad phase, height [m]
-    of the searched region above the lowest node."""
+    of the searched region above the lowest node (default inf: the whole rope; the broad
+    phase is a grid, near_segment_pairs, so its cost does not grow with the square of it)."""
     diameter: float = 0.04
     stiffness: float = 1.0e6
     damping: float = 5.0e3
     min_arc: float = 1.0
     margin: float = 0.5
-    height: float = 60.0
+    height: float = np.inf
 
     def __post_init__(self):
         for name in ("diameter", "stiffness", "min_arc", "margin", "height"):
@@ -102,9 +146,11 @@ class RopeContact:
         y0 = R[:, 1].min()
         low = R[:, 1] < y0 + p.height
         seg = np.flatnonzero(low[:-1] | low[1:])
-        a, b = segment_pairs(seg.size)
+        a, b = near_segment_pairs(R[seg], R[seg + 1], 0.5 * (p.diameter + p.margin))
         a, b = seg[a], seg[b]
-        far = self.s[b + 1] - self.s[a] > p.min_arc          # may hold points min_arc apart
+        # may hold points min_arc apart; neighbours (b = a + 1) are closest at their common
+        # node, zero arc apart, and never count
+        far = (self.s[b + 1] - self.s[a] > p.min_arc) & (b > a + 1)
         a, b = a[far], b[far]
         if a.size:
             d, _, _ = segment_distances(R[a], R[a + 1], R[b], R[b + 1])

@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exuhoist.contact import ContactParameters, RopeContact, assemble_blocks, segment_distances
+from exuhoist.contact import (ContactParameters, RopeContact, assemble_blocks,
+                              near_segment_pairs, segment_distances, segment_pairs)
 
 
 def crossing_rope(gap, angle=np.radians(60.0), n_side=5, seg=0.2):
@@ -162,3 +163,36 @@ def test_reference_hoist_system_applies_the_contact():
     nb = 8 * nn
     assert np.allclose((K1 - K0).toarray()[S_on.iB, S_on.iB], -assemble_blocks(nodes, Kx, 8, nb).toarray())
     assert np.allclose((C1 - C0).toarray()[S_on.iB, S_on.iB], -assemble_blocks(nodes, Kv, 8, nb).toarray())
+
+
+def test_grid_broad_phase_finds_every_near_pair():
+    """near_segment_pairs against all m (m - 1)/2 pairs by exact segment distance: every pair
+    closer than 2 reach is a candidate (random 3-D walks, segment lengths 0.05-3 m)."""
+    rng = np.random.default_rng(3)
+    for _ in range(25):
+        m = int(rng.integers(2, 250))
+        steps = rng.standard_normal((m, 3)) * rng.uniform(0.05, 3.0, (m, 1))
+        R = np.cumsum(np.vstack([np.zeros(3), steps]), 0) * rng.uniform(0.1, 1.0)
+        reach = rng.uniform(0.01, 0.5)
+        a, b = near_segment_pairs(R[:-1], R[1:], reach)
+        A, B = segment_pairs(m)
+        d, _, _ = segment_distances(R[A], R[A + 1], R[B], R[B + 1])
+        need = set(zip(A[d < 2 * reach].tolist(), B[d < 2 * reach].tolist()))
+        got = set(zip(a.tolist(), b.tolist()))
+        assert need <= got and np.all(a < b) and len(got) == a.size
+        assert a.size < 0.5 * A.size or m < 40                   # a filter, not all pairs
+
+
+def test_contact_high_above_the_loop_is_found():
+    """A hairpin (two 100 m branches 2.5 m apart, joined at the top) with a kink that brings
+    one branch to 30 mm of the other 80 m above the lowest point: the default search covers
+    the whole rope (the earlier 60 m cut missed such a crossing in the paper trip at 131.9 s,
+    74-87 m above the loop bottom, centre lines 10.6 mm apart)."""
+    y = np.linspace(0.0, 100.0, 101)
+    left = np.stack([np.zeros_like(y), y, np.zeros_like(y)], -1)
+    right = left[::-1] + np.array([2.5, 0.0, 0.0])
+    right[20, :] = [0.03, 80.0, 0.0]                 # a kink reaching the left branch at 80 m
+    R = np.concatenate([left, right])
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(R, axis=0), axis=1))])
+    assert RopeContact(s).state(R)[0] > 0
+    assert RopeContact(s, ContactParameters(height=60.0)).state(R)[0] == 0

@@ -330,15 +330,17 @@ def test_static_solve_with_rbrsd(stick_level, applied):
         assert not dev.stick and np.isclose(phi(), (applied + 1.0 - 4.0) / 10.0, rtol=1e-10)
 
 
-def test_switch_requests_a_jacobian_for_the_repeated_step():
-    """rbrsd_post_newton asks the attached solver for a new Jacobian when a device switches
-    (Exudyn's modified Newton would otherwise repeat the step with the old active set's
-    Jacobian), and leaves the flag alone without a switch or without a solver."""
+def test_switch_to_stick_requests_a_jacobian_for_the_repeated_step():
+    """rbrsd_post_newton asks the attached solver for a new Jacobian when a device switches to
+    stick (Exudyn's modified Newton would otherwise repeat the step with a Jacobian in which
+    the new stick constraint is absent); not after stick -> slip or a reversal (the old
+    Jacobian converges on the new residual), not without a switch or without a solver."""
     from exuhoist.plugin.rbrsd import attach_solver
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     n, m, gm = _oscillator(mbs)
-    dev = add_rbrsd(mbs, (n, 0), T_F, lambda mbs, t: 10.0 * T_F, stick=True)
+    torque = [10.0 * T_F]
+    dev = add_rbrsd(mbs, (n, 0), T_F, lambda mbs, t: torque[0], stick=True)
     mbs.Assemble()
 
     class Conv:
@@ -349,11 +351,19 @@ def test_switch_requests_a_jacobian_for_the_repeated_step():
 
     fake = FakeSolver()
     attach_solver(mbs, fake)
+    cur = exu.ConfigurationType.Current
     assert rbrsd_post_newton(mbs, 0.01)[0] > 0 and not dev.stick        # stick -> slip
-    assert fake.conv.jacobianUpdateRequested is True
-    fake.conv.jacobianUpdateRequested = False
-    assert rbrsd_post_newton(mbs, 0.01)[0] == 0                          # same step: no switch
     assert fake.conv.jacobianUpdateRequested is False
+    assert rbrsd_post_newton(mbs, 0.01)[0] == 0                          # same step: no switch
+    mbs.systemData.SetODE2Coordinates_t([-1.0], configuration=cur)       # rate against dir
+    torque[0] = -10.0 * T_F
+    assert rbrsd_post_newton(mbs, 0.02)[0] > 0 and not dev.stick         # reversal
+    assert dev.switches[-1][1] == "reverse" and fake.conv.jacobianUpdateRequested is False
+    mbs.systemData.SetODE2Coordinates_t([1.0], configuration=cur)        # rate against dir
+    torque[0] = 0.5 * T_F
+    assert rbrsd_post_newton(mbs, 0.03)[0] > 0 and dev.stick             # slip -> stick
+    assert fake.conv.jacobianUpdateRequested is True
     attach_solver(mbs, None)
-    dev.set_stick(mbs, True)
-    assert rbrsd_post_newton(mbs, 0.02)[0] > 0                           # no solver: no error
+    dev.set_stick(mbs, False, direction=1.0)
+    mbs.systemData.SetODE2Coordinates_t([-1.0], configuration=cur)
+    assert rbrsd_post_newton(mbs, 0.04)[0] > 0                           # no solver: no error

@@ -25,8 +25,8 @@ paper's model is T_break = T_F (default). One PostNewton hook per mbs serves all
 (registry in mbs.variables); call `rbrsd_post_newton(mbs, t)` from your own hook if you need one.
 Switch instants are resolved to O(h) (no event location).
 With Exudyn's modified Newton, register the solver object with `attach_solver(mbs, solver)`
-(plugin/run.py does): a switch then requests a new Jacobian for the repeated step, without
-which the newly active stick constraint is not enforced in that step.
+(plugin/run.py does): a switch to stick then requests a new Jacobian for the repeated step,
+without which the newly active stick constraint is not enforced in that step.
 """
 from __future__ import annotations
 
@@ -135,13 +135,18 @@ def rbrsd_post_newton(mbs, t):
     the repeated step: with the modified Newton, Exudyn would repeat the step with the Jacobian
     of the old active set, in which the newly active stick constraint is not enforced
     (measured on the paper hoist: phi_dot = -2.44 rad/s at the re-stick step instead of 0,
-    stuck only from the next step on; full Newton gives 0)."""
-    err = 0.0
+    stuck only from the next step on; full Newton gives 0). Only a switch TO stick asks for
+    it: a reversal leaves the Jacobian as it is (the slip torque is a constant load), and
+    after stick -> slip the old Jacobian (with the constraint row) still converges on the new
+    residual (paper hoist, 0-1 s: 11 Jacobians of 124 saved, +4 Newton iterations; end twist
+    rates within 0.2 % of their peak, the Newton tolerance's share on J_m ~ 1e-3 kg m)."""
+    err, stuck = 0.0, False
     for dev in mbs.variables.get(_REGISTRY, []):
         if dev._update(mbs, t):
             err = SWITCH_ERROR
+            stuck = stuck or dev.stick
     solver = mbs.variables.get(_SOLVER)
-    if err > 0.0 and solver is not None:
+    if stuck and solver is not None:
         solver.conv.jacobianUpdateRequested = True
     return [err, -1.0]
 
