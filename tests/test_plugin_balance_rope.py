@@ -313,11 +313,9 @@ def test_stick_state_matches_reference():
     assert np.abs(ex.balance_rope.phi - nu.balance_rope.phi).max() < 1e-3
 
 
-def test_mass_update_modes_agree_on_a_swinging_twisted_rope():
-    """A short rope pinned at both ends, released from a stress-free planar arc with a small
-    twist under gravity (J_m 15x the paper's, to make it visible): the rotary-mass modes
-    'step' (once per step) and 'constant' stay within 10 % of the effect of J_m itself
-    (J_m = 1e-2 vs 1e-3) from the exact 'iteration' run."""
+def _swinging_rope():
+    """A 2 m rope of 4 elements as a stress-free planar arc (curvature 0.8 1/m) with a small
+    twist: (element lengths, X (5, 8))."""
     le = np.array([0.5, 0.5, 0.5, 0.5])
     s = np.concatenate([[0.0], np.cumsum(le)])
     th = (s - 1.0) * 0.8
@@ -325,6 +323,15 @@ def test_mass_update_modes_agree_on_a_swinging_twisted_rope():
     X[:, 0], X[:, 1] = np.sin(th) / 0.8, (np.cos(th) - np.cos(0.8)) / 0.8
     X[:, 4], X[:, 5] = np.cos(th), -np.sin(th)
     X[:, 3], X[:, 7] = 0.05 * np.sin(np.pi * s / 2), 0.025 * np.pi * np.cos(np.pi * s / 2)
+    return le, X
+
+
+def test_mass_update_modes_agree_on_a_swinging_twisted_rope():
+    """A short rope pinned at both ends, released from a stress-free planar arc with a small
+    twist under gravity (J_m 15x the paper's, to make it visible): the rotary-mass modes
+    'step' (once per step) and 'constant' stay within 10 % of the effect of J_m itself
+    (J_m = 1e-2 vs 1e-3) from the exact 'iteration' run."""
+    le, X = _swinging_rope()
     out = {}
     for mode, J_m in (("iteration", 1e-2), ("step", 1e-2), ("constant", 1e-2), ("iteration", 1e-3)):
         SC, mbs, items, gm = _system(le, X, g=9.81, J_m=J_m, zeta_B=0.002, mass_update=mode)
@@ -346,13 +353,7 @@ def test_split_mass_equals_callback_on_a_swinging_twisted_rope():
     """The swinging twisted rope above (r' turns, so M_rot(q) - M0 does not vanish): the split
     mass (constant M0 + remainder force, plugin/split_mass.py) and the mass callback give the
     same run to round-off, for mass_update 'iteration' and 'step'."""
-    le = np.array([0.5, 0.5, 0.5, 0.5])
-    s = np.concatenate([[0.0], np.cumsum(le)])
-    th = (s - 1.0) * 0.8
-    X = np.zeros((s.size, 8))
-    X[:, 0], X[:, 1] = np.sin(th) / 0.8, (np.cos(th) - np.cos(0.8)) / 0.8
-    X[:, 4], X[:, 5] = np.cos(th), -np.sin(th)
-    X[:, 3], X[:, 7] = 0.05 * np.sin(np.pi * s / 2), 0.025 * np.pi * np.cos(np.pi * s / 2)
+    le, X = _swinging_rope()
     for mode in ("iteration", "step"):
         out = {}
         for mass in ("split", "callback"):

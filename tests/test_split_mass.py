@@ -38,6 +38,23 @@ def test_mass_factor_newmark_and_static():
     assert newton_mass_factor(1.0, 0.0) == 0.0
 
 
+def _settings(t0, t1, h=0.005, modified_newton=True, tolerances=(1e-10, 1e-8)):
+    """Generalized-alpha (rho_inf 0.8) from t0 to t1 at step h; Newton (relative, absolute)
+    tolerances."""
+    ss = exu.SimulationSettings()
+    ti = ss.timeIntegration
+    ti.startTime, ti.endTime = t0, t1
+    ti.numberOfSteps = int(round((t1 - t0) / h))
+    ti.generalizedAlpha.spectralRadius = 0.8
+    ti.newton.useModifiedNewton = modified_newton
+    ti.newton.relativeTolerance, ti.newton.absoluteTolerance = tolerances
+    ti.verboseMode = 0
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    ss.solution.file.write = False
+    ss.solution.sensors.writePeriod = h
+    return ss
+
+
 def _oscillator(split, fM_override=None, h=1e-3, t_end=1.0):
     """m(t) q_tt = -k q, m(t) = 1 + 3 t, k = 100, from q = 1 at rest: the mass by a
     massMatrixUserFunction, or split into M0 = m(0) and the remainder 3 t q_tt. Full Newton on
@@ -69,19 +86,11 @@ def _oscillator(split, fM_override=None, h=1e-3, t_end=1.0):
     s = mbs.AddSensor(eii.SensorNode(nodeNumber=n, storeInternal=True,
                                      outputVariableType=exu.OutputVariableType.Coordinates))
     mbs.Assemble()
-    ss = exu.SimulationSettings()
-    ti = ss.timeIntegration
-    ti.numberOfSteps, ti.endTime = int(round(t_end / h)), t_end
-    ti.generalizedAlpha.spectralRadius = 0.8
-    ti.newton.useModifiedNewton = False
-    ti.newton.relativeTolerance, ti.newton.absoluteTolerance = 1e-12, 1e-12
-    ti.verboseMode = 0
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    ss.solution.file.write = False
-    ss.solution.sensors.writePeriod = h
+    ss = _settings(0.0, t_end, h, modified_newton=False, tolerances=(1e-12, 1e-12))
     solver = exu.MainSolverImplicitSecondOrder()
     solver.SolveSystem(mbs, ss)
-    return mbs.GetSensorStoredData(s)[:, 1], solver.it.newtonStepsCount / ti.numberOfSteps
+    return (mbs.GetSensorStoredData(s)[:, 1],
+            solver.it.newtonStepsCount / ss.timeIntegration.numberOfSteps)
 
 
 def test_oscillator_split_equals_mass_callback():
@@ -106,19 +115,6 @@ def _rope(mass, t_start=0.0):
     return SC, mbs, rope, s
 
 
-def _settings(t0, t1, h=0.005):
-    ss = exu.SimulationSettings()
-    ti = ss.timeIntegration
-    ti.startTime, ti.endTime = t0, t1
-    ti.numberOfSteps = int(round((t1 - t0) / h))
-    ti.generalizedAlpha.spectralRadius = 0.8
-    ti.newton.useModifiedNewton = True
-    ti.newton.relativeTolerance, ti.newton.absoluteTolerance = 1e-10, 1e-8
-    ti.verboseMode = 0
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    ss.solution.file.write = False
-    ss.solution.sensors.writePeriod = h
-    return ss
 
 
 def _run(mbs, s, t0, t1):

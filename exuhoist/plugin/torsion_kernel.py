@@ -411,8 +411,11 @@ def _rotary_mass_kernel(a, Jm, N, dN, wl, inv, data):
         data[i] = 0.0
     Mu = np.empty((4, 4))
     s = np.empty((4, 4))
+    Me = np.empty((16, 16))
     for e in range(ne):
-        base = e * 256
+        for i in range(16):
+            for j in range(16):
+                Me[i, j] = 0.0
         for g in range(ng):
             ax, ay, az = a[e, g, 0], a[e, g, 1], a[e, g, 2]
             rho2 = ax * ax + ay * ay
@@ -436,10 +439,13 @@ def _rotary_mass_kernel(a, Jm, N, dN, wl, inv, data):
             for k in range(4):
                 for c in range(4):
                     wk = w * s[k, c]
-                    row = base + (4 * k + c) * 16
                     for l in range(4):
                         for d in range(4):
-                            data[inv[row + 4 * l + d]] += wk * Mu[c, d] * s[l, d]
+                            Me[4 * k + c, 4 * l + d] += wk * Mu[c, d] * s[l, d]
+        base = e * 256
+        for i in range(16):
+            for j in range(16):
+                data[inv[base + 16 * i + j]] += Me[i, j]
     return data
 
 
