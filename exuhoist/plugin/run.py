@@ -141,6 +141,16 @@ def remesh_loop_following(mbs, items, t, k=None):
                 attachment_force_after=np.full(2, np.nan), force_jump=np.nan)
 
 
+def _start_solver(mbs, items, ss, t):
+    """A new generalized-alpha solver initialised at time t from the current state (the split
+    masses re-based first, plugin/split_mass.py), attached for the RBRSD hook."""
+    items.rebase_mass(mbs, t)
+    solver = exu.MainSolverImplicitSecondOrder()
+    solver.InitializeSolver(mbs, ss)
+    attach_solver(mbs, solver)
+    return solver
+
+
 def switch_chart(mbs, items, t, psi=None):
     """Move the balance rope's frame to another chart (kinematics.py "Charts") at time t
     (between SolveSteps calls), if the current one comes within 37 degrees (asin 0.6) of a tangent.
@@ -582,10 +592,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         wall_before, switches_before = meta["wall_integration"], meta["rbrsd_switches"]
         ss.timeIntegration.startTime = t_now
         ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_now) / hh)))
-    items.rebase_mass(mbs, t_now)
-    solver = exu.MainSolverImplicitSecondOrder()
-    solver.InitializeSolver(mbs, ss)
-    attach_solver(mbs, solver)
+    solver = _start_solver(mbs, items, ss, t_now)
     if _resume is None:
         record(0.0)
     prog = _Progress(progress, t_now)
@@ -661,10 +668,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 solver.FinalizeSolver(mbs, ss)
                 ss.timeIntegration.startTime = t_target
                 ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
-                items.rebase_mass(mbs, t_target)
-                solver = exu.MainSolverImplicitSecondOrder()
-                solver.InitializeSolver(mbs, ss)
-                attach_solver(mbs, solver)
+                solver = _start_solver(mbs, items, ss, t_target)
                 F1 = _attachment_forces(mbs, items)
                 for r in changed:
                     F0 = r["attachment_force_before"]

@@ -97,6 +97,18 @@ def _require():
 # The pointwise helpers take and return scalars (tuples) only: a numba call with array
 # arguments costs an out-of-line atomic incref/decref per array, which dominated the cost.
 @_jit
+def _frame_scalars(ax, ay, az):
+    """(rho2, A, L, 1/L, 1/A, 1/rho2, k) of r' = (ax, ay, az): rho2 = ax^2 + ay^2, A = |r'|^2,
+    L = |r'|, k = r'_Z/(rho2 |r'|) (Eq. 8 frame, tau = phi' + u k)."""
+    rho2 = ax * ax + ay * ay
+    A = rho2 + az * az
+    L = np.sqrt(A)
+    iL = 1.0 / L
+    ir = 1.0 / rho2
+    return rho2, A, L, iL, 1.0 / A, ir, az * ir * iL
+
+
+@_jit
 def _strain_point(ax, ay, az, cx, cy, p, adx, ady, adz, cdx, cdy, pd, moving, Cbc, Qd, zB):
     """Pointwise pieces of the strain-part Jacobian (lhs_jacobians_fast) of the Eq. 13/25
     energy with engineering strain eps = |r'| - 1, tau = phi' + u k, and its zeta_B damping.
@@ -105,13 +117,7 @@ def _strain_point(ax, ay, az, cx, cy, p, adx, ady, adz, cdx, cdy, pd, moving, Cb
     H_tau over r' r' = u H_k + du_a dk^T + dk du_a^T (9, row-major; H_k[x|y, i] =
     delta gx + a_{x|y} dgx_i, H_k[z, i] = dgz_i); H_tau over (r', r''_XY) = dk du_c^T
     + k [[0, 1], [-1, 0], [0, 0]] (6, row-major); du_a = (cy, -cx, 0), du_c = (-ay, ax)."""
-    rho2 = ax * ax + ay * ay
-    A = rho2 + az * az
-    L = np.sqrt(A)
-    iL = 1.0 / L
-    iA = 1.0 / A
-    ir = 1.0 / rho2
-    k = az * ir * iL
+    rho2, A, L, iL, iA, ir, k = _frame_scalars(ax, ay, az)
     u = ax * cy - ay * cx
     eps = L - 1.0
     tau = p + u * k
@@ -156,13 +162,7 @@ def _qv_primal(ax, ay, az, adx, ady, adz, phd, J):
     A = |r'|^2, c1 = -2 s/A^2, c2 = s/A, m = k (-r'_Y, r'_X, 0), w = phi_dot + m.r'_dot,
     aGa = wv gk, wv = -r'_Y r'_X_dot + r'_X r'_Y_dot, gk = grad k . r'_dot, P = (G - G^T) r'_dot
     (G = dm/dr'). Returned as one tuple for ``_qv_tangent``."""
-    rho2 = ax * ax + ay * ay
-    A = rho2 + az * az
-    L = np.sqrt(A)
-    iL = 1.0 / L
-    iA = 1.0 / A
-    ir = 1.0 / rho2
-    k = az * ir * iL
+    rho2, A, L, iL, iA, ir, k = _frame_scalars(ax, ay, az)
     beta = 2 * ir + iA
     gx = -k * beta
     gz = iL * iA
@@ -540,6 +540,14 @@ def _gather_kernel(fr, fpe, idx, out):
 
 
 @_jit
+def _row_times(x0, x1, x2, R):
+    """The row vector (x0, x1, x2) times R (3, 3)."""
+    return (x0 * R[0, 0] + x1 * R[1, 0] + x2 * R[2, 0],
+            x0 * R[0, 1] + x1 * R[1, 1] + x2 * R[2, 1],
+            x0 * R[0, 2] + x1 * R[1, 2] + x2 * R[2, 2])
+
+
+@_jit
 def _fields_kernel(x, v, idx, N, dN, ddN, R, rotate, a, c, p, ad, cd, pd, phd, moving):
     """TorsionCoupling._fields: a = dN Xr, c = ddN Xr, p = dN Xp (+ rates, phi_dot = N Vp),
     Xr[e, m, :] = x[idx[e, 4 m + 0..2]], Xp[e, m] = x[idx[e, 4 m + 3]]; rotate: the r-parts
@@ -573,18 +581,10 @@ def _fields_kernel(x, v, idx, N, dN, ddN, R, rotate, a, c, p, ad, cd, pd, phd, m
                     s1 += d1 * y3
                     s0 += N[e, g, m] * y3
             if rotate:
-                a0, a1, a2 = (a0 * R[0, 0] + a1 * R[1, 0] + a2 * R[2, 0],
-                              a0 * R[0, 1] + a1 * R[1, 1] + a2 * R[2, 1],
-                              a0 * R[0, 2] + a1 * R[1, 2] + a2 * R[2, 2])
-                c0, c1, c2 = (c0 * R[0, 0] + c1 * R[1, 0] + c2 * R[2, 0],
-                              c0 * R[0, 1] + c1 * R[1, 1] + c2 * R[2, 1],
-                              c0 * R[0, 2] + c1 * R[1, 2] + c2 * R[2, 2])
-                v0, v1, v2 = (v0 * R[0, 0] + v1 * R[1, 0] + v2 * R[2, 0],
-                              v0 * R[0, 1] + v1 * R[1, 1] + v2 * R[2, 1],
-                              v0 * R[0, 2] + v1 * R[1, 2] + v2 * R[2, 2])
-                w0, w1, w2 = (w0 * R[0, 0] + w1 * R[1, 0] + w2 * R[2, 0],
-                              w0 * R[0, 1] + w1 * R[1, 1] + w2 * R[2, 1],
-                              w0 * R[0, 2] + w1 * R[1, 2] + w2 * R[2, 2])
+                a0, a1, a2 = _row_times(a0, a1, a2, R)
+                c0, c1, c2 = _row_times(c0, c1, c2, R)
+                v0, v1, v2 = _row_times(v0, v1, v2, R)
+                w0, w1, w2 = _row_times(w0, w1, w2, R)
             a[e, g, 0], a[e, g, 1], a[e, g, 2] = a0, a1, a2
             c[e, g, 0], c[e, g, 1], c[e, g, 2] = c0, c1, c2
             p[e, g] = sp_
