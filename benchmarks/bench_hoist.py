@@ -134,7 +134,8 @@ def main(argv=None):
     print(f"  {'full hoist / plain cable':30s} {rows['full hoist (plugin)'] / rows['plain cable']:8.2f}"
           f"   (target <= 2)")
     print(f"  {'reference / plugin':30s} {rows['full hoist (numpy reference)'] / rows['full hoist (plugin)']:8.2f}")
-    print(f"  {'faster than real time':30s} {'yes' if rows['full hoist (plugin)'] < 1 else 'no'}")
+    print(f"  {'faster than real time':30s} {'yes' if rows['full hoist (plugin)'] < 1 else 'no'}"
+          f"   (the plain cable: {'yes' if rows['plain cable'] < 1 else 'no'})")
     if a.travel_t0 > 0:
         t0, X, V, le = travel_state(sc, a.travel_t0, a.work)
         w = a.travel_window
@@ -145,7 +146,8 @@ def main(argv=None):
             print(f"  {name:30s} {r:8.3f} wall s / simulated s  ({nit:.2f} Newton it/step, "
                   f"{njac:.2f} Jacobians/step)")
         print(f"  {'full hoist / plain cable':30s} {fh[0] / pc[0]:8.2f}   (target <= 2)")
-        print(f"  {'faster than real time':30s} {'yes' if fh[0] < 1 else 'no'}")
+        print(f"  {'faster than real time':30s} {'yes' if fh[0] < 1 else 'no'}"
+              f"   (the plain cable: {'yes' if pc[0] < 1 else 'no'})")
 
 
 if __name__ == "__main__":
