@@ -135,6 +135,7 @@ class TorsionCoupling:
         # split mass (plugin/split_mass.py): Exudyn holds the constant M0 (CSR data _M0 on the
         # pattern), the force/jacobian callbacks the remainder M_rot(q) - M0
         self.mass_split, self._M0, self._dM, self._ltg = False, None, None, None
+        self._dM_csr = None             # (the _dM it was built from, its CSR matrix)
         self.nan_on_singular = False   # True: singular frame -> NaN force (static line search)
         self.psi, self._R = 0.0, None  # chart of phi (kinematics.py "Charts"; 0 = Eq. 8 as is)
         self.use_kernel = tk.AVAILABLE  # compiled callbacks (plugin/torsion_kernel.py, numba)
@@ -641,7 +642,10 @@ class TorsionCoupling:
         if self.mass_split:
             acc = current_accelerations(mbs, self._object_ltg(mbs, itemNumber))
             if acc.any():
-                return -f - self._csr_data(self._mass_remainder(q, t)) @ acc
+                dM = self._mass_remainder(q, t)
+                if self._dM_csr is None or self._dM_csr[0] is not dM:
+                    self._dM_csr = (dM, self._csr_data(dM))
+                return -f - self._dM_csr[1] @ acc
         return -f
 
     def uf_jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
