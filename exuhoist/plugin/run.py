@@ -141,6 +141,68 @@ def remesh_loop_following(mbs, items, t, k=None):
                 attachment_force_after=np.full(2, np.nan), force_jump=np.nan)
 
 
+class _NewtonPolicy:
+    """Newton variant per output interval (simulate(modified_newton="adaptive")): the modified
+    Newton (a Jacobian per step) until more than ``share`` of an interval's steps fall back to
+    full Newton (Exudyn's it.rejectedModifiedNewtonSteps); then full Newton for ``hold``
+    simulated seconds and a one-interval probe of the modified one: a probe in which a step
+    falls back again doubles the hold (up to ``max_hold``), a clean one keeps the modified
+    Newton. A switch is written to the solver's own copy of the Newton settings (taken at
+    InitializeSolver; changing ss alone acts only from the next restart), so it needs none.
+    Measured on the paper trip (docs/exudyn_notes.md j), wall s per simulated s, modified vs
+    full: start 0-1 s 2.01 vs 2.18, travel 12-14 s 5.3-5.5 vs 5.1, swing 105.5-107.5 s
+    10.4-11.8 vs 6.6-7.6 (75 of 100 steps fell back there). Disabled: the settings stay."""
+
+    def __init__(self, ss, enabled, steps_per_interval, share=0.3, hold=1.0, max_hold=8.0):
+        self.ss, self.enabled = ss, bool(enabled)
+        self.steps, self.share = int(steps_per_interval), float(share)
+        self.hold0, self.max_hold = float(hold), float(max_hold)
+        self.hold = self.hold0
+        self._last, self._until, self._t_full, self._probing = 0, None, None, False
+        self.switches, self.full_time = 0, 0.0
+
+    def restarted(self, solver):
+        self._last = int(solver.it.rejectedModifiedNewtonSteps)
+
+    def _set(self, solver, modified):
+        # the solver works on its own copy of the Newton settings (taken at InitializeSolver);
+        # ss carries the choice over a restart
+        self.ss.timeIntegration.newton.useModifiedNewton = modified
+        solver.newton.useModifiedNewton = modified
+
+    def _full(self, solver, t):
+        self._set(solver, False)
+        self._until, self._t_full = t + self.hold, t
+        self.switches += 1
+
+    def after_interval(self, solver, t):
+        if not self.enabled:
+            return
+        rejected = int(solver.it.rejectedModifiedNewtonSteps)
+        fell_back, self._last = rejected - self._last, rejected
+        if self._until is not None:                      # full Newton
+            if t >= self._until - 1e-9:
+                self.full_time += t - self._t_full
+                self._until, self._probing = None, True
+                self._set(solver, True)
+        elif self._probing:
+            self._probing = False
+            if fell_back > 0:
+                self.hold = min(2.0 * self.hold, self.max_hold)
+                self._full(solver, t)
+            else:
+                self.hold = self.hold0
+        elif fell_back > self.share * self.steps:
+            self._full(solver, t)
+
+    def info(self, t):
+        """newton_policy, full_newton_switches, full_newton_time [simulated s] up to t."""
+        ongoing = t - self._t_full if self._until is not None else 0.0
+        return dict(newton_policy="adaptive" if self.enabled else
+                    ("modified" if self.ss.timeIntegration.newton.useModifiedNewton else "full"),
+                    full_newton_switches=self.switches, full_newton_time=self.full_time + ongoing)
+
+
 def _start_solver(mbs, items, ss, t):
     """A new generalized-alpha solver initialised at time t from the current state (the split
     masses re-based first, plugin/split_mass.py), attached for the RBRSD hook."""
@@ -448,7 +510,7 @@ class _Progress:
 
 
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *, h=None,
-             rho_inf=None, newton_atol=1e-4, newton_rtol=None, modified_newton=True,
+             rho_inf=None, newton_atol=1e-4, newton_rtol=None, modified_newton="adaptive",
              static=None, save_every=5.0, verbose=0, hoist_options=None,
              loop_following=None, remesh_interval=None, chart_following=True,
              _resume=None) -> Solution:
@@ -460,9 +522,11 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     plugin.static.solve_static); out_dir: ``solution.partial.npz`` written every
     ``save_every`` simulated seconds (removed at the end, when ``solution.npz`` is written
     there); hoist_options: keywords for add_hoist;
-    newton_rtol (default scenario.solver.newton_rtol), newton_atol, modified_newton: Newton
-    settings (measured: ~2 iterations/step while the rope is slow, ~5 at 6 m/s travel with the
-    modified Newton; full Newton 2.9 iterations/step at about the same wall time).
+    newton_rtol (default scenario.solver.newton_rtol), newton_atol: Newton tolerances;
+    modified_newton: True (modified Newton, a Jacobian per step), False (full Newton) or
+    "adaptive" (default, _NewtonPolicy: modified, and full Newton for the next second wherever
+    more than half of an output interval's steps had to fall back to it; measured: the trip
+    start is 8 % faster modified, travel at 6 m/s 4 % and the big swing 27 % faster full).
     info: q_CL0/q_CR0 (static conveyance displacements), balance_load_left/right, static end
     torques, wall times, steps, Newton iterations, wall_per_simulated_second.
     loop_following: move the fine part V onto the loop at output times at least
@@ -493,8 +557,12 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     n_per = max(1, int(round(dt_out / hh)))
     dt_out = n_per * hh
     n_out = int(np.ceil(t_end / dt_out - 1e-9))
+    if modified_newton not in (True, False, "adaptive"):
+        raise ValueError(f"modified_newton must be True, False or 'adaptive', got {modified_newton!r}")
     ss = hoist_settings(scenario, t_end, h=hh, rho_inf=rho_inf, newton_atol=newton_atol,
-                        newton_rtol=newton_rtol, modified_newton=modified_newton, verbose=verbose)
+                        newton_rtol=newton_rtol, modified_newton=bool(modified_newton),
+                        verbose=verbose)
+    newton_policy = _NewtonPolicy(ss, modified_newton == "adaptive", n_per)
     ss.timeIntegration.numberOfSteps = max(1, int(round(t_end / hh)))
     br = items.balance_rope
     # a singular frame in a Newton iterate (a diverging first step after a restart, say) gives
@@ -593,6 +661,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         ss.timeIntegration.startTime = t_now
         ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_now) / hh)))
     solver = _start_solver(mbs, items, ss, t_now)
+    newton_policy.restarted(solver)
     if _resume is None:
         record(0.0)
     prog = _Progress(progress, t_now)
@@ -647,6 +716,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                                       partial=build(dict(base_info, partial=True,
                                                          t_reached=snap["t"], **err),
                                                     snap["k_out"] + 1))
+            newton_policy.after_interval(solver, t_target)
             record(t_target)
             changed = []
             wall_r = time.perf_counter()
@@ -669,6 +739,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 ss.timeIntegration.startTime = t_target
                 ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
                 solver = _start_solver(mbs, items, ss, t_target)
+                newton_policy.restarted(solver)
                 F1 = _attachment_forces(mbs, items)
                 for r in changed:
                     F0 = r["attachment_force_before"]
@@ -708,6 +779,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                                                          if d is not None)),
                 force_calls_torsion=int(br.coupling.stats["force"]),
                 jacobian_calls_torsion=int(br.coupling.stats["jacobian"]))
+    info.update(newton_policy.info(t_now))
     info.update(remesh_info(loop_following, remeshes))
     info.update(chart_info(charts))
     info.update(contact_info(rec["contact"]))
