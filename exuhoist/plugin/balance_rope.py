@@ -898,7 +898,7 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
         kw["massMatrix"] = mass_container(tc._csr(tc.rotary_mass_blocks(q0)))
     elif J_m > 0 and mass == "split":
         tc.mass_split = True
-        tc._M0 = tc._data(tc.rotary_mass_blocks(q0))
+        tc._M0 = tc._rotary_mass_data(q0)
         kw["massMatrix"] = mass_container(tc._csr_data(tc._M0))
     elif J_m > 0:
         kw["massMatrixUserFunction"] = tc.uf_mass
@@ -914,7 +914,4 @@ def rebase_rotary_mass(mbs, items):
     tc = items.coupling
     if not tc.mass_split:
         return
-    ltg = np.asarray(mbs.systemData.GetObjectLTGODE2(items.torsion_object), int)
-    q = np.asarray(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Current),
-                   float)[ltg]
-    tc.rebase_mass(mbs, items.torsion_object, q)
+    tc.rebase_mass(mbs, items.torsion_object, items.object_coordinates(mbs))

@@ -524,9 +524,9 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     there); hoist_options: keywords for add_hoist;
     newton_rtol (default scenario.solver.newton_rtol), newton_atol: Newton tolerances;
     modified_newton: True (modified Newton, a Jacobian per step), False (full Newton) or
-    "adaptive" (default, _NewtonPolicy: modified, and full Newton for the next second wherever
-    more than half of an output interval's steps had to fall back to it; measured: the trip
-    start is 8 % faster modified, travel at 6 m/s 4 % and the big swing 27 % faster full).
+    "adaptive" (default, _NewtonPolicy: modified, and full Newton for a while wherever more
+    than 30 % of an output interval's steps had to fall back to it; measured: the trip start
+    is 8 % faster modified, travel at 6 m/s 4 % and the big swing 27 % faster full).
     info: q_CL0/q_CR0 (static conveyance displacements), balance_load_left/right, static end
     torques, wall times, steps, Newton iterations, wall_per_simulated_second.
     loop_following: move the fine part V onto the loop at output times at least

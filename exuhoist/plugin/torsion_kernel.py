@@ -418,9 +418,7 @@ def _rotary_mass_kernel(a, Jm, N, dN, wl, inv, data):
                 Me[i, j] = 0.0
         for g in range(ng):
             ax, ay, az = a[e, g, 0], a[e, g, 1], a[e, g, 2]
-            rho2 = ax * ax + ay * ay
-            A = rho2 + az * az
-            f = az / (rho2 * np.sqrt(A))
+            _, A, _, _, _, _, f = _frame_scalars(ax, ay, az)
             m0, m1 = -f * ay, f * ax
             aa = (ax, ay, az)
             mm = (m0, m1, 0.0)
