@@ -1,4 +1,4 @@
-"""The ``exuhoist`` command: info, static, run, sweep, export, modes, render."""
+"""The ``exuhoist`` command: info, static, run, sweep, export, compare, modes, render."""
 from __future__ import annotations
 
 import argparse
@@ -139,6 +139,20 @@ def cmd_export(args) -> int:
     path = export(args.run_dir, fmt=args.format, out=args.out)
     print(f"wrote {path}")
     return 0
+
+
+def cmd_compare(args) -> int:
+    from .compare import compare, compare_table, load_run
+    run = load_run(args.run_dir)
+    if str(args.other).lower().endswith(".csv"):
+        cmp = compare_table(run, args.other, t_max=args.t_max)
+    else:
+        cmp = compare(run, load_run(args.other), t_max=args.t_max)
+    print(cmp.table())
+    if args.json:
+        cmp.save(args.json)
+        print(f"wrote {args.json}")
+    return 1 if args.check and not cmp.passed else 0
 
 
 def cmd_static(args) -> int:
@@ -331,6 +345,18 @@ def main(argv=None) -> int:
                         "(channels.csv) (default: %(default)s)")
     a.add_argument("--out", default=None, help="output file (default: next to the solution)")
     a.set_defaults(func=cmd_export)
+    a = sub.add_parser("compare", help="compare a stored run with another run or with external "
+                       "results (CSV of time and channels, e.g. from ANSYS or a FEMLC code)")
+    a.add_argument("run_dir", metavar="RUN_DIR", help="run folder (solution.npz) or a "
+                   "solution file")
+    a.add_argument("other", metavar="REFERENCE", help="another run folder or solution file, or "
+                   "a .csv: first column time [s], then channels named as 'exuhoist export "
+                   "--format csv' names them")
+    a.add_argument("--t-max", type=float, default=None, help="compare up to this time [s]")
+    a.add_argument("--json", default=None, metavar="FILE", help="also write the rows as JSON")
+    a.add_argument("--check", action="store_true", help="exit 1 when a measure is outside "
+                   "its tolerance (exuhoist/compare.py)")
+    a.set_defaults(func=cmd_compare)
     a = sub.add_parser("sweep", help="a parameter study on Dask: one run per case, results.csv "
                        "and maps (backend exudyn unless the sweep file says otherwise)")
     a.add_argument("sweep", metavar="SWEEP.toml", help="sweep file: scenario, [run], [grid], "
