@@ -2,6 +2,7 @@
 
     python benchmarks/bench_trip.py [--phases start,travel,swing] [--window 1]
         [--work DIR] [--baseline]
+    python benchmarks/bench_trip.py --from-run RUN_DIR [--fixed-run DIR]
 
 For each phase (start: from t = 0; travel: from 12 s, 6 m/s; swing: from 110 s, where the loop
 starts to swing widely) and ``--window`` simulated seconds:
@@ -16,6 +17,14 @@ time goes (Exudyn's timers: residual incl. the force callbacks, Jacobian incl. t
 callbacks, factorisation, Newton increment, PostNewton = the RBRSD hook; the rest is output,
 restarts and Python between the output intervals) and the ratio to the plain cable. Speed
 targets live here, not in tests: the machines are shared, so only ratios from one run compare.
+
+``--from-run`` reads a finished (or partial) trip run instead (``exuhoist run --out RUN_DIR``;
+its solution stores the wall time, Newton counts and timers at every output) and gives the
+same numbers for the issue's phase windows (start 0-1 s, travel 12-14 s, swing 110-125 s)
+and the whole run; the plain cable is measured now, from the static state and from the
+checkpoint of a fixed-mesh run at the phase start (``--fixed-run``, else made in --work; the
+swing's only from ``--fixed-run``, a fixed-mesh run to 110 s being long). The whole trip's
+ratio is to the mean of the plain cable's phases.
 """
 from __future__ import annotations
 
@@ -105,13 +114,80 @@ def plain_cable(sc, t0, window, work):
     return bh.plain_cable_travel(sc, t0, X, V, le, window)[0]
 
 
+RUN_WINDOWS = {"start": (0.0, 1.0), "travel": (12.0, 14.0), "swing": (110.0, 125.0)}
+
+
+def run_windows(sol):
+    """{phase: (wall/sim, it/step, jac/step, timers, t0, t1)} of a stored run over RUN_WINDOWS
+    and the whole run ("trip"), from its info["wall_at_output"]."""
+    w = np.asarray(sol.info["wall_at_output"], float)
+    t_end = float(w[-1, 0])
+    h = sol.scenario.solver.h
+    out = {}
+    for name, (t0, t1) in list(RUN_WINDOWS.items()) + [("trip", (0.0, t_end))]:
+        if t1 > t_end + 1e-9:
+            continue
+        i0 = np.flatnonzero(w[:, 0] <= t0 + 1e-9)
+        a = w[i0[-1]] if i0.size else np.zeros(w.shape[1])
+        b = w[np.flatnonzero(w[:, 0] <= t1 + 1e-9)[-1]]
+        d = b - a
+        steps = d[0] / h
+        out[name] = (d[1] / d[0], d[2] / steps, d[3] / steps,
+                     {f: d[4 + j] / d[0] for j, f in enumerate(TIMER_FIELDS)}, t0, float(b[0]))
+    return out
+
+
+def from_run(a):
+    from exuhoist.compare import load_run
+    sol = load_run(a.from_run)
+    sc = sol.scenario
+    rows = run_windows(sol)
+    work = Path(a.work)
+    fixed = Path(a.fixed_run) if a.fixed_run else None
+    plains = {}
+    for name, (t0, _t1) in RUN_WINDOWS.items():
+        if name not in rows:
+            continue
+        if t0 <= 0:
+            plains[name] = plain_cable(sc, 0.0, a.window, work / "fixed")
+            continue
+        src = None
+        if fixed is not None:
+            try:
+                snap, _, _ = read_checkpoint(fixed)
+                src = fixed if abs(snap["t"] - t0) < 1e-9 else None
+            except (FileNotFoundError, ValueError):
+                src = None
+        if src is None and name == "swing":
+            print(f"swing: no fixed-mesh checkpoint at {t0:g} s (--fixed-run): no plain cable")
+            continue
+        plains[name] = plain_cable(sc, t0, a.window, src or work / "fixed")
+    info = sol.info
+    print(f"\nrun {a.from_run}: moving mesh {bool(info.get('moving_mesh'))}, "
+          f"0-{rows['trip'][5]:g} s, integration {info.get('wall_time_integration', float('nan')):.0f} s "
+          f"of {info.get('wall_time', float('nan')):.0f} s wall")
+    for name, (wall, it, jac, tm, t0, t1) in rows.items():
+        parts = ", ".join(f"{k} {v:.2f}" for k, v in tm.items() if v > 0.005 * wall)
+        plain = plains.get(name, np.mean(list(plains.values())) if name == "trip" and plains
+                           else None)
+        ratio = "" if plain is None else f"   plain cable {plain:.2f}, ratio {wall / plain:.2f}"
+        print(f"  {name:7s} {t0:6.1f}-{t1:6.1f} s {wall:7.2f} wall s/s ({it:.2f} it/step, "
+              f"{jac:.2f} Jacobians/step; {parts}){ratio}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--phases", default="start,travel")
     ap.add_argument("--window", type=float, default=1.0)
     ap.add_argument("--work", default=str(Path(tempfile.gettempdir()) / "exuhoist_bench_trip"))
     ap.add_argument("--baseline", action="store_true", help="also the fixed-mesh hoist")
+    ap.add_argument("--from-run", default=None, metavar="RUN_DIR",
+                    help="the phases of a stored trip run (module docstring)")
+    ap.add_argument("--fixed-run", default=None, metavar="DIR",
+                    help="with --from-run: a fixed-mesh run whose checkpoint is at a phase start")
     a = ap.parse_args(argv)
+    if a.from_run:
+        return from_run(a)
     sc = exuhoist.Scenario.paper()
     work = Path(a.work)
     rows = []

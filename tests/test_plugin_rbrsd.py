@@ -296,6 +296,40 @@ def test_post_newton_callable_from_own_hook():
     assert out[0] == out[1] and len(out[0]) >= 3
 
 
+def test_post_newton_chain_keeps_the_users_functions():
+    """A PostNewton function set before add_rbrsd, and one added with add_post_newton after,
+    both run at every step, and the friction switches as without them; a function set with
+    SetPostNewtonUserFunction afterwards replaces the chain, which check_post_newton reports."""
+    from exuhoist.plugin.rbrsd import add_post_newton, check_post_newton
+    out, calls = [], {"before": 0, "after": 0}
+
+    def before(mbs, t):
+        calls["before"] += 1
+        return [0.0, -1.0]
+
+    def after(mbs, t):
+        calls["after"] += 1
+        return [0.0, 0.5]          # a recommended step larger than h: changes nothing
+    for users in (False, True):
+        SC = exu.SystemContainer()
+        mbs = SC.AddSystem()
+        n, idx, torque, sv = _driven_disk(mbs)
+        if users:
+            mbs.SetPostNewtonUserFunction(before)
+        dev = add_rbrsd(mbs, (n, idx), TK, torque, breakaway_torque=TS)
+        if users:
+            add_post_newton(mbs, after)
+        mbs.Assemble()
+        check_post_newton(mbs)
+        _solve(mbs, _settings(0.01, 1.5))
+        out.append(dev.switches)
+    assert out[0] == out[1] and len(out[0]) >= 3
+    assert calls["before"] >= 150 and calls["after"] == calls["before"]     # >= 1 per step
+    mbs.SetPostNewtonUserFunction(before)
+    with pytest.raises(RuntimeError, match="add_post_newton"):
+        check_post_newton(mbs)
+
+
 @pytest.mark.parametrize("stick_level", ["velocity", "position"])
 @pytest.mark.parametrize("applied", [3.0, 6.0])
 def test_static_solve_with_rbrsd(stick_level, applied):

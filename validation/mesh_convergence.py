@@ -1,8 +1,11 @@
-"""Mesh convergence of the loop-following mesh: the paper's Table 2 pattern moved
-with the loop (421 elements) against a fixed mesh that is at least as fine everywhere, with
+"""Mesh convergence of the meshes that follow the loop: the paper's Table 2 pattern (421
+elements) and a 64 m fine part, each either re-meshed with the loop (loop-following) or as
+the axially moving mesh (the nodes stay with the loop while the material flows through them,
+exuhoist/moving_mesh.py), against a fixed mesh that is at least as fine everywhere, with
 0.2 m elements over all the rope material that passes through the loop in the window.
 
     python -m validation.mesh_convergence [--t-end 30] [--out validation/report/mesh_convergence]
+        [--only NAME]
 
 Quantities (each compared as max_t |loop-following - fine| / max_t |fine|, tolerance 2 %; the
 loop's extremes against the loop's peak in that direction, either side):
@@ -24,6 +27,10 @@ from exuhoist.analysis import conveyance_reference, lateral_extremes, observatio
 from exuhoist.mesh import balance_rope_mesh
 
 TOLERANCE = 0.02
+# name: (mesh, how it follows the loop)
+RUNS = {"loop_following": ("table2", "loop_following"), "fine": ("fine", None),
+        "loop_following_long": ("long", "loop_following"),
+        "moving_mesh": ("table2", "moving_mesh"), "moving_mesh_long": ("long", "moving_mesh")}
 
 
 def fine_scenario(scenario, t_end, margin=12.8, h_fine=0.2):
@@ -96,17 +103,16 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--t-end", type=float, default=30.0)
     ap.add_argument("--out", default="validation/report/mesh_convergence")
-    ap.add_argument("--only", choices=("loop_following", "fine", "loop_following_long"),
-                    default=None)
+    ap.add_argument("--only", choices=RUNS, default=None)
     a = ap.parse_args(argv)
     from exuhoist.plugin.run import resume, simulate
     from exuhoist.solution import load
     out = Path(a.out)
     sc = Scenario.paper()
-    runs = {"loop_following": (sc, True), "fine": (fine_scenario(sc, a.t_end), False),
-            "loop_following_long": (long_fine_part(sc), True)}
+    meshes = {"table2": sc, "fine": fine_scenario(sc, a.t_end), "long": long_fine_part(sc)}
     sols = {}
-    for name, (s, lf) in runs.items():
+    for name, (mesh, follow) in RUNS.items():
+        s = meshes[mesh]
         d = out / name
         if a.only and name != a.only:
             if (d / "solution.npz").exists():
@@ -114,19 +120,21 @@ def main(argv=None):
             continue
         m = balance_rope_mesh(s)
         print(f"{name}: {m.n_elements} elements, {m.n_coordinates} coordinates, "
-              f"loop following {lf}")
+              f"following the loop: {follow or 'no'}")
         if (d / "solution.npz").exists() and float(load(d / "solution.npz").t[-1]) >= a.t_end - 1e-9:
             sols[name] = load(d / "solution.npz")
         elif (d / "checkpoint.npz").exists():
             sols[name] = resume(d, t_end=a.t_end)
         else:
-            sols[name] = simulate(s, a.t_end, out_dir=d, loop_following=lf)
+            sols[name] = simulate(s, a.t_end, out_dir=d, **({"loop_following": False}
+                                                              if follow is None else
+                                                              {follow: True}))
         print(f"  wall {sols[name].info['wall_per_simulated_second']:.2f} s per simulated s")
     if "fine" not in sols:
         return 0
     result, ok_all = {}, True
-    for name in ("loop_following", "loop_following_long"):
-        if name not in sols:
+    for name in RUNS:
+        if name == "fine" or name not in sols:
             continue
         rows = compare(sols[name], sols["fine"])
         result[name] = rows
@@ -154,7 +162,7 @@ def _plot(sols, path):
     fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     for name, sol in sols.items():
         t, s = _series(sol)
-        ls = {"fine": "-", "loop_following": "--"}.get(name, ":")
+        ls = {"fine": "-", "loop_following": "--", "moving_mesh": "-."}.get(name, ":")
         ax[0].plot(t, s["conveyance_left"], ls, label=f"left, {name}")
         ax[0].plot(t, s["conveyance_right"], ls, label=f"right, {name}")
         ax[1].plot(t, s["obs_left_x"], ls, label=f"X, {name}")
@@ -168,7 +176,7 @@ def _plot(sols, path):
     for x in ax:
         x.legend(fontsize=7, ncol=2)
         x.grid(alpha=0.3)
-    fig.suptitle("Loop-following mesh (421 elements) vs fixed 0.2 m mesh over the swept loop")
+    fig.suptitle("Meshes that follow the loop vs a fixed 0.2 m mesh over the swept loop")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

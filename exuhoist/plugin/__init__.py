@@ -10,7 +10,7 @@ _LAZY = {
     "add_balance_rope": "balance_rope", "rebase_rotary_mass": "balance_rope",
     "BalanceRopeItems": "balance_rope",
     "add_hoisting_rope": "hoisting_rope", "HoistingRopeItems": "hoisting_rope",
-    "add_rbrsd": "rbrsd", "RBRSDItems": "rbrsd",
+    "add_rbrsd": "rbrsd", "RBRSDItems": "rbrsd", "add_post_newton": "rbrsd",
     "solve_static": "static", "StaticSolveError": "static",
     "simulate": "run", "resume": "run", "SimulationError": "run",
 }

@@ -22,7 +22,11 @@ SWITCH_ERROR (1e3) so the step is repeated even with Exudyn's default
 discontinuous.iterationTolerance = 1 (`configure_settings` also sets 1e-6).
 An optional breakaway torque T_break > T_F (static > kinetic friction) is supported; the
 paper's model is T_break = T_F (default). One PostNewton hook per mbs serves all devices
-(registry in mbs.variables); call `rbrsd_post_newton(mbs, t)` from your own hook if you need one.
+(registry in mbs.variables). Exudyn has one PostNewton slot per mbs: the devices take it
+through a chain (:func:`add_post_newton`) that keeps a function the user had set before and
+takes more of them; a function set with ``mbs.SetPostNewtonUserFunction`` after the devices
+replaces the chain and switches the friction off, which :func:`check_post_newton` (called at
+every solver start of plugin/run.py) reports.
 Switch instants are resolved to O(h) (no event location).
 With Exudyn's modified Newton, register the solver object with `attach_solver(mbs, solver)`
 (plugin/run.py does): a switch to stick then requests a new Jacobian for the repeated step,
@@ -38,6 +42,7 @@ import exudyn as exu
 import exudyn.itemInterface as eii
 
 __all__ = ["RBRSDItems", "add_rbrsd", "add_rbrsd_sensor", "rbrsd_post_newton", "attach_solver",
+           "add_post_newton", "check_post_newton",
            "configure_settings", "SWITCH_ERROR"]
 
 SWITCH_ERROR = 1.0e3
@@ -151,6 +156,55 @@ def rbrsd_post_newton(mbs, t):
     return [err, -1.0]
 
 
+_CHAIN = "exuhoist.post_newton_chain"
+
+
+def _post_newton_chain(mbs, t):
+    """Exudyn's PostNewton function of an mbs with a chain: every function of the chain, the
+    largest discontinuous error and the smallest positive recommended step (-1: none)."""
+    err, step = 0.0, -1.0
+    for fn in mbs.variables.get(_CHAIN, ()):
+        e, h = fn(mbs, t)
+        err = max(err, float(e))
+        if h > 0:
+            step = float(h) if step <= 0 else min(step, float(h))
+    return [err, step]
+
+
+def _current_post_newton(mbs):
+    f = mbs.GetPostNewtonUserFunction()
+    return f.get("function") if isinstance(f, dict) else None
+
+
+def add_post_newton(mbs, function):
+    """Add ``function(mbs, t) -> [error, recommended step]`` to the chain that fills the
+    mbs's single PostNewton slot (Exudyn's discontinuous iteration: an error above
+    ``discontinuous.iterationTolerance`` repeats the step; a positive step is a request to
+    the step-size control). A function the mbs had before the first call stays first in the
+    chain. Returns the chain (a list in mbs.variables)."""
+    chain = mbs.variables.setdefault(_CHAIN, [])
+    if not chain:
+        prev = _current_post_newton(mbs)
+        if callable(prev) and prev is not _post_newton_chain:
+            chain.append(prev)
+    if function not in chain:
+        chain.append(function)
+    mbs.SetPostNewtonUserFunction(_post_newton_chain)
+    return chain
+
+
+def check_post_newton(mbs):
+    """Raise RuntimeError when an mbs with RBRSDs lost their PostNewton chain (a function set
+    with mbs.SetPostNewtonUserFunction after add_rbrsd replaced it: no stick-slip switching)."""
+    if not mbs.variables.get(_CHAIN):
+        return
+    if _current_post_newton(mbs) is not _post_newton_chain:
+        raise RuntimeError("the RBRSD friction is switched off: mbs.SetPostNewtonUserFunction "
+                           "replaced the PostNewton chain after the RBRSDs were added; register "
+                           "your function with exuhoist.plugin.add_post_newton(mbs, function) "
+                           "instead")
+
+
 def attach_solver(mbs, solver):
     """Register the Exudyn solver object that integrates mbs, so that an RBRSD switch can
     request a Jacobian update for the repeated step (rbrsd_post_newton); call it again for a
@@ -170,7 +224,8 @@ def add_rbrsd(mbs, coordinate, torque_limit, internal_torque, breakaway_torque=N
     minus the elastic/damping/inertia-coupling row of the end twist phi, supplied by the
     balance-rope object). breakaway_torque: stick -> slip threshold (default T_F).
     stick/direction: initial state (stick at the node's initial coordinate).
-    install_hook: set rbrsd_post_newton as mbs PostNewton user function (one for all devices).
+    install_hook: put rbrsd_post_newton (one for all devices) in the mbs's PostNewton chain
+    (:func:`add_post_newton`; a PostNewton function the user set before stays in it).
     Use configure_settings(ss) before solving. Returns RBRSDItems."""
     node, idx = int(coordinate[0]), int(coordinate[1])
     T_F = abs(float(torque_limit))
@@ -199,7 +254,7 @@ def add_rbrsd(mbs, coordinate, torque_limit, internal_torque, breakaway_torque=N
                                                   loadUserFunction=load_uf)))
     mbs.variables.setdefault(_REGISTRY, []).append(dev)
     if install_hook:
-        mbs.SetPostNewtonUserFunction(rbrsd_post_newton)
+        add_post_newton(mbs, rbrsd_post_newton)
     return dev
 
 

@@ -348,6 +348,8 @@ def _start_solver(mbs, items, ss, t, state=None, h=None):
     and the step size it.maxStepSize. With these the next step is the one the uninterrupted
     run makes (CSolverImplicitSecondOrder: the step's predictor uses q, q_t, q_tt and a_alg;
     Newton starts from zero multipliers; SolveSteps restarts the step size at maxStepSize)."""
+    from .rbrsd import check_post_newton
+    check_post_newton(mbs)
     sd = mbs.systemData
     resumed = state is not None and np.size(state.get("a_alg", ())) == sd.ODE2Size()
     if resumed:
