@@ -186,7 +186,8 @@ def static_rope_displacement(rod: VariableLengthRod, l, e0, end_load):
 
 
 def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, show=True,
-              rbrsd_stick_level="velocity", mass="split", moving_mesh=False):
+              rbrsd_stick_level="velocity", mass="split", moving_mesh=False,
+              conveyance_loads=(0.0, 0.0)):
     """Add the coupled hoist of ``scenario`` to ``mbs`` (module docstring); returns HoistItems.
 
     static: a StaticSolution of the balance rope at t = 0 (default: plugin.static.solve_static);
@@ -199,8 +200,22 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
     moving_mesh: the balance rope on the axially moving mesh of exuhoist/moving_mesh.py (the
     pattern's nodes move with the travel s(t) of ``trip``; the whole rope in one object,
     add_balance_rope(element="kernel")); items.balance_rope.coupling.motion is the MeshMotion.
-    Call mbs.Assemble() afterwards; use rbrsd.configure_settings(ss) (run.hoist_settings does)."""
+    conveyance_loads: (left, right) static downward loads [N] that the user's own items put
+    on the conveyances (e.g. the weight of a mass hung from one): the hoisting ropes start
+    stretched under M_C g + P + these, so the start is the static equilibrium of the composed
+    system (the user's items start in their own static state).
+    Call mbs.Assemble() afterwards; use rbrsd.configure_settings(ss) (run.hoist_settings does).
+
+    Returns
+    -------
+    HoistItems
+        the item numbers and helper objects (``items.item_numbers()`` lists the Exudyn items).
+    """
     sc = scenario
+    extra = np.asarray(conveyance_loads, float).reshape(-1)
+    if extra.shape != (2,) or not np.all(np.isfinite(extra)):
+        raise ValueError(f"conveyance_loads = {conveyance_loads!r}: two finite loads [N] "
+                         "(left, right), positive down")
     tr = Trip(sc) if trip is None else trip
     hr, cv, br, sp = sc.hoisting_ropes, sc.conveyances, sc.balance_rope, sc.trip
     if static is None:
@@ -248,7 +263,7 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
     for k, (Qa, rho, M, lf, nm) in enumerate(((hr.Q_a_left, hr.rho_left, cv.M_left, len_L, "L"),
                                               (hr.Q_a_right, hr.rho_right, cv.M_right, len_R, "R"))):
         rod = VariableLengthRod(Qa, rho, hr.zeta_v, hr.n_elements, sc.g)
-        w0 = static_rope_displacement(rod, lf(0.0)[0], e0, M * sc.g + P[k])
+        w0 = static_rope_displacement(rod, lf(0.0)[0], e0, M * sc.g + P[k] + extra[k])
         q_C0[k] = w0[-1]
         conv = add_conveyance(mbs, M, sc.g, name=f"conveyance{nm}")
         rope = add_hoisting_rope(mbs, Qa, rho, hr.zeta_v, hr.n_elements, lf, sc.g,
