@@ -61,8 +61,9 @@ def _check_rope_set(scenario, backend):
                             "only: use backend=\"exudyn\"")
 
 
-def solve_static(scenario, backend: str = "numpy", **options):
+def solve_static(scenario, backend: str = "exudyn", **options):
     """Static equilibrium of the hoist at t = 0; returns a :class:`~exuhoist.solution.StaticSolution`.
+    backend: "exudyn" (default, the plugin) or "numpy" (the reference).
     Refused (resources.ResourceError) when the mesh would not fit in memory."""
     from .resources import check_run
     _check_rope_set(scenario, backend)
@@ -71,10 +72,11 @@ def solve_static(scenario, backend: str = "numpy", **options):
     return _backend_module(backend, "static").solve_static(scenario, **options)
 
 
-def simulate(scenario, t_end=None, backend: str = "numpy", progress: bool = True, *,
+def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = True, *,
              force: bool = False, **options):
     """Integrate the hoist over a trip from its static equilibrium; returns a
-    :class:`~exuhoist.solution.Solution`. ``t_end`` defaults to ``scenario.t_end``.
+    :class:`~exuhoist.solution.Solution`. ``t_end`` defaults to ``scenario.t_end``; backend:
+    "exudyn" (default, the plugin) or "numpy" (the reference).
 
     Checked before any work: the time grid (timegrid.py), the memory the run needs
     (resources.py), and with ``out_dir`` the output folder (runfolder.py: writable, not holding

@@ -309,7 +309,7 @@ def main(argv=None) -> int:
     a = sub.add_parser("static", help="static equilibrium (the paper's Fig. 2)")
     a.add_argument("scenario", nargs="?")
     a.add_argument("--out", default="exuhoist-static", help="output folder (default: %(default)s)")
-    a.add_argument("--backend", choices=BACKENDS, default="numpy")
+    a.add_argument("--backend", choices=BACKENDS, default="exudyn", help="default: %(default)s")
     a.add_argument("--force", action="store_true",
                    help="replace another scenario's results in the output folder")
     a.set_defaults(func=cmd_static)

@@ -53,7 +53,7 @@ def test_remap_refinement_conserves_energy_and_common_nodes():
     nodes common to both meshes keep their values exactly, and the strain energy (a functional
     of the field) is unchanged where the new mesh refines the old."""
     sc = exuhoist.Scenario.paper()
-    sol = exuhoist.solve_static(sc)
+    sol = exuhoist.solve_static(sc, backend="numpy")
     old = exuhoist.balance_rope_mesh(sc)
     new = shifted_mesh(old, 1)
     Q = sol.balance_rope.q.reshape(-1, 8)

@@ -124,7 +124,7 @@ def test_paper_mu0_is_planar_in_the_mesh_limit(paper_static):
     z1 = np.abs(paper_static[0.0].balance_rope.r[:, 2]).max()
     fine = exuhoist.Scenario.paper().with_updates({
         "rbrsd.mu": 0.0, "mesh.element_lengths": [x / 2 for x in exuhoist.Scenario().mesh.element_lengths]})
-    z2 = np.abs(exuhoist.solve_static(fine).balance_rope.r[:, 2]).max()
+    z2 = np.abs(exuhoist.solve_static(fine, backend="numpy").balance_rope.r[:, 2]).max()
     assert z1 < 5e-3
     assert z2 < z1 / 4
 
@@ -134,13 +134,13 @@ def test_paper_mu0_equals_twist_released_rope_without_coupling(paper_static):
     released = exuhoist.Scenario.paper().with_updates({
         "rbrsd.mu": 0.0, "balance_rope.Q_b": 0.0, "balance_rope.Q_c": 0.0,
         "balance_rope.Q_a": QA - QBC ** 2 / QD})
-    plain = exuhoist.solve_static(released)
+    plain = exuhoist.solve_static(released, backend="numpy")
     assert np.abs(plain.balance_rope.r[:, 2]).max() < 1e-9      # no coupling: exactly planar
     assert np.abs(plain.balance_rope.phi).max() < 1e-9
     d = np.linalg.norm(sol.balance_rope.r - plain.balance_rope.r, axis=1)
     assert d.max() < 5e-3
     # and it is not the same as the rope with the full (twist-locked) axial stiffness
-    locked = exuhoist.solve_static(released.with_updates({"balance_rope.Q_a": QA}))
+    locked = exuhoist.solve_static(released.with_updates({"balance_rope.Q_a": QA}), backend="numpy")
     assert np.linalg.norm(locked.balance_rope.r - sol.balance_rope.r, axis=1).max() > 10 * d.max()
 
 
