@@ -149,6 +149,13 @@ def cmd_compare(args) -> int:
     else:
         cmp = compare(run, load_run(args.other), t_max=args.t_max)
     print(cmp.table())
+    if args.plot:
+        if str(args.other).lower().endswith(".csv"):
+            raise ValueError("--plot compares two runs (not a CSV)")
+        from .compare import plot
+        plot(run, load_run(args.other), args.plot, t_max=args.t_max,
+             labels=(Path(args.run_dir).name, Path(args.other).name))
+        print(f"wrote {args.plot}")
     if args.json:
         cmp.save(args.json)
         print(f"wrote {args.json}")
@@ -180,7 +187,10 @@ def cmd_run(args) -> int:
                                       ("--output-interval", args.output_interval),
                                       ("--backend", args.backend), ("--out", args.out),
                                       ("--force", args.force or None),
-                                      ("--set", args.set or None)) if v is not None]
+                                      ("--set", args.set or None),
+                                      ("--moving-mesh", args.moving_mesh or None),
+                                      ("--loop-following", args.loop_following or None))
+                 if v is not None]
         if given:
             raise ScenarioError(f"--resume continues the run stored in {args.resume} with its own "
                                 f"scenario, output interval, backend (exudyn) and folder: leave out "
@@ -206,10 +216,17 @@ def cmd_run(args) -> int:
     check_run(sc, grid.t_end, grid.output_interval)
     every = dict(checkpoint_every=args.checkpoint_every) if backend == "exudyn" else \
         dict(partial_every=args.checkpoint_every)
+    if getattr(args, "moving_mesh", False) and getattr(args, "loop_following", False):
+        raise ScenarioError("--moving-mesh and --loop-following exclude each other")
     if getattr(args, "moving_mesh", False):
         if backend != "exudyn":
             raise ScenarioError("--moving-mesh needs the exudyn backend")
         every["moving_mesh"] = True
+    if getattr(args, "loop_following", False):
+        if backend != "exudyn":
+            raise ScenarioError("--loop-following needs the exudyn backend (the reference "
+                                "follows the loop wherever the mesh allows it)")
+        every["loop_following"] = True
     with _output_folder(args.out or "exuhoist-run", sc, force=args.force,
                         need_bytes=2 * output_bytes(sc, grid.t_end, grid.output_interval)) as out:
         print(f"exuhoist: {sc.name}: static equilibrium, then the trip to t = {grid.t_end:g} s "
@@ -333,8 +350,12 @@ def main(argv=None) -> int:
                         "rbrsd.mu=0.05); repeatable")
     a.add_argument("--moving-mesh", action="store_true",
                    help="exudyn backend: the axially moving mesh (the loop's fine part stays "
-                        "put while the rope flows through it, exuhoist/moving_mesh.py) instead "
-                        "of the loop-following remesh")
+                        "put while the rope flows through it, exuhoist/moving_mesh.py); the "
+                        "default wherever the mesh allows it (one balance rope, parts I and IX "
+                        "of equal elements); an error where it does not")
+    a.add_argument("--loop-following", action="store_true",
+                   help="exudyn backend: Exudyn's cable elements on a mesh re-meshed with the "
+                        "loop instead of the moving mesh")
     a.set_defaults(func=cmd_run)
     a = sub.add_parser("export", help="write a stored run's channels (with units) as netCDF "
                        "or CSV")
@@ -354,6 +375,8 @@ def main(argv=None) -> int:
                    "--format csv' names them")
     a.add_argument("--t-max", type=float, default=None, help="compare up to this time [s]")
     a.add_argument("--json", default=None, metavar="FILE", help="also write the rows as JSON")
+    a.add_argument("--plot", default=None, metavar="FILE.png", help="two runs: also draw the "
+                   "compared channels of both over the window")
     a.add_argument("--check", action="store_true", help="exit 1 when a measure is outside "
                    "its tolerance (exuhoist/compare.py)")
     a.set_defaults(func=cmd_compare)

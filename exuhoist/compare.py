@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["TOLERANCES", "Comparison", "compare", "compare_table", "read_channels",
-           "load_run"]
+           "load_run", "plot"]
 
 TOLERANCES = {"resonance_time": 0.5, "envelope_peak": 0.02, "twist_rate_peak": 0.05,
               "loop_extreme": 0.05}
@@ -276,3 +276,41 @@ def load_run(path):
     if not p.exists():
         raise FileNotFoundError(f"{path}: no such run folder or solution file")
     return load(p)
+
+
+def plot(solution, reference, path, t_max=None, labels=("run", "reference")):
+    """Overlay of the two runs' compared channels (conveyances, end twist rates, the loop's
+    in-plane and out-of-plane extremes) over their common window, saved to ``path``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from .analysis import lateral_extremes
+    t_ref = np.asarray(reference.t, float)
+    t_run = np.asarray(solution.t, float)
+    window, sel = _common(t_run, t_ref, t_max)
+    rs = (t_run >= window[0] - 1e-9) & (t_run <= window[1] + 1e-9)
+    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    ea, eb = lateral_extremes(solution), lateral_extremes(reference)
+    for sol, s, e, ls, lab in ((reference, sel, eb, "-", labels[1]),
+                               (solution, rs, ea, "--", labels[0])):
+        t = np.asarray(sol.t, float)[s]
+        for j, side in enumerate(_SIDES):
+            ax[0].plot(t, np.asarray(sol.conveyance)[s, j], ls, color=f"C{j}", lw=0.8,
+                       label=f"{side}, {lab}")
+            ax[1].plot(t, np.asarray(sol.end_twist_rate)[s, j], ls, color=f"C{j}", lw=0.8,
+                       label=f"{side}, {lab}")
+        for i, (f, _fn, name) in enumerate(_EXTREMES):
+            k = 2 if f.startswith("x") else 3
+            ax[k].plot(t, np.asarray(getattr(e, f))[s], ls, color=f"C{i % 2}", lw=0.8,
+                       label=f"{name}, {lab}")
+    for a, y in zip(ax, ("conveyance q_C [m]", "end twist rate [rad/s]",
+                         "loop in plane [m]", "loop out of plane [m]")):
+        a.set_ylabel(y)
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7, ncol=2)
+    ax[-1].set_xlabel("t [s]")
+    fig.suptitle(f"{labels[0]} vs {labels[1]}, {window[0]:g}-{window[1]:g} s")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

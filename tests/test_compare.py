@@ -136,3 +136,6 @@ def test_cli(base, tmp_path, capsys):
     d = json.loads((tmp_path / "c.json").read_text())
     assert d["passed"] is False and d["window"] == [0.0, 60.0]
     assert main(["compare", str(tmp_path / "a.npz"), str(tmp_path / "missing")]) == 2
+    assert main(["compare", str(tmp_path / "b.npz"), str(tmp_path / "a.npz"),
+                 "--plot", str(tmp_path / "c.png")]) == 0
+    assert (tmp_path / "c.png").stat().st_size > 10_000
