@@ -593,6 +593,37 @@ def remap_chart(X, V, le, psi_from, psi_to, h=1e-6):
     return X, V
 
 
+def remap_chart_accelerations(X, V, A, le, psi_from, psi_to, h=1e-4):
+    """A (n, 8) of a chain's accelerations, with its state X, V in chart psi_from, carried to
+    chart psi_to, as remap_chart carries X and V: the accelerations of positions and slopes
+    unchanged; phi_tt and phi'_tt get the second time derivatives of remap_chart's offsets
+    (alpha(r'), g_from - g_to at (r', r'')) along the motion r'(s) = r' + s r'_dot +
+    s^2/2 r'_ddot, r''(s) likewise: central second differences with a step that moves r' by
+    at most h (truncation O(h^2))."""
+    X, V, A = (np.array(x, float) for x in (X, V, A))
+    a, ad, add = X[:, 4:7], V[:, 4:7], A[:, 4:7]
+    c, cd, cdd = (node_curvature_vectors(Y, le) for Y in (X, V, A))
+    rate = max(float(np.max(np.linalg.norm(ad, axis=1))),
+               float(np.sqrt(np.max(np.linalg.norm(add, axis=1)))), 1e-300)
+    s = h / rate
+
+    def at(k):
+        return a + k * s * ad + 0.5 * (k * s) ** 2 * add, c + k * s * cd + 0.5 * (k * s) ** 2 * cdd
+
+    def off(k):
+        return chart_offset(at(k)[0], psi_from, psi_to)
+
+    def dg(k):
+        aa, cc = at(k)
+        return chart_term(aa, cc, psi_from) - chart_term(aa, cc, psi_to)
+
+    a0 = off(0)
+    wrap = lambda d: np.angle(np.exp(1j * d))          # noqa: E731 - offsets are angles
+    A[:, 3] += (wrap(off(1) - a0) + wrap(off(-1) - a0)) / s ** 2
+    A[:, 7] += (dg(1) - 2.0 * dg(0) + dg(-1)) / s ** 2
+    return A
+
+
 def _rate_step(ad, h):
     """Time step of the central differences along the rates ad: moves r' by at most h."""
     return h / max(float(np.max(np.linalg.norm(ad, axis=1))), 1e-300)

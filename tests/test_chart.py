@@ -234,7 +234,9 @@ def _compare_switch(a, b, t_switch):
     i = b.info
     assert i["chart_switch_count"] == 1 and np.isclose(i["chart_switch_times"][0], t_switch)
     assert np.isclose(i["chart_switch_psi_deg"][0], 60.0)
-    assert abs(i["chart_switch_energy_jump"][0]) < 1e-3 and i["chart_switch_force_jump"][0] < 1e-3
+    # the restart carries accelerations and multipliers over: no force jump is measured
+    assert abs(i["chart_switch_energy_jump"][0]) < 1e-3
+    assert np.isnan(i["chart_switch_force_jump"][0]) or i["chart_switch_force_jump"][0] < 1e-3
     assert a.info["chart_switch_count"] == 0
     conv = a.conveyance - a.conveyance[0]
     assert np.abs(b.conveyance - a.conveyance).max() < 1e-3 * np.abs(conv).max()
@@ -271,6 +273,29 @@ def test_chart_switch_during_a_reference_run():
     a = simulate(sc, 0.2, chart_following=False, **kw)
     b = simulate(sc, 0.2, chart_following=[(0.1, np.radians(60.0))], **kw)
     _compare_switch(a, b, 0.1)
+
+
+def test_remap_chart_accelerations_are_the_second_time_derivative():
+    """The chain moves along X(t) = X + t V + t^2/2 A (chart 0): remap_chart of its state at
+    t = -d, 0, d, differenced twice in time, gives the accelerations in chart psi that
+    remap_chart_accelerations computes from (X, V, A) (positions and slopes unchanged).
+    Tolerance: the outer difference's O(d^2) with d = 1e-3 and round-off eps / d^2."""
+    x = np.linspace(0.5, 1.5, 17)
+    le = np.diff(x)
+    X = helix_chain(x)
+    rng = np.random.default_rng(3)
+    V = 0.5 * rng.standard_normal(X.shape)
+    A = 2.0 * rng.standard_normal(X.shape)
+    for psi in (0.4, 1.3, 2.7):
+        d = 1e-3
+        Y = [kin.remap_chart(X + t * V + 0.5 * t * t * A, V + t * A, le, 0.0, psi)[0]
+             for t in (-d, 0.0, d)]
+        fd = (Y[2] - 2 * Y[1] + Y[0]) / d ** 2
+        An = kin.remap_chart_accelerations(X, V, A, le, 0.0, psi)
+        assert np.array_equal(An[:, [0, 1, 2, 4, 5, 6]], A[:, [0, 1, 2, 4, 5, 6]])
+        for col in (3, 7):
+            assert np.abs(An[:, col] - fd[:, col]).max() < 1e-5 * np.abs(fd[:, col]).max() + 1e-4
+        assert np.abs(An[:, 3] - A[:, 3]).max() > 0.1           # the offsets do move
 
 
 def test_remap_chart_is_continuous_along_a_u_loop():

@@ -28,6 +28,7 @@ import numpy as np
 import exudyn as exu
 
 from ..kinematics import (chain_energy, chart_schedule, choose_chart, remap_chart,
+                          remap_chart_accelerations,
                           singular_distance, twist_in_chart)
 from ..mesh import (loop_coordinate, loop_following_available, shift_and_remap, shift_plan,
                     shifted_mesh)
@@ -332,7 +333,7 @@ class _NewtonPolicy:
                     full_newton_switches=self.switches, full_newton_time=self.full_time + ongoing)
 
 
-def _start_solver(mbs, items, ss, t, state=None, h=None):
+def _start_solver(mbs, items, ss, t, state=None, h=None, accelerations=None):
     """A new generalized-alpha solver initialised at time t from the current state (the split
     masses re-based first, plugin/split_mass.py), attached for the RBRSD hook.
 
@@ -347,7 +348,11 @@ def _start_solver(mbs, items, ss, t, state=None, h=None):
     solver's aAlgorithmic, which has no setter), then the accelerations q_tt of the last step
     and the step size it.maxStepSize. With these the next step is the one the uninterrupted
     run makes (CSolverImplicitSecondOrder: the step's predictor uses q, q_t, q_tt and a_alg;
-    Newton starts from zero multipliers; SolveSteps restarts the step size at maxStepSize)."""
+    Newton starts from zero multipliers; SolveSteps restarts the step size at maxStepSize).
+
+    accelerations: (q_tt, a_alg, ae) global vectors (accelerations, algorithmic
+    accelerations, multipliers) to continue with after a restart in which only the frame's
+    chart changed (switch_chart): the masses are re-based as at any start."""
     from .rbrsd import check_post_newton
     check_post_newton(mbs)
     sd = mbs.systemData
@@ -356,6 +361,13 @@ def _start_solver(mbs, items, ss, t, state=None, h=None):
         _set_mass_bases(mbs, items, state)
     else:
         items.rebase_mass(mbs, t)
+    carried_ae = None
+    if accelerations is not None and not resumed:        # a restart that carries them on
+        q_tt, a_alg, carried_ae = accelerations
+        state = dict(a_alg=a_alg, q_tt=q_tt, max_step=h if h is not None else
+                     ss.timeIntegration.endTime - ss.timeIntegration.startTime)
+        resumed = True
+        sd.SetAECoordinates(list(carried_ae), configuration=exu.ConfigurationType.Initial)
     solver = exu.MainSolverImplicitSecondOrder()
     if not resumed:
         solver.InitializeSolver(mbs, ss)
@@ -371,6 +383,8 @@ def _start_solver(mbs, items, ss, t, state=None, h=None):
         finally:
             ga.computeInitialAccelerations, ga.resetAccelerations = flags
         sd.SetODE2Coordinates_tt(list(state["q_tt"]), configuration=exu.ConfigurationType.Current)
+        if carried_ae is not None:
+            sd.SetAECoordinates(list(carried_ae), configuration=exu.ConfigurationType.Current)
         solver.it.maxStepSize = float(state["max_step"])
     attach_solver(mbs, solver)
     return solver
@@ -403,7 +417,7 @@ def _set_mass_bases(mbs, items, state):
             mbs.SetObjectParameter(rope.object, "massMatrix", mass_container(M0))
 
 
-def switch_chart(mbs, items, t, psi=None):
+def switch_chart(mbs, items, t, psi=None, accelerations=()):
     """Move the balance rope's frame to another chart (kinematics.py "Charts") at time t
     (between SolveSteps calls), if the current one comes within 37 degrees (asin 0.6) of a tangent.
 
@@ -413,7 +427,15 @@ def switch_chart(mbs, items, t, psi=None):
     (TorsionCoupling.set_chart) and the state is written to the Initial and Current
     configurations; the caller restarts the solver, as after a remesh. Returns None or a
     record: t, psi_from, psi_to [rad], distance_before/after (smallest |e x t| of the nodes),
-    energy_before/after/jump (as for a remesh) and the attachment forces."""
+    energy_before/after/jump (as for a remesh) and the attachment forces.
+    accelerations: global ODE2 acceleration vectors (the solver's q_tt and algorithmic a_alg)
+    whose rope rows are carried to the new chart with the state
+    (kinematics.remap_chart_accelerations), in place, for a restart that continues with them
+    (_start_solver(accelerations=...)) instead of solving for initial accelerations: the
+    remapped twist field differs from the old one between the nodes by the interpolation
+    error of the chart offset, and the rope's stiff, light torsion answers that with
+    accelerations of 1e4-1e6 m/s^2 on the slopes, which a generalized-alpha start from them
+    turns into a diverging first Newton step."""
     if psi is False:
         return None
     br = items.balance_rope
@@ -428,7 +450,15 @@ def switch_chart(mbs, items, t, psi=None):
     d0 = float(np.min(singular_distance(X[:, 4:7], psi0)))
     E0 = _rope_energy(mbs, items, X, V)
     F0 = _attachment_forces(mbs, items)
-    Xn, Vn = remap_chart(X, V, items.mesh.element_lengths, psi0, psi)
+    le = items.mesh.element_lengths
+    Xn, Vn = remap_chart(X, V, le, psi0, psi)
+    if len(accelerations):
+        ltg, perm, n = br.ltg(mbs), tc.perm, br.n_nodes
+        for arr in accelerations:               # global vectors, changed in place
+            x = np.asarray(arr, float)[ltg]
+            An = remap_chart_accelerations(X, V, x[perm].reshape(n, 8), le, psi0, psi)
+            x[perm] = An.ravel()
+            arr[ltg] = x
     tc.set_chart(psi)
     _write_rope_state(mbs, items, Xn, Vn, assemble=False)
     items.cache["t_energy"] = t
@@ -830,12 +860,29 @@ class _Progress:
         sys.stderr.flush()
 
 
+def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bool:
+    """simulate's default mesh: the axially moving mesh for one balance rope whose mesh
+    allows it (parts I and IX of equal elements, as the re-split needs), unless a
+    loop-following or fixed mesh is asked for (loop_following not None), the rope's element
+    is chosen (hoist_options balance_rope_options element) or its rotary mass is frozen
+    (mass_update="constant") or given by a callback (mass="callback")."""
+    from ..mesh import balance_rope_mesh, loop_following_available
+    ho = dict(hoist_options or {})
+    bro = dict(ho.get("balance_rope_options") or {})
+    br = scenario.balance_rope
+    if (loop_following is not None or "moving_mesh" in ho or "element" in bro
+            or bro.get("mass_update") == "constant" or ho.get("mass", "split") != "split"
+            or bro.get("mass", "split") != "split" or br.count != 1 or br.ropes):
+        return False
+    return loop_following_available(balance_rope_mesh(scenario))
+
+
 @locked("out_dir")
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *, h=None,
              rho_inf=None, newton_atol=1e-4, newton_rtol=None, modified_newton="adaptive",
              static=None, save_every=5.0, checkpoint_every=60.0, verbose=0, hoist_options=None,
              loop_following=None, remesh_interval=None, chart_following=True,
-             moving_mesh=False, newton_options=None, _resume=None) -> Solution:
+             moving_mesh=None, newton_options=None, _resume=None) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end with Exudyn; returns a
     Solution (backend "exudyn", same fields as the reference backend).
 
@@ -853,6 +900,10 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     is 8 % faster modified, travel at 6 m/s 4 % and the big swing 27 % faster full).
     info: q_CL0/q_CR0 (static conveyance displacements), balance_load_left/right, static end
     torques, wall times, steps, Newton iterations, wall_per_simulated_second.
+    moving_mesh: the balance rope on the axially moving mesh (exuhoist/moving_mesh.py: the
+    loop's fine part stays put while the rope's material flows through it; the whole rope in
+    one Exudyn object, plugin/rope_element.py); None (default): where
+    :func:`moving_mesh_default` allows it, else the loop-following mesh.
     loop_following: move the fine part V onto the loop at output times at least
     ``remesh_interval`` apart (default every output interval; remesh_loop_following, then a
     solver restart from the remapped state with consistent accelerations); None = when the
@@ -876,6 +927,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     grid = time_grid(t_end, sv.h if h is None else h,
                      scenario.output.interval if output_interval is None else output_interval)
     wall0 = time.perf_counter()
+    if moving_mesh is None:
+        moving_mesh = moving_mesh_default(scenario, loop_following, hoist_options)
     moving_mesh = bool(moving_mesh)
     if moving_mesh:
         if loop_following:
@@ -1110,18 +1163,26 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
             record(t_target)
             changed = []
             wall_r = time.perf_counter()
-            if chart_following and k < n_out:
+            resplit = None
+            if moving_mesh and k < n_out:
+                resplit = resplit_moving_mesh(mbs, items, t_target)
+            acc = None
+            # a chart switch waits for the output after a re-split (which solves for new
+            # initial accelerations) and otherwise carries the accelerations over
+            if chart_following and k < n_out and resplit is None:
+                acc = (np.array(mbs.systemData.GetODE2Coordinates_tt(), float),
+                       np.asarray(solver.GetAAlgorithmic(), float).copy(),
+                       np.array(mbs.systemData.GetAECoordinates(), float))
                 for j, v in enumerate(items.views):
-                    c = switch_chart(mbs, v, t_target, psi=forced_chart(t_target))
+                    c = switch_chart(mbs, v, t_target, psi=forced_chart(t_target),
+                                     accelerations=acc[:2])
                     if c is not None:
                         c["rope"] = j
                         changed.append(c)
                         charts.append(c)
-            if moving_mesh and k < n_out:
-                r = resplit_moving_mesh(mbs, items, t_target)
-                if r is not None:
-                    changed.append(r)
-                    remeshes.append(r)
+            if resplit is not None:
+                changed.append(resplit)
+                remeshes.append(resplit)
             if loop_following and k < n_out and t_target >= next_check - 1e-9 * max(1.0, t_target):
                 next_check += remesh_dt
                 for j, v in enumerate(items.views):        # each rope of a set on its own
@@ -1139,14 +1200,18 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 solver.FinalizeSolver(mbs, ss)
                 ss.timeIntegration.startTime = t_target
                 ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
-                solver = _start_solver(mbs, items, ss, t_target, h=hh)
+                only_charts = all("psi_from" in r for r in changed)
+                solver = _start_solver(mbs, items, ss, t_target, h=hh,
+                                       accelerations=acc if only_charts else None)
                 newton_policy.restarted(solver)
                 F1 = _attachment_forces(mbs, items)
                 for r in changed:
                     F0 = r["attachment_force_before"]
                     r["attachment_force_after"] = F1
-                    r["force_jump"] = float(np.max(np.abs(F1 - F0))
-                                            / max(np.max(np.abs(F0)), 1e-300))
+                    # a restart that carries the multipliers over does not measure them
+                    r["force_jump"] = (float("nan") if only_charts else
+                                       float(np.max(np.abs(F1 - F0))
+                                             / max(np.max(np.abs(F0)), 1e-300)))
                     r["wall"] = time.perf_counter() - wall_r   # remap + Assemble + restart
             now = time.perf_counter()
             tm = solver.timer
