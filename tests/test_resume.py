@@ -31,7 +31,8 @@ T_END = 0.6          # paper case: RBRSD switches in the first 0.3 s, both ends 
 def uninterrupted(paper_static):
     """The paper case 0 -> T_END in one go: the truth a resumed run must repeat."""
     from exuhoist.plugin.run import simulate
-    return simulate(Scenario.paper(), T_END, progress=False, static=paper_static)
+    return simulate(Scenario.paper(), T_END, progress=False, static=paper_static,
+                    moving_mesh=False)
 
 
 def assert_same_run(sol, ref, rtol=1e-12):
@@ -47,15 +48,36 @@ def assert_same_run(sol, ref, rtol=1e-12):
         assert np.abs(a - b).max() <= rtol * np.abs(b).max(), name
 
 
+def test_moving_mesh_resume_continues_the_run(tmp_path, paper_static):
+    """The axially moving mesh (simulate's default): 0 -> T_END in one go versus 0 -> T_END/2,
+    then resume. The checkpoint holds the same integrator state as on the fixed mesh plus the
+    mesh motion, whose node coordinates s_i(t) = s_i^ref + w_i (c(t) - c_ref) are rebuilt from
+    it by another sum of the same terms: equal to the last bits, which the stiff rope (EA/T
+    about 2000) carries into the state as a round-off difference, not a different run
+    (measured 2.6e-10 of the twist-rate peak). Tolerance 1e-8 of every field's peak: a
+    restart with recomputed consistent accelerations instead differs by 6e-4."""
+    from exuhoist.plugin.run import resume, simulate
+    sc = Scenario.paper()
+    ref = simulate(sc, T_END, progress=False, static=paper_static)
+    assert ref.info["moving_mesh"] is True
+    simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static)
+    cont = resume(tmp_path, t_end=T_END, progress=False, static=paper_static)
+    assert cont.info["moving_mesh"] is True
+    assert_same_run(cont, ref, rtol=1e-8)
+    assert cont.info["steps"] == ref.info["steps"] == 60
+
+
 def test_resume_continues_the_same_run(tmp_path, paper_static, uninterrupted):
-    """0 -> T_END in one go versus 0 -> T_END/2, then resume: the same run (1e-12 of every
+    """The loop-following mesh (Exudyn's cable elements; moving_mesh=False):
+    0 -> T_END in one go versus 0 -> T_END/2, then resume: the same run (1e-12 of every
     field's peak; bit for bit in practice), because the checkpoint holds the algorithmic
     accelerations, the accelerations, the solver's clock and step, the split-mass bases, the
     Newton policy and the contact cache (a restart with recomputed consistent accelerations
     differed by 6e-4 of the twist-rate peak). The outputs before T_END/2 are the stored ones."""
     from exuhoist.plugin.run import resume, simulate
     sc = Scenario.paper()
-    first = simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static)
+    first = simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static,
+                     moving_mesh=False)
     cont = resume(tmp_path, t_end=T_END, progress=False, static=paper_static)
     n = first.t.size
     assert np.array_equal(cont.conveyance[:n], first.conveyance)
@@ -74,7 +96,7 @@ from exuhoist.scenario import Scenario
 from exuhoist.plugin.run import simulate
 static = pickle.load(open(sys.argv[1], "rb"))
 simulate(Scenario.paper(), float(sys.argv[3]), progress=True, out_dir=sys.argv[2], static=static,
-         save_every=float(sys.argv[4]))
+         save_every=float(sys.argv[4]), moving_mesh=False)
 """
 
 
@@ -180,7 +202,8 @@ def test_failure_keeps_results_and_says_why(tmp_path, paper_static, monkeypatch)
 
     monkeypatch.setattr(bmod.TorsionCoupling, "uf_force", failing)
     with pytest.raises(SimulationError) as info:
-        simulate(Scenario.paper(), 1.0, progress=False, out_dir=tmp_path, static=paper_static)
+        simulate(Scenario.paper(), 1.0, progress=False, out_dir=tmp_path, static=paper_static,
+                 moving_mesh=False)       # the patched callback is the cable path's
     err = info.value
     assert "injected failure" in str(err)
     assert "kept in" in str(err) and 0 < err.t_kept <= err.t_failed < 1.0
