@@ -1,1 +1,1 @@
-# Repository root on sys.path, so tests can import the independent references in validation/.
+# Repository root on sys.path: the tests import this checkout's exuhoist (and its exuhoist.validation).

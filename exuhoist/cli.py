@@ -1,4 +1,4 @@
-"""The ``exuhoist`` command: info, static, run, sweep, export, compare, modes, render."""
+"""The ``exuhoist`` command: info, static, run, sweep, export, compare, modes, render, validate."""
 from __future__ import annotations
 
 import argparse
@@ -153,6 +153,11 @@ def cmd_compare(args) -> int:
         cmp.save(args.json)
         print(f"wrote {args.json}")
     return 1 if args.check and not cmp.passed else 0
+
+
+def cmd_validate(args) -> int:
+    from .validation.run import validate
+    return validate(args.notebooks, fast=args.fast, out=args.out, engine=args.engine)
 
 
 def cmd_static(args) -> int:
@@ -392,6 +397,11 @@ def main(argv=None) -> int:
                        "(Costello's theory), with the intermediate quantities")
     ropes.add_arguments(a)
     a.set_defaults(func=ropes.main)
+    from .validation import run as validation_run
+    a = sub.add_parser("validate", help="run the validation notebooks (exuhoist against "
+                       "independent references) and write the report with its checks")
+    validation_run.add_arguments(a)
+    a.set_defaults(func=cmd_validate)
     args = p.parse_args(argv)
     as_command = argv is None
     with _interrupts() as interrupted:

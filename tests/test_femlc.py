@@ -3,8 +3,8 @@ coupled longitudinal-torsional rod FEM) and coupled_rod_modal.py (closed-form mo
 import numpy as np
 import pytest
 
-from validation.references.coupled_rod_modal import CoupledRodModal, green_prestressed
-from validation.references.femlc import FEMLC, RopeParams
+from exuhoist.validation.references.coupled_rod_modal import CoupledRodModal, green_prestressed
+from exuhoist.validation.references.femlc import FEMLC, RopeParams
 
 P = RopeParams()
 A0, OMEGA = 0.01, 2 * np.pi * 1.8

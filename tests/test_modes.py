@@ -9,7 +9,7 @@ import scipy.sparse as sp
 import exuhoist
 from exuhoist import modes
 from exuhoist.scenario import ScenarioError
-from validation.references.closed_forms import rope_end_mass
+from exuhoist.validation.references.closed_forms import rope_end_mass
 
 PAPER = exuhoist.Scenario.paper()
 MU0 = PAPER.with_updates({"rbrsd.mu": 0.0})

@@ -4,7 +4,7 @@ import pytest
 
 import exuhoist
 from exuhoist.reference.static import solve_static
-from validation.references.elastica import solve_u_loop
+from exuhoist.validation.references.elastica import solve_u_loop
 
 
 def test_u_loop_matches_extensible_elastica():

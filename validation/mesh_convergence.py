@@ -4,8 +4,8 @@ the axially moving mesh (the nodes stay with the loop while the material flows t
 exuhoist/moving_mesh.py), against a fixed mesh that is at least as fine everywhere, with
 0.2 m elements over all the rope material that passes through the loop in the window.
 
-    python -m validation.mesh_convergence [--t-end 30] [--out validation/report/mesh_convergence]
-        [--only NAME]
+    python -m exuhoist.validation.mesh_convergence [--t-end 30] [--only NAME]
+        [--out exuhoist-validation/mesh_convergence]
 
 Quantities (each compared as max_t |loop-following - fine| / max_t |fine|, tolerance 2 %; the
 loop's extremes against the loop's peak in that direction, either side):
@@ -102,7 +102,7 @@ def compare(sol_lf, sol_fine):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--t-end", type=float, default=30.0)
-    ap.add_argument("--out", default="validation/report/mesh_convergence")
+    ap.add_argument("--out", default="exuhoist-validation/mesh_convergence")
     ap.add_argument("--only", choices=RUNS, default=None)
     a = ap.parse_args(argv)
     from exuhoist.plugin.run import resume, simulate

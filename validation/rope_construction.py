@@ -1,13 +1,12 @@
 """The paper's balance rope from a construction: which real rope gives Table 1's coefficients,
 and what the difference does to the trip.
 
-    python -m validation.rope_construction fit          # fit an 18x7 rope to Table 1 (seconds)
-    python -m validation.rope_construction run [--t-end 20] [--out DIR] [--case table1|fitted]
-                                                         # the trip with the fitted rope and
-                                                         # with Table 1 (Exudyn; each case's
-                                                         # summary is written when it ends)
-    python -m validation.rope_construction compare      # the table from the two summaries
-    python -m validation.rope_construction catalogue    # the catalogue's TOML (designs below)
+    python -m exuhoist.validation.rope_construction fit        # fit an 18x7 rope to Table 1
+    python -m exuhoist.validation.rope_construction run [--t-end 20] [--out DIR]
+        [--case table1|fitted]     # the trip with the fitted rope and with Table 1 (Exudyn;
+                                   # each case's summary is written when it ends)
+    python -m exuhoist.validation.rope_construction compare    # the table from the summaries
+    python -m exuhoist.validation.rope_construction catalogue  # the catalogue's TOML (designs)
 
 Fit: the paper gives Q_a, Q_b, Q_c, Q_d, EI and rho of its round balance rope but not the
 rope. A rotation-resistant 18x7 rope with a steel core strand (WSC: 1x7 core, 6 strands laid
@@ -232,7 +231,7 @@ def _extremes(sol):
 CASES = ("table1", "fitted")
 
 
-def run_case(case, t_end=20.0, out=Path("validation/report/rope_construction")):
+def run_case(case, t_end=20.0, out=Path("exuhoist-validation/rope_construction")):
     """One trip of the comparison; its summary goes to out/<case>.json at once."""
     import exuhoist
     out = Path(out)
@@ -250,7 +249,7 @@ def run_case(case, t_end=20.0, out=Path("validation/report/rope_construction")):
     return s
 
 
-def compare(out=Path("validation/report/rope_construction")):
+def compare(out=Path("exuhoist-validation/rope_construction")):
     """The comparison table from out/table1.json and out/fitted.json."""
     out = Path(out)
     res = {c: json.loads((out / f"{c}.json").read_text()) for c in CASES}
@@ -267,7 +266,7 @@ def compare(out=Path("validation/report/rope_construction")):
     return table
 
 
-def run(t_end=20.0, out=Path("validation/report/rope_construction"), cases=CASES):
+def run(t_end=20.0, out=Path("exuhoist-validation/rope_construction"), cases=CASES):
     for c in cases:
         run_case(c, t_end, out)
     return compare(out)
@@ -279,7 +278,7 @@ def main(argv=None):
     p.add_argument("--t-end", type=float, default=20.0)
     p.add_argument("--case", choices=CASES, default=None,
                    help="run only this trip (then `compare` when both are done)")
-    p.add_argument("--out", default="validation/report/rope_construction")
+    p.add_argument("--out", default="exuhoist-validation/rope_construction")
     a = p.parse_args(argv)
     if a.what == "fit":
         print("six-strand 40 mm designs against Table 1:")
