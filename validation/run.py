@@ -174,8 +174,12 @@ def _run_nbclient(path, fast, folder, executed, progress):
     client.km = km
     error = None
     try:
-        client.start_new_kernel(env=_kernel_env(), cwd=str(folder))
-        client.start_new_kernel_client()
+        try:
+            client.start_new_kernel(env=_kernel_env(), cwd=str(folder))
+            client.start_new_kernel_client()
+        except (KeyError, RuntimeError, OSError) as exc:      # no python3 kernel, no reply
+            raise NotebookError(f"the Jupyter kernel python3 did not start ({exc}); "
+                                "--engine inprocess runs the notebooks without one") from exc
         for index, cell in enumerate(nb.cells):
             client.execute_cell(cell, index, execution_count=client.code_cells_executed + 1)
     except CellExecutionError as exc:
@@ -250,7 +254,8 @@ def _run_inprocess(path, fast, folder, executed, progress):
                 error = _cell_error(count, type(exc).__name__, exc)
                 cell["outputs"] = _streams(stdout, stderr) + [{
                     "output_type": "error", "ename": type(exc).__name__, "evalue": str(exc),
-                    "traceback": traceback.format_exception(exc)}]
+                    "traceback": traceback.format_exception(type(exc), exc,
+                                                            exc.__traceback__.tb_next)}]
                 break
             cell["outputs"] = _streams(stdout, stderr)
             progress(f"In [{count}] done ({time.perf_counter() - t0:.1f} s)")
