@@ -31,7 +31,8 @@ def _source_checkout_validation():
     src = here.parent / "validation"
     name = __name__ + ".validation"
     if (name in sys.modules or (here / "validation").is_dir()
-            or not (here.parent / "pyproject.toml").is_file() or not (src / "__init__.py").is_file()):
+            or not (here.parent / "pyproject.toml").is_file()
+            or not (src / "__init__.py").is_file()):
         return
     spec = importlib.util.spec_from_file_location(name, src / "__init__.py",
                                                   submodule_search_locations=[str(src)])

@@ -123,10 +123,12 @@ def test_inprocess_engine(tmp_path):
     executed = json.loads((out / "mixed.ipynb").read_text())
     texts = [o.get("text", "") for c in executed["cells"] for o in c.get("outputs", [])]
     assert any(t.startswith("FAST is True\n") for t in texts)
-    injected = [c for c in executed["cells"] if "injected-parameters" in c["metadata"].get("tags", [])]
+    injected = [c for c in executed["cells"]
+                if "injected-parameters" in c["metadata"].get("tags", [])]
     assert len(injected) == 1 and "FAST = True" in injected[0]["source"]
     err = json.loads((out / "broken.ipynb").read_text())
-    assert any(o.get("ename") == "ZeroDivisionError" for c in err["cells"] for o in c.get("outputs", []))
+    assert any(o.get("ename") == "ZeroDivisionError"
+               for c in err["cells"] for o in c.get("outputs", []))
     assert "[3/3] broken" in log.getvalue() and "In [3] done" in log.getvalue()
 
 

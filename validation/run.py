@@ -98,7 +98,8 @@ def find_notebook(name) -> Path:
 
 def have_nbclient() -> bool:
     """Whether the Jupyter engine can run: nbclient, nbformat and ipykernel importable."""
-    return all(importlib.util.find_spec(m) is not None for m in ("nbclient", "nbformat", "ipykernel"))
+    return all(importlib.util.find_spec(m) is not None
+               for m in ("nbclient", "nbformat", "ipykernel"))
 
 
 def resolve_engine(engine="auto") -> str:
