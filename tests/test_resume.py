@@ -49,7 +49,7 @@ def assert_same_run(sol, ref, rtol=1e-12):
 
 
 def test_moving_mesh_resume_continues_the_run(tmp_path, paper_static):
-    """The axially moving mesh (simulate's default): 0 -> T_END in one go versus 0 -> T_END/2,
+    """The axially moving mesh: 0 -> T_END in one go versus 0 -> T_END/2,
     then resume. The checkpoint holds the same integrator state as on the fixed mesh plus the
     mesh motion, whose node coordinates s_i(t) = s_i^ref + w_i (c(t) - c_ref) are rebuilt from
     it by another sum of the same terms: equal to the last bits, which the stiff rope (EA/T
@@ -58,9 +58,10 @@ def test_moving_mesh_resume_continues_the_run(tmp_path, paper_static):
     restart with recomputed consistent accelerations instead differs by 6e-4."""
     from exuhoist.plugin.run import resume, simulate
     sc = Scenario.paper()
-    ref = simulate(sc, T_END, progress=False, static=paper_static)
+    ref = simulate(sc, T_END, progress=False, static=paper_static, moving_mesh=True)
     assert ref.info["moving_mesh"] is True
-    simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static)
+    simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static,
+             moving_mesh=True)
     cont = resume(tmp_path, t_end=T_END, progress=False, static=paper_static)
     assert cont.info["moving_mesh"] is True
     assert_same_run(cont, ref, rtol=1e-8)

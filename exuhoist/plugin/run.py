@@ -861,7 +861,7 @@ class _Progress:
 
 
 def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bool:
-    """simulate's default mesh: the axially moving mesh for one balance rope whose mesh
+    """simulate(moving_mesh=None): the axially moving mesh for one balance rope whose mesh
     allows it (parts I and IX of equal elements, as the re-split needs), unless a
     loop-following or fixed mesh is asked for (loop_following not None), the rope's element
     is chosen (hoist_options balance_rope_options element) or its rotary mass is frozen
@@ -882,7 +882,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
              rho_inf=None, newton_atol=1e-4, newton_rtol=None, modified_newton="adaptive",
              static=None, save_every=5.0, checkpoint_every=60.0, verbose=0, hoist_options=None,
              loop_following=None, remesh_interval=None, chart_following=True,
-             moving_mesh=None, newton_options=None, _resume=None) -> Solution:
+             moving_mesh=False, newton_options=None, _resume=None) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end with Exudyn; returns a
     Solution (backend "exudyn", same fields as the reference backend).
 
@@ -902,8 +902,11 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     torques, wall times, steps, Newton iterations, wall_per_simulated_second.
     moving_mesh: the balance rope on the axially moving mesh (exuhoist/moving_mesh.py: the
     loop's fine part stays put while the rope's material flows through it; the whole rope in
-    one Exudyn object, plugin/rope_element.py); None (default): where
-    :func:`moving_mesh_default` allows it, else the loop-following mesh.
+    one Exudyn object, plugin/rope_element.py); False (default): Exudyn's cable elements on
+    the loop-following mesh; None: the moving mesh where :func:`moving_mesh_default` allows
+    it. The moving mesh is faster but not the default: on the paper case it differs from the
+    NumPy reference by 9 % of the loop's early in-plane swing (notebook 4, 0-1 s) and does not
+    converge towards a fine fixed mesh when its fine part is lengthened (README, mesh study).
     loop_following: move the fine part V onto the loop at output times at least
     ``remesh_interval`` apart (default every output interval; remesh_loop_following, then a
     solver restart from the remapped state with consistent accelerations); None = when the
