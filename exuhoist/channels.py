@@ -218,17 +218,8 @@ def export(run_dir, fmt="netcdf", out=None):
     """Export the solution stored in ``run_dir`` (solution.npz, else solution.partial.npz; or a
     solution file) as ``fmt`` = "netcdf" (solution.nc) or "csv" (channels.csv), next to it or
     to ``out``; returns the written path."""
-    from .solution import load
-    src = Path(run_dir)
-    if src.is_dir():
-        for name in ("solution.npz", "solution.partial.npz"):
-            if (src / name).exists():
-                src = src / name
-                break
-        else:
-            raise FileNotFoundError(f"{run_dir}: no solution.npz or solution.partial.npz")
-    elif not src.exists():
-        raise FileNotFoundError(f"{run_dir}: no such run folder or solution file")
+    from .solution import load, run_solution_file
+    src = run_solution_file(run_dir)
     sol = load(src)
     if getattr(sol, "kind", "") != "dynamic":
         raise ValueError(f"{src}: a static solution; export writes the channels of a run")

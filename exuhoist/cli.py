@@ -144,16 +144,16 @@ def cmd_export(args) -> int:
 def cmd_compare(args) -> int:
     from .compare import compare, compare_table, load_run
     run = load_run(args.run_dir)
-    if str(args.other).lower().endswith(".csv"):
-        cmp = compare_table(run, args.other, t_max=args.t_max)
-    else:
-        cmp = compare(run, load_run(args.other), t_max=args.t_max)
+    csv = str(args.other).lower().endswith(".csv")
+    if csv and args.plot:
+        raise ValueError("--plot compares two runs (not a CSV)")
+    ref = None if csv else load_run(args.other)
+    cmp = (compare_table(run, args.other, t_max=args.t_max) if csv else
+           compare(run, ref, t_max=args.t_max))
     print(cmp.table())
     if args.plot:
-        if str(args.other).lower().endswith(".csv"):
-            raise ValueError("--plot compares two runs (not a CSV)")
         from .compare import plot
-        plot(run, load_run(args.other), args.plot, t_max=args.t_max,
+        plot(run, ref, args.plot, t_max=args.t_max,
              labels=(Path(args.run_dir).name, Path(args.other).name))
         print(f"wrote {args.plot}")
     if args.json:

@@ -266,16 +266,8 @@ def compare_table(solution, path_or_columns, t_max=None) -> Comparison:
 
 def load_run(path):
     """The Solution stored in a run folder (solution.npz, else solution.partial.npz) or file."""
-    from .solution import load
-    p = Path(path)
-    if p.is_dir():
-        for name in ("solution.npz", "solution.partial.npz"):
-            if (p / name).exists():
-                return load(p / name)
-        raise FileNotFoundError(f"{path}: no solution.npz or solution.partial.npz")
-    if not p.exists():
-        raise FileNotFoundError(f"{path}: no such run folder or solution file")
-    return load(p)
+    from .solution import load, run_solution_file
+    return load(run_solution_file(path))
 
 
 def plot(solution, reference, path, t_max=None, labels=("run", "reference")):

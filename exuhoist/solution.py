@@ -289,6 +289,20 @@ def _read_npz(path) -> dict:
                                 f"by exuhoist: {why})") from None
 
 
+def run_solution_file(path) -> Path:
+    """The solution file of a run folder (solution.npz, else solution.partial.npz), or
+    ``path`` itself when it is a file; FileNotFoundError naming what is missing."""
+    p = Path(path)
+    if p.is_dir():
+        for name in ("solution.npz", "solution.partial.npz"):
+            if (p / name).exists():
+                return p / name
+        raise FileNotFoundError(f"{path}: no solution.npz or solution.partial.npz")
+    if not p.exists():
+        raise FileNotFoundError(f"{path}: no such run folder or solution file")
+    return p
+
+
 def load(path):
     """Read a solution written by ``save`` (static or dynamic). A file that is not one
     (truncated, empty, another format) raises SolutionFileError naming it."""

@@ -364,8 +364,9 @@ def _start_solver(mbs, items, ss, t, state=None, h=None, accelerations=None):
     carried_ae = None
     if accelerations is not None and not resumed:        # a restart that carries them on
         q_tt, a_alg, carried_ae = accelerations
+        ti = ss.timeIntegration
         state = dict(a_alg=a_alg, q_tt=q_tt, max_step=h if h is not None else
-                     ss.timeIntegration.endTime - ss.timeIntegration.startTime)
+                     (ti.endTime - ti.startTime) / ti.numberOfSteps)
         resumed = True
         sd.SetAECoordinates(list(carried_ae), configuration=exu.ConfigurationType.Initial)
     solver = exu.MainSolverImplicitSecondOrder()
