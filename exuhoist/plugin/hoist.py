@@ -53,6 +53,29 @@ from ..rope_set import rope_scenario, rope_set_states, rope_static_info, static_
 __all__ = ["HoistItems", "add_hoist", "balance_rope_support", "static_rope_displacement"]
 
 
+class TripClock:
+    """The trip's kinematics (s, v, a, e, e_dot, e_ddot) at t, as every user function of the
+    hoist reads them, cached for the last t (they all ask for the same t many times per
+    Newton iteration). ``side = -1`` reads the accelerations a(t) and e_ddot(t) as their left
+    limits (t - 1e-9 max(1, |t|)): the step that ends on a jump of the trip's acceleration
+    (Trip.acceleration_jumps) sees the forcing of the interval it integrates; 0 (default): the
+    right-continuous values."""
+
+    def __init__(self, trip):
+        self.trip, self.side = trip, 0
+        self._key, self._k = None, None
+
+    def __call__(self, t):
+        key = (t, self.side)
+        if self._key != key:
+            tr = self.trip
+            ta = t - 1e-9 * max(1.0, abs(t)) if self.side < 0 else t
+            self._k = (float(tr.s(t)), float(tr.v(t)), float(tr.a(ta)), float(tr.excitation(t)),
+                       float(tr.excitation_rate(t)), float(tr.excitation_acceleration(ta)))
+            self._key = key
+        return self._k
+
+
 @dataclass
 class HoistItems:
     """Item numbers / helper objects of the hoist built by ``add_hoist``."""
@@ -84,6 +107,9 @@ class HoistItems:
     rope_scenario: object = None
     #: the HoistItems of the whole set a rope view belongs to (None: this one)
     owner: object = None
+    #: the TripClock every user function of the hoist reads the trip from (its ``side``
+    #: selects the left limits of the accelerations at a jump)
+    clock: object = None
 
     @property
     def balance_ropes(self) -> list:
@@ -241,16 +267,7 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
     supports = [balance_rope_support(r, X, m) for r, X, m in zip(rope_scs, Xs, meshes)]
     P = np.sum([p for p, _ in supports], axis=0)     # all ropes hang on both conveyances
 
-    cache = {}
-
-    def kin(t):
-        """(s, v, a, e, e_dot, e_ddot) at t, cached for the last t (the user functions of the
-        ropes, conveyances and attachments all ask for the same t many times per iteration)."""
-        if cache.get("t") != t:
-            cache["t"] = t
-            cache["k"] = (float(tr.s(t)), float(tr.v(t)), float(tr.a(t)), float(tr.excitation(t)),
-                          float(tr.excitation_rate(t)), float(tr.excitation_acceleration(t)))
-        return cache["k"]
+    kin = TripClock(tr)
 
     s_ = lambda t: kin(t)[0]
     v_ = lambda t: kin(t)[1]
@@ -298,7 +315,7 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
                                  lambda t: (0.0, -v_(t), 0.0), coupling_marker=convs[1].marker)
         view = HoistItems(sc, tr, ropes[0], ropes[1], convs[0], convs[1], bro, None, None, att_L,
                           att_R, static, q_C0, P if j == 0 else supports[j][0], T_end, mesh_j,
-                          rope_scenario=sc_j)
+                          rope_scenario=sc_j, clock=kin)
         if limit > 0:
             nn = bro.n_nodes
             devs = []

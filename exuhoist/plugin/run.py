@@ -391,6 +391,72 @@ def _start_solver(mbs, items, ss, t, state=None, h=None, accelerations=None):
     return solver
 
 
+def _hold_state(mbs):
+    """Copy the current coordinates (ODE2, their rates, data) to the Initial configuration,
+    from which InitializeSolver starts."""
+    sd = mbs.systemData
+    cur, ini = exu.ConfigurationType.Current, exu.ConfigurationType.Initial
+    sd.SetODE2Coordinates(list(sd.GetODE2Coordinates(configuration=cur)), configuration=ini)
+    sd.SetODE2Coordinates_t(list(sd.GetODE2Coordinates_t(configuration=cur)), configuration=ini)
+    data = sd.GetDataCoordinates(configuration=cur)
+    if len(data):
+        sd.SetDataCoordinates(list(data), configuration=ini)
+
+
+def _time_caches_cleared(items):
+    """Forget what the user functions cached for the current time (the trip clock's side
+    changes at the same t)."""
+    for v in items.views:
+        v.cache.clear()
+        c = v.balance_rope.coupling
+        if hasattr(c, "_rates_t"):
+            c._rates_t = None
+        if hasattr(c, "_mass_t"):
+            c._mass_t = None
+        for d in (v.rbrsd_left, v.rbrsd_right):
+            if d is not None:
+                d._cache.clear()
+
+
+def cross_acceleration_jump(mbs, items, ss, solver, t, h):
+    """The solver carried across a jump of the trip's acceleration at t, where a step has just
+    ended with the left-limit forcing (TripClock.side = -1): a new solver at t whose
+    accelerations, algorithmic accelerations and multipliers are the old ones plus the jumps
+    the forcing's jump causes at the current state, i.e. the differences of the consistent
+    values for the right and the left limit (each from an Exudyn initialisation at t). As in
+    the NumPy reference (reference/run.py ``_restart``): generalized-alpha then stays second
+    order across the jump, where integrating through it costs an O(h) velocity error, and a
+    restart from consistent accelerations alone would wake the light, stiff torsion modes the
+    scheme damps numerically. Returns the new solver; the old one is finalised."""
+    sd = mbs.systemData
+    cur = exu.ConfigurationType.Current
+    q_tt = np.array(sd.GetODE2Coordinates_tt(configuration=cur), float)
+    a_alg = np.asarray(solver.GetAAlgorithmic(), float).copy()
+    ae = np.array(sd.GetAECoordinates(configuration=cur), float)
+    solver.FinalizeSolver(mbs, ss)
+    _hold_state(mbs)
+    ti = ss.timeIntegration
+    ti.startTime = t
+    ti.numberOfSteps = max(1, int(round((ti.endTime - t) / h))) if ti.endTime > t else 1
+    clock = items.clock
+    consistent = []
+    try:
+        for side in (-1, 0):
+            clock.side = side
+            _time_caches_cleared(items)
+            s = _start_solver(mbs, items, ss, t, h=h)
+            consistent.append((np.array(sd.GetODE2Coordinates_tt(configuration=cur), float),
+                               np.array(sd.GetAECoordinates(configuration=cur), float)))
+            s.FinalizeSolver(mbs, ss)
+            _hold_state(mbs)
+    finally:
+        clock.side = 0
+        _time_caches_cleared(items)
+    (aL, lL), (aR, lR) = consistent
+    d = aR - aL
+    return _start_solver(mbs, items, ss, t, h=h, accelerations=(q_tt + d, a_alg + d, ae + (lR - lL)))
+
+
 def _mass_bases(items):
     """Split-mass bases M0 in use (plugin/split_mass.py): the rotary mass's CSR data and the
     two hoisting ropes' matrices (empty arrays where the mass is not split)."""
@@ -1130,6 +1196,10 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         _write_checkpoint(out_dir, snap, meta_now())
 
     wall_at_output = []          # (t, integration wall s, Newton iterations, Jacobians, timers)
+    # jumps of the trip's acceleration still ahead (Trip.acceleration_jumps), and those crossed
+    find_jumps = getattr(items.trip, "acceleration_jumps", None)
+    jumps = [float(x) for x in (find_jumps(t_end) if find_jumps else ()) if x > t_now]
+    crossed = []
     timers = [0.0] * len(TIMER_FIELDS)      # Exudyn's timers of solvers closed by a restart
     last_save = [time.perf_counter()]
     stop = _StopRequest()
@@ -1140,12 +1210,39 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
             # output k at k dt_out however long the run is (min(k dt_out, t_end) would end
             # the interval 1e-16 s earlier in a run that stops there: not the same steps)
             t_target = k * dt_out if k * dt_out <= t_end * (1 + 1e-12) else t_end
-            solver.it.endTime = t_target
+            # a jump of the trip's acceleration inside (t_now, t_target]: a step ends on it
+            # with the left-limit forcing, and the solver is carried across it
+            eps_t = 1e-9 * max(1.0, t_target)
+            while jumps and jumps[0] <= t_now + eps_t:
+                jumps.pop(0)
+            t_seg = jumps[0] if jumps and jumps[0] < t_target + eps_t else t_target
+            on_jump = bool(jumps) and t_seg == jumps[0]
+            items.clock.side = -1 if on_jump else 0
+            solver.it.endTime = t_seg
             try:
                 ok, reason = solver.SolveSteps(mbs, ss), None
             except Exception as exc:   # noqa: BLE001 - a user function raised inside Exudyn
                 ok, reason = False, str(exc)
+            finally:
+                items.clock.side = 0
             t_now = float(solver.it.currentTime)
+            if ok and on_jump and t_now >= t_seg - eps_t:
+                jumps.pop(0)
+                it0 = solver.it
+                counts[0] += int(it0.newtonStepsCount)
+                counts[1] += int(it0.newtonJacobiCount)
+                for j, f in enumerate(TIMER_FIELDS):
+                    timers[j] += getattr(solver.timer, f)
+                solver = cross_acceleration_jump(mbs, items, ss, solver, t_seg, hh)
+                newton_policy.restarted(solver)
+                crossed.append(t_seg)
+                if t_seg < t_target - eps_t:         # the rest of the output interval
+                    solver.it.endTime = t_target
+                    try:
+                        ok, reason = solver.SolveSteps(mbs, ss), None
+                    except Exception as exc:   # noqa: BLE001 - as above
+                        ok, reason = False, str(exc)
+                    t_now = float(solver.it.currentTime)
             if not ok or t_now < t_target - 1e-9 * max(1.0, t_target):
                 if reason is None:
                     reason = solver.GetErrorString()
@@ -1258,6 +1355,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 force_calls_torsion=int(br.coupling.stats["force"]),
                 jacobian_calls_torsion=int(br.coupling.stats["jacobian"]))
     info.update(newton_policy.info(t_now))
+    info["acceleration_jumps_crossed"] = crossed
     info.update(remesh_info(loop_following or moving_mesh, remeshes))
     info["moving_mesh"] = moving_mesh
     info["wall_at_output"] = np.array(wall_at_output).reshape(-1, 4 + len(TIMER_FIELDS))
