@@ -25,7 +25,10 @@ Definitions (see the functions for details):
   :func:`bend_top`; about 0.7 m above the lowest point in the paper case): at the nearly
   horizontal bottom of the U a few cm of vertical motion would read as decimetres to metres of
   fake lateral motion (the static X and, with mu > 0, Z change fastest there); the swinging
-  bottom is represented by the branches just above it. Option
+  bottom is represented by the branches just above it. :func:`lateral_extremes` reads the
+  rope and its static shape every ``LOOP_SPACING`` (5 cm) of arc, on cubic splines through the
+  nodes, so that its extremes belong to the rope's motion and not to where a mesh has its nodes
+  (a loop-following or axially moving mesh puts them elsewhere than a fixed one). Option
   ``reference="loop"`` counts heights from the current lowest point (removes the loop's slow
   vertical drift). In plane: right = max over the region of dX (+X), left = min dX; out of
   plane: front = max dZ (+Z, towards a viewer of the X-Y plane with X right, Y up), back = min dZ.
@@ -47,7 +50,7 @@ __all__ = [
     "resonance_crossings", "Campbell", "campbell",
     "moving_average", "highpass", "envelope", "resonance_time",
     "static_reference", "observation_height", "ObservationPoints", "observation_points",
-    "LateralExtremes", "lateral_extremes", "loop_displacements", "bend_top",
+    "LateralExtremes", "lateral_extremes", "LOOP_SPACING", "loop_displacements", "bend_top",
     "BranchClearance", "branch_clearance",
     "time_frequency", "dominant_frequency", "closest_times", "swing_window", "conveyance_reference",
     "summary", "format_summary", "load_summary", "min_slip_margin", "rbrsd_slip_fraction",
@@ -561,21 +564,72 @@ def _loop_disp(r, r_s, y_top, reference, y_bend):
     return dX, dZ, Y
 
 
+#: arc spacing [m] at which lateral_extremes reads the loop (module docstring)
+LOOP_SPACING = 0.05
+
+
+def _static_s(solution, static, r_s):
+    """(n,) arc coordinates of the static shape's points r_s: the static state's own s, the
+    run's first node coordinates when they match, else the chord lengths."""
+    st = static if static is not None else getattr(solution, "static", None)
+    st = getattr(st, "balance_rope", st)
+    s = getattr(st, "s", None)
+    if s is not None and np.size(s) == r_s.shape[0]:
+        return np.asarray(s, float)
+    s0 = np.asarray(solution.balance_rope.node_s(0), float)
+    if s0.size == r_s.shape[0]:
+        return s0
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(r_s, axis=0), axis=1))])
+
+
+def _loop_points(s, R, y_top, spacing):
+    """(k, m, 3): the rope of frames R (k, n, 3) that share the node arc coordinates s (n,),
+    read every ``spacing`` m of arc over the nodes below ``y_top`` (and one node beyond either
+    end) by a cubic spline through the nodes in s: points fixed on the rope's material, not
+    on its nodes, so that the reading does not depend on where the mesh has its nodes."""
+    below = np.flatnonzero((R[:, :, 1] < y_top).any(axis=0))
+    if below.size == 0:
+        return np.full((R.shape[0], 0, 3), np.nan)
+    k0, k1 = max(int(below[0]) - 1, 0), min(int(below[-1]) + 1, s.size - 1)
+    if k1 - k0 < 2:
+        return R[:, k0:k1 + 1]
+    from scipy.interpolate import Akima1DInterpolator
+    cs = Akima1DInterpolator(s[k0:k1 + 1], R[:, k0:k1 + 1], axis=1, method="makima")
+    n = max(2, int(np.ceil((s[k1] - s[k0]) / spacing)) + 1)
+    return cs(np.linspace(s[k0], s[k1], n))
+
+
 def lateral_extremes(solution, y_top=0.0, static=None, reference="absolute", max_slope=0.5,
-                     chunk_points=2_000_000):
+                     chunk_points=2_000_000, spacing=LOOP_SPACING):
     """Largest in-plane (X: right/left) and out-of-plane (Z: front/back) displacements of the
     loop region from the static shape at each time (definitions: module docstring and
-    :func:`loop_displacements`). Processed in time chunks of about ``chunk_points`` nodes."""
+    :func:`loop_displacements`). The rope and its static shape are read every ``spacing`` m
+    of arc (default ``LOOP_SPACING``; cubic splines through the nodes in the arc coordinate),
+    so that two meshes of the same motion give the same extremes: read at the nodes
+    (``spacing=None``) the extreme near the bend top, where dX(y) is steep, depends on which
+    node lies just above it. Processed in time chunks of about ``chunk_points`` points."""
     r_all = solution.balance_rope.r
     r_s = static_reference(solution, static)
-    y_bend = bend_top(r_s, y_top, max_slope)
     t = np.asarray(solution.t, float)
     names = ("x_right", "x_left", "z_front", "z_back")
     res = {k: np.full(t.size, np.nan) for k in names + tuple("y_" + k for k in names)}
-    step = max(1, int(chunk_points // max(1, r_all.shape[1])))
-    for c0 in range(0, t.size, step):
-        sl = slice(c0, min(t.size, c0 + step))
-        dX, dZ, Y = _loop_disp(np.asarray(r_all[sl], float), r_s, y_top, reference, y_bend)
+    if spacing is None:
+        y_bend = bend_top(r_s, y_top, max_slope)
+        frames = lambda sl: np.asarray(r_all[sl], float)
+    else:
+        if not spacing > 0:
+            raise ValueError(f"spacing = {spacing!r}: a positive arc spacing [m] or None")
+        r_s = _loop_points(_static_s(solution, static, r_s), r_s[None], y_top, spacing)[0]
+        y_bend = bend_top(r_s, y_top, max_slope)
+        frames = lambda sl: _loop_points(np.asarray(solution.balance_rope.node_s(sl.start),
+                                                    float), np.asarray(r_all[sl], float),
+                                         y_top, spacing)
+    per_point = r_all.shape[1] if spacing is None else max(1, r_s.shape[0])
+    step = max(1, int(chunk_points // per_point))
+    for sl in _frame_chunks(solution, t.size, step, same_nodes=spacing is not None):
+        dX, dZ, Y = _loop_disp(frames(sl), r_s, y_top, reference, y_bend)
+        if Y.shape[1] == 0:
+            continue
         it = np.arange(Y.shape[0])
         for name, d, fn in (("x_right", dX, np.argmax), ("x_left", dX, np.argmin),
                             ("z_front", dZ, np.argmax), ("z_back", dZ, np.argmin)):
@@ -584,6 +638,21 @@ def lateral_extremes(solution, y_top=0.0, static=None, reference="absolute", max
             res[name][sl] = np.where(ok, d[it, i], np.nan)
             res["y_" + name][sl] = np.where(ok, Y[it, i], np.nan)
     return LateralExtremes(t=t, y_top=float(y_top), reference=reference, **res)
+
+
+def _frame_chunks(solution, nt, step, same_nodes):
+    """Slices of at most ``step`` output frames; with ``same_nodes`` each slice also holds
+    frames of one set of node arc coordinates only (a remeshed or moving mesh changes them)."""
+    s = np.asarray(solution.balance_rope.s)
+    if not same_nodes or s.ndim == 1:
+        for c0 in range(0, nt, step):
+            yield slice(c0, min(nt, c0 + step))
+        return
+    change = np.flatnonzero(np.any(s[1:nt] != s[:nt - 1], axis=1)) + 1
+    bounds = np.concatenate([[0], change, [nt]])
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        for c0 in range(int(a), int(b), step):
+            yield slice(c0, min(int(b), c0 + step))
 
 
 @dataclass

@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .analysis import LOOP_SPACING
+
 __all__ = ["TOLERANCES", "Comparison", "compare", "compare_table", "read_channels",
            "load_run", "plot"]
 
@@ -158,10 +160,11 @@ def _channel_rows(cmp, name, unit, t, x, x_ref, kind, search):
         cmp.add(f"{name}: largest difference", d, None, unit, "absolute")
 
 
-def compare(solution, reference, t_max=None) -> Comparison:
+def compare(solution, reference, t_max=None, loop_spacing=LOOP_SPACING) -> Comparison:
     """Compare two runs of the same scenario (e.g. two meshes, descriptions or backends) over
     their common time window (up to ``t_max``): the measures of the module docstring for both
-    conveyances and both end twist rates, and the loop's four extremes."""
+    conveyances and both end twist rates, and the loop's four extremes (read every
+    ``loop_spacing`` m of arc, or at the nodes with None: analysis.lateral_extremes)."""
     from .analysis import lateral_extremes
     t_ref = np.asarray(reference.t, float)
     t_run = np.asarray(solution.t, float)
@@ -177,7 +180,7 @@ def compare(solution, reference, t_max=None) -> Comparison:
         _channel_rows(cmp, f"end twist rate {side} [rad/s]", "rad/s", t,
                       _on(t, t_run, solution.end_twist_rate[:, j]),
                       np.asarray(reference.end_twist_rate, float)[sel, j], "twist_rate", search)
-    ea, eb = lateral_extremes(solution), lateral_extremes(reference)
+    ea, eb = (lateral_extremes(x, spacing=loop_spacing) for x in (solution, reference))
     run_sel = (t_run >= window[0] - 1e-9) & (t_run <= window[1] + 1e-9)
     for f, fn, label in _EXTREMES:
         a = np.asarray(getattr(ea, f))[run_sel]

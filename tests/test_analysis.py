@@ -225,7 +225,9 @@ def test_observation_height_depth_and_explicit_static():
 def test_lateral_extremes_known_swing():
     amp = (0.3, 0.2, 0.15)
     sol, _ = synthetic(t_end=20.0, amp=amp, ds=0.25)
-    ext = A.lateral_extremes(sol)
+    # read at the nodes: the synthetic swing jumps from g = 1 on the branches to the static
+    # bend, where any interpolant between the nodes overshoots
+    ext = A.lateral_extremes(sol, spacing=None)
     w = 2 * np.pi * np.array([0.38, 0.5, 0.7])
     t = sol.t
     # largest dX: the lowest steep point of either branch (g -> 1 there); the bend itself is
@@ -238,13 +240,68 @@ def test_lateral_extremes_known_swing():
     np.testing.assert_allclose(ext.z_front, np.maximum(z, 0.0), atol=0.02 * amp[1])
     np.testing.assert_allclose(ext.z_back, np.minimum(z, 0.0), atol=0.02 * amp[1])
     assert np.all(ext.y_z_front[z > 0.05] < 0.0)
-    chunked = A.lateral_extremes(sol, chunk_points=7 * sol.balance_rope.r.shape[1])
-    np.testing.assert_array_equal(chunked.x_left, ext.x_left)
-    np.testing.assert_array_equal(chunked.y_z_front, ext.y_z_front)
+    for spacing in (None, A.LOOP_SPACING):
+        whole = A.lateral_extremes(sol, spacing=spacing)
+        chunked = A.lateral_extremes(sol, chunk_points=7 * sol.balance_rope.r.shape[1],
+                                     spacing=spacing)
+        np.testing.assert_allclose(chunked.x_left, whole.x_left, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(chunked.z_front, whole.z_front, rtol=0, atol=1e-12)
+        if spacing is None:
+            np.testing.assert_array_equal(chunked.y_z_front, whole.y_z_front)
     # the static state itself has no displacement, whichever height reference
     for ref in ("absolute", "loop"):
         e0 = A.lateral_extremes(sol, reference=ref)
         assert abs(e0.x_right[0]) < 1e-12 and abs(e0.z_back[0]) < 1e-12
+
+
+def _smooth_swing(node_s, t, s_peak=12.4, width=1.5, amp=0.2, w=2.0):
+    """Solution whose left branch (X = 0, straight down from the attachment) swings as
+    dX = amp sin(w t) exp(-((s - s_peak) / width)^2) at its material points s, on a U of the
+    paper geometry (half circle of radius S_c/2 below the branches); nodes at ``node_s``."""
+    sc = exuhoist.Scenario.paper()
+    L, H, Sc = sc.balance_rope.length, sc.geometry.H, sc.geometry.S_c
+    a = 0.5 * Sc
+    d = 0.5 * (L - H - np.pi * a)
+    sig = np.asarray(node_s, float)
+    ang = np.clip((sig - d) / a, 0.0, np.pi)
+    Y = np.where(sig <= d, -sig, np.where(sig < d + np.pi * a, -d - a * np.sin(ang),
+                                          -d + (sig - d - np.pi * a)))
+    X = np.where(sig <= d, 0.0, np.where(sig < d + np.pi * a, a - a * np.cos(ang), Sc))
+    bump = amp * np.exp(-((sig - s_peak) / width) ** 2)
+    r = np.zeros((t.size, sig.size, 3))
+    r[..., 0] = X[None] + np.sin(w * t)[:, None] * bump[None]
+    r[..., 1] = Y[None]
+    nt = t.size
+    return Solution(scenario=sc, t=t, conveyance=np.zeros((nt, 2)),
+                    balance_rope=BalanceRopeHistory(s=sig, r=r, phi=np.zeros((nt, sig.size))),
+                    end_twist_rate=np.zeros((nt, 2)), rbrsd_slip=np.zeros((nt, 2)),
+                    rbrsd_torque=np.zeros((nt, 2)), backend="synthetic")
+
+
+def test_lateral_extremes_do_not_depend_on_the_nodes():
+    """The same smooth swing on meshes of 0.8 and 0.4 m (each shifted against the bump): read
+    along the rope every 5 cm, the right extreme converges to the closed form
+    max(amp sin(w t), 0) (the bump's peak lies on the straight branch, where dX at the same
+    height is the material dX) at least at second order in the node spacing (error ratio
+    >= 3 for the halving; the interpolant is the modified Akima one, which does not ring at a
+    kink), within 2 % of amp on the 0.8 m mesh and 0.1 % on the 0.4 m one (above the 5 cm
+    reading's own floor, amp (0.025 / 1.5)^2 = 0.03 %); read at the nodes the 0.8 m mesh
+    misses the peak by 1 - exp(-(0.37 / 1.5)^2) = 6 %."""
+    t = np.linspace(0.0, 3.0, 61)
+    L = exuhoist.Scenario.paper().balance_rope.length
+    amp = 0.2
+    truth = np.maximum(amp * np.sin(2.0 * t), 0.0)
+    err = []
+    for h in (0.8, 0.4):
+        nodes = np.concatenate([[0.0], np.arange(0.03, L - h, h), [L]])
+        ext = A.lateral_extremes(_smooth_swing(nodes, t, amp=amp))
+        err.append(np.abs(ext.x_right - truth).max())
+        assert np.abs(ext.y_x_right[truth > 0.05] + 12.4).max() < 0.05
+    assert err[0] < 0.02 * amp and err[1] < 1e-3 * amp, err
+    assert err[0] / err[1] > 3.0, err
+    nodes = np.concatenate([[0.0], np.arange(0.03, L - 0.8, 0.8), [L]])
+    at_nodes = A.lateral_extremes(_smooth_swing(nodes, t, amp=amp), spacing=None)
+    assert np.max(truth - at_nodes.x_right) > 0.05 * amp        # the nodes miss the peak
 
 
 def test_bend_excluded_from_lateral_measure():

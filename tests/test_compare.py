@@ -66,8 +66,10 @@ def test_shifted_resonance_and_scaled_amplitude_are_measured():
 def test_loop_extremes(base):
     # left branch swinging in plane with 0.4 m instead of 0.3 m at the bend top (g <= 1): the
     # +X and -X extremes grow by 0.1 g_max, g_max within the loop region close to 1
+    # read at the nodes: the synthetic swing jumps from g = 1 on the branches to the static
+    # bend, where an interpolant between the 2 m nodes would smear or overshoot it
     sol = synthetic(t_end=60.0, ds=2.0, amp=(0.4, 0.2, 0.15))[0]
-    cmp = C.compare(sol, base)
+    cmp = C.compare(sol, base, loop_spacing=None)
     for q, sign in (("loop extreme in plane, +X [m]", 1), ("loop extreme in plane, -X [m]", -1)):
         r = _row(cmp, q)
         assert 0.085 <= sign * r["difference"] <= 0.1 + 1e-9, r
