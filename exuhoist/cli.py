@@ -355,11 +355,12 @@ def main(argv=None) -> int:
                         "rbrsd.mu=0.05); repeatable")
     a.add_argument("--moving-mesh", action="store_true",
                    help="exudyn backend: the axially moving mesh (the loop's fine part stays "
-                        "put while the rope flows through it, exuhoist/moving_mesh.py): faster; "
-                        "one balance rope, parts I and IX of equal elements")
+                        "put while the rope flows through it, exuhoist/moving_mesh.py; the "
+                        "default for one balance rope whose parts I and IX have equal elements)")
     a.add_argument("--loop-following", action="store_true",
                    help="exudyn backend: Exudyn's cable elements on a mesh re-meshed with the "
-                        "loop (the default where the mesh allows it)")
+                        "loop instead of the moving mesh: 3-4 times slower, closer to a fine "
+                        "mesh on the same elements (README, mesh study)")
     a.set_defaults(func=cmd_run)
     a = sub.add_parser("export", help="write a stored run's channels (with units) as netCDF "
                        "or CSV")

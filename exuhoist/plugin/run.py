@@ -949,7 +949,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
              rho_inf=None, newton_atol=1e-4, newton_rtol=None, modified_newton="adaptive",
              static=None, save_every=5.0, checkpoint_every=60.0, verbose=0, hoist_options=None,
              loop_following=None, remesh_interval=None, chart_following=True,
-             moving_mesh=False, newton_options=None, _resume=None) -> Solution:
+             moving_mesh=None, newton_options=None, _resume=None) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end with Exudyn; returns a
     Solution (backend "exudyn", same fields as the reference backend).
 
@@ -969,11 +969,14 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     torques, wall times, steps, Newton iterations, wall_per_simulated_second.
     moving_mesh: the balance rope on the axially moving mesh (exuhoist/moving_mesh.py: the
     loop's fine part stays put while the rope's material flows through it; the whole rope in
-    one Exudyn object, plugin/rope_element.py); False (default): Exudyn's cable elements on
-    the loop-following mesh; None: the moving mesh where :func:`moving_mesh_default` allows
-    it. The moving mesh is faster but not the default: on the paper case it differs from the
-    NumPy reference by 9 % of the loop's early in-plane swing (notebook 4, 0-1 s) and does not
-    converge towards a fine fixed mesh when its fine part is lengthened (README, mesh study).
+    one Exudyn object, plugin/rope_element.py); None (default): the moving mesh wherever
+    :func:`moving_mesh_default` allows it (one balance rope, parts I and IX of equal elements,
+    no loop-following or fixed mesh asked for), else Exudyn's cable elements; False: Exudyn's
+    cable elements (on the loop-following mesh where the mesh allows it). The two descriptions
+    converge to the same motion as the bend is refined; on Table 2's 0.2 m elements the moving
+    mesh's Kelvin-Voigt damping, read in material strain rates of a rope flowing through the
+    bend's bending boundary layer (about sqrt(EI / T) = 0.16 m long), makes the loop's in-plane
+    extremes differ by up to 1.4 % of their peak (README, mesh study).
     loop_following: move the fine part V onto the loop at output times at least
     ``remesh_interval`` apart (default every output interval; remesh_loop_following, then a
     solver restart from the remapped state with consistent accelerations); None = when the
