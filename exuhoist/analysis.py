@@ -593,8 +593,8 @@ def _loop_points(s, R, y_top, spacing):
     k0, k1 = max(int(below[0]) - 1, 0), min(int(below[-1]) + 1, s.size - 1)
     if k1 - k0 < 2:
         return R[:, k0:k1 + 1]
-    from scipy.interpolate import Akima1DInterpolator
-    cs = Akima1DInterpolator(s[k0:k1 + 1], R[:, k0:k1 + 1], axis=1, method="makima")
+    from scipy.interpolate import CubicSpline
+    cs = CubicSpline(s[k0:k1 + 1], R[:, k0:k1 + 1], axis=1)
     n = max(2, int(np.ceil((s[k1] - s[k0]) / spacing)) + 1)
     return cs(np.linspace(s[k0], s[k1], n))
 
@@ -765,7 +765,7 @@ def conveyance_reference(solution):
                      float(solution.info.get("q_CR0", q0[1]))])
 
 
-def summary(solution, swing_half_window=10.0, static=None, contact_distance=None):
+def summary(solution, swing_half_window=10.0, static=None, contact_distance=None, extremes=None):
     """Key results of a run (MODEL.md s.8) as a flat dict of floats/strings.
 
     Resonance times: peak of the (8 s high-passed, 1 s-smoothed) Hilbert envelope of q_C within
@@ -773,7 +773,7 @@ def summary(solution, swing_half_window=10.0, static=None, contact_distance=None
     the k v / R line in the cruise phase (M_C alone, and with the balance-rope branch mass).
     Peak conveyance displacement: the largest high-passed (dynamic) q_C; "change": the largest
     q_C - q_C0 (includes the quasi-static drift of the rope stretch). Twist-rate resonance: the same envelope peak of the end twist rates. Swing: extremes of
-    :func:`lateral_extremes`. Dominant lateral frequency: left observation point X over
+    :func:`lateral_extremes` (or the LateralExtremes given as ``extremes``). Dominant lateral frequency: left observation point X over
     +-``swing_half_window`` s around the largest in-plane swing. Branch clearance
     (:func:`branch_clearance`): the smallest distance of the loop to itself, when it happens,
     and the first time it drops below ``contact_distance`` (default: scenario.contact.diameter,
@@ -817,7 +817,7 @@ def summary(solution, swing_half_window=10.0, static=None, contact_distance=None
         out[f"peak_twist_rate_{side}"] = float(w[i])
         out[f"t_peak_twist_rate_{side}"] = float(t[i])
         out[f"resonance_time_twist_rate_{side}"] = resonance_time(t, w, window=win)[0]
-    ext = lateral_extremes(solution, static=static)
+    ext = lateral_extremes(solution, static=static) if extremes is None else extremes
     for key, a, b in (("inplane", ext.x_right, ext.x_left),
                       ("outofplane", ext.z_front, ext.z_back)):
         if np.all(np.isnan(a)):

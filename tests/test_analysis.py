@@ -282,11 +282,10 @@ def test_lateral_extremes_do_not_depend_on_the_nodes():
     """The same smooth swing on meshes of 0.8 and 0.4 m (each shifted against the bump): read
     along the rope every 5 cm, the right extreme converges to the closed form
     max(amp sin(w t), 0) (the bump's peak lies on the straight branch, where dX at the same
-    height is the material dX) at least at second order in the node spacing (error ratio
-    >= 3 for the halving; the interpolant is the modified Akima one, which does not ring at a
-    kink), within 2 % of amp on the 0.8 m mesh and 0.1 % on the 0.4 m one (above the 5 cm
-    reading's own floor, amp (0.025 / 1.5)^2 = 0.03 %); read at the nodes the 0.8 m mesh
-    misses the peak by 1 - exp(-(0.37 / 1.5)^2) = 6 %."""
+    height is the material dX) within the cubic spline's bound 5/384 h^4 max|f^(4)|,
+    max|f^(4)| = 12 amp / width^4 (1.3 % of amp for h = 0.8 m, 0.08 % for 0.4 m, above the
+    5 cm reading's own floor amp (0.025 / 1.5)^2 = 0.03 %), falling by more than 3 for the
+    halving; read at the nodes the 0.8 m mesh misses the peak by 1 - exp(-(0.37 / 1.5)^2) = 6 %."""
     t = np.linspace(0.0, 3.0, 61)
     L = exuhoist.Scenario.paper().balance_rope.length
     amp = 0.2
@@ -297,7 +296,8 @@ def test_lateral_extremes_do_not_depend_on_the_nodes():
         ext = A.lateral_extremes(_smooth_swing(nodes, t, amp=amp))
         err.append(np.abs(ext.x_right - truth).max())
         assert np.abs(ext.y_x_right[truth > 0.05] + 12.4).max() < 0.05
-    assert err[0] < 0.02 * amp and err[1] < 1e-3 * amp, err
+    for h, e in zip((0.8, 0.4), err):
+        assert e < 5.0 / 384.0 * h ** 4 * 12.0 * amp / 1.5 ** 4 + 3e-4 * amp, err
     assert err[0] / err[1] > 3.0, err
     nodes = np.concatenate([[0.0], np.arange(0.03, L - 0.8, 0.8), [L]])
     at_nodes = A.lateral_extremes(_smooth_swing(nodes, t, amp=amp), spacing=None)
@@ -318,7 +318,8 @@ def test_bend_excluded_from_lateral_measure():
 
 def test_summary_keys_and_table():
     sol, _ = synthetic(t_end=60.0, dt=0.1, ds=0.25)
-    s = A.summary(sol)
+    # the synthetic swing jumps at the branch-bend junction: its extremes read at the nodes
+    s = A.summary(sol, extremes=A.lateral_extremes(sol, spacing=None))
     keys = {"resonance_time_left", "resonance_time_right", "resonance_amplitude_left",
             "predicted_resonance_left", "predicted_resonance_right_branch",
             "peak_conveyance_left", "peak_conveyance_right", "peak_twist_rate_left",
