@@ -564,6 +564,40 @@ def _loop_disp(r, r_s, y_top, reference, y_bend):
     return dX, dZ, Y
 
 
+def _bend_edge(P, r_s, y_top, reference, y_bend):
+    """(dX, dZ, Y), each (k, 2): the loop region's lower edge, where the left (column 0) and
+    the right branch (1) cross the bend top y_bend nearest to the lowest point (linear between
+    the points of P (k, m, 3), at most ds^2 kappa / 8 off the curve); NaN where a branch does
+    not cross. The displacement is often largest there, and reading it only at the points
+    next to the edge would make it depend on where they fall."""
+    (yl, xl, zl), (yr, xr, zr) = _branch_tables(r_s)
+    Y = P[:, :, 1]
+    k, m = Y.shape
+    it = np.arange(k)
+    i_low = np.argmin(Y, axis=1)
+    shift = np.zeros(k)
+    if reference == "loop":
+        shift = _lowest_height(Y) - _lowest_height(r_s[None, :, 1])[0]
+    yref = Y - shift[:, None]
+    above = yref > y_bend
+    j = np.arange(m - 1)[None, :]
+    down = above[:, :-1] & ~above[:, 1:] & (j < i_low[:, None])
+    up = ~above[:, :-1] & above[:, 1:] & (j >= i_low[:, None])
+    jl = np.where(down.any(axis=1), m - 2 - np.argmax(down[:, ::-1], axis=1), -1)
+    jr = np.where(up.any(axis=1), np.argmax(up, axis=1), -1)
+    out = [np.full((k, 2), np.nan) for _ in range(3)]
+    for col, jj, (ys, xs, zs) in ((0, jl, (yl, xl, zl)), (1, jr, (yr, xr, zr))):
+        j0 = np.clip(jj, 0, max(m - 2, 0))
+        a, b = yref[it, j0], yref[it, j0 + 1]
+        f = np.where(b != a, (y_bend - a) / np.where(b != a, b - a, 1.0), 0.0)
+        Pc = P[it, j0] + f[:, None] * (P[it, j0 + 1] - P[it, j0])
+        ok = (jj >= 0) & (Pc[:, 1] < y_top)
+        out[0][:, col] = np.where(ok, Pc[:, 0] - np.interp(y_bend, ys, xs), np.nan)
+        out[1][:, col] = np.where(ok, Pc[:, 2] - np.interp(y_bend, ys, zs), np.nan)
+        out[2][:, col] = np.where(ok, Pc[:, 1], np.nan)
+    return tuple(out)
+
+
 #: arc spacing [m] at which lateral_extremes reads the loop (module docstring)
 LOOP_SPACING = 0.05
 
@@ -605,9 +639,9 @@ def lateral_extremes(solution, y_top=0.0, static=None, reference="absolute", max
     loop region from the static shape at each time (definitions: module docstring and
     :func:`loop_displacements`). The rope and its static shape are read every ``spacing`` m
     of arc (default ``LOOP_SPACING``; cubic splines through the nodes in the arc coordinate),
-    so that two meshes of the same motion give the same extremes: read at the nodes
-    (``spacing=None``) the extreme near the bend top, where dX(y) is steep, depends on which
-    node lies just above it. Processed in time chunks of about ``chunk_points`` points."""
+    and at the region's lower edge (where each branch crosses the bend top), so that two
+    meshes of the same motion give the same extremes: read at the nodes (``spacing=None``) the
+    extreme near the bend top, where dX(y) is steep, depends on which node lies just above it. Processed in time chunks of about ``chunk_points`` points."""
     r_all = solution.balance_rope.r
     r_s = static_reference(solution, static)
     t = np.asarray(solution.t, float)
@@ -627,9 +661,13 @@ def lateral_extremes(solution, y_top=0.0, static=None, reference="absolute", max
     per_point = r_all.shape[1] if spacing is None else max(1, r_s.shape[0])
     step = max(1, int(chunk_points // per_point))
     for sl in _frame_chunks(solution, t.size, step, same_nodes=spacing is not None):
-        dX, dZ, Y = _loop_disp(frames(sl), r_s, y_top, reference, y_bend)
+        P = frames(sl)
+        dX, dZ, Y = _loop_disp(P, r_s, y_top, reference, y_bend)
         if Y.shape[1] == 0:
             continue
+        if spacing is not None:          # and the region's lower edge on each branch
+            eX, eZ, eY = _bend_edge(P, r_s, y_top, reference, y_bend)
+            dX, dZ, Y = (np.concatenate([u, v], axis=1) for u, v in ((dX, eX), (dZ, eZ), (Y, eY)))
         it = np.arange(Y.shape[0])
         for name, d, fn in (("x_right", dX, np.argmax), ("x_left", dX, np.argmin),
                             ("z_front", dZ, np.argmax), ("z_back", dZ, np.argmin)):
