@@ -73,6 +73,11 @@ class RBRSDItems:
         ov = exu.OutputVariableType.Coordinates_t if velocity else exu.OutputVariableType.Coordinates
         return float(np.atleast_1d(mbs.GetNodeOutput(self.node, ov))[self.coordinate])
 
+    def invalidate(self):
+        """Forget the cached internal torque T_int (call after the state was set from outside,
+        e.g. a restored snapshot or a repeated step: the next ``internal`` re-evaluates it)."""
+        self._cache.clear()
+
     def internal(self, mbs, t):
         """T_int at time t (cached per t: the PostNewton hook and sensors share one call)."""
         if self._cache.get("t") != t:
@@ -111,7 +116,7 @@ class RBRSDItems:
                 mbs.SetObjectParameter(self.constraint, "activeConnector", False)
                 self.switches.append((t, "slip"))
                 self._t_switch = t
-                self._cache.clear()
+                self.invalidate()
                 return True
             return False
         v = self.coordinate_value(mbs, velocity=True)
@@ -129,7 +134,7 @@ class RBRSDItems:
             mbs.SetObjectParameter(self.constraint, "activeConnector", True)
             self.switches.append((t, "stick"))
         self._t_switch = t
-        self._cache.clear()                  # the step is repeated: T_int will change
+        self.invalidate()                    # the step is repeated: T_int will change
         return True
 
 

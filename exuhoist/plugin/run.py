@@ -500,7 +500,7 @@ def _write_rope_state(mbs, items, Xn, Vn, assemble):
     items.cache.clear()
     for d in (items.rbrsd_left, items.rbrsd_right):
         if d is not None:
-            d._cache.clear()
+            d.invalidate()
 
 
 def _set_mesh(mbs, items, m):
@@ -710,7 +710,7 @@ def _restore(mbs, items, snap, meta):
     for d, st, dr, off in zip((items.rbrsd_left, items.rbrsd_right), snap["stick"],
                               snap["direction"], offsets):
         if d is not None:
-            d._cache.clear()
+            d.invalidate()
             d.set_stick(mbs, bool(st), direction=float(dr))
             if np.isfinite(off):          # the stick position (position-level constraint)
                 mbs.SetObjectParameter(d.constraint, "offset", float(off))

@@ -365,6 +365,12 @@ class GeneralizedAlpha:
         if lam is not None:
             self.lam = np.array(lam, float)
 
+    def reset_factorisation(self):
+        """Drop the factorised iteration matrix: the next Newton iteration assembles and
+        factorises a new one (call when the model's matrices changed outside the integrator,
+        e.g. a remesh or a chart switch)."""
+        self._lu = None
+
     # ---- one step
     def step(self, h=None):
         """Advance by h (default self.h); on Newton failure retry with two half steps,
@@ -381,7 +387,7 @@ class GeneralizedAlpha:
         if depth >= self.newton.max_halvings:
             raise NewtonFailure(self.t + h, h, *info)
         self.stats["halvings"] += 1
-        self._lu = None
+        self.reset_factorisation()
         self._step_rec(h / 2, depth + 1)
         self._step_rec(h / 2, depth + 1)
 

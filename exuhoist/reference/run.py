@@ -127,7 +127,7 @@ def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
     elif acceleration == "consistent":
         ga.set_state(t, q, v, acc1, a=acc1.copy(), lam=lam1)
         ga.lam_T = lamT1
-    ga._lu = None                       # the iteration matrix belongs to the old mesh
+    ga.reset_factorisation()            # the iteration matrix belongs to the old mesh
     F0, F1 = lam0[[3, 6]], lam1[[3, 6]]
     return dict(t=float(t), k=int(k), s_loop=float(s_loop), energy_before=float(E0),
                 energy_after=float(E1), energy_jump=float((E1 - E0) / abs(E0)),
@@ -164,7 +164,7 @@ def switch_chart(S, ga, psi=None):
     acc1, lam1, lamT1 = _acceleration(S, q, v, t, ga.lam_T, stick)
     ga.set_state(t, q, v, acc1, a=acc1.copy(), lam=lam1)
     ga.lam_T = lamT1
-    ga._lu = None
+    ga.reset_factorisation()
     F0, F1 = lam0[[3, 6]], lam1[[3, 6]]
     return dict(t=float(t), psi_from=float(psi0), psi_to=float(psi),
                 distance_before=float(np.min(singular_distance(X[:, 4:7], psi0))),
