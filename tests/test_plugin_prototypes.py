@@ -11,9 +11,10 @@ import pytest
 exu = pytest.importorskip("exudyn")
 import exudyn.itemInterface as eii  # noqa: E402
 
-from exuhoist.plugin.cable import (PAPER_MESH_PARTS, add_cable, attach_cable_end,  # noqa: E402
-                                   dynamic_settings, paper_element_lengths, solve_static_u_loop,
-                                   u_loop_curve)
+from exuhoist.mesh import balance_rope_mesh  # noqa: E402
+from exuhoist.plugin.cable import (add_cable, attach_cable_end, dynamic_settings,  # noqa: E402
+                                   paper_element_lengths, solve_static_u_loop, u_loop_curve)
+from exuhoist.scenario import Scenario  # noqa: E402
 from exuhoist.plugin.conveyance import add_conveyance  # noqa: E402
 from exuhoist.plugin.hoisting_rope import prescribe_coordinate  # noqa: E402
 
@@ -29,7 +30,9 @@ def _solve(mbs, ss):
 # ---------------------------------------------------------------- mesh, U-loop ----
 def test_paper_mesh():
     le = paper_element_lengths()
-    assert len(le) == 421 == sum(n for n, _ in PAPER_MESH_PARTS)
+    # paper Table 2: 2 + 4 + 8 + 16 + 80 + 16 + 8 + 4 + 283 elements
+    assert balance_rope_mesh(Scenario.paper()).part_elements == (2, 4, 8, 16, 80, 16, 8, 4, 283)
+    assert len(le) == 421
     assert np.isclose(le.sum(), 966.4)
     # the fine part V (0.2 m) covers the arc 25.6 .. 41.6 m
     s = np.concatenate([[0.0], np.cumsum(le)])

@@ -23,14 +23,20 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
-#: Paper Table 2: (number of elements, element length) of parts I..IX from the left attachment.
-PAPER_MESH_PARTS = ((2, 3.2), (4, 1.6), (8, 0.8), (16, 0.4), (80, 0.2),
-                    (16, 0.4), (8, 0.8), (4, 1.6), (283, 3.2))
+from ..mesh import balance_rope_mesh
+from ..scenario import Scenario
 
 
 def paper_element_lengths():
-    """Element lengths of the paper's 421-element mesh (966.4 m)."""
-    return np.concatenate([np.full(n, le) for n, le in PAPER_MESH_PARTS])
+    """Element lengths of the paper's balance-rope mesh (Table 2), built from the paper
+    parameter set: ``mesh.balance_rope_mesh(Scenario.paper()).element_lengths``."""
+    return balance_rope_mesh(Scenario.paper()).element_lengths
+
+
+def _paper_right_attachment():
+    """(S_c, H, 0): the right attachment of the paper geometry relative to the left one."""
+    geo = Scenario.paper().geometry
+    return (float(geo.S_c), float(geo.H), 0.0)
 
 
 @dataclass
@@ -49,15 +55,16 @@ class CableItems:
         return mbs.GetNodeODE2Index(self.nodes[node_index]) + np.arange(6)
 
 
-def u_loop_curve(l_rope, left=(0.0, 0.0, 0.0), right=(2.5, 899.2, 0.0)):
+def u_loop_curve(l_rope, left=(0.0, 0.0, 0.0), right=None):
     """Stress-free U-shaped curve of length l_rope between two points with the same Z.
 
     Two vertical straight branches joined by a half circle of diameter |x_right - x_left| at the
-    bottom.  Returns (curve(s) -> (pos[n,3], tangent[n,3]), s_bottom, y_bottom) with s the arc
-    length from the left end.
+    bottom.  right None: the paper geometry's right attachment (S_c, H, 0) of
+    ``Scenario.paper()``. Returns (curve(s) -> (pos[n,3], tangent[n,3]), s_bottom, y_bottom)
+    with s the arc length from the left end.
     """
     left = np.asarray(left, float)
-    right = np.asarray(right, float)
+    right = np.asarray(_paper_right_attachment() if right is None else right, float)
     dx = right[0] - left[0]
     R = 0.5 * abs(dx)
     dy = right[1] - left[1]
@@ -235,10 +242,15 @@ class StaticULoop:
     info: dict
 
 
-def solve_static_u_loop(element_lengths=None, left=(0.0, 0.0, 0.0), right=(2.5, 899.2, 0.0),
-                        mass_per_length=6.42, axial_stiffness=1.097e8, bending_stiffness=52.12,
-                        g=9.81, release_steps=(1.0, 0.0), load_steps=10, verbose=0):
+def solve_static_u_loop(element_lengths=None, left=(0.0, 0.0, 0.0), right=None,
+                        mass_per_length=None, axial_stiffness=None, bending_stiffness=None,
+                        g=None, release_steps=(1.0, 0.0), load_steps=10, verbose=0):
     """Static equilibrium of the hanging balance-rope U-loop, ends pinned (slopes free).
+
+    Every argument left None comes from the paper parameter set ``Scenario.paper()``:
+    element_lengths its balance-rope mesh (Table 2), right its right attachment (S_c, H, 0),
+    mass_per_length, axial_stiffness, bending_stiffness the balance rope's rho, Q_a, EI, g its
+    gravity.
 
     Recipe (a direct SolveStatic from the U-shape with strainIsRelativeToReference = 0 fails,
     with 10 or 1 load steps; this one converges):
@@ -251,7 +263,14 @@ def solve_static_u_loop(element_lengths=None, left=(0.0, 0.0, 0.0), right=(2.5, 
     Newton: relTol 1e-6, absTol 1e-4, maxIterations 50 (the residual scale is the ~6e4 N
     tension); stabilizerODE2term is not needed.
     """
+    paper = Scenario.paper()
+    br = paper.balance_rope
     le = paper_element_lengths() if element_lengths is None else np.asarray(element_lengths, float)
+    right = _paper_right_attachment() if right is None else right
+    mass_per_length = br.rho if mass_per_length is None else mass_per_length
+    axial_stiffness = br.Q_a if axial_stiffness is None else axial_stiffness
+    bending_stiffness = br.EI if bending_stiffness is None else bending_stiffness
+    g = paper.g if g is None else g
     l_rope = float(np.sum(le))
     s_nodes = np.concatenate([[0.0], np.cumsum(le)])
     curve, s_bot, y_bot = u_loop_curve(l_rope, left, right)
