@@ -116,6 +116,7 @@ def test_remap_chart_keeps_tau_and_converges():
 
 # ---------------------------------------------------------------- the Exudyn torsion object
 exu = pytest.importorskip("exudyn")
+from exuhoist.plugin import torsion_oracles as oracles  # noqa: E402
 from exuhoist.plugin.balance_rope import TorsionCoupling  # noqa: E402
 from rope_states import bent_twisted_chain  # noqa: E402
 from exuhoist.plugin.cable import ancf16_permutation  # noqa: E402
@@ -148,19 +149,19 @@ def test_torsion_object_in_a_chart_is_consistent(turned):
                      for h in 1e-6 * np.eye(q.size)])
     assert relerr(tc.lhs(q, np.zeros_like(q)), f_fd) < 1e-8
     for v in (np.zeros_like(qd), qd):
-        assert relerr(tc.lhs(q, v), tc.lhs_kernel(q, v)) < 1e-12
-    K, D = (tc._csr(B).toarray() for B in tc.lhs_jacobians_fast(q, qd))
+        assert relerr(tc.lhs(q, v), oracles.force(tc.operators, q + tc.ref, v)) < 1e-12
+    K, D = (tc._csr(B).toarray() for B in tc.lhs_jacobians(q, qd))
     assert relerr(K, _fd(lambda x: tc.lhs(x, qd), q, 1e-7)) < 1e-6
     assert relerr(D, _fd(lambda v: tc.lhs(q, v), qd, 1e-7)) < 1e-6
-    for method in (tc.lhs_jacobians_cs, tc.lhs_jacobians_kernel):
-        Km, Dm = (tc._csr(B).toarray() for B in method(q, qd))
+    for method in (oracles.jacobians_complex_step, oracles.jacobians_hessian):
+        Km, Dm = (tc._csr(B).toarray() for B in method(tc.operators, q + tc.ref, qd))
         assert relerr(K, Km) < 1e-12 and relerr(D, Dm) < 1e-12
 
 
 def test_exudyn_callbacks_in_a_chart(turned):
     """The callbacks Exudyn calls (compiled kernel when numba is there) in chart 70 deg."""
     tc, q, qd, _ = turned
-    K, D = (tc._csr(B).toarray() for B in tc.lhs_jacobians_fast(q, qd))
+    K, D = (tc._csr(B).toarray() for B in tc.lhs_jacobians(q, qd))
     J = tc.uf_jacobian(None, 0.0, 0, list(q), list(qd), 0.7, 0.3)
     assert relerr(J.toarray(), 0.7 * K + 0.3 * D) < 1e-13
     assert relerr(tc.uf_force(None, 0.0, 0, list(q), list(qd)), -tc.lhs(q, qd)) < 1e-13

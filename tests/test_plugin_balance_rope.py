@@ -14,6 +14,7 @@ exu = pytest.importorskip("exudyn")
 import exudyn.itemInterface as eii  # noqa: E402
 
 from exuhoist import kinematics as kin  # noqa: E402
+from exuhoist.plugin import torsion_oracles as oracles  # noqa: E402
 from exuhoist.plugin.balance_rope import TorsionCoupling, add_balance_rope  # noqa: E402
 from rope_states import bent_twisted_chain  # noqa: E402
 from exuhoist.plugin.cable import dynamic_settings  # noqa: E402
@@ -56,9 +57,10 @@ def test_energy_matches_kernel_and_force_is_its_gradient(random_state):
     f_fd = np.array([(tc.strain_energy(q + h) - tc.strain_energy(q - h)) / 2e-6
                      for h in 1e-6 * np.eye(q.size)])
     assert relerr(f, f_fd) < 1e-8
-    # fast path == kernel path, at rest and moving (damping + quadratic velocity terms)
+    # closed form == the kinematics.py kernel (oracle), at rest and moving (damping +
+    # quadratic velocity terms)
     for v in (np.zeros_like(qd), qd):
-        assert relerr(tc.lhs(q, v), tc.lhs_kernel(q, v)) < 1e-12
+        assert relerr(tc.lhs(q, v), oracles.force(tc.operators, q + tc.ref, v)) < 1e-12
 
 
 def test_jacobians_vs_finite_differences(random_state):
@@ -66,12 +68,12 @@ def test_jacobians_vs_finite_differences(random_state):
     K, D = (tc._csr(B).toarray() for B in tc.lhs_jacobians(q, qd))
     assert relerr(K, fd(lambda x: tc.lhs(x, qd), q, 1e-7)) < 1e-6
     assert relerr(D, fd(lambda v: tc.lhs(q, v), qd, 1e-7)) < 1e-6
-    # the three implementations agree: closed-form 'fast' (default), full complex step, and
-    # the kernel's analytic Hessians; at rest too (no damping / quadratic-velocity terms)
+    # the closed form agrees with the oracles: full complex step and the kernel's analytic
+    # Hessians; at rest too (no damping / quadratic-velocity terms)
     for v in (qd, np.zeros_like(qd)):
-        Kf, Df = (tc._csr(B).toarray() for B in tc.lhs_jacobians_fast(q, v))
-        for method in (tc.lhs_jacobians_cs, tc.lhs_jacobians_kernel):
-            Km, Dm = (tc._csr(B).toarray() for B in method(q, v))
+        Kf, Df = (tc._csr(B).toarray() for B in tc.lhs_jacobians(q, v))
+        for method in (oracles.jacobians_complex_step, oracles.jacobians_hessian):
+            Km, Dm = (tc._csr(B).toarray() for B in method(tc.operators, q + tc.ref, v))
             assert relerr(Kf, Km) < 1e-12 and relerr(Df, Dm) < 1e-12
     # the Exudyn callback returns fODE2 K + fODE2_t D (lists in, as Exudyn passes them)
     J = tc.uf_jacobian(None, 0.0, 0, list(q), list(qd), 0.7, 0.3)

@@ -34,12 +34,7 @@ Items created by ``add_balance_rope``:
         zeta_B int (Q_bc eps_dot tau_dot + 1/2 Q_d tau_dot^2) dx (together with the cable's
         zeta_B Q_a eps_dot: the full Eq. 13 form, positive definite since Q_a Q_d > Q_bc^2).
     Jacobian: exact sparse fODE2 dLHS/dq + fODE2_t dLHS/dq_t (LHS = minus the returned force),
-    returned as scipy CSR on a precomputed pattern. jacobian_method 'complex' (default): the
-    pointwise closed-form forces (``TorsionCoupling._local``) differentiated by complex steps
-    (h = 1e-30: no truncation or cancellation error, exact to round-off; NOT finite
-    differences), mapped with the constant Hermite operators; 'kernel': the analytic Hessians
-    of kinematics.py (local_strains order 2, frame_inertia order 2), 2.5x slower. The tests
-    check both against each other (1e-12) and against central differences. The derivative of
+    returned as scipy CSR on a precomputed pattern. The derivative of
     M_rot(q) q_ddot w.r.t. q is left out (Exudyn gives the callback no q_ddot; it is
     O(J_m |q_ddot|), ~1e-4 of the translational inertia terms; modified Newton anyway).
     Rotary mass (split remainder or callback): mass_update 'iteration' (default, exact: M_rot
@@ -59,6 +54,17 @@ Items created by ``add_balance_rope``:
     material runs through the loop and M_rot(r') turns with the tangent). f_qv is always the
     exact Lagrange term of M_rot(q).
 
+Evaluation: ONE path, the closed forms of ``local_forces`` (force) and
+``TorsionCoupling.lhs_jacobians`` (the exact Hessian of the energy, the exact Jacobians of the
+damping and of f_qv) on the data of a ``TorsionOperators`` (plugin/torsion_operators.py:
+Hermite tables, weights, index maps, CSR pattern, material, chart). numba is a runtime
+dependency and Exudyn's callbacks run these closed forms compiled (plugin/torsion_kernel.py);
+where numba cannot be imported (``torsion_kernel.AVAILABLE`` False) the same formulas run in
+NumPy (``lhs``, ``lhs_jacobians``, ``rotary_mass_blocks``; ``TorsionCoupling.use_kernel``
+False), equal to round-off (benchmarks/bench_torsion_kernel.py times both). Independent evaluators of
+the same force and Jacobian (the kinematics.py kernel with its analytic Hessians, complex
+steps of ``local_forces``) are the tests' oracles (plugin/torsion_oracles.py), not run paths.
+
 Object-local coordinates: cable node i at 6i..6i+5 (r, r'), torsion coordinates at 6n + 2i
 (phi_i), 6n + 2i + 1 (phi'_i); ``cable.ancf16_permutation`` maps them to the project's 8-per-node
 order [r, phi, r', phi'] (docs/CONVENTIONS.md). Exudyn hands displacements to the user
@@ -72,22 +78,110 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 import exudyn as exu
 import exudyn.itemInterface as eii
 
 from .. import kinematics as kin
 from . import torsion_kernel as tk
-from .cable import CableItems, add_cable, ancf16_permutation
+from .cable import CableItems, add_cable
+from .torsion_operators import TorsionOperators
 from .split_mass import current_accelerations, mass_container, newton_mass_factor
 
-__all__ = ["TorsionCoupling", "BalanceRopeItems", "add_balance_rope", "rebase_rotary_mass",
-           "default_J_m"]
+__all__ = ["TorsionCoupling", "TorsionOperators", "BalanceRopeItems", "add_balance_rope",
+           "rebase_rotary_mass", "default_J_m", "local_forces", "quadratic_velocity_local"]
 
 
 def default_J_m(rho, d=0.04):
     """Rotary inertia per length and bending axis of a solid round section: rho d^2 / 16 [kg m]."""
     return rho * d * d / 16.0
+
+
+def _operator(name, doc, settable=False):
+    """A TorsionCoupling attribute that is the operators' field ``name`` (one copy of the data:
+    a remesh or an in-place update of the tables is seen by every evaluator)."""
+    def get(self):
+        return getattr(self.operators, name)
+
+    def put(self, value):
+        setattr(self.operators, name, value)
+    return property(get, put if settable else None, doc=doc)
+
+
+def local_forces(a, c, p, ad, cd, pd, phd, Cbc, Q_d, zeta_B, J_m, moving=True):
+    """Pointwise generalized forces (LHS sign) conjugate to the local variables
+    (r', r'', phi', phi): returns fa (3 components), fc (2) [r''_X, r''_Y], fp, fphi.
+
+    Strain part (MODEL.md Eq. 13/25, engineering eps): eps = |r'| - 1, tau = phi' + g,
+    g = u k, u = r'_X r''_Y - r'_Y r''_X, k = r'_Z/(rho2 |r'|) (kinematics.py); stresses
+    sig_e = Cbc tau + zeta_B Cbc tau_dot, sig_t = Cbc eps + Q_d tau
+    + zeta_B (Cbc eps_dot + Q_d tau_dot) (Cbc = coupling_factor Q_bc).
+    Rotary inertia (Eq. 12/22): f_qv of ``quadratic_velocity_local``.
+    Inputs component-first (a = (r'_X, r'_Y, r'_Z) arrays of any common shape); complex-safe
+    (no abs, no branches on values): the complex-step oracle differentiates it.
+    """
+    ax, ay, az = a
+    cx, cy = c[0], c[1]
+    rho2 = ax * ax + ay * ay
+    A = rho2 + az * az
+    L = np.sqrt(A)
+    iL = 1.0 / L
+    k = az / (rho2 * L)
+    u = ax * cy - ay * cx
+    gx = -k * (2 / rho2 + 1 / A)                       # grad k = (gx ax, gx ay, gz)
+    gz = iL / A
+    eps = L - 1.0
+    tau = p + u * k
+    dgax, dgay, dgaz = cy * k + u * gx * ax, -cx * k + u * gx * ay, u * gz
+    dgcx, dgcy = -ay * k, ax * k                       # d g / d(r''_X, r''_Y)
+    sig_e = Cbc * tau
+    sig_t = Cbc * eps + Q_d * tau
+    fphi = 0.0
+    if moving:
+        adx, ady, adz = ad
+        ed = (ax * adx + ay * ady + az * adz) * iL
+        td = pd + dgax * adx + dgay * ady + dgaz * adz + dgcx * cd[0] + dgcy * cd[1]
+        sig_e = sig_e + zeta_B * Cbc * td
+        sig_t = sig_t + zeta_B * (Cbc * ed + Q_d * td)
+    se = sig_e * iL
+    fa = [se * ax + sig_t * dgax, se * ay + sig_t * dgay, se * az + sig_t * dgaz]
+    fc = [sig_t * dgcx, sig_t * dgcy]
+    if moving and J_m != 0.0:
+        qa, fphi = quadratic_velocity_local(a, ad, phd, J_m)
+        fa = [fa[i] + qa[i] for i in range(3)]
+    return fa, fc, sig_t, fphi
+
+
+def quadratic_velocity_local(a, ad, phd, J_m):
+    """Pointwise quadratic-velocity force f_qv (LHS sign) of T_rot = J_m/2 (r'_dot^T P r'_dot
+    + 2 w^2) (MODEL.md Eq. 12/22; w = phi_dot + m.r'_dot, m = k (-r'_Y, r'_X, 0),
+    kinematics.frame_inertia), the Lagrange term f_qv = dM/dt q_dot - d/dq (1/2 q_dot^T M q_dot)
+    in u = (r', phi), closed form: f_qv,phi = 2 J_m r'_dot^T G r'_dot,
+    f_qv,r' = J_m [-2 s/A^2 (r'_dot - s r'/A) + 2 (r'_dot^T G r'_dot) m + 2 w (G - G^T) r'_dot],
+    G = dm/dr', s = r'.r'_dot, A = |r'|^2. Component-first lists in, (fa (3), fphi) out."""
+    ax, ay, az = a
+    adx, ady, adz = ad
+    rho2 = ax * ax + ay * ay
+    A = rho2 + az * az
+    L = np.sqrt(A)
+    k = az / (rho2 * L)
+    gx = -k * (2 / rho2 + 1 / A)
+    gz = 1.0 / (L * A)
+    sd = ax * adx + ay * ady + az * adz
+    mx, my = -ay * k, ax * k
+    w = phd + mx * adx + my * ady
+    wv_ad = -ay * adx + ax * ady
+    gk_ad = gx * (sd - az * adz) + gz * adz          # grad k . r'_dot
+    aGa = wv_ad * gk_ad
+    J = J_m
+    c1 = -2 * sd / (A * A)
+    c2 = sd / A
+    # (G - G^T) r'_dot = wv (gk.ad) - gk (wv.ad) + 2 k (-ad_y, ad_x, 0)
+    fa = [J * (c1 * (adx - c2 * ax) + 2 * aGa * mx
+               + 2 * w * (-ay * gk_ad - gx * ax * wv_ad - 2 * k * ady)),
+          J * (c1 * (ady - c2 * ay) + 2 * aGa * my
+               + 2 * w * (ax * gk_ad - gx * ay * wv_ad + 2 * k * adx)),
+          J * (c1 * (adz - c2 * az) + 2 * w * (-gz * wv_ad))]
+    return fa, 2 * J * aGa
 
 
 class TorsionCoupling:
@@ -96,49 +190,23 @@ class TorsionCoupling:
     element_lengths (ne,); ref (8 n,) reference coordinates in OBJECT-LOCAL order (cable nodes'
     referenceCoordinates, then zeros for the torsion node). Q_bc = (Q_b + Q_c)/2.
     All functions take object-local displacement vectors q, q_t (lists or arrays).
+    ``operators``: the TorsionOperators (tables, pattern, material, chart) every evaluator
+    reads; ``use_kernel``: True when numba is there (the compiled kernels), False = the NumPy
+    evaluation of the same closed forms (``lhs``, ``lhs_jacobians``).
     """
 
     def __init__(self, element_lengths, ref, Q_bc, Q_d, J_m, zeta_B, n_gauss=5,
                  jacobian_format="csr", mass_update="iteration"):
-        le = np.asarray(element_lengths, float).ravel()
-        self.le, self.ne, self.nn = le, le.size, le.size + 1
-        self.n = 8 * self.nn
+        self.operators = TorsionOperators.build(element_lengths, Q_bc, Q_d, J_m, zeta_B,
+                                                n_gauss)
         self.ref = np.asarray(ref, float).ravel().copy()
         if self.ref.shape != (self.n,):
             raise ValueError(f"ref must have {self.n} entries, got {self.ref.size}")
-        self.Q_bc, self.Q_d, self.J_m, self.zeta_B = map(float, (Q_bc, Q_d, J_m, zeta_B))
-        self.perm = ancf16_permutation(self.nn)
-        conv_dofs = 8 * np.arange(self.ne)[:, None] + np.arange(16)[None, :]
-        self.idx = self.perm[conv_dofs]                       # (ne, 16) object-local indices
-        xi, wg = kin.gauss_legendre(n_gauss)
-        self.xi = xi
-        N, dN, ddN = kin.hermite(le, xi)
-        self.B = kin.strain_operator(dN, ddN)                 # (ne, ng, 7, 16): w = (r', r'', phi')
-        self.B0 = kin.frame_operator(N, dN)                   # (ne, ng, 4, 16): u = (r', phi)
-        self.wl = le[:, None] * wg[None, :]
-        self._N, self._dN, self._ddN = N, dN, ddN
-        self._NwT, self._dNwT, self._ddNwT = (np.ascontiguousarray(np.swapaxes(F * self.wl[..., None], 1, 2))
-                                              for F in (N, dN, ddN))
-        self._Bo = np.concatenate([self.B, self.B0[:, :, 3:4]], axis=2)   # (r', r'', phi', phi)
-        self._Bow = self._Bo * self.wl[..., None, None]
-        self._BowT_flat = np.ascontiguousarray(self._Bow.transpose(0, 3, 1, 2).reshape(self.ne, 16, -1))
-        self.Bw = self.B * self.wl[..., None, None]
-        self.B0w = self.B0 * self.wl[..., None, None]
-        self.coupling_factor = 1.0      # homotopy factor on Q_bc (static continuation only)
-        rows = np.broadcast_to(self.idx[:, :, None], (self.ne, 16, 16)).ravel()
-        cols = np.broadcast_to(self.idx[:, None, :], (self.ne, 16, 16)).ravel()
-        keys, self._inv = np.unique(rows * self.n + cols, return_inverse=True)
-        self._inv = self._inv.ravel()
-        self._indices = (keys % self.n).astype(np.int32)
-        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(keys // self.n, minlength=self.n))]
-                                      ).astype(np.int32)
-        self.nnz = keys.size
-        self._rows_t, self._cols_t = keys // self.n, keys % self.n
+        self._numpy_operators()
         self.jacobian_format = jacobian_format
         self.stats = {"force": 0, "jacobian": 0, "mass": 0}
         self.internal_force = None                            # last -force (LHS), object-local
         self.mass_update = mass_update
-        self.jacobian_method = "fast"
         self._mass_cache, self._mass_t = None, None
         # split mass (plugin/split_mass.py): Exudyn holds the constant M0 (CSR data _M0 on the
         # pattern), the force/jacobian callbacks the remainder M_rot(q) - M0
@@ -146,16 +214,56 @@ class TorsionCoupling:
         self._M0_csr = None             # CSR matrix of _M0 (built on first use)
         self._dM_csr = None             # (the _dM it was built from, its CSR matrix)
         self.nan_on_singular = False   # True: singular frame -> NaN force (static line search)
-        self.psi, self._R = 0.0, None  # chart of phi (kinematics.py "Charts"; 0 = Eq. 8 as is)
         self.use_kernel = tk.AVAILABLE  # compiled callbacks (plugin/torsion_kernel.py, numba)
+
+    # the operators' fields under the names the evaluators of this class use
+    le = _operator("le", "element lengths (ne,) [m]", settable=True)
+    xi = _operator("xi", "Gauss abscissae (ng,) on [0, 1]")
+    ne = _operator("ne", "number of elements")
+    nn = _operator("nn", "number of nodes")
+    n = _operator("n", "object-local coordinates (8 per node)")
+    perm = _operator("perm", "object-local -> project order (cable.ancf16_permutation)")
+    idx = _operator("idx", "(ne, 16) object-local index of element dof 4 m + comp")
+    wl = _operator("wl", "(ne, ng) integration weights le * Gauss weights", settable=True)
+    nnz = _operator("nnz", "entries of the CSR pattern")
+    _N = _operator("N", "(ne, ng, 4) Hermite values at the Gauss points", settable=True)
+    _dN = _operator("dN", "(ne, ng, 4) their first derivatives d/ds", settable=True)
+    _ddN = _operator("ddN", "(ne, ng, 4) their second derivatives", settable=True)
+    _inv = _operator("inv", "(256 ne,) CSR data position of element-block entries")
+    _indices = _operator("indices", "CSR column indices")
+    _indptr = _operator("indptr", "CSR row pointers")
+    _R = _operator("R", "chart rotation (3, 3) or None")
+    psi = _operator("psi", "chart of phi [rad] (kinematics.py, Charts); set with set_chart")
+    Q_bc = _operator("Q_bc", "(Q_b + Q_c)/2 [N m]")
+    Q_d = _operator("Q_d", "torsion stiffness [N m^2]")
+    J_m = _operator("J_m", "rotary inertia per length and bending axis [kg m]")
+    zeta_B = _operator("zeta_B", "Kelvin-Voigt damping time [s]")
+    coupling_factor = _operator("coupling_factor", "homotopy factor on Q_bc (static "
+                                "continuation only; 1 otherwise)", settable=True)
+
+    def _numpy_operators(self):
+        """The precomputed weighted operators of the NumPy evaluation (from the operators'
+        Hermite tables): N, dN, ddN times the weights (force), the strain operator B
+        (w = (r', r'', phi')), the frame operator B0 (u = (r', phi)) and Bo = rows
+        (r', r'', phi', phi) with their weighted forms (Jacobian, rotary mass)."""
+        ops = self.operators
+        N, dN, ddN, wl = ops.N, ops.dN, ops.ddN, ops.wl
+        self._NwT, self._dNwT, self._ddNwT = (np.ascontiguousarray(np.swapaxes(F * wl[..., None], 1, 2))
+                                              for F in (N, dN, ddN))
+        self.B = kin.strain_operator(dN, ddN)                 # (ne, ng, 7, 16): w = (r', r'', phi')
+        self.B0 = kin.frame_operator(N, dN)                   # (ne, ng, 4, 16): u = (r', phi)
+        self._Bo = np.concatenate([self.B, self.B0[:, :, 3:4]], axis=2)   # (r', r'', phi', phi)
+        self._Bow = self._Bo * wl[..., None, None]
+        self._BowT_flat = np.ascontiguousarray(self._Bow.transpose(0, 3, 1, 2).reshape(self.ne, 16, -1))
+        self.Bw = self.B * wl[..., None, None]
+        self.B0w = self.B0 * wl[..., None, None]
 
     def set_chart(self, psi):
         """Evaluate the frame in chart psi (kinematics.py, "Charts"): r, r' enter the pointwise
         functions rotated by -psi about Y and the forces, Jacobian and mass blocks are rotated
         back, so only the meaning of the phi coordinates changes (kinematics.remap_chart carries
         a state across). The rotary-mass cache is cleared."""
-        self.psi = float(psi)
-        self._R = kin.chart_rotation(self.psi) if self.psi else None
+        self.operators.psi = float(psi)
         self._mass_cache, self._mass_t, self._dM = None, None, None
 
     def set_element_lengths(self, element_lengths):
@@ -163,30 +271,9 @@ class TorsionCoupling:
         every length-dependent precomputed operator (Hermite values at the Gauss points,
         strain / frame operators and their weighted forms); the sparsity pattern, ref and the
         material parameters stay; the rotary-mass cache is cleared."""
-        le = np.asarray(element_lengths, float).ravel()
-        if le.shape != self.le.shape:
-            raise ValueError(f"need {self.ne} element lengths, got {le.size}")
-        _, wg = kin.gauss_legendre(self.xi.size)
-        self.le = le
-        N, dN, ddN = kin.hermite(le, self.xi)
-        self.B = kin.strain_operator(dN, ddN)
-        self.B0 = kin.frame_operator(N, dN)
-        self.wl = le[:, None] * wg[None, :]
-        self._N, self._dN, self._ddN = N, dN, ddN
-        self._NwT, self._dNwT, self._ddNwT = (np.ascontiguousarray(np.swapaxes(F * self.wl[..., None], 1, 2))
-                                              for F in (N, dN, ddN))
-        self._Bo = np.concatenate([self.B, self.B0[:, :, 3:4]], axis=2)
-        self._Bow = self._Bo * self.wl[..., None, None]
-        self._BowT_flat = np.ascontiguousarray(self._Bow.transpose(0, 3, 1, 2).reshape(self.ne, 16, -1))
-        self.Bw = self.B * self.wl[..., None, None]
-        self.B0w = self.B0 * self.wl[..., None, None]
+        self.operators.set_element_lengths(element_lengths)
+        self._numpy_operators()
         self._mass_cache, self._mass_t, self._dM = None, None, None
-
-    @property
-    def Dc(self):
-        """(eps, tau) quadratic form of the object: [[0, c Q_bc], [c Q_bc, Q_d]], c = coupling_factor."""
-        c = self.coupling_factor * self.Q_bc
-        return np.array([[0.0, c], [c, self.Q_d]])
 
     # ------------------------------------------------------------------ helpers
     def _elem(self, q, with_ref=True):
@@ -195,15 +282,6 @@ class TorsionCoupling:
         if with_ref:
             x = x + self.ref
         return kin.to_chart(x[self.idx], self.psi)
-
-    def _vec(self, fe):
-        """Object-local vector from chart element vectors (ne, 16)."""
-        fe = kin.from_chart_vector(fe, self.psi)
-        return np.bincount(self.idx.ravel(), weights=fe.ravel(), minlength=self.n)
-
-    def _blocks(self, Ke):
-        """Chart element blocks (ne, 16, 16) in global components (P^T K P)."""
-        return kin.from_chart_blocks(Ke, self.psi)
 
     def _csr(self, Ke):
         return self._csr_data(self._data(Ke))
@@ -219,168 +297,74 @@ class TorsionCoupling:
         Y = BR.reshape(ne, ng * BR.shape[2], 16)
         return X @ Y
 
-    # ------------------------------------------------------------------ physics
-    def _strain_part(self, qe, qde, order):
-        """Elastic + damping generalized force (element, LHS sign) and, order 2, Jacobians."""
-        w = np.einsum("egij,ej->egi", self.B, qe)
-        wd = np.einsum("egij,ej->egi", self.B, qde)
-        out = kin.local_strains(w, "engineering", order)
-        s, ds = out[0], out[1]
-        e, t = s[..., 0], s[..., 1]
-        J = ds[..., :2, :]                                    # d(eps, tau)/dw (ne, ng, 2, 7)
-        Dc = self.Dc
-        sig = np.stack([Dc[0, 1] * t, Dc[0, 1] * e + self.Q_d * t], -1)   # dW/d(eps, tau)
-        sd = np.einsum("...si,...i->...s", J, wd)             # (eps_dot, tau_dot)
-        sigd = self.zeta_B * sd @ Dc                     # dD/d(eps_dot, tau_dot)
-        fw = np.einsum("...si,...s->...i", J, sig + sigd)
-        fe = np.einsum("egki,egk->ei", self.Bw, fw)
-        if order == 1:
-            return fe, None, None
-        H = out[2][..., :2, :, :]
-        DJ = np.einsum("st,...ti->...si", Dc, J)
-        Kw = (np.einsum("...si,...sj->...ij", J, DJ)          # Q-form of the strain gradients
-              + np.einsum("...s,...sij->...ij", sig + sigd, H))
-        if self.zeta_B != 0.0:
-            Hw = np.einsum("...sij,...j->...si", H, wd)      # d sdot / dw
-            Kw = Kw + self.zeta_B * np.einsum("...si,...sj->...ij", DJ, Hw)
-        Cw = self.zeta_B * np.einsum("...si,...sj->...ij", J, DJ)
-        return fe, self._map_mat(self.Bw, Kw, self.B), self._map_mat(self.Bw, Cw, self.B)
+    def _map_o(self, Ko):
+        """sum_g w_g Bo^T Ko Bo -> (ne, 16, 16), with the transposed weighted operator
+        precomputed as (ne, 16, ng*8) (two batched matmuls, no copies)."""
+        Y = Ko @ self._Bo                                               # (E, G, 8, 16)
+        return self._BowT_flat @ Y.reshape(self.ne, -1, 16)
 
-    def _inertia_part(self, qe, qde, order):
-        """Quadratic-velocity force f_qv (element, LHS sign) of T_rot and its Jacobians."""
-        if self.J_m == 0.0 or not np.any(qde):     # f_qv and its Jacobians vanish at rest
-            return 0.0, None, None
-        u = np.einsum("egij,ej->egi", self.B0, qe)
-        ud = np.einsum("egij,ej->egi", self.B0, qde)
-        a, ad = u[..., :3], ud[..., :3]
-        if order == 2:
-            Mu, dM, ddM = kin.frame_inertia(a, self.J_m, 2)
-        else:
-            Mu, dM = kin.frame_inertia(a, self.J_m, 1)
-        Mdot = np.einsum("...kij,...k->...ij", dM, ad)
-        X = np.einsum("...mij,...j->...mi", dM, ud)           # X[m, i] = (dM_m ud)_i
-        f = np.einsum("...ij,...j->...i", Mdot, ud)
-        f[..., :3] -= 0.5 * np.einsum("...mi,...i->...m", X, ud)
-        fe = np.einsum("egki,egk->ei", self.B0w, f)
-        if order == 1:
-            return fe, None, None
-        Jd = Mdot.copy()
-        Jd[..., :, :3] += np.swapaxes(X, -1, -2)
-        Jd[..., :3, :] -= X
-        Ja = np.einsum("...nkij,...k,...j->...in", ddM, ad, ud)
-        Ja[..., :3, :] -= 0.5 * np.einsum("...nilj,...l,...j->...in", ddM, ud, ud)
-        return (fe, self._map_mat(self.B0w, Ja, self.B0[..., :3, :]),
-                self._map_mat(self.B0w, Jd, self.B0))
+    # ------------------------------------------------------------------ physics (NumPy)
+    def lhs(self, q, q_t):
+        """dU/dq + dD/dq_t + f_qv (object-local, 8n): the object's left-hand-side force of the
+        Eq. 13/25 coupling + torsion energy (engineering eps), its zeta_B damping and the
+        Eq. 12/22 rotary f_qv (``local_forces`` at the Gauss points), NumPy; the compiled
+        torsion_kernel.coupling_force is the same to round-off."""
+        ops = self.operators
+        z, moving = ops.fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float))
+        a = z[0]
+        rho2 = a[..., 0] ** 2 + a[..., 1] ** 2
+        if np.any(rho2 <= kin.Z_TOL * (rho2 + a[..., 2] ** 2)):
+            raise ValueError("ANCF16LC frame singular: tangent r' (nearly) along the chart's "
+                             f"axis (Eq. 8; chart psi = {np.degrees(self.psi):.0f} deg about Y)")
+        zc = [np.moveaxis(v, -1, 0) if (v is not None and v.ndim == 3) else v for v in z]
+        fa, fc, fp, fphi = local_forces(*zc, ops.Cbc, ops.Q_d, ops.zeta_B, ops.J_m,
+                                        moving=moving)
+        fr = self._dNwT @ np.stack(fa, -1)
+        fr[..., :2] += self._ddNwT @ np.stack(fc, -1)
+        fpe = (self._dNwT @ fp[..., None])[..., 0]
+        if moving and self.J_m != 0.0:
+            fpe += (self._NwT @ fphi[..., None])[..., 0]
+        return ops.gather(fr, fpe)
 
-    def _nodal(self, x):
-        """Element nodal arrays from object-local x: r-part (ne, 4, 3), phi-part (ne, 4)."""
-        X = x[self.perm].reshape(self.nn, 8)
-        Xr = np.stack([X[:-1, 0:3], X[:-1, 4:7], X[1:, 0:3], X[1:, 4:7]], axis=1)
-        Xp = np.stack([X[:-1, 3], X[:-1, 7], X[1:, 3], X[1:, 7]], axis=1)
-        if self._R is not None:
-            Xr = Xr @ self._R                                  # into the chart
-        return Xr, Xp
-
-    def _gather(self, fr, fp):
-        """Object-local vector from element r-forces (ne, 4, 3) (chart components) and
-        phi-forces (ne, 4)."""
-        if self._R is not None:
-            fr = fr @ self._R.T                                # back to global components
-        F = np.zeros((self.nn, 8))
-        F[:-1, 0:3] += fr[:, 0]
-        F[:-1, 4:7] += fr[:, 1]
-        F[1:, 0:3] += fr[:, 2]
-        F[1:, 4:7] += fr[:, 3]
-        F[:-1, 3] += fp[:, 0]
-        F[:-1, 7] += fp[:, 1]
-        F[1:, 3] += fp[:, 2]
-        F[1:, 7] += fp[:, 3]
-        out = np.empty(self.n)
-        out[self.perm] = F.ravel()
+    def end_phi_lhs(self, q, q_t):
+        """(2,) the rows of ``lhs`` at the phi of the first and last node, from the two end
+        elements only (the RBRSD's internal torque, asked for after every step: the whole lhs
+        would cost 400 elements for two numbers)."""
+        ops = self.operators
+        x = np.asarray(q, float) + self.ref
+        v = np.asarray(q_t, float)
+        out = np.empty(2)
+        moving = bool(np.any(v))
+        R = ops.R
+        for k, (e, j) in enumerate(((0, 0), (self.ne - 1, 2))):
+            xe, ve = x[self.idx[e]].reshape(4, 4), v[self.idx[e]].reshape(4, 4)
+            Xr = xe[:, :3].copy()
+            Vr = ve[:, :3].copy()
+            if R is not None:
+                Xr, Vr = Xr @ R, Vr @ R
+            Xp, Vp = xe[:, 3], ve[:, 3]
+            N, dN, ddN = ops.N[e], ops.dN[e], ops.ddN[e]                 # (ng, 4)
+            a, c, p = (dN @ Xr).T, (ddN @ Xr).T, dN @ Xp
+            ad, cd, pd, phd = (dN @ Vr).T, (ddN @ Vr).T, dN @ Vp, N @ Vp
+            _, _, fp, fphi = local_forces(list(a), list(c), p, list(ad), list(cd), pd, phd,
+                                          ops.Cbc, ops.Q_d, ops.zeta_B, ops.J_m, moving=moving)
+            val = self._dNwT[e][j] @ fp
+            if moving and self.J_m != 0.0:
+                val += self._NwT[e][j] @ fphi
+            out[k] = val
         return out
 
-    def _local(self, a, c, p, ad, cd, pd, phd, moving=True):
-        """Pointwise generalized forces (LHS sign) conjugate to the local variables
-        (r', r'', phi', phi): returns fa (..., 3), fc (..., 2) [r''_X, r''_Y], fp, fphi (...).
-
-        Strain part (Eq. 13/25, engineering eps): eps = |r'| - 1, tau = phi' + g,
-        g = u k, u = r'_X r''_Y - r'_Y r''_X, k = r'_Z/(rho2 |r'|) (kinematics.py); stresses
-        sig_e = c Q_bc tau + zeta_B c Q_bc tau_dot, sig_t = c Q_bc eps + Q_d tau
-        + zeta_B (c Q_bc eps_dot + Q_d tau_dot) (c = coupling_factor).
-        Rotary inertia: f_qv of T_rot = J_m/2 (r'_dot^T P r'_dot + 2 w^2), w = phi_dot + m.r'_dot,
-        m = k (-r'_Y, r'_X, 0) (kinematics.frame_inertia), Lagrange equations in closed form:
-        f_qv,phi = 2 J_m r'_dot^T G r'_dot, f_qv,r' = J_m [-2 s/A^2 (r'_dot - s r'/A)
-        + 2 (r'_dot^T G r'_dot) m + 2 w (G - G^T) r'_dot], G = dm/dr', s = r'.r'_dot, A = |r'|^2.
-        Complex-safe (no abs, no branches): used with complex steps for the exact Jacobian.
-        """
-        ax, ay, az = a
-        cx, cy = c[0], c[1]
-        rho2 = ax * ax + ay * ay
-        A = rho2 + az * az
-        L = np.sqrt(A)
-        iL = 1.0 / L
-        k = az / (rho2 * L)
-        u = ax * cy - ay * cx
-        gx = -k * (2 / rho2 + 1 / A)                       # grad k = (gx ax, gx ay, gz)
-        gz = iL / A
-        eps = L - 1.0
-        tau = p + u * k
-        dgax, dgay, dgaz = cy * k + u * gx * ax, -cx * k + u * gx * ay, u * gz
-        dgcx, dgcy = -ay * k, ax * k                       # d g / d(r''_X, r''_Y)
-        Cbc = self.coupling_factor * self.Q_bc
-        sig_e = Cbc * tau
-        sig_t = Cbc * eps + self.Q_d * tau
-        fphi = 0.0
-        if moving:
-            adx, ady, adz = ad
-            ed = (ax * adx + ay * ady + az * adz) * iL
-            td = pd + dgax * adx + dgay * ady + dgaz * adz + dgcx * cd[0] + dgcy * cd[1]
-            z = self.zeta_B
-            sig_e = sig_e + z * Cbc * td
-            sig_t = sig_t + z * (Cbc * ed + self.Q_d * td)
-        se = sig_e * iL
-        fa = [se * ax + sig_t * dgax, se * ay + sig_t * dgay, se * az + sig_t * dgaz]
-        fc = [sig_t * dgcx, sig_t * dgcy]
-        if moving and self.J_m != 0.0:
-            qa, fphi = self._qv_local(a, ad, phd)
-            fa = [fa[i] + qa[i] for i in range(3)]
-        return fa, fc, sig_t, fphi
-
-    def _qv_local(self, a, ad, phd):
-        """f_qv of T_rot in u = (r', phi) (component-first lists), see ``_local``."""
-        ax, ay, az = a
-        adx, ady, adz = ad
-        rho2 = ax * ax + ay * ay
-        A = rho2 + az * az
-        L = np.sqrt(A)
-        k = az / (rho2 * L)
-        gx = -k * (2 / rho2 + 1 / A)
-        gz = 1.0 / (L * A)
-        sd = ax * adx + ay * ady + az * adz
-        mx, my = -ay * k, ax * k
-        w = phd + mx * adx + my * ady
-        wv_ad = -ay * adx + ax * ady
-        gk_ad = gx * (sd - az * adz) + gz * adz          # grad k . r'_dot
-        aGa = wv_ad * gk_ad
-        J = self.J_m
-        c1 = -2 * sd / (A * A)
-        c2 = sd / A
-        # (G - G^T) r'_dot = wv (gk.ad) - gk (wv.ad) + 2 k (-ad_y, ad_x, 0)
-        fa = [J * (c1 * (adx - c2 * ax) + 2 * aGa * mx
-                   + 2 * w * (-ay * gk_ad - gx * ax * wv_ad - 2 * k * ady)),
-              J * (c1 * (ady - c2 * ay) + 2 * aGa * my
-                   + 2 * w * (ax * gk_ad - gx * ay * wv_ad + 2 * k * adx)),
-              J * (c1 * (adz - c2 * az) + 2 * w * (-gz * wv_ad))]
-        return fa, 2 * J * aGa
-
-    def lhs_jacobians_fast(self, q, q_t, factors=None):
-        """Element blocks (K, D) (ne, 16, 16), closed form over w = (r', r'', phi'); with
-        factors = (fK, fD) the single combined block fK K + fD D, mapped once (uf_jacobian):
+    def lhs_jacobians(self, q, q_t, factors=None):
+        """Element blocks (K, D) (ne, 16, 16) of d lhs/dq, d lhs/dq_t, NumPy, closed form over
+        w = (r', r'', phi') (the Hessian of the Eq. 13/25 energy and the Jacobians of its
+        damping); with factors = (fK, fD) the single combined block fK K + fD D, mapped once:
         Kw = J^T Dc J + S_e H_eps + S_t H_tau + zeta_B (Dc J)^T (H wd), Cw = zeta_B J^T Dc J
         (J = d(eps, tau)/dw, S = stresses incl. damping, H_eps = (I - t t^T)/|r'|,
         H_tau = H_g, g = u k: u H_k + du dk^T + dk du^T + k H_u, H_k analytic); the Jacobians of
-        the small f_qv by complex steps (exact to round-off)."""
-        z, moving = self._fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float))
+        the small Eq. 12/22 f_qv by complex steps of ``quadratic_velocity_local`` (exact to
+        round-off). The compiled torsion_kernel.coupling_jacobian is the same to round-off."""
+        ops = self.operators
+        z, moving = ops.fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float))
         a, c, p = z[0], z[1], z[2]
         E, G = p.shape
         ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
@@ -415,7 +399,7 @@ class TorsionCoupling:
         dt[..., :3], dt[..., 3:5], dt[..., 6] = dt_a, dt_c, 1.0
         de = np.zeros((E, G, 7))
         de[..., :3] = t
-        Cbc, Qd, zB = self.coupling_factor * self.Q_bc, self.Q_d, self.zeta_B
+        Cbc, Qd, zB = ops.Cbc, self.Q_d, self.zeta_B
         Se, St = Cbc * tau, Cbc * eps + Qd * tau
         if moving:
             ad, cd, pd = z[3], z[4], z[5]
@@ -459,13 +443,14 @@ class TorsionCoupling:
             ac[:] = np.moveaxis(a, -1, 0)[:, None]
             ac[np.arange(3), np.arange(3)] += 1j * h
             adT = np.moveaxis(ad, -1, 0)
-            fa, fphi = self._qv_local(list(ac), list(adT), phd)
+            fa, fphi = quadratic_velocity_local(list(ac), list(adT), phd, self.J_m)
             Oa = np.stack(list(fa) + [fphi], -1).imag / h               # (3 in, E, G, 4 out)
             vc = np.empty((4, 4, E, G), complex)
             vc[:3] = adT[:, None]
             vc[3] = phd
             vc[np.arange(4), np.arange(4)] += 1j * h
-            fa, fphi = self._qv_local(list(np.moveaxis(a, -1, 0)), list(vc[:3]), vc[3])
+            fa, fphi = quadratic_velocity_local(list(np.moveaxis(a, -1, 0)), list(vc[:3]), vc[3],
+                                                self.J_m)
             Ov = np.stack(list(fa) + [fphi], -1).imag / h               # (4 in, E, G, 4 out)
             Ka = np.moveaxis(Oa, 0, -1)                                 # (E, G, 4 out, 3 in)
             Dv = np.moveaxis(Ov, 0, -1)                                 # (E, G, 4 out, 4 in)
@@ -477,140 +462,19 @@ class TorsionCoupling:
             Do[..., 7, 0:3] += Dv[..., 3, 0:3]
             Do[..., 7, 7] += Dv[..., 3, 3]
         if factors is not None:
-            return self._blocks(self._map_o(factors[0] * Ko + factors[1] * Do))
-        return self._blocks(self._map_o(Ko)), self._blocks(self._map_o(Do))
-
-    def _map_o(self, Ko):
-        """sum_g w_g Bo^T Ko Bo -> (ne, 16, 16), with the transposed weighted operator
-        precomputed as (ne, 16, ng*8) (two batched matmuls, no copies)."""
-        Y = Ko @ self._Bo                                               # (E, G, 8, 16)
-        return self._BowT_flat @ Y.reshape(self.ne, -1, 16)
-
-    def _fields(self, x, v):
-        """Local variables at the Gauss points from object-local absolute x and rates v."""
-        Xr, Xp = self._nodal(x)
-        dN, ddN = self._dN, self._ddN
-        a, c, p = dN @ Xr, ddN @ Xr, (dN @ Xp[..., None])[..., 0]
-        if not np.any(v):
-            return (a, c, p, None, None, None, None), False
-        Vr, Vp = self._nodal(v)
-        return (a, c, p, dN @ Vr, ddN @ Vr, (dN @ Vp[..., None])[..., 0],
-                (self._N @ Vp[..., None])[..., 0]), True
-
-    def lhs(self, q, q_t):
-        """dU/dq + dD/dq_t + f_qv (object-local, 8n): the object's left-hand-side force.
-
-        Fast path through ``_local`` (explicit first derivatives); ``lhs_kernel`` is the same
-        force through the shared kernel kinematics.py (the tests compare them).
-        """
-        z, moving = self._fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float))
-        a = z[0]
-        rho2 = a[..., 0] ** 2 + a[..., 1] ** 2
-        if np.any(rho2 <= kin.Z_TOL * (rho2 + a[..., 2] ** 2)):
-            raise ValueError("ANCF16LC frame singular: tangent r' (nearly) along the chart's "
-                             f"axis (Eq. 8; chart psi = {np.degrees(self.psi):.0f} deg about Y)")
-        zc = [np.moveaxis(v, -1, 0) if (v is not None and v.ndim == 3) else v for v in z]
-        fa, fc, fp, fphi = self._local(*zc, moving=moving)
-        fr = self._dNwT @ np.stack(fa, -1)
-        fr[..., :2] += self._ddNwT @ np.stack(fc, -1)
-        fpe = (self._dNwT @ fp[..., None])[..., 0]
-        if moving and self.J_m != 0.0:
-            fpe += (self._NwT @ fphi[..., None])[..., 0]
-        return self._gather(fr, fpe)
-
-    def end_phi_lhs(self, q, q_t):
-        """(2,) the rows of ``lhs`` at the phi of the first and last node, from the two end
-        elements only (the RBRSD's internal torque, asked for after every step: the whole lhs
-        would cost 400 elements for two numbers)."""
-        x = np.asarray(q, float) + self.ref
-        v = np.asarray(q_t, float)
-        out = np.empty(2)
-        moving = bool(np.any(v))
-        for k, (e, j) in enumerate(((0, 0), (self.ne - 1, 2))):
-            xe, ve = x[self.idx[e]].reshape(4, 4), v[self.idx[e]].reshape(4, 4)
-            Xr = xe[:, :3].copy()
-            Vr = ve[:, :3].copy()
-            if self._R is not None:
-                Xr, Vr = Xr @ self._R, Vr @ self._R
-            Xp, Vp = xe[:, 3], ve[:, 3]
-            N, dN, ddN = self._N[e], self._dN[e], self._ddN[e]          # (ng, 4)
-            a, c, p = (dN @ Xr).T, (ddN @ Xr).T, dN @ Xp
-            ad, cd, pd, phd = (dN @ Vr).T, (ddN @ Vr).T, dN @ Vp, N @ Vp
-            _, _, fp, fphi = self._local(list(a), list(c), p, list(ad), list(cd), pd, phd,
-                                         moving=moving)
-            val = self._dNwT[e][j] @ fp
-            if moving and self.J_m != 0.0:
-                val += self._NwT[e][j] @ fphi
-            out[k] = val
-        return out
-
-    def lhs_jacobians_cs(self, q, q_t):
-        """Element blocks (K, D) (ne, 16, 16) of d lhs/dq, d lhs/dq_t: complex-step derivatives
-        of the pointwise ``_local`` w.r.t. its 7 + 8 local variables (exact to round-off, no
-        truncation error; h = 1e-30), mapped with the constant operators: K = sum_g w_g
-        Bo^T (dO/dz) Bo[:7], D = sum_g w_g Bo^T (dO/dzdot) Bo, Bo = rows (r', r'', phi', phi)."""
-        z, _ = self._fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float))
-        if z[3] is None:
-            zero3 = np.zeros_like(z[0])
-            z = z[:3] + (zero3, zero3, np.zeros_like(z[2]), np.zeros_like(z[2]))
-        flat = np.concatenate([z[0], z[1], z[2][..., None], z[3], z[4], z[5][..., None],
-                               z[6][..., None]], -1)             # (ne, ng, 15)
-        act = np.array([0, 1, 2, 3, 4, 6, 7, 8, 9, 10, 11, 13, 14])   # r''_Z, r''_Z_dot: no effect
-        npert = act.size
-        h = 1e-30
-        Z = np.empty((15, npert) + flat.shape[:2], complex)
-        Z[:] = np.moveaxis(flat, -1, 0)[:, None]
-        Z[act, np.arange(npert)] += 1j * h
-        fa, fc, fp, fphi = self._local(Z[0:3], Z[3:6], Z[6], Z[7:10], Z[10:13], Z[13], Z[14],
-                                       moving=True)
-        zero = np.zeros(Z.shape[1:])
-        fphi = zero if np.isscalar(fphi) else fphi
-        O = np.stack(list(fa) + list(fc) + [zero, fp, fphi], -1).imag / h   # (npert, ne, ng, 8)
-        dO = np.zeros(flat.shape[:2] + (8, 15))
-        dO[..., act] = np.moveaxis(O, 0, -1)                       # (ne, ng, 8 out, 15 in)
-        Bo = self._Bo
-        Kw = dO[..., 0:7]                                           # inputs r', r'', phi'
-        Dw = dO[..., 7:15]                                          # r'_dot, r''_dot, phi'_dot, phi_dot
-        return (self._blocks(self._map_mat(self._Bow, Kw, Bo[:, :, :7])),
-                self._blocks(self._map_mat(self._Bow, Dw, Bo)))
-
-    def lhs_kernel(self, q, q_t):
-        """``lhs`` through the shared kernel (kinematics.local_strains / frame_inertia): reference
-        implementation of the same force, used by the tests and the Jacobian."""
-        qe, qde = self._elem(q), self._elem(q_t, False)
-        fe, _, _ = self._strain_part(qe, qde, 1)
-        fq, _, _ = self._inertia_part(qe, qde, 1)
-        return self._vec(fe + fq)
-
-    def lhs_jacobians(self, q, q_t):
-        """Element blocks (K, D) of d lhs/dq and d lhs/dq_t (``jacobian_method``:
-        'complex' = lhs_jacobians_cs, fast; 'kernel' = lhs_jacobians_kernel)."""
-        if self.jacobian_method == "fast":
-            return self.lhs_jacobians_fast(q, q_t)
-        if self.jacobian_method == "complex":
-            return self.lhs_jacobians_cs(q, q_t)
-        return self.lhs_jacobians_kernel(q, q_t)
-
-    def lhs_jacobians_kernel(self, q, q_t):
-        """(K, D) element blocks from the kernel's analytic Hessians (kinematics.local_strains
-        order 2, frame_inertia order 2)."""
-        qe, qde = self._elem(q), self._elem(q_t, False)
-        _, K, D = self._strain_part(qe, qde, 2)
-        _, Ka, Da = self._inertia_part(qe, qde, 2)
-        if Ka is not None:
-            K, D = K + Ka, D + Da
-        return self._blocks(K), self._blocks(D)
+            return ops.global_blocks(self._map_o(factors[0] * Ko + factors[1] * Do))
+        return ops.global_blocks(self._map_o(Ko)), ops.global_blocks(self._map_o(Do))
 
     def rotary_mass_blocks(self, q):
-        """Element blocks of M_rot(q) = int B0^T M_u(r') B0 dx (Eq. 12, 22)."""
+        """Element blocks of M_rot(q) = int B0^T M_u(r') B0 dx (Eq. 12, 22), NumPy."""
         a = np.einsum("egij,ej->egi", self.B0[..., :3, :], self._elem(q))
         Mu = kin.frame_inertia(a, self.J_m, 0)
-        return self._blocks(self._map_mat(self.B0w, Mu, self.B0))
+        return self.operators.global_blocks(self._map_mat(self.B0w, Mu, self.B0))
 
     def strain_energy(self, q):
         """int Q_bc eps tau + 1/2 Q_d tau^2 dx (the object's potential; the cable holds the rest)."""
         w = np.einsum("egij,ej->egi", self.B, self._elem(q))
-        W = kin.local_energy_density(w, 0.0, self.coupling_factor * self.Q_bc, self.Q_d, 0.0,
+        W = kin.local_energy_density(w, 0.0, self.operators.Cbc, self.Q_d, 0.0,
                                      "engineering", order=0)
         return float(np.sum(self.wl * W))
 
@@ -626,21 +490,15 @@ class TorsionCoupling:
         return s[..., 0], s[..., 1]
 
     # ------------------------------------------------------------------ Exudyn callbacks
-    def _kernel_args(self, q, q_t):
-        z, moving = tk.fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float), self.idx,
-                              self._N, self._dN, self._ddN, R=self._R)
-        return (z, moving, self.coupling_factor * self.Q_bc, self.Q_d, self.zeta_B, self.J_m)
-
     def uf_force(self, mbs, t, itemNumber, q, q_t):
-        """Applied force -lhs (compiled kernel when ``use_kernel``; the same numbers as
-        ``lhs`` to round-off, tests/test_torsion_kernel.py); with the split mass also
-        -(M_rot(q) - M0) q_tt (plugin/split_mass.py; not part of internal_force)."""
+        """Applied force -lhs (torsion_kernel.coupling_force when ``use_kernel``, else
+        ``lhs``); with the split mass also -(M_rot(q) - M0) q_tt (plugin/split_mass.py; not
+        part of internal_force)."""
         self.stats["force"] += 1
         try:
             if self.use_kernel:
-                fr, fpe = tk.force_elements(*self._kernel_args(q, q_t), self._N, self._dN,
-                                            self._ddN, self.wl)
-                f = self._gather(fr, fpe)
+                f = tk.coupling_force(self.operators, np.asarray(q, float) + self.ref,
+                                      np.asarray(q_t, float))
             else:
                 f = self.lhs(q, q_t)
         except ValueError:   # frame singular in a diverging Newton iterate: let Newton fail
@@ -661,26 +519,19 @@ class TorsionCoupling:
         return -f
 
     def uf_jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
+        """fODE2 dLHS/dq + fODE2_t dLHS/dq_t (+ the split mass's fM (M_rot - M0)) in
+        ``jacobian_format``: torsion_kernel.coupling_jacobian when ``use_kernel``, else
+        ``lhs_jacobians``."""
         self.stats["jacobian"] += 1
         fM = newton_mass_factor(fODE2, fODE2_t) if self.mass_split else 0.0
-        if self.jacobian_method == "fast":
-            if self.use_kernel:
-                args = self._kernel_args(q, q_t) + (fODE2, fODE2_t, self._N, self._dN, self._ddN,
-                                                     self.wl)
-                if self._R is None and self.jacobian_format == "csr":
-                    data = tk.jacobian_csr_data(*args, self._inv, self.nnz)
-                    if fM:
-                        data += fM * self._mass_remainder(q, t)
-                    return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n, self.n))
-                Ke = self._blocks(tk.jacobian_blocks(*args))
-            else:
-                Ke = self.lhs_jacobians_fast(q, q_t, (fODE2, fODE2_t))
+        if self.use_kernel:
+            data = tk.coupling_jacobian(self.operators, np.asarray(q, float) + self.ref,
+                                        np.asarray(q_t, float), fODE2, fODE2_t, csr_data=True)
         else:
-            K, D = self.lhs_jacobians(q, q_t)
-            Ke = fODE2 * K + fODE2_t * D
+            data = self._data(self.lhs_jacobians(q, q_t, (fODE2, fODE2_t)))
         if fM:
-            return self._out_data(self._data(Ke) + fM * self._mass_remainder(q, t))
-        return self._out(Ke)
+            data = data + fM * self._mass_remainder(q, t)
+        return self._out_data(data)
 
     def uf_mass(self, mbs, t, itemNumber, q, q_t):
         """M_rot(q); mass_update 'iteration': every call (exact), 'step': once per time t (the
@@ -734,35 +585,33 @@ class TorsionCoupling:
         if self.J_m == 0.0 or not acc.any():
             return np.zeros(self.n)
         if self.use_kernel:
-            z, _ = tk.fields(np.asarray(q, float) + self.ref, acc, self.idx, self._N, self._dN,
-                             self._ddN, R=self._R)
-            fr, fpe = tk.rotary_inertia_elements(z[0], z[3], z[6], self.J_m, self._N,
-                                                 self._dN, self.wl)
-            return self._gather(fr, fpe)
+            return tk.rotary_inertia(self.operators, np.asarray(q, float) + self.ref, acc)
         return self._csr_data(self._rotary_mass_data(q)) @ acc
+
+    def rotary_mass_matrix(self, q):
+        """M_rot(q) (n, n) scipy CSR at object-local displacements q (Eq. 12/22)."""
+        return self._csr_data(self._rotary_mass_data(q))
 
     def _rotary_mass_data(self, q):
         """CSR data (nnz,) of M_rot(q) (``rotary_mass_blocks``; the compiled kernel when
         ``use_kernel`` and no chart rotation)."""
-        if self.use_kernel and self._R is None:
-            x = np.asarray(q, float) + self.ref
-            z, _ = tk.fields(x, np.zeros_like(x), self.idx, self._N, self._dN, self._ddN)
-            return tk.rotary_mass_csr_data(z[0], self.J_m, self._N, self._dN, self.wl,
-                                           self._inv, self.nnz)
+        if self.use_kernel and not self.psi:
+            return tk.rotary_mass(self.operators, np.asarray(q, float) + self.ref)
         return self._data(self.rotary_mass_blocks(q))
 
     def _data(self, Ke):
-        return np.bincount(self._inv, weights=Ke.ravel(), minlength=self.nnz)
+        return self.operators.assemble(Ke)
 
     def _csr_data(self, data):
-        return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n, self.n))
+        return self.operators.csr(data)
 
     def _out_data(self, data):
         if self.jacobian_format == "dense":
             return self._csr_data(data).toarray()
         if self.jacobian_format == "container":
             mc = exu.MatrixContainer()
-            mc.SetWithSparseMatrix(np.column_stack([self._rows_t, self._cols_t, data]),
+            ops = self.operators
+            mc.SetWithSparseMatrix(np.column_stack([ops.rows, ops.cols, data]),
                                    self.n, self.n, useDenseMatrix=False)
             return mc
         return self._csr_data(data)
@@ -879,7 +728,7 @@ def _inverse(perm):
 def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zeta_B, g,
                      initial_coordinates, reference_coordinates=None, initial_velocities=None,
                      strain_relative_to_reference=0.0, n_gauss=5, jacobian_format="csr",
-                     mass_update=None, jacobian_method="fast", mass="split", show=True,
+                     mass_update=None, mass="split", show=True,
                      element="cable", motion=None):
     """Add the ANCF16LC balance rope (module docstring) to ``mbs``; returns BalanceRopeItems.
 
@@ -891,7 +740,7 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
     always measured from the absolute eps = 0, tau = 0). initial_velocities (n, 8) or None.
     n_gauss: Gauss points of the torsion object (the cable uses Exudyn's own rules);
     jacobian_format 'csr' | 'container' | 'dense'; mass_update 'iteration' | 'step' |
-    'constant' and jacobian_method 'complex' | 'kernel' (module docstring); mass_update None:
+    'constant' (module docstring); mass_update None:
     'iteration' for element 'cable' (M_rot exact at every Newton iterate: energy-consistent
     at rho_inf = 1), 'step' for element 'kernel' (M_rot and the moving mesh's translational
     mass once per step, at the predictor).
@@ -920,8 +769,6 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
         raise ValueError(f"mass must be 'split' or 'callback', got {mass!r}")
     if mass_update not in ("iteration", "step", "constant"):
         raise ValueError(f"mass_update must be 'iteration', 'step' or 'constant', got {mass_update!r}")
-    if jacobian_method not in ("fast", "complex", "kernel"):
-        raise ValueError(f"jacobian_method must be 'fast', 'complex' or 'kernel', got {jacobian_method!r}")
     le = np.asarray(element_lengths, float).ravel()
     nn = le.size + 1
     X0 = np.asarray(initial_coordinates, float).reshape(nn, 8)
@@ -942,7 +789,6 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
     ref = np.concatenate([R0[:, [0, 1, 2, 4, 5, 6]].ravel(), np.zeros(2 * nn)])
     tc = TorsionCoupling(le, ref, 0.5 * (Q_b + Q_c), Q_d, J_m, zeta_B, n_gauss, jacobian_format,
                          mass_update)
-    tc.jacobian_method = jacobian_method
     kw = dict(nodeNumbers=cable.nodes + [tn], forceUserFunction=tc.uf_force,
               jacobianUserFunction=tc.uf_jacobian,
               visualization=eii.VObjectGenericODE2(show=False))

@@ -119,7 +119,7 @@ def balance_rope_energy(mbs, items, q=None, q_t=None, configuration=None) -> Bal
     # rotary kinetic energy 1/2 v^T M_rot(q) v (Eq. 12, 22)
     T_rot = 0.0
     if tc.J_m != 0.0:
-        M = tc._csr_data(tc._rotary_mass_data(qo))
+        M = tc.rotary_mass_matrix(qo)
         T_rot = 0.5 * float(vo @ (M @ vo))
     # gravity: potential of the cables' LoadMassProportional (consistent: int N rho g dx)
     loads = br.cable.loads

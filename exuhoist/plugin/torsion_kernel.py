@@ -1,64 +1,70 @@
-"""Compiled (numba) kernels for the torsion object's force and Jacobian (plugin/balance_rope.py).
+"""Compiled (numba) kernels of the torsion object's force, Jacobian and rotary mass
+(plugin/balance_rope.py, docs/MODEL.md s.4).
 
-Pure functions on arrays with the physics of ``TorsionCoupling._local`` / ``lhs`` (force) and
-``TorsionCoupling.lhs_jacobians_fast`` (Jacobian), written as loops over elements and Gauss
-points and compiled by numba: serial (the machine has 2 cores and Exudyn runs beside it),
-``cache=True`` (machine code kept in __pycache__: compiled once per machine, later processes
-load it in ~0.2 s), ``error_model='numpy'`` (IEEE division as in NumPy, no ZeroDivisionError
-branches) and WITHOUT ``fastmath``: its no-NaN/no-inf assumptions would break the NaN path of
-a singular frame (``nan_on_singular``) and re-association / FMA contraction change the
-rounding (``fastmath={'contract'}`` alone was measured ~10 % faster on the Jacobian; left off
-so the results do not depend on the CPU's FMA support).
+The torsion object has one evaluation path: the closed-form force and Jacobian written out in
+this module as loops over elements and Gauss points, compiled by numba (a runtime dependency).
+Where numba cannot be imported (``AVAILABLE = False``) every public function here raises
+ImportError and ``TorsionCoupling`` evaluates the same closed forms with NumPy
+(``TorsionCoupling.lhs`` / ``lhs_jacobians``; equal to round-off, tests/test_torsion_kernel.py).
+The independent evaluators the tests compare both against are in plugin/torsion_oracles.py.
 
-Inputs: the Gauss-point fields exactly as ``TorsionCoupling._fields(x, v)`` returns them,
-``z = (a, c, p, ad, cd, pd, phd)``: a = r', c = r'', ad = r'_dot, cd = r''_dot (ne, ng, 3),
-p = phi', pd = phi'_dot, phd = phi_dot (ne, ng), and ``moving`` (False: the last four are None
-and every rate term is skipped, as in the class). A chart rotation is the caller's business:
-it is applied to the inputs of ``_fields`` (``TorsionCoupling._nodal``) and to the outputs
-(``_blocks`` on the element blocks, ``_gather`` on fr); the kernels only see the fields, whose
-frame-singular axis is their Z (Eq. 8). ``fields`` (optional) computes z itself, with the same
-optional rotation R.
+Compilation: serial (the machine has 2 cores and Exudyn runs beside it), ``cache=True``
+(machine code kept in __pycache__: compiled once per machine, later processes load it in
+~0.2 s), ``error_model='numpy'`` (IEEE division as in NumPy, no ZeroDivisionError branches) and
+WITHOUT ``fastmath``: its no-NaN/no-inf assumptions would break the NaN path of a singular
+frame (``nan_on_singular``) and re-association / FMA contraction change the rounding (results
+must not depend on the CPU's FMA support).
 
-Operators: the Hermite values at the Gauss points ``tc._N, tc._dN, tc._ddN`` (ne, ng, 4) and
-the weights ``tc.wl`` (ne, ng) = le * Gauss weights. The element blocks use the structure of
-``tc._Bo`` (rows r' (3) = dN, r'' (3) = ddN, phi' = dN, phi = N; element dof 4 m + comp,
-m = Hermite function, comp = (r_X, r_Y, r_Z, phi)): ``sum_g w_g Bo^T Ko Bo`` without the dense
-(8, 16) operator. Read on every call, so a remesh (``set_element_lengths``) needs nothing here.
+Inputs. The functions on the operators (``coupling_force``, ``coupling_jacobian``,
+``rotary_mass``, ``rotary_inertia``) take a ``TorsionOperators`` (plugin/torsion_operators.py:
+Hermite tables N, dN, ddN (ne, ng, 4), weights wl (ne, ng), index map idx (ne, 16), CSR pattern
+inv / nnz, material Q_bc, Q_d, J_m, zeta_B, coupling_factor, chart psi) and object-local
+ABSOLUTE coordinates x (Exudyn's displacements + the reference) and rates v; they apply the
+chart rotation themselves. The array functions below them take the Gauss-point fields
+``z = (a, c, p, ad, cd, pd, phd)`` of ``fields``: a = r', c = r'', ad = r'_dot, cd = r''_dot
+(ne, ng, 3), p = phi', pd = phi'_dot, phd = phi_dot (ne, ng), and ``moving`` (False: the last
+four are None and every rate term is skipped); they see the fields in the chart (whose
+frame-singular axis is their Z, Eq. 8) and return chart components. The element blocks use
+the local rows (r' (3) = dN, r'' (3) = ddN, phi' = dN, phi = N; element dof 4 m + comp,
+m = Hermite function, comp = (r_X, r_Y, r_Z, phi)): ``sum_g w_g Bo^T Ko Bo`` without a dense
+(8, 16) operator. The operators are read on every call, so a remesh needs nothing here.
 
-Public functions (each raises ImportError when numba is not importable, ``AVAILABLE = False``:
-the caller keeps TorsionCoupling's NumPy path then; no slow pure-Python fallback):
+Public functions:
 
+  coupling_force(ops, x, v) -> (n,)                LHS force, global components
+  coupling_jacobian(ops, x, v, fK, fD, csr_data=False)
+      -> (ne, 16, 16) fK K + fD D in global components, or its CSR data (nnz,)
+  rotary_mass(ops, x) -> (nnz,)                    CSR data of M_rot (chart psi = 0 only)
+  rotary_inertia(ops, x, q_tt) -> (n,)             M_rot(q) q_tt, matrix-free
+  fields(x, v, idx, N, dN, ddN, R=None) -> (z, moving)
   jacobian_blocks(z, moving, Cbc, Q_d, zeta_B, J_m, fK, fD, N, dN, ddN, wl, out=None)
-      -> (ne, 16, 16) fK K + fD D = TorsionCoupling.lhs_jacobians_fast(q, q_t, (fK, fD))
-         (before the class's chart rotation ``_blocks``)
+      -> (ne, 16, 16) fK K + fD D in chart components
   jacobian_csr_data(z, moving, Cbc, Q_d, zeta_B, J_m, fK, fD, N, dN, ddN, wl, inv, nnz,
                     out=None)
       -> (nnz,) CSR data of the same, scattered in the kernel (= np.bincount(inv,
          weights=blocks.ravel(), minlength=nnz)); only without a chart rotation
   scatter_csr(Ke, inv, nnz, out=None) -> (nnz,)  that scatter for given (e.g. rotated) blocks
-  rotary_mass_csr_data(a, J_m, N, dN, wl, inv, nnz, out=None)
-      -> (nnz,) CSR data of M_rot (= TorsionCoupling.rotary_mass_blocks scattered; no rotation)
+  rotary_mass_csr_data(a, J_m, N, dN, wl, inv, nnz, out=None) -> (nnz,)  M_rot (no rotation)
   rotary_inertia_elements(a, add, phdd, J_m, N, dN, wl)
       -> fr (ne, 4, 3), fpe (ne, 4): M_rot(q) q_tt per element, matrix-free (before ``gather``)
   force_elements(z, moving, Cbc, Q_d, zeta_B, J_m, N, dN, ddN, wl, z_tol=Z_TOL)
-      -> fr (ne, 4, 3), fpe (ne, 4): ``TorsionCoupling.lhs`` before ``_gather``
-  gather(fr, fpe, idx, n) -> (n,)       = ``TorsionCoupling._gather`` without rotation
+      -> fr (ne, 4, 3), fpe (ne, 4): the LHS force per element before ``gather``
+  gather(fr, fpe, idx, n) -> (n,)       element forces to the object-local vector (no rotation)
   force_vector(z, moving, Cbc, Q_d, zeta_B, J_m, N, dN, ddN, wl, idx, n, z_tol=Z_TOL)
       -> (n,) = force_elements + gather (no rotation)
-  fields(x, v, idx, N, dN, ddN, R=None) -> (z, moving) = ``TorsionCoupling._fields(x, v)``
-  coupling_jacobian(tc, q, q_t, fK, fD, csr_data=False), coupling_force(tc, q, q_t):
-      convenience wrappers over a TorsionCoupling (no chart rotation; tests, benchmark).
+(Cbc = coupling_factor * Q_bc.)
 
 Physics (docs/MODEL.md s.4; the module docstring of balance_rope.py):
   * coupling + torsion energy per length c Q_bc eps tau + 1/2 Q_d tau^2 (Eq. 13/25 with the
-    ENGINEERING strain eps = |r'| - 1; Q_bc = (Q_b + Q_c)/2, c = coupling_factor: pass
-    Cbc = c Q_bc), tau = phi' + u k, u = r'_X r''_Y - r'_Y r''_X, k = r'_Z / (rho2 |r'|),
-    and its Kelvin-Voigt damping zeta_B (c Q_bc eps_dot tau_dot + 1/2 Q_d tau_dot^2) (Eq. 13);
+    ENGINEERING strain eps = |r'| - 1; Q_bc = (Q_b + Q_c)/2, c = coupling_factor),
+    tau = phi' + u k, u = r'_X r''_Y - r'_Y r''_X, k = r'_Z / (rho2 |r'|), and its
+    Kelvin-Voigt damping zeta_B (c Q_bc eps_dot tau_dot + 1/2 Q_d tau_dot^2) (Eq. 13);
   * rotary inertia T_rot = 1/2 J_m (|n_dot|^2 + |b_dot|^2) (Eq. 12; mass M_rot(q), Eq. 22):
     the Lagrange quadratic-velocity force f_qv = dM/dt q_dot - d/dq (1/2 q_dot^T M q_dot)
-    (the term Eq. 20 omits) in the closed form of ``TorsionCoupling._qv_local``; its q and q_dot
-    Jacobians are written out analytically (the tangents of every intermediate; the class uses
-    complex steps) and agree with the class to round-off.
+    (the term Eq. 20 omits) in the closed form of ``balance_rope.quadratic_velocity_local``;
+    its q and q_dot Jacobians are written out analytically (the tangents of every
+    intermediate) and agree with the complex-step oracle to round-off.
+Sign convention: LHS (the force Exudyn gets is minus these).
 """
 from __future__ import annotations
 
@@ -74,9 +80,9 @@ except ImportError:
     AVAILABLE = False
 
 __all__ = ["AVAILABLE", "Z_TOL", "jacobian_blocks", "jacobian_csr_data", "scatter_csr",
-           "rotary_mass_csr_data", "rotary_inertia_elements", "force_elements", "force_vector", "gather", "fields",
-           "coupling_jacobian",
-           "coupling_force"]
+           "rotary_mass_csr_data", "rotary_inertia_elements", "force_elements", "force_vector",
+           "gather", "fields", "coupling_force", "coupling_jacobian", "rotary_mass",
+           "rotary_inertia"]
 
 
 def _jit(f):
@@ -90,12 +96,14 @@ def _jit(f):
 def _require():
     if not AVAILABLE:
         raise ImportError("exuhoist.plugin.torsion_kernel needs numba (pip install numba); "
-                          "without it use TorsionCoupling's NumPy path (torsion_kernel.AVAILABLE)")
+                          "without it TorsionCoupling evaluates the same closed forms with NumPy "
+                          "(torsion_kernel.AVAILABLE)")
 
 
 # ---------------------------------------------------------------------------- pointwise kernels
 # Local index o' (7) of the Jacobian blocks: (r'_X, r'_Y, r'_Z, r''_X, r''_Y, phi', phi), i.e.
-# TorsionCoupling._Bo's rows without r''_Z (nothing depends on r''_Z: its row/column vanish).
+# the local rows (r', r'', phi', phi) without r''_Z (nothing depends on r''_Z: its row/column
+# vanish).
 # The pointwise helpers take and return scalars (tuples) only: a numba call with array
 # arguments costs an out-of-line atomic incref/decref per array, which dominated the cost.
 @_jit
@@ -112,8 +120,9 @@ def _frame_scalars(ax, ay, az):
 
 @_jit
 def _strain_point(ax, ay, az, cx, cy, p, adx, ady, adz, cdx, cdy, pd, moving, Cbc, Qd, zB):
-    """Pointwise pieces of the strain-part Jacobian (lhs_jacobians_fast) of the Eq. 13/25
-    energy with engineering strain eps = |r'| - 1, tau = phi' + u k, and its zeta_B damping.
+    """Pointwise pieces of the strain-part Jacobian (TorsionCoupling.lhs_jacobians) of the
+    Eq. 13/25 energy with engineering strain eps = |r'| - 1, tau = phi' + u k, and its zeta_B
+    damping.
     Returns 31 values: stresses incl. damping S_e, S_t; t = r'/|r'| = d eps/d r' (3);
     d tau/d(r', r''_X, r''_Y) (5); H_eps = (I - t t^T)/|r'| (6: xx xy xz yy yz zz);
     H_tau over r' r' = u H_k + du_a dk^T + dk du_a^T (9, row-major; H_k[x|y, i] =
@@ -158,8 +167,8 @@ def _strain_point(ax, ay, az, cx, cy, p, adx, ady, adz, cdx, cdy, pd, moving, Cb
 
 @_jit
 def _qv_primal(ax, ay, az, adx, ady, adz, phd, J):
-    """Intermediates of the closed-form quadratic-velocity force of ``TorsionCoupling.
-    _qv_local`` (Lagrange term of T_rot = J_m/2 (|n_dot|^2 + |b_dot|^2), Eq. 12/22):
+    """Intermediates of the closed-form quadratic-velocity force of ``balance_rope.
+    quadratic_velocity_local`` (Lagrange term of T_rot = J_m/2 (|n_dot|^2 + |b_dot|^2), Eq. 12/22):
     f_r' = J [c1 (r'_dot - c2 r') + 2 aGa m + 2 w P], f_phi = 2 J aGa, with s = r'.r'_dot,
     A = |r'|^2, c1 = -2 s/A^2, c2 = s/A, m = k (-r'_Y, r'_X, 0), w = phi_dot + m.r'_dot,
     aGa = wv gk, wv = -r'_Y r'_X_dot + r'_X r'_Y_dot, gk = grad k . r'_dot, P = (G - G^T) r'_dot
@@ -249,11 +258,11 @@ def _qv_tangent(i, P):
 def _jac_core(a, c, p, ad, cd, pd, phd, moving, Cbc, Qd, zB, Jm, fK, fD, N, dN, ddN, wl,
               inv, out, scatter):
     """Element blocks fK K + fD D = sum_g w_g Bo^T M_g Bo of all elements, M_g = fK Ko + fD Do
-    the (7, 7) local blocks over o' (lhs_jacobians_fast: Kw = J^T Dc J + S_e H_eps + S_t H_tau
-    + zeta_B (Dc J)^T (H wd), Cw = zeta_B J^T Dc J, plus the f_qv Jacobians).
+    the (7, 7) local blocks over o' (TorsionCoupling.lhs_jacobians:
+    Kw = J^T Dc J + S_e H_eps + S_t H_tau + zeta_B (Dc J)^T (H wd), Cw = zeta_B J^T Dc J, plus the f_qv Jacobians).
     scatter False: out (ne * 256,) = the blocks (ne, 16, 16) row-major; True: out (nnz,) =
     CSR data, out[inv[256 e + 16 r + s]] += Ke[e, r, s] in bincount's order (inv unused
-    when False). Bo rows (tc._Bo, element dof 4 m + comp): r'_c = dN_m e_c,
+    when False). Bo rows (element dof 4 m + comp): r'_c = dN_m e_c,
     r''_c = ddN_m e_c, phi' = dN_m e_phi, phi = N_m e_phi. Accumulated in a comp-major local
     layout KL[4 comp + m, 4 comp' + n]; the 16-wide loops run to a trip count read from an
     argument's shape so that LLVM keeps them as loops and vectorises them (a constant 16 is
@@ -486,7 +495,8 @@ def _rotary_inertia_kernel(a, add, phdd, Jm, N, dN, wl, fr, fpe):
 @_jit
 def _force_kernel(a, c, p, ad, cd, pd, phd, moving, Cbc, Qd, zB, Jm, N, dN, ddN, wl, z_tol,
                   fr, fpe):
-    """fr (ne, 4, 3), fpe (ne, 4): TorsionCoupling.lhs before _gather (``_local`` mapped)."""
+    """fr (ne, 4, 3), fpe (ne, 4): the LHS force before gather (``balance_rope.local_forces``
+    mapped)."""
     ne, ng = wl.shape
     for e in range(ne):
         for m in range(4):
@@ -526,7 +536,7 @@ def _force_kernel(a, c, p, ad, cd, pd, phd, moving, Cbc, Qd, zB, Jm, N, dN, ddN,
                 sig_e = sig_e + zB * Cbc * td
                 sig_t = sig_t + zB * (Cbc * ed + Qd * td)
                 if Jm != 0.0:
-                    # f_qv (TorsionCoupling._qv_local), Eq. 12/22
+                    # f_qv (balance_rope.quadratic_velocity_local), Eq. 12/22
                     phdv = phd[e, g]
                     sd = ax * adx + ay * ady + az * adz
                     mx, my = -ay * k, ax * k
@@ -583,9 +593,9 @@ def _row_times(x0, x1, x2, R):
 
 @_jit
 def _fields_kernel(x, v, idx, N, dN, ddN, R, rotate, a, c, p, ad, cd, pd, phd, moving):
-    """TorsionCoupling._fields: a = dN Xr, c = ddN Xr, p = dN Xp (+ rates, phi_dot = N Vp),
+    """TorsionOperators.fields: a = dN Xr, c = ddN Xr, p = dN Xp (+ rates, phi_dot = N Vp),
     Xr[e, m, :] = x[idx[e, 4 m + 0..2]], Xp[e, m] = x[idx[e, 4 m + 3]]; rotate: the r-parts
-    in row form times R (Xr @ R, TorsionCoupling._nodal's chart rotation)."""
+    in row form times R (Xr @ R, the chart rotation of TorsionOperators.nodal)."""
     ne, ng = p.shape
     for e in range(ne):
         for g in range(ng):
@@ -659,13 +669,14 @@ def _prep(z, moving, N, dN, ddN, wl):
 
 def jacobian_blocks(z, moving, Cbc, Q_d, zeta_B, J_m, fK, fD, N, dN, ddN, wl, out=None):
     """Element blocks fK K + fD D (ne, 16, 16), K = d lhs/dq, D = d lhs/dq_t (LHS sign), equal
-    to ``TorsionCoupling.lhs_jacobians_fast(q, q_t, (fK, fD))`` (fK = 1, fD = 0: K alone).
+    to ``TorsionCoupling.lhs_jacobians(q, q_t, (fK, fD))`` before the rotation back to
+    global components (fK = 1, fD = 0: K alone).
 
     Implements the Hessian of the Eq. 13/25 coupling + torsion energy c Q_bc eps tau
     + 1/2 Q_d tau^2 (engineering eps = |r'| - 1), of its zeta_B damping (Eq. 13/23), and the
     q / q_dot Jacobians of the rotary-inertia quadratic-velocity force of Eq. 12/22.
-    z, moving: ``TorsionCoupling._fields(x, v)``; Cbc = coupling_factor * Q_bc; operators
-    N, dN, ddN (ne, ng, 4) = tc._N, tc._dN, tc._ddN, wl (ne, ng) = tc.wl. out: optional
+    z, moving: ``fields(x, v, ...)``; Cbc = coupling_factor * Q_bc; operators
+    N, dN, ddN (ne, ng, 4), wl (ne, ng) of a TorsionOperators. out: optional
     (ne, 16, 16) float64 C-contiguous array to fill."""
     _require()
     zz, ops = _prep(z, moving, N, dN, ddN, wl)
@@ -681,8 +692,8 @@ def jacobian_blocks(z, moving, Cbc, Q_d, zeta_B, J_m, fK, fD, N, dN, ddN, wl, ou
 
 def jacobian_csr_data(z, moving, Cbc, Q_d, zeta_B, J_m, fK, fD, N, dN, ddN, wl, inv, nnz,
                       out=None):
-    """CSR data (nnz,) of the assembled fK K + fD D on TorsionCoupling's pattern (tc._inv,
-    tc.nnz, tc._indices, tc._indptr): ``jacobian_blocks`` fused with the scatter, equal to
+    """CSR data (nnz,) of the assembled fK K + fD D on a TorsionOperators' pattern (inv,
+    nnz; the matrix has its indices, indptr): ``jacobian_blocks`` fused with the scatter, equal to
     ``np.bincount(inv, weights=jacobian_blocks(...).ravel(), minlength=nnz)`` (same summation
     order). Only for a frame-free (unrotated) output: a rotation of the element blocks must be
     applied before the scatter (then use jacobian_blocks + scatter_csr). Equations: as
@@ -701,9 +712,10 @@ def jacobian_csr_data(z, moving, Cbc, Q_d, zeta_B, J_m, fK, fD, N, dN, ddN, wl, 
 
 
 def rotary_mass_csr_data(a, J_m, N, dN, wl, inv, nnz, out=None):
-    """(nnz,) CSR data of the rotary mass M_rot (Eq. 12/22) on TorsionCoupling's pattern
-    (= np.bincount(inv, weights=tc.rotary_mass_blocks(q).ravel(), minlength=nnz) without a
-    chart rotation); a = r' at the Gauss points (ne, ng, 3), e.g. ``fields(...)[0][0]``."""
+    """(nnz,) CSR data of the rotary mass M_rot (Eq. 12/22) on a TorsionOperators' pattern
+    (= np.bincount(inv, weights=TorsionCoupling.rotary_mass_blocks(q).ravel(), minlength=nnz)
+    without a chart rotation); a = r' at the Gauss points (ne, ng, 3), e.g.
+    ``fields(...)[0][0]``."""
     _require()
     a, N, dN, wl = _f3(a), _f3(N), _f3(dN), _f3(wl)
     ne, ng = wl.shape
@@ -736,7 +748,7 @@ def rotary_inertia_elements(a, add, phdd, J_m, N, dN, wl):
 
 
 def scatter_csr(Ke, inv, nnz, out=None):
-    """np.bincount(inv, weights=Ke.ravel(), minlength=nnz) (TorsionCoupling._csr's data),
+    """np.bincount(inv, weights=Ke.ravel(), minlength=nnz) (TorsionOperators.assemble),
     compiled; the same summation order, bitwise equal."""
     _require()
     Kflat = _f3(Ke).ravel()
@@ -749,10 +761,10 @@ def scatter_csr(Ke, inv, nnz, out=None):
 
 
 def force_elements(z, moving, Cbc, Q_d, zeta_B, J_m, N, dN, ddN, wl, z_tol=Z_TOL):
-    """(fr (ne, 4, 3), fpe (ne, 4)): ``TorsionCoupling.lhs`` before ``_gather`` -- element
+    """(fr (ne, 4, 3), fpe (ne, 4)): the LHS force before ``gather`` -- element
     r-forces and phi-forces per Hermite function (LHS sign: dU/dq + dD/dq_t + f_qv).
 
-    Pointwise ``TorsionCoupling._local``: conjugate forces of the Eq. 13/25 coupling + torsion
+    Pointwise ``balance_rope.local_forces``: conjugate forces of the Eq. 13/25 coupling + torsion
     energy with engineering strain and its zeta_B damping, plus (moving, J_m != 0) the
     rotary-inertia quadratic-velocity force of Eq. 12/22; integrated with wl and the Hermite
     values. Raises ValueError when r' is (nearly) along Z (rho2 <= z_tol |r'|^2), as lhs."""
@@ -765,8 +777,8 @@ def force_elements(z, moving, Cbc, Q_d, zeta_B, J_m, N, dN, ddN, wl, z_tol=Z_TOL
 
 
 def gather(fr, fpe, idx, n):
-    """Object-local (n,) vector from fr (ne, 4, 3), fpe (ne, 4) = TorsionCoupling._gather
-    (idx = tc.idx, n = tc.n)."""
+    """Object-local (n,) vector from fr (ne, 4, 3), fpe (ne, 4) (TorsionOperators.gather
+    without a chart rotation; idx = ops.idx, n = ops.n)."""
     _require()
     fr, fpe = _f3(fr), _f3(fpe)
     idx = np.ascontiguousarray(idx, dtype=np.int64)
@@ -777,17 +789,17 @@ def gather(fr, fpe, idx, n):
 
 
 def force_vector(z, moving, Cbc, Q_d, zeta_B, J_m, N, dN, ddN, wl, idx, n, z_tol=Z_TOL):
-    """Object-local LHS force (n,) = ``TorsionCoupling.lhs(q, q_t)``: ``force_elements`` +
-    ``gather`` (Eq. 13/25 energy gradient + damping, Eq. 12/22 f_qv)."""
+    """Object-local LHS force (n,) (TorsionCoupling.lhs without a chart rotation):
+    ``force_elements`` + ``gather`` (Eq. 13/25 energy gradient + damping, Eq. 12/22 f_qv)."""
     fr, fpe = force_elements(z, moving, Cbc, Q_d, zeta_B, J_m, N, dN, ddN, wl, z_tol)
     return gather(fr, fpe, idx, n)
 
 
 def fields(x, v, idx, N, dN, ddN, R=None):
-    """(z, moving) = ``TorsionCoupling._fields(x, v)``: x object-local absolute coordinates
-    (q + ref), v rates (lists or arrays); idx = tc.idx; R: optional (3, 3) chart rotation
-    applied to the r-parts in row form (Xr @ R, as TorsionCoupling._nodal with tc._R), None =
-    identity. moving = any(v != 0); the rates are None when not moving (as _fields)."""
+    """(z, moving) = ``TorsionOperators.fields(x, v)`` compiled: x object-local absolute
+    coordinates (q + ref), v rates (lists or arrays); idx = ops.idx; R: optional (3, 3) chart
+    rotation applied to the r-parts in row form (Xr @ R, ops.R), None = identity.
+    moving = any(v != 0); the rates are None when not moving."""
     _require()
     x, v = _f3(x).ravel(), _f3(v).ravel()
     N, dN, ddN = _f3(N), _f3(dN), _f3(ddN)
@@ -815,38 +827,56 @@ def fields(x, v, idx, N, dN, ddN, R=None):
     return (a, c, p, ad, cd, pd, phd), True
 
 
-# ---------------------------------------------------------------------------- convenience
-def _coupling_args(tc, q, q_t):
-    z, moving = tc._fields(np.asarray(q, float) + tc.ref, np.asarray(q_t, float))
-    return z, moving, tc.coupling_factor * tc.Q_bc, tc.Q_d, tc.zeta_B, tc.J_m
+# ---------------------------------------------------------------------------- on the operators
+def coupling_force(ops, x, v):
+    """Object-local LHS force (ops.n,) of the torsion object: dU/dq + dD/dq_t + f_qv of the
+    Eq. 13/25 coupling + torsion energy (engineering eps), its zeta_B damping and the Eq. 12/22
+    rotary-inertia quadratic-velocity force, on a ``TorsionOperators`` ops (material, chart
+    psi included: forces rotated back to global components). x: object-local ABSOLUTE
+    coordinates (Exudyn's displacements + the reference), v: rates. Raises ValueError for a
+    singular frame (r' along the chart's Z axis)."""
+    z, moving = fields(x, v, ops.idx, ops.N, ops.dN, ops.ddN, R=ops.R)
+    fr, fpe = force_elements(z, moving, ops.Cbc, ops.Q_d, ops.zeta_B, ops.J_m, ops.N, ops.dN,
+                             ops.ddN, ops.wl)
+    if ops.psi:
+        return ops.gather(fr, fpe)
+    return gather(fr, fpe, ops.idx, ops.n)
 
 
-def _rotated(tc):
-    return getattr(tc, "_R", None) is not None
-
-
-def coupling_jacobian(tc, q, q_t, fK, fD, csr_data=False):
-    """fK K + fD D of a TorsionCoupling ``tc`` at object-local displacements q, rates q_t:
-    the element blocks (ne, 16, 16) that ``tc.lhs_jacobians_fast(q, q_t, (fK, fD))`` returns,
-    or with csr_data=True the CSR data (tc.nnz,) on tc's pattern (tc._indices, tc._indptr).
-    Uses the class's ``_fields`` and, when the class has a chart rotation (tc._R not None),
-    its ``_blocks`` (then the scatter is a separate ``scatter_csr``)."""
-    z, moving, Cbc, Qd, zB, Jm = _coupling_args(tc, q, q_t)
-    ops = (tc._N, tc._dN, tc._ddN, tc.wl)
-    if _rotated(tc):
-        Ke = tc._blocks(jacobian_blocks(z, moving, Cbc, Qd, zB, Jm, fK, fD, *ops))
-        return scatter_csr(Ke, tc._inv, tc.nnz) if csr_data else Ke
+def coupling_jacobian(ops, x, v, fK, fD, csr_data=False):
+    """fK K + fD D, K = d lhs/dq, D = d lhs/dq_t of ``coupling_force`` (Hessian of the
+    Eq. 13/25 energy, Jacobians of its damping and of the Eq. 12/22 f_qv) on a
+    ``TorsionOperators`` ops at absolute x, rates v: element blocks (ne, 16, 16) in global
+    components, or with csr_data=True the CSR data (ops.nnz,) on ops' pattern."""
+    z, moving = fields(x, v, ops.idx, ops.N, ops.dN, ops.ddN, R=ops.R)
+    args = (z, moving, ops.Cbc, ops.Q_d, ops.zeta_B, ops.J_m, fK, fD, ops.N, ops.dN, ops.ddN,
+            ops.wl)
+    if ops.psi:
+        Ke = ops.global_blocks(jacobian_blocks(*args))
+        return scatter_csr(Ke, ops.inv, ops.nnz) if csr_data else Ke
     if csr_data:
-        return jacobian_csr_data(z, moving, Cbc, Qd, zB, Jm, fK, fD, *ops, tc._inv, tc.nnz)
-    return jacobian_blocks(z, moving, Cbc, Qd, zB, Jm, fK, fD, *ops)
+        return jacobian_csr_data(*args, ops.inv, ops.nnz)
+    return jacobian_blocks(*args)
 
 
-def coupling_force(tc, q, q_t):
-    """``tc.lhs(q, q_t)`` through the kernel, object-local (tc.n,) (the class's ``_fields``;
-    its ``_gather`` when it has a chart rotation, the compiled gather otherwise). Raises
-    ValueError for a singular frame, as lhs."""
-    z, moving, Cbc, Qd, zB, Jm = _coupling_args(tc, q, q_t)
-    fr, fpe = force_elements(z, moving, Cbc, Qd, zB, Jm, tc._N, tc._dN, tc._ddN, tc.wl)
-    if _rotated(tc):
-        return tc._gather(fr, fpe)
-    return gather(fr, fpe, tc.idx, tc.n)
+def rotary_mass(ops, x):
+    """CSR data (ops.nnz,) of the rotary mass M_rot(q) = int B0^T M_u(r') B0 dx (Eq. 12/22) at
+    absolute x. The kernel scatters its blocks directly, so only in the paper's chart
+    (ops.psi = 0): ValueError otherwise (the NumPy assembly rotates the blocks)."""
+    if ops.psi:
+        raise ValueError("torsion_kernel.rotary_mass: only for chart psi = 0")
+    x = np.asarray(x, float)
+    z, _ = fields(x, np.zeros_like(x), ops.idx, ops.N, ops.dN, ops.ddN)
+    return rotary_mass_csr_data(z[0], ops.J_m, ops.N, ops.dN, ops.wl, ops.inv, ops.nnz)
+
+
+def rotary_inertia(ops, x, q_tt):
+    """M_rot(q) q_tt (ops.n,) (Eq. 12/22) at absolute x without assembling M_rot, in any
+    chart (the element forces rotated back)."""
+    if not np.any(q_tt):
+        return np.zeros(ops.n)
+    z, _ = fields(x, q_tt, ops.idx, ops.N, ops.dN, ops.ddN, R=ops.R)
+    fr, fpe = rotary_inertia_elements(z[0], z[3], z[6], ops.J_m, ops.N, ops.dN, ops.wl)
+    if ops.psi:
+        return ops.gather(fr, fpe)
+    return gather(fr, fpe, ops.idx, ops.n)
