@@ -286,9 +286,6 @@ class TorsionCoupling:
     def _csr(self, Ke):
         return self._csr_data(self._data(Ke))
 
-    def _out(self, Ke):
-        return self._out_data(self._data(Ke))
-
     @staticmethod
     def _map_mat(BwL, Kw, BR):
         X = np.matmul(np.swapaxes(BwL, -1, -2), Kw)           # (ne, ng, 16, k)
