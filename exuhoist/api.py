@@ -72,6 +72,18 @@ def solve_static(scenario, backend: str = "exudyn", **options):
     return _backend_module(backend, "static").solve_static(scenario, **options)
 
 
+def linearise(scenario, static=None, backend: str = "exudyn"):
+    """K0, M0 and the constraint matrix G of the hoist about its static state (modal analysis,
+    exuhoist.modes.linear); returns a :class:`~exuhoist.modes.linear.LinearSystem`. static: a
+    StaticSolution of ``scenario`` from the same backend (None: solved here). backend:
+    "exudyn" (default, the plugin) or "numpy" (the reference)."""
+    _check_rope_set(scenario, backend)
+    module = _backend_module(backend, "linearise")
+    if static is None:
+        static = solve_static(scenario, backend=backend)
+    return module.linear_system(scenario, static)
+
+
 def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = True, *,
              force: bool = False, **options):
     """Integrate the hoist over a trip from its static equilibrium; returns a

@@ -320,6 +320,89 @@ def report(sol, out: Path, solution_name="solution.npz"):
     return summ, paths
 
 
+# ---------------------------------------------------------------------------------- modes
+def _float_list(text):
+    try:
+        vals = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated numbers, got {text!r}") from None
+    if not vals or not all(math.isfinite(v) for v in vals):
+        raise argparse.ArgumentTypeError(f"expected comma-separated finite numbers, got {text!r}")
+    return vals
+
+
+def _positive_int(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return v
+
+
+def modes_arguments(parser):
+    """Command-line arguments of ``exuhoist modes``."""
+    from .modes.linear import ENDS
+    parser.add_argument("scenario", nargs="?", help="scenario TOML (default: the paper's case)")
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("--t", type=float, default=None, help="trip time [s] (default 0)")
+    g.add_argument("--H", type=float, default=None,
+                   help="attachment height difference H = H0 - 2 s [m] instead of a time")
+    parser.add_argument("--n", type=_positive_int, default=30,
+                        help="number of lowest modes to list (default %(default)s)")
+    parser.add_argument("--table", type=_float_list, default=None, metavar="H1,H2,...",
+                        help="frequency-versus-H table (Fig. 3) at these H values [m]")
+    parser.add_argument("--ends", choices=ENDS, default="auto",
+                        help="RBRSD end twist: free, stuck, or as the static state (default)")
+    parser.add_argument("--backend", choices=("numpy", "exudyn"), default="numpy")
+    parser.add_argument("--out", default=None, help="output folder (modes.npz / table CSV, figure)")
+
+
+def cmd_modes(args) -> int:
+    """``exuhoist modes``: the modes at one trip state (table, families, excitation), or with
+    --table the Fig. 3 frequency table versus H; with --out the files."""
+    from .modes import frequency_table, natural_frequencies
+    sc = _scenario(args.scenario)
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    if args.table is not None:
+        tab = frequency_table(sc, H_values=args.table, backend=args.backend, ends=args.ends)
+        print(f"first two longitudinal natural frequencies versus H ({args.backend} backend, "
+              f"RBRSD {tab.ends}; {tab.wall_time:.1f} s)")
+        print(tab.to_text())
+        if out is not None:
+            tab.save_csv(out / "frequency_table.csv")
+            tab.plot(out / "fig3_frequencies.png")
+            print(f"wrote {out / 'frequency_table.csv'}, {out / 'fig3_frequencies.png'}")
+        return 0
+    m = natural_frequencies(sc, t=args.t, H=args.H, n=max(args.n, 20), backend=args.backend,
+                            ends=args.ends, keep_shapes=out is not None)
+    s = m.state
+    print(f"modes of the hoist at t = {s.t:.3f} s: H = {s.H:.2f} m, l_left = {s.l_left:.2f} m, "
+          f"l_right = {s.l_right:.2f} m ({args.backend} backend, RBRSD ends {m.ends}; "
+          f"{m.info['n_reduced']} unconstrained coordinates, {m.info['wall_time']:.1f} s)")
+    print(m.table(args.n))
+    summ = m.summary()
+    print(f"\nfirst two families per class [Hz] (every mode up to "
+          f"{summ['complete_up_to_Hz']:.3f} Hz was computed; beyond that, the searched "
+          f"longitudinal families):")
+    for c in ("hoisting_left", "hoisting_right", "balance_longitudinal"):
+        print(f"  {c:22s} {summ[c + '_1_Hz']:10.5f} {summ[c + '_2_Hz']:10.5f}   (energy shares "
+              f"{summ[c + '_1_share']:.2f}, {summ[c + '_2_share']:.2f})")
+    print(f"  {'balance_torsional':22s} {summ['balance_torsional_1_Hz']:10.5f} "
+          f"{summ['balance_torsional_2_Hz']:10.5f}")
+    print(f"  excitation omega/2pi = {summ['excitation_omega_Hz']:.4f} Hz, 2 omega/2pi = "
+          f"{summ['excitation_2omega_Hz']:.4f} Hz")
+    if out is not None:
+        m.save(out / "modes.npz")
+        (out / "modes_summary.json").write_text(json.dumps(summ, indent=2, default=float))
+        print(f"wrote {out / 'modes.npz'}, {out / 'modes_summary.json'}")
+    return 0
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="exuhoist", description="Friction (Koepe) hoist with a round "
                                 "balance rope: statics and trip dynamics on Exudyn (and a NumPy "
@@ -405,11 +488,11 @@ def main(argv=None) -> int:
                    help="replace (or add) one grid entry, e.g. \"trip.v_max=[4.0, 7.0]\"; "
                         "repeatable")
     a.set_defaults(func=cmd_sweep)
-    from . import modes, render
+    from . import render
     a = sub.add_parser("modes", help="natural frequencies and mode shapes about the static state "
                        "(the paper's Fig. 3)")
-    modes.add_arguments(a)
-    a.set_defaults(func=modes.main)
+    modes_arguments(a)
+    a.set_defaults(func=cmd_modes)
     a = sub.add_parser("render", help="replay a stored solution through Exudyn's renderer "
                        "(PNG frames and an animation)")
     render.add_arguments(a)

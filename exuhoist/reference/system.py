@@ -40,10 +40,10 @@ from .friction import CoulombFriction
 from .rod3 import HoistingRope, natural_frequencies
 from .static import balance_rope_elements, solve_static
 
-__all__ = ["HoistSystem", "InitialState", "resonance_crossings", "first_frequency"]
+__all__ = ["HoistSystem", "InitialState", "resonance_crossings", "first_frequency", "block_diag"]
 
 
-def _block_diag(blocks):
+def block_diag(blocks):
     """Block-diagonal CSR of square sparse blocks by concatenating their CSR arrays (cheaper
     than scipy.sparse.block_diag, which goes through COO)."""
     data, indices, indptr = [], [], [np.zeros(1, np.int64)]
@@ -205,7 +205,7 @@ class HoistSystem:
     def mass(self, q, t):
         """M(x, t) = diag(M_L(l_L), M_R(l_R), M_B(q_B)) (rod3 with end masses; Eq. 22)."""
         (ML, *_), (MR, *_) = self.rope_matrices(t)
-        return _block_diag((ML, MR, self.el.mass_matrix(q[self.iB])))
+        return block_diag((ML, MR, self.el.mass_matrix(q[self.iB])))
 
     def force(self, q, v, t):
         """f = f_int - f_ext (rod3: C w' + K w - F; balance rope: f_el + f_damp + f_qv - f_grav)."""
@@ -251,14 +251,14 @@ class HoistSystem:
                 nodes, Kx, Kv = blocks
                 Kb = Kb - assemble_blocks(nodes, Kx, 8, Kb.shape[0])
                 Cb = Cb - assemble_blocks(nodes, Kv, 8, Kb.shape[0])
-        return _block_diag((KL, KR, Kb)), _block_diag((CL, CR, Cb))
+        return block_diag((KL, KR, Kb)), block_diag((CL, CR, Cb))
 
     def mass_jacobian(self, q, acc, t):
         """d(M(q) acc)/dq (only the balance rope's rotary mass depends on q)."""
         qb = q[self.iB]
         Ka, _ = self.el.inertia_jacobians(qb, np.zeros_like(qb), acc[self.iB])
         Z = sp.csr_matrix((2 * self.nw, 2 * self.nw))
-        return _block_diag((Z, Ka))
+        return block_diag((Z, Ka))
 
     def constraint(self, q, t):
         """g1, g3, g5-g10 (module docstring)."""

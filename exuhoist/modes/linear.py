@@ -1,0 +1,128 @@
+"""The frozen hoist linearised about its static state: K0, M0 and the constraint matrix G.
+
+About the static state q0 (velocities zero) the equations of motion
+M(q) q'' + f(q, q') + G^T lambda = f_ext linearise to
+
+    M0 dq'' + K0 dq + G^T dlambda = 0,   G dq = 0,
+
+with K0 = d f_el / dq at q0 (the EXACT tangent: material + geometric (stress) stiffness of the
+ANCF16LC rope, Eq. 25; the rod3 stiffness of the ropes, s.3), M0 = M(q0) (translational plus
+the q-dependent rotary mass of Eq. 22; the quadratic-velocity terms and d(M a)/dq vanish at
+rest), and G the bilateral constraints (all linear): sheave nodes w_L0 = w_R0 = 0 (g1, g3),
+balance-rope end positions tied to the conveyances (g5-g10: dr_X = dr_Z = 0, dr_Y + dq_C = 0,
+q_C positive down). Gravity is a dead load (no stiffness of its own). Damping is left out
+(undamped modes).
+
+Each backend builds the system in its own module, ``linear_system(frozen, static)`` of
+exuhoist/reference/linearise.py ("numpy": rod3.HoistingRope, ancf16lc.BalanceRopeElements,
+Green strain) and exuhoist/plugin/linearise.py ("exudyn": the plugin's add_hoist system, M, K
+and G from Exudyn's solver, engineering strain), chosen as ``solve_static`` is
+(api.linearise).
+
+RBRSD (s.5), option ``ends`` of ``constraint_matrix``:
+  "free"   both end twists free (zero end torque; a slipping RBRSD is a constant torque, which
+           has no stiffness): the uniform spin is a zero-frequency mode;
+  "stuck"  both end twists fixed (d phi = 0 at both ends: the RBRSD sticks);
+  "auto"   as the static state: stuck if its RBRSD sticks, else free.
+``conveyances="fixed"`` additionally holds both conveyances (balance rope between fixed
+attachments, ropes fixed-fixed).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ENDS", "LinearSystem", "base_constraints", "rows_to_csr", "linear_system",
+           "constraint_matrix"]
+
+ENDS = ("auto", "free", "stuck")
+
+
+@dataclass
+class LinearSystem:
+    """K0, M0 (CSR, n x n) and the constraint matrix G (CSR, m x n) in the layout
+    x = [w_L (2n_r+1), w_R (2n_r+1), q_B (8 n_nodes)] (reference/system.py), plus what the
+    energy split needs."""
+    K: object
+    M: object
+    G: object
+    nw: int
+    n_nodes: int
+    element_lengths: np.ndarray
+    q_static: np.ndarray           # (8 n_nodes,) balance-rope static coordinates
+    axial: str                     # strain measure of the backend ('green' / 'engineering')
+    scenario: object               # the frozen scenario
+    static: object                 # its StaticSolution
+    backend: str
+    ends_static: str               # "stick" or "free"/"slip" (the static RBRSD state)
+
+    @property
+    def n(self):
+        return self.K.shape[0]
+
+    @property
+    def slices(self):
+        nw = self.nw
+        return slice(0, nw), slice(nw, 2 * nw), slice(2 * nw, self.n)
+
+    def twist_dofs(self):
+        return np.array([2 * self.nw + 3, 2 * self.nw + 8 * (self.n_nodes - 1) + 3])
+
+    def conveyance_dofs(self):
+        return np.array([self.nw - 1, 2 * self.nw - 1])
+
+
+def base_constraints(nw, nn):
+    """Rows (list of {column: value}) of the bilateral constraints linearised about the static
+    state (MODEL.md s.5, Eq. 17; reference/system.py): g1, g3 sheave nodes dw_L0 = dw_R0 = 0;
+    g5-g10 balance-rope end positions dr_X = dr_Z = 0 and dr_Y + dq_C = 0 (r_Y up, q_C
+    positive down: the end follows its conveyance)."""
+    iB, iE = 2 * nw, 2 * nw + 8 * (nn - 1)
+    rows = [{0: 1.0}, {nw: 1.0}]
+    for base, conv in ((iB, nw - 1), (iE, 2 * nw - 1)):
+        rows += [{base: 1.0}, {base + 1: 1.0, conv: 1.0}, {base + 2: 1.0}]
+    return rows
+
+
+def rows_to_csr(rows, n):
+    """CSR (len(rows) x n) of constraint rows given as {column: value} dicts."""
+    import scipy.sparse as sp
+    r, c, v = [], [], []
+    for i, d in enumerate(rows):
+        for j, x in d.items():
+            r.append(i)
+            c.append(j)
+            v.append(x)
+    return sp.csr_matrix((v, (r, c)), shape=(len(rows), n))
+
+
+def linear_system(frozen, static=None, backend="numpy") -> LinearSystem:
+    """K0, M0, G of the frozen scenario about its static state (module docstring), built by the
+    backend's own linearisation (api.linearise)."""
+    from ..api import BACKENDS, linearise
+    if backend not in BACKENDS:
+        raise ValueError(f"backend = {backend!r}: allowed values are "
+                         f"{', '.join(map(repr, BACKENDS))}")
+    return linearise(frozen, static=static, backend=backend)
+
+
+def constraint_matrix(system: LinearSystem, ends="auto", conveyances="free"):
+    """G of the system plus the optional rows: end twists stuck (d phi = 0) and conveyances
+    fixed (d q_C = 0). Returns (G (CSR), ends actually used: 'free' or 'stuck')."""
+    import scipy.sparse as sp
+    if ends not in ENDS:
+        raise ValueError(f"ends = {ends!r}: allowed values are {', '.join(map(repr, ENDS))}")
+    if conveyances not in ("free", "fixed"):
+        raise ValueError(f"conveyances = {conveyances!r}: allowed values are 'free', 'fixed'")
+    used = ends if ends != "auto" else ("stuck" if system.ends_static == "stick" else "free")
+    extra = []
+    if used == "stuck":
+        extra += [{int(i): 1.0} for i in system.twist_dofs()]
+    if conveyances == "fixed":
+        extra += [{int(i): 1.0} for i in system.conveyance_dofs()]
+    G = system.G
+    if extra:
+        G = sp.vstack([G, rows_to_csr(extra, system.n)]).tocsr()
+    return G, used
+
