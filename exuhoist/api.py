@@ -74,14 +74,17 @@ def solve_static(scenario, backend: str = "exudyn", **options):
 
 def linearise(scenario, static=None, backend: str = "exudyn"):
     """K0, M0 and the constraint matrix G of the hoist about its static state (modal analysis,
-    exuhoist.modes.linear); returns a :class:`~exuhoist.modes.linear.LinearSystem`. static: a
+    exuhoist.modes.linear; ``scenario`` is usually one frozen at a trip state,
+    modes.frozen_scenario); returns a :class:`~exuhoist.modes.linear.LinearSystem`. static: a
     StaticSolution of ``scenario`` from the same backend (None: solved here). backend:
     "exudyn" (default, the plugin) or "numpy" (the reference)."""
+    from .modes.linear import LinearSystem
     _check_rope_set(scenario, backend)
     module = _backend_module(backend, "linearise")
     if static is None:
         static = solve_static(scenario, backend=backend)
-    return module.linear_system(scenario, static)
+    return LinearSystem(**module.linear_system(scenario, static), scenario=scenario,
+                        static=static, backend=backend)
 
 
 def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = True, *,

@@ -172,3 +172,17 @@ def test_damping_and_layout():
     SC = exu.SystemContainer()
     with pytest.raises(ValueError, match="not assembled"):
         linearise(SC.AddSystem())
+
+
+def test_hoist_linearisation_is_dispatched_by_backend():
+    """Each backend has its own module (api.linearise, as solve_static); an unknown backend is
+    refused before any work."""
+    import importlib
+    import exuhoist
+    from exuhoist import modes
+    for package in ("reference", "plugin"):
+        assert callable(importlib.import_module(f"exuhoist.{package}.linearise").linear_system)
+    with pytest.raises(ValueError, match="backend = 'fortran': allowed values"):
+        modes.linear_system(exuhoist.Scenario.paper(), backend="fortran")
+    with pytest.raises(ValueError, match="backend = 'fortran': allowed values"):
+        exuhoist.api.linearise(exuhoist.Scenario.paper(), backend="fortran")

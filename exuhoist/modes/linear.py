@@ -17,7 +17,7 @@ Each backend builds the system in its own module, ``linear_system(frozen, static
 exuhoist/reference/linearise.py ("numpy": rod3.HoistingRope, ancf16lc.BalanceRopeElements,
 Green strain) and exuhoist/plugin/linearise.py ("exudyn": the plugin's add_hoist system, M, K
 and G from Exudyn's solver, engineering strain), chosen as ``solve_static`` is
-(api.linearise).
+(api.linearise, which wraps the parts into a ``LinearSystem``).
 
 RBRSD (s.5), option ``ends`` of ``constraint_matrix``:
   "free"   both end twists free (zero end torque; a slipping RBRSD is a constant torque, which
@@ -33,8 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ENDS", "LinearSystem", "base_constraints", "rows_to_csr", "linear_system",
-           "constraint_matrix"]
+__all__ = ["ENDS", "LinearSystem", "rows_to_csr", "linear_system", "constraint_matrix"]
 
 ENDS = ("auto", "free", "stuck")
 
@@ -71,18 +70,6 @@ class LinearSystem:
 
     def conveyance_dofs(self):
         return np.array([self.nw - 1, 2 * self.nw - 1])
-
-
-def base_constraints(nw, nn):
-    """Rows (list of {column: value}) of the bilateral constraints linearised about the static
-    state (MODEL.md s.5, Eq. 17; reference/system.py): g1, g3 sheave nodes dw_L0 = dw_R0 = 0;
-    g5-g10 balance-rope end positions dr_X = dr_Z = 0 and dr_Y + dq_C = 0 (r_Y up, q_C
-    positive down: the end follows its conveyance)."""
-    iB, iE = 2 * nw, 2 * nw + 8 * (nn - 1)
-    rows = [{0: 1.0}, {nw: 1.0}]
-    for base, conv in ((iB, nw - 1), (iE, 2 * nw - 1)):
-        rows += [{base: 1.0}, {base + 1: 1.0, conv: 1.0}, {base + 2: 1.0}]
-    return rows
 
 
 def rows_to_csr(rows, n):

@@ -109,13 +109,13 @@ def linearise(mbs, q=None, coordinates=None, damping=False) -> Linearisation:
 
 
 def linear_system(frozen, static):
-    """K0, M0, G (modes.linear.LinearSystem) of the frozen scenario ``frozen`` about its static
-    state ``static`` (a StaticSolution of the Exudyn backend): the plugin's hoist (add_hoist)
-    built in that state without RBRSD constraints (the modal analysis adds the end-twist rows
-    it wants), linearised by ``linearise`` and reordered to the reference layout
-    x = [w_L, w_R, q_B] (engineering strain)."""
+    """K0, M0, G of the frozen scenario ``frozen`` about its static state ``static`` (a
+    StaticSolution of the Exudyn backend): the plugin's hoist (add_hoist) built in that state
+    without RBRSD constraints (the modal analysis adds the end-twist rows it wants), linearised
+    by ``linearise`` and reordered to the reference layout x = [w_L, w_R, q_B] (engineering
+    strain). A dict of the keywords of exuhoist.modes.LinearSystem that the backend knows (K,
+    M, G, nw, n_nodes, element_lengths, q_static, axial, ends_static)."""
     import exudyn as exu
-    from ..modes.linear import LinearSystem
     from .hoist import add_hoist
     sc0 = frozen.with_updates({"rbrsd.mu": 0.0})
     SC = exu.SystemContainer()
@@ -133,7 +133,7 @@ def linear_system(frozen, static):
                            f"{n2} ODE2 coordinates")
     lin = linearise(mbs, coordinates=idx)
     nw = 2 * frozen.hoisting_ropes.n_elements + 1
-    return LinearSystem(lin.K, lin.M, lin.G, nw, br.n_nodes,
-                        np.asarray(br.element_lengths, float),
-                        np.asarray(static.balance_rope.q, float), "engineering", frozen, static,
-                        "exudyn", static.info.get("rbrsd_left", "free"))
+    return dict(K=lin.K, M=lin.M, G=lin.G, nw=nw, n_nodes=br.n_nodes,
+                element_lengths=np.asarray(br.element_lengths, float),
+                q_static=np.asarray(static.balance_rope.q, float), axial="engineering",
+                ends_static=static.info.get("rbrsd_left", "free"))
