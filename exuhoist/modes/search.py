@@ -25,7 +25,8 @@ def rope_end_mass_roots(mass_ratio, n):
     """First n roots beta of beta tan(beta) = mass_ratio: longitudinal modes u ~ sin(beta x / l)
     of the continuum rope of MODEL.md s.3 (x down from the sheave, u = 0 there) with the end
     mass M: EA u'(l) = M omega^2 u(l); omega = beta c / l, c = sqrt(EA / rho), ratio rho l / M.
-    Used to place search windows (module docstring), not as a result; analysis.end_mass_rope_roots."""
+    Used to place search windows (module docstring), not as a result;
+    analysis.end_mass_rope_roots."""
     from ..analysis import end_mass_rope_roots
     return end_mass_rope_roots(float(mass_ratio), int(n))
 
