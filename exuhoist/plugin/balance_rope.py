@@ -570,6 +570,11 @@ class TorsionCoupling:
         self._dM, self._mass_t, self._ltg = None, None, None
         mbs.SetObjectParameter(obj, "massMatrix", mass_container(self._csr_data(self._M0)))
 
+    def forget_time(self):
+        """Forget what was evaluated once per time t (the mass remainder of mass_update
+        "step"): the trip's forcing at t changed, as at a jump of its acceleration."""
+        self._mass_t = None
+
     def _M0_matrix(self):
         if self._M0_csr is None:
             self._M0_csr = self._csr_data(self._M0)

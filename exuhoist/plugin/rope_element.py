@@ -108,6 +108,13 @@ class RopeElement(TorsionCoupling):
         self._rates, self._rates_t = r, t
         return r
 
+    def forget_time(self):
+        """Forget the mesh rates, inertia blocks and mass remainder cached for the current t
+        (the trip's forcing at t changed: the left and right limits at a jump of its
+        acceleration)."""
+        super().forget_time()
+        self._rates_t = None
+
     def _plan_motion(self):
         """Split the elements of the moving mesh: transition elements (their length changes,
         all terms per step) and steady moving ones (constant length, node rate w c_dot:

@@ -408,14 +408,10 @@ def _time_caches_cleared(items):
     changes at the same t)."""
     for v in items.views:
         v.cache.clear()
-        c = v.balance_rope.coupling
-        if hasattr(c, "_rates_t"):
-            c._rates_t = None
-        if hasattr(c, "_mass_t"):
-            c._mass_t = None
+        v.balance_rope.coupling.forget_time()
         for d in (v.rbrsd_left, v.rbrsd_right):
             if d is not None:
-                d._cache.clear()
+                d.invalidate()
 
 
 def cross_acceleration_jump(mbs, items, ss, solver, t, h):
