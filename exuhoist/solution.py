@@ -385,34 +385,36 @@ def node_s_history(rows, current):
 
 
 def remesh_info(active, remeshes):
-    """Solution.info entries of the loop-following remeshes (lists: one entry per remesh)."""
+    """Solution.info entries of the loop-following remeshes (lists: one entry per remesh) from
+    records.RemeshRecord (or their dict form)."""
+    from .records import RemeshRecord
     out = dict(loop_following=bool(active), remesh_count=len(remeshes))
     if not active:
         return out
-    out.update(remesh_times=[r["t"] for r in remeshes], remesh_k=[r["k"] for r in remeshes],
-               remesh_s_loop=[r["s_loop"] for r in remeshes],
-               remesh_energy_jump=[r["energy_jump"] for r in remeshes],
-               remesh_force_jump=[r["force_jump"] for r in remeshes],
-               remesh_force_before=[list(map(float, r["attachment_force_before"]))
-                                    for r in remeshes],
-               remesh_force_after=[list(map(float, r["attachment_force_after"]))
-                                   for r in remeshes],
-               remesh_max_energy_jump=max((abs(r["energy_jump"]) for r in remeshes),
-                                          default=0.0),
-               remesh_max_force_jump=max((r["force_jump"] for r in remeshes), default=0.0),
-               remesh_wall_time=float(sum(r.get("wall", 0.0) for r in remeshes)))
+    rs = [RemeshRecord.from_dict(r) for r in remeshes]
+    out.update(remesh_times=[r.t for r in rs], remesh_k=[r.k for r in rs],
+               remesh_s_loop=[r.s_loop for r in rs],
+               remesh_energy_jump=[r.energy_jump for r in rs],
+               remesh_force_jump=[r.force_jump for r in rs],
+               remesh_force_before=[list(map(float, r.attachment_force_before)) for r in rs],
+               remesh_force_after=[list(map(float, r.attachment_force_after)) for r in rs],
+               remesh_max_energy_jump=max((abs(r.energy_jump) for r in rs), default=0.0),
+               remesh_max_force_jump=max((r.force_jump for r in rs), default=0.0),
+               remesh_wall_time=float(sum(r.wall or 0.0 for r in rs)))
     return out
 
 
 def chart_info(charts):
     """Solution.info entries of the frame's chart switches (kinematics.py "Charts"; lists,
-    one entry per switch; psi in degrees)."""
-    return dict(chart_switch_count=len(charts),
-                chart_switch_times=[float(c["t"]) for c in charts],
-                chart_switch_psi_deg=[float(np.degrees(c["psi_to"])) for c in charts],
-                chart_switch_distance_before=[float(c["distance_before"]) for c in charts],
-                chart_switch_energy_jump=[float(c["energy_jump"]) for c in charts],
-                chart_switch_force_jump=[float(c["force_jump"]) for c in charts])
+    one entry per switch; psi in degrees) from records.ChartSwitch (or their dict form)."""
+    from .records import ChartSwitch
+    cs = [ChartSwitch.from_dict(c) for c in charts]
+    return dict(chart_switch_count=len(cs),
+                chart_switch_times=[float(c.t) for c in cs],
+                chart_switch_psi_deg=[float(np.degrees(c.psi_to)) for c in cs],
+                chart_switch_distance_before=[float(c.distance_before) for c in cs],
+                chart_switch_energy_jump=[float(c.energy_jump) for c in cs],
+                chart_switch_force_jump=[float(c.force_jump) for c in cs])
 
 
 def contact_info(rows):

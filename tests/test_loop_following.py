@@ -33,7 +33,7 @@ def test_reference_remesh_of_dynamic_state(paper):
         ga.step()
     old, q0, v0, acc0 = S.mesh, ga.q.copy(), ga.v.copy(), ga.acc.copy()
     r = remesh_loop_following(S, ga, k=1)
-    assert r["k"] == 1 and S.mesh.part_elements[0] == old.part_elements[0] + 1
+    assert r.k == 1 and S.mesh.part_elements[0] == old.part_elements[0] + 1
     common, io = _common(old, S.mesh)
     assert common.sum() >= 400
     nn = S.el.n_nodes
@@ -41,15 +41,15 @@ def test_reference_remesh_of_dynamic_state(paper):
         A, B = a[S.iB].reshape(nn, 8), b[S.iB].reshape(nn, 8)
         np.testing.assert_array_equal(B[common], A[io])
         np.testing.assert_array_equal(b[:S.iB.start], a[:S.iB.start])     # hoisting ropes
-    assert abs(r["energy_jump"]) < 1e-8
-    assert r["force_jump"] < 1e-5
+    assert abs(r.energy_jump) < 1e-8
+    assert r.force_jump < 1e-5
     # the integrator continues on the new mesh
     for _ in range(5):
         ga.step()
     assert np.all(np.isfinite(ga.q))
     # back by one element with a consistent restart (acc, lam from the remapped state)
     r = remesh_loop_following(S, ga, k=-1, acceleration="consistent")
-    assert S.mesh.part_elements == old.part_elements and abs(r["energy_jump"]) < 1e-8
+    assert S.mesh.part_elements == old.part_elements and abs(r.energy_jump) < 1e-8
     for _ in range(5):
         ga.step()
     assert np.all(np.isfinite(ga.q))
@@ -79,13 +79,13 @@ def test_plugin_remesh_of_dynamic_state(paper):
     np.testing.assert_allclose(np.diff(br.node_s), items.mesh.element_lengths, rtol=1e-12)
     assert mbs.GetObjectParameter(br.cable.objects[old.part_elements[0]], "length") == \
         pytest.approx(3.2)
-    assert abs(r["energy_jump"]) < 1e-8
+    assert abs(r.energy_jump) < 1e-8
     solver.FinalizeSolver(mbs, ss)
     ss.timeIntegration.startTime = 0.2
     ss.timeIntegration.numberOfSteps = int(round((t_end - 0.2) / h))
     solver = exu.MainSolverImplicitSecondOrder()
     solver.InitializeSolver(mbs, ss)
-    F0, F1 = r["attachment_force_before"], _attachment_forces(mbs, items)
+    F0, F1 = r.attachment_force_before, _attachment_forces(mbs, items)
     assert np.max(np.abs(F1 - F0)) / np.max(np.abs(F0)) < 1e-2
     np.testing.assert_allclose(br.coordinates(mbs), X1, rtol=0, atol=1e-12)
     solver.it.endTime = t_end

@@ -39,6 +39,7 @@ from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
 from ..clearance import set_clearance, set_linking
 from ..timegrid import time_grid
+from ..records import ChartSwitch, RemeshRecord
 from ..runfolder import atomic_write, locked
 from .rbrsd import attach_solver, configure_settings
 from ..tension import rope_end_tensions
@@ -188,7 +189,7 @@ def remesh_loop_following(mbs, items, t, k=None):
     reference coordinates) together with the unchanged hoisting-rope / conveyance / torsion
     coordinates. The caller re-initialises the solver from it (a consistent restart: Exudyn's
     generalized-alpha computes the initial accelerations of the remapped state).
-    Returns None or the same record as reference.run.remesh_loop_following (energy: strain +
+    Returns None or a records.RemeshRecord, as reference.run.remesh_loop_following (energy: strain +
     kinetic on the reference element chain; attachment force: the Y multipliers of the
     attachment constraints, before = last converged step, after = filled in by simulate() from
     the restarted solver's initial (consistent) multipliers)."""
@@ -206,15 +207,14 @@ def remesh_loop_following(mbs, items, t, k=None):
     _write_rope_state(mbs, items, Xn, Vn, assemble=True)
     E1 = _rope_energy(mbs, items, Xn, Vn)
     # attachment_force_after / force_jump: filled in by simulate() after the solver restart
-    return dict(t=float(t), k=int(k), s_loop=float(s_loop), energy_before=E0, energy_after=E1,
-                energy_jump=float((E1 - E0) / abs(E0)), attachment_force_before=F0,
-                attachment_force_after=np.full(2, np.nan), force_jump=np.nan)
+    return RemeshRecord(t=float(t), k=int(k), s_loop=float(s_loop), energy_before=E0,
+                        energy_after=E1, attachment_force_before=F0)
 
 
 def resplit_moving_mesh(mbs, items, t):
     """Re-split the axially moving mesh (moving_mesh.resplit) at time t when its transition
-    elements have changed by half a coarse element; None or a record like
-    remesh_loop_following's (k = +1 / -1; energy on the mesh at t before and after)."""
+    elements have changed by half a coarse element; None or a records.RemeshRecord
+    (k = +1 / -1, s_loop NaN; energy on the mesh at t before and after)."""
     from ..moving_mesh import resplit, resplit_due
     br = items.balance_rope
     motion = br.coupling.motion
@@ -233,9 +233,8 @@ def resplit_moving_mesh(mbs, items, t):
     _write_rope_state(mbs, items, Xn, Vn, assemble=False)
     items.cache["t_energy"] = t
     E1 = _rope_energy(mbs, items, Xn, Vn)
-    return dict(t=float(t), k=int(k), s_loop=float(np.nan), energy_before=E0, energy_after=E1,
-                energy_jump=float((E1 - E0) / abs(E0)), attachment_force_before=F0,
-                attachment_force_after=np.full(2, np.nan), force_jump=np.nan)
+    return RemeshRecord(t=float(t), k=int(k), s_loop=float(np.nan), energy_before=E0,
+                        energy_after=E1, attachment_force_before=F0)
 
 
 def _set_moving_mesh(items, m):
@@ -427,8 +426,7 @@ def switch_chart(mbs, items, t, psi=None, accelerations=()):
     unchanged, the twist tau kept at the nodes), the torsion object evaluates in the new chart
     (TorsionCoupling.set_chart) and the state is written to the Initial and Current
     configurations; the caller restarts the solver, as after a remesh. Returns None or a
-    record: t, psi_from, psi_to [rad], distance_before/after (smallest |e x t| of the nodes),
-    energy_before/after/jump (as for a remesh) and the attachment forces.
+    records.ChartSwitch (attachment_force_after filled in by simulate() after the restart).
     accelerations: global ODE2 acceleration vectors (the solver's q_tt and algorithmic a_alg)
     whose rope rows are carried to the new chart with the state
     (kinematics.remap_chart_accelerations), in place, for a restart that continues with them
@@ -464,11 +462,9 @@ def switch_chart(mbs, items, t, psi=None, accelerations=()):
     _write_rope_state(mbs, items, Xn, Vn, assemble=False)
     items.cache["t_energy"] = t
     E1 = _rope_energy(mbs, items, Xn, Vn)
-    return dict(t=float(t), psi_from=float(psi0), psi_to=float(psi), distance_before=d0,
-                distance_after=float(np.min(singular_distance(X[:, 4:7], psi))),
-                energy_before=E0, energy_after=E1, energy_jump=float((E1 - E0) / abs(E0)),
-                attachment_force_before=F0, attachment_force_after=np.full(2, np.nan),
-                force_jump=np.nan)
+    return ChartSwitch(t=float(t), psi_from=float(psi0), psi_to=float(psi), distance_before=d0,
+                       distance_after=float(np.min(singular_distance(X[:, 4:7], psi))),
+                       energy_before=E0, energy_after=E1, attachment_force_before=F0)
 
 
 def _write_rope_state(mbs, items, Xn, Vn, assemble):
@@ -691,7 +687,7 @@ def _restore(mbs, items, snap, meta):
     if meta.get("moving_mesh"):
         _restore_motion(items, snap)
     else:
-        K = int(sum(r["k"] for r in meta["remeshes"]))
+        K = int(sum(int(r["k"]) for r in meta["remeshes"]))
         m = shifted_mesh(items.mesh, K) if K else items.mesh
         le = np.asarray(snap["element_lengths"], float)
         if m.element_lengths.shape != le.shape or np.max(np.abs(m.element_lengths - le)) > 1e-9:
@@ -1082,12 +1078,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                              f"{t_end:g} s (pass a later t_end to extend it)")
         _restore(mbs, items, snap0, meta)
         _restore_records(rec, part, nn, items.contact is not None)
-        remeshes = [dict(r, attachment_force_before=np.asarray(r["attachment_force_before"]),
-                         attachment_force_after=np.asarray(r["attachment_force_after"]))
-                    for r in meta["remeshes"]]
-        charts = [dict(c, attachment_force_before=np.asarray(c["attachment_force_before"]),
-                       attachment_force_after=np.asarray(c["attachment_force_after"]))
-                  for c in meta.get("chart_switches", [])]
+        remeshes = [RemeshRecord.from_dict(r) for r in meta["remeshes"]]
+        charts = [ChartSwitch.from_dict(c) for c in meta.get("chart_switches", [])]
         counts = list(meta["counts"])
         next_check, next_save = meta["next_check"], meta["next_save"]
         wall_before, switches_before = meta["wall_integration"], meta["rbrsd_switches"]
@@ -1114,7 +1106,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                     loop_following=loop_following, remesh_interval=remesh_dt,
                     moving_mesh=moving_mesh,
                     next_check=next_check, next_save=next_save,
-                    remeshes=remeshes, chart_switches=charts,
+                    remeshes=[r.to_dict() for r in remeshes],
+                    chart_switches=[c.to_dict() for c in charts],
                     wall_integration=wall_before + time.perf_counter() - wall_int0,
                     rbrsd_switches=switches_before + int(sum(len(d.switches) for d in devs
                                                              if d is not None)),
@@ -1181,7 +1174,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                     c = switch_chart(mbs, v, t_target, psi=forced_chart(t_target),
                                      accelerations=acc[:2])
                     if c is not None:
-                        c["rope"] = j
+                        c.rope = j
                         changed.append(c)
                         charts.append(c)
             if resplit is not None:
@@ -1192,7 +1185,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 for j, v in enumerate(items.views):        # each rope of a set on its own
                     r = remesh_loop_following(mbs, v, t_target)
                     if r is not None:
-                        r["rope"] = j
+                        r.rope = j
                         changed.append(r)
                         remeshes.append(r)
             if changed:
@@ -1204,19 +1197,15 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 solver.FinalizeSolver(mbs, ss)
                 ss.timeIntegration.startTime = t_target
                 ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
-                only_charts = all("psi_from" in r for r in changed)
+                only_charts = all(isinstance(r, ChartSwitch) for r in changed)
                 solver = _start_solver(mbs, items, ss, t_target, h=hh,
                                        accelerations=acc if only_charts else None)
                 newton_policy.restarted(solver)
                 F1 = _attachment_forces(mbs, items)
                 for r in changed:
-                    F0 = r["attachment_force_before"]
-                    r["attachment_force_after"] = F1
-                    # a restart that carries the multipliers over does not measure them
-                    r["force_jump"] = (float("nan") if only_charts else
-                                       float(np.max(np.abs(F1 - F0))
-                                             / max(np.max(np.abs(F0)), 1e-300)))
-                    r["wall"] = time.perf_counter() - wall_r   # remap + Assemble + restart
+                    # a restart that carries the multipliers over does not measure them;
+                    # wall: remap + Assemble + restart
+                    r.restarted(F1, wall=time.perf_counter() - wall_r, measured=not only_charts)
             now = time.perf_counter()
             tm = solver.timer
             wall_at_output.append((t_target, wall_before + now - wall_int0,

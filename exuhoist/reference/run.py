@@ -24,6 +24,7 @@ from ..solution import BalanceRopeHistory, Solution, chart_info, contact_info, n
 from ..tension import rope_end_tensions
 from ..timegrid import time_grid
 from ..trip import stored_trip
+from ..records import ChartSwitch, RemeshRecord
 from ..runfolder import locked
 from .genalpha import GeneralizedAlpha, NewtonOptions
 from .system import HoistSystem
@@ -92,10 +93,9 @@ def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
     friction state kept (no restart transient: the remapped fields are the old ones wherever
     the mesh refines); "consistent": restart with the consistent (acc, lam, stuck lam_T) of
     the remapped (q, v) on the new mesh, a = acc.
-    Returns None (no shift) or a dict: t, k, s_loop, energy_before/after (balance-rope strain +
-    kinetic), energy_jump (relative), attachment_force_before/after (2,) (the Y multipliers of
-    the attachment constraints from the consistent acceleration problem: the force of the
-    balance rope on each conveyance) and its relative jump."""
+    Returns None (no shift) or a records.RemeshRecord: energies = balance-rope strain +
+    kinetic, attachment forces (2,) = the Y multipliers of the attachment constraints from the
+    consistent acceleration problem (the force of the balance rope on each conveyance)."""
     if acceleration not in ("remap", "consistent"):
         raise ValueError("acceleration must be 'remap' or 'consistent'")
     wall0 = time.perf_counter()
@@ -128,13 +128,11 @@ def remesh_loop_following(S, ga, *, acceleration="remap", force=False, k=None):
         ga.set_state(t, q, v, acc1, a=acc1.copy(), lam=lam1)
         ga.lam_T = lamT1
     ga._lu = None                       # the iteration matrix belongs to the old mesh
-    F0, F1 = lam0[[3, 6]], lam1[[3, 6]]
-    return dict(t=float(t), k=int(k), s_loop=float(s_loop), energy_before=float(E0),
-                energy_after=float(E1), energy_jump=float((E1 - E0) / abs(E0)),
-                attachment_force_before=F0, attachment_force_after=F1,
-                force_jump=float(np.max(np.abs(F1 - F0)) / max(np.max(np.abs(F0)), 1e-300)),
-                fine_part_centre_after=fine_part_centre(step_mesh),
-                wall=time.perf_counter() - wall0)
+    rec = RemeshRecord(t=float(t), k=int(k), s_loop=float(s_loop), energy_before=float(E0),
+                       energy_after=float(E1), attachment_force_before=lam0[[3, 6]],
+                       fine_part_centre_after=fine_part_centre(step_mesh))
+    rec.restarted(lam1[[3, 6]], wall=time.perf_counter() - wall0)
+    return rec
 
 
 def switch_chart(S, ga, psi=None):
@@ -142,7 +140,7 @@ def switch_chart(S, ga, psi=None):
     integrator's current time, if a node tangent came within 37 degrees (asin 0.6) of the current chart's
     singular axis (kinematics.choose_chart; or to the given psi). q, v are carried over by
     kinematics.remap_chart and the integrator restarts with the consistent (acc, lam, stuck
-    lam_T) of the new chart. Returns None or the record of plugin.run.switch_chart."""
+    lam_T) of the new chart. Returns None or a records.ChartSwitch."""
     if psi is False:
         return None
     iB, nn = S.iB, S.el.n_nodes
@@ -165,14 +163,13 @@ def switch_chart(S, ga, psi=None):
     ga.set_state(t, q, v, acc1, a=acc1.copy(), lam=lam1)
     ga.lam_T = lamT1
     ga._lu = None
-    F0, F1 = lam0[[3, 6]], lam1[[3, 6]]
-    return dict(t=float(t), psi_from=float(psi0), psi_to=float(psi),
-                distance_before=float(np.min(singular_distance(X[:, 4:7], psi0))),
-                distance_after=float(np.min(singular_distance(X[:, 4:7], psi))),
-                energy_before=float(E0), energy_after=float(E1),
-                energy_jump=float((E1 - E0) / abs(E0)),
-                attachment_force_before=F0, attachment_force_after=F1,
-                force_jump=float(np.max(np.abs(F1 - F0)) / max(np.max(np.abs(F0)), 1e-300)))
+    rec = ChartSwitch(t=float(t), psi_from=float(psi0), psi_to=float(psi),
+                      distance_before=float(np.min(singular_distance(X[:, 4:7], psi0))),
+                      distance_after=float(np.min(singular_distance(X[:, 4:7], psi))),
+                      energy_before=float(E0), energy_after=float(E1),
+                      attachment_force_before=lam0[[3, 6]])
+    rec.restarted(lam1[[3, 6]])
+    return rec
 
 
 def _acceleration(S, q, v, t, lamT, stick=None):
