@@ -14,7 +14,7 @@ __all__ = ["Scenario", "ScenarioError", "balance_rope_mesh", "BalanceRopeMesh", 
 
 def __getattr__(name):
     if name == "SimulationError":       # a failed integration (its .partial keeps the results)
-        from .plugin.run import SimulationError
+        from .progress import SimulationError
         return SimulationError
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 

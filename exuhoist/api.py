@@ -146,5 +146,5 @@ def _no_checkpoint(run_dir) -> str:
             return (f"{run_dir} has {name} but no checkpoint.npz: the checkpoint was removed or "
                     f"the run was written by an older exuhoist; run it again")
     return (f"{run_dir} holds no checkpoint.npz: no run was made here, or it was stopped (killed) "
-            f"before its first checkpoint (written after checkpoint_every wall seconds, 60 by "
-            f"default, every 5 simulated seconds, and on Ctrl-C or SIGTERM); run it again")
+            f"before its first checkpoint (written every save_every simulated seconds, 5 by "
+            f"default, and on Ctrl-C or SIGTERM); run it again")

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .api import BACKENDS, NotBuiltError
+from .progress import SAVE_EVERY
 from .scenario import Scenario, ScenarioError, derived_sources, iter_fields
 from .timegrid import time_grid
 
@@ -35,8 +36,8 @@ def _output_folder(out, scenario, force=False, need_bytes=0):
         yield out
 
 
-def _wall_seconds(text):
-    """--checkpoint-every: a non-negative, finite number of wall seconds."""
+def _seconds(text):
+    """--checkpoint-every: a non-negative, finite number of (simulated) seconds."""
     try:
         v = float(text)
     except ValueError:
@@ -207,7 +208,7 @@ def cmd_run(args) -> int:
                 print(f"exuhoist: resuming the run in {out} (static equilibrium first)",
                       file=sys.stderr)
             return _finish(out, lambda: resume(out, t_end=args.t_end, progress=True,
-                                               checkpoint_every=args.checkpoint_every))
+                                               save_every=args.checkpoint_every))
     sc = _scenario(args.scenario)
     if args.set:
         from .studies import parse_set
@@ -219,8 +220,7 @@ def cmd_run(args) -> int:
                      sc.output.interval, warn=False)    # refused before any work
     from .resources import check_run, output_bytes
     check_run(sc, grid.t_end, grid.output_interval)
-    every = dict(checkpoint_every=args.checkpoint_every) if backend == "exudyn" else \
-        dict(partial_every=args.checkpoint_every)
+    every = dict(save_every=args.checkpoint_every)
     if getattr(args, "moving_mesh", False) and getattr(args, "loop_following", False):
         raise ScenarioError("--moving-mesh and --loop-following exclude each other")
     if getattr(args, "moving_mesh", False):
@@ -262,7 +262,7 @@ def _finish(out, run) -> int:
     try:
         sol = run()
     except RuntimeError as exc:
-        partial = getattr(exc, "partial", None)      # plugin.run.SimulationError
+        partial = getattr(exc, "partial", None)      # progress.SimulationError
         if partial is None:
             raise
         print(f"\nexuhoist: {exc}", file=sys.stderr)
@@ -343,10 +343,10 @@ def main(argv=None) -> int:
     a.add_argument("--output-interval", type=float, default=None, help="output interval [s]")
     a.add_argument("--force", action="store_true",
                    help="replace another scenario's results in the output folder")
-    a.add_argument("--checkpoint-every", type=_wall_seconds, default=60.0, metavar="SECONDS",
-                   help="wall seconds between checkpoints (solution.partial.npz and, exudyn "
-                        "backend, checkpoint.npz; also every 5 simulated s; 0: at every output; "
-                        "default %(default)g)")
+    a.add_argument("--checkpoint-every", type=_seconds, default=SAVE_EVERY, metavar="SECONDS",
+                   help="simulated seconds between checkpoints (solution.partial.npz and, "
+                        "exudyn backend, checkpoint.npz; 0: at every output; default "
+                        "%(default)g)")
     a.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the interrupted (or extend the finished) run stored in DIR "
                         "(exudyn backend); --t-end sets the new end time")

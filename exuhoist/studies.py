@@ -406,9 +406,8 @@ def run_case(case_dir, case_id, updates, t_end, backend,
                     sol = exuhoist.resume(case_dir, t_end=t_end, progress=True,
                                           save_every=checkpoint_every)
                 else:
-                    opts = dict(save_every=checkpoint_every) if backend == "exudyn" else {}
                     sol = exuhoist.simulate(sc, t_end=t_end, backend=backend, progress=True,
-                                            out_dir=case_dir, **opts)
+                                            out_dir=case_dir, save_every=checkpoint_every)
                     if not (case_dir / "solution.npz").exists():
                         sol.save(case_dir / "solution.npz")
                 for w in caught:

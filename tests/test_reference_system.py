@@ -230,7 +230,7 @@ def test_energy_conserved_without_damping_and_friction():
 # ------------------------------------------------------------------------- output, RBRSD
 def test_small_trip_output_partial_file_and_round_trip(tmp_path):
     sc = small()
-    sol = simulate(sc, 1.0, progress=False, out_dir=tmp_path, partial_every=0.0)
+    sol = simulate(sc, 1.0, progress=False, out_dir=tmp_path, save_every=0.0)
     nt = len(sol.t)
     assert nt == 21 and sol.t[0] == 0.0
     nn = S_nodes = len(sol.balance_rope.s)
@@ -267,7 +267,7 @@ def test_partial_file_written_when_interrupted(tmp_path):
         return orig(q, v, t)
     S.force = force
     with pytest.raises(Stop):
-        simulate(sc, 1.0, progress=False, out_dir=tmp_path, partial_every=0.0, system=S)
+        simulate(sc, 1.0, progress=False, out_dir=tmp_path, save_every=0.0, system=S)
     part = load(tmp_path / "solution.partial.npz")
     assert part.info["partial"] and 0.25 <= part.t[-1] <= 0.3
 

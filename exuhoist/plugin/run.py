@@ -7,8 +7,8 @@ Jacobian per step: docs/exudyn_notes.md d) is initialised ONCE and advanced outp
 output interval (MainSolverImplicitSecondOrder.SolveSteps with it.endTime moved on: the
 integrator state, incl. the algorithmic accelerations, carries over exactly -- checked against
 one SolveSystem call to round-off). After each interval the outputs are read from the state;
-every ``save_every`` simulated seconds and every ``checkpoint_every`` wall seconds the partial
-Solution and a checkpoint are written to out_dir.
+at the first output after every ``save_every`` simulated seconds (progress.SavePolicy) the
+partial Solution and a checkpoint are written to out_dir.
 Outputs as the NumPy reference (reference/run.py): conveyance = total q_C (static + dynamic,
 positive down, relative to the rigid motion); hoisting_left/right = nodal w; balance rope r, phi;
 end twist rates; RBRSD slip flags and the friction torque on the rope ends.
@@ -39,6 +39,8 @@ from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
 from ..clearance import set_clearance, set_linking
 from ..timegrid import time_grid
+from ..progress import (CHECKPOINT_NAME, PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy,
+                        SimulationError)
 from ..records import ChartSwitch, RemeshRecord
 from ..runfolder import atomic_write, locked
 from .rbrsd import attach_solver, configure_settings
@@ -48,8 +50,6 @@ from ..trip import stored_trip
 __all__ = ["simulate", "resume", "read_checkpoint", "SimulationError", "build_hoist", "hoist_settings",
            "remesh_loop_following", "switch_chart", "PARTIAL_NAME", "CHECKPOINT_NAME"]
 
-PARTIAL_NAME = "solution.partial.npz"
-CHECKPOINT_NAME = "checkpoint.npz"
 
 
 def hoist_settings(scenario, t_end, h=None, rho_inf=None, newton_rtol=None, newton_atol=1e-4,
@@ -624,8 +624,8 @@ def read_checkpoint(run_dir):
     path = run_dir / CHECKPOINT_NAME
     if not path.exists():
         raise FileNotFoundError(f"{path} not found: {run_dir} holds no resumable run (a run "
-                                f"writes its checkpoint every checkpoint_every wall seconds and "
-                                f"every save_every simulated seconds)")
+                                f"writes its checkpoint every save_every simulated seconds, 5 by "
+                                f"default)")
     try:
         z = _read_npz(path)
         snap = {k: z[k] for k in z if k != "meta_json"}
@@ -770,16 +770,6 @@ def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
                     _resume=(snap, meta, part), **options)
 
 
-class SimulationError(RuntimeError):
-    """The time integration stopped before t_end. ``partial`` is the Solution up to the last
-    output before the failure (t_kept); with an out_dir it is also written there with the
-    checkpoint (``exuhoist run --resume DIR`` can continue after a change of settings)."""
-
-    def __init__(self, message, t_failed, t_kept, partial):
-        super().__init__(message)
-        self.t_failed, self.t_kept, self.partial = t_failed, t_kept, partial
-
-
 def _first_line(text):
     lines = [ln.strip() for ln in str(text).splitlines() if ln.strip()]
     for ln in lines:
@@ -837,26 +827,6 @@ class _StopRequest:
         self._old = {}
 
 
-class _Progress:
-    """One line on stderr: simulated time, wall time, ETA."""
-
-    def __init__(self, enabled, t_start=0.0):
-        self.enabled, self.t_start = enabled, float(t_start)
-
-    def __call__(self, t, t_end, wall, extra=""):
-        """wall: seconds since t_start (a resumed run's ETA counts from where it resumed)."""
-        if not self.enabled:
-            return
-        span = t_end - self.t_start
-        frac = min(1.0, (t - self.t_start) / span) if span > 0 else 1.0
-        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
-        sys.stderr.write(f"\r[exudyn] t = {t:8.3f} / {t_end:g} s | wall {wall:8.1f} s | "
-                         f"ETA {eta:8.1f} s {extra}")
-        if frac >= 1.0:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-
 def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bool:
     """simulate(moving_mesh=None): the axially moving mesh for one balance rope whose mesh
     allows it (parts I and IX of equal elements, as the re-split needs), unless a
@@ -877,7 +847,8 @@ def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bo
 @locked("out_dir")
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *, h=None,
              rho_inf=None, newton_atol=1e-4, newton_rtol=None, modified_newton="adaptive",
-             static=None, save_every=5.0, checkpoint_every=60.0, verbose=0, hoist_options=None,
+             static=None, save_every=SAVE_EVERY, save_every_wall=None, verbose=0,
+             hoist_options=None,
              loop_following=None, remesh_interval=None, chart_following=True,
              moving_mesh=False, newton_options=None, _resume=None) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end with Exudyn; returns a
@@ -886,10 +857,11 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     output_interval: default scenario.output.interval (rounded to whole steps); h / rho_inf
     override scenario.solver; static: a StaticSolution to start from (default:
     plugin.static.solve_static); out_dir: ``solution.partial.npz`` and ``checkpoint.npz``
-    written every ``save_every`` simulated seconds and every ``checkpoint_every`` wall seconds
-    (at the first output after; 0: at every output), whichever comes first (the partial file
-    is removed at the end, when ``solution.npz`` is written there; the folder is locked for
-    the run, runfolder.py); hoist_options: keywords for add_hoist;
+    written at the first output after every ``save_every`` simulated seconds (default 5; 0: at
+    every output) and, if ``save_every_wall`` is given, also after that many wall seconds
+    without a save (progress.SavePolicy; the partial file is removed at the end, when
+    ``solution.npz`` is written there; the folder is locked for the run, runfolder.py);
+    hoist_options: keywords for add_hoist;
     newton_rtol (default scenario.solver.newton_rtol), newton_atol: Newton tolerances;
     modified_newton: True (modified Newton, a Jacobian per step), False (full Newton) or
     "adaptive" (default, _NewtonPolicy: modified, and full Newton for a while wherever more
@@ -1065,7 +1037,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                      wall_time_build=wall_build, t_end=float(t_end),
                      t_end_requested=grid.t_end_requested)
     counts = [0, 0]              # Newton iterations / Jacobians of solvers closed by a remesh
-    next_save = save_every
+    saves = SavePolicy(save_every, save_every_wall)
     t_now, k_start, wall_before, switches_before = 0.0, 0, 0.0, 0
     if _resume is not None:
         snap0, meta, part = _resume
@@ -1081,7 +1053,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         remeshes = [RemeshRecord.from_dict(r) for r in meta["remeshes"]]
         charts = [ChartSwitch.from_dict(c) for c in meta.get("chart_switches", [])]
         counts = list(meta["counts"])
-        next_check, next_save = meta["next_check"], meta["next_save"]
+        next_check, saves.next_save = meta["next_check"], float(meta["next_save"])
         wall_before, switches_before = meta["wall_integration"], meta["rbrsd_switches"]
         if "newton_policy" in snap0:
             import json
@@ -1094,8 +1066,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     newton_policy.restarted(solver)
     if _resume is None:
         record(0.0)
-    prog = _Progress(progress, t_now)
-    wall_int0 = last = time.perf_counter()
+    prog = Progress(progress, "exudyn", t_now)
+    wall_int0 = time.perf_counter()
     snap = _snapshot(mbs, items, t_now, k_start, solver, newton_policy)
 
     def meta_now():
@@ -1105,7 +1077,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                             counts[1] + int(it_now.newtonJacobiCount)],
                     loop_following=loop_following, remesh_interval=remesh_dt,
                     moving_mesh=moving_mesh,
-                    next_check=next_check, next_save=next_save,
+                    next_check=next_check, next_save=saves.next_save,
                     remeshes=[r.to_dict() for r in remeshes],
                     chart_switches=[c.to_dict() for c in charts],
                     wall_integration=wall_before + time.perf_counter() - wall_int0,
@@ -1116,7 +1088,6 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     def save_partial(**extra):
         """solution.partial.npz + checkpoint.npz, both ending at the last snapshot."""
         n_rec = snap["k_out"] + 1                 # outputs 0..k_out
-        last_save[0] = time.perf_counter()
         out_dir.mkdir(parents=True, exist_ok=True)
         build(dict(base_info, partial=True, t_reached=snap["t"], **extra), n_rec).save(
             out_dir / PARTIAL_NAME)
@@ -1124,7 +1095,6 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
 
     wall_at_output = []          # (t, integration wall s, Newton iterations, Jacobians, timers)
     timers = [0.0] * len(TIMER_FIELDS)      # Exudyn's timers of solvers closed by a restart
-    last_save = [time.perf_counter()]
     stop = _StopRequest()
     try:
         for k in range(k_start + 1, n_out + 1):
@@ -1213,14 +1183,10 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                                    counts[1] + int(solver.it.newtonJacobiCount))
                                   + tuple(timers[j] + getattr(tm, f)
                                           for j, f in enumerate(TIMER_FIELDS)))
-            if now - last >= 1.0 or k == n_out:
-                prog(t_target, t_end, now - wall_int0)
-                last = now
+            prog(t_target, t_end, now - wall_int0)
             snap = _snapshot(mbs, items, t_target, k, solver, newton_policy)
-            due_wall = time.perf_counter() - last_save[0] >= checkpoint_every
-            if out_dir is not None and k < n_out and (t_target >= next_save - 1e-9 or due_wall):
-                if t_target >= next_save - 1e-9:
-                    next_save += save_every
+            if out_dir is not None and k < n_out and saves.due(t_target):
+                saves.saved(t_target)
                 save_partial()
     except KeyboardInterrupt:
         stop.restore()

@@ -11,7 +11,6 @@ are remapped with the same linear Hermite map, so the integration continues with
 """
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
@@ -24,14 +23,13 @@ from ..solution import BalanceRopeHistory, Solution, chart_info, contact_info, n
 from ..tension import rope_end_tensions
 from ..timegrid import time_grid
 from ..trip import stored_trip
+from ..progress import PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy, SimulationError
 from ..records import ChartSwitch, RemeshRecord
 from ..runfolder import locked
-from .genalpha import GeneralizedAlpha, NewtonOptions
+from .genalpha import GeneralizedAlpha, NewtonFailure, NewtonOptions
 from .system import HoistSystem
 
 __all__ = ["simulate", "make_integrator", "remesh_loop_following", "switch_chart"]
-
-PARTIAL_NAME = "solution.partial.npz"
 
 
 def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None,
@@ -292,28 +290,10 @@ def _drive(system, ga, t_end, dt_out, callback, progress, events, progress_inter
     return time.perf_counter() - wall0
 
 
-class _Progress:
-    """One-line progress bar on stderr: simulated time, wall time, ETA."""
-
-    def __init__(self, enabled):
-        self.enabled = enabled
-
-    def __call__(self, t, t_end, wall):
-        if not self.enabled:
-            return
-        frac = min(1.0, t / t_end) if t_end > 0 else 1.0
-        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
-        bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
-        sys.stderr.write(f"\r[{bar}] t = {t:8.3f} / {t_end:g} s | wall {wall:8.1f} s | "
-                         f"ETA {eta:8.1f} s ")
-        if frac >= 1.0:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-
 @locked("out_dir")
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *,
-             h=None, rho_inf=None, reuse_jacobian=False, partial_every=60.0, system=None,
+             h=None, rho_inf=None, reuse_jacobian=False, save_every=SAVE_EVERY,
+             save_every_wall=None, system=None,
              initial=None, initial_friction="static", start="consistent",
              loop_following=None, remesh_interval=None, remesh_acceleration="remap",
              chart_following=True, **system_options) -> Solution:
@@ -321,9 +301,14 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
 
     output_interval defaults to scenario.output.interval; h / rho_inf override scenario.solver;
     reuse_jacobian: modified Newton (keep the LU while it converges); initial_friction, start:
-    see make_integrator; out_dir: write ``solution.partial.npz`` there every ``partial_every``
-    wall seconds (an interrupted run keeps what it computed) and ``solution.npz`` at the end
-    (the folder is locked for the run, runfolder.py); system_options go to HoistSystem (e.g. quadratic_velocity=False).
+    see make_integrator; out_dir: write ``solution.partial.npz`` there at the first output
+    after every ``save_every`` simulated seconds (default 5; 0: at every output; and after
+    ``save_every_wall`` wall seconds without a save, if given: progress.SavePolicy, as in the
+    Exudyn backend) and when the integration stops with an exception (a KeyboardInterrupt, a
+    failed step: info ``interrupted`` / ``failed``; the run is not resumable, it keeps what it
+    computed), ``solution.npz`` at the end (the folder is locked for the run, runfolder.py);
+    a Newton failure raises progress.SimulationError with the outputs so far (``partial``);
+    system_options go to HoistSystem (e.g. quadratic_velocity=False).
     Solution.conveyance is the total q_C (= w[2n]: static + dynamic, positive down, relative to
     the rigid hoisting motion); info holds q_CL0/q_CR0 (static part), wall time, steps, Newton
     statistics and wall seconds per simulated second.
@@ -365,10 +350,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s",
                            "contact", "T_sheave", "T_conv", "acc_conv", "F_att")}
     out_dir = Path(out_dir) if out_dir is not None else None
-    last_write = [time.perf_counter()]
-
-    def node_s():
-        return node_s_history(rec["s"], mesh0.node_s)
+    saves = SavePolicy(save_every, save_every_wall)
 
     def on_output(g):
         if g.t >= t_end - 1e-9 * max(1.0, t_end):
@@ -389,17 +371,21 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
             remeshes.append(r)
 
     def build(info):
-        qb_r = np.array(rec["r"]) if rec["r"] else np.zeros((0, nn, 3))
-        return Solution(scenario=scenario, t=np.array(rec["t"]), conveyance=np.array(rec["conv"]),
-                        balance_rope=BalanceRopeHistory(node_s(), qb_r,
-                                                        np.array(rec["phi"])),
-                        end_twist_rate=np.array(rec["rate"]), rbrsd_slip=np.array(rec["slip"]),
-                        rbrsd_torque=np.array(rec["torque"]), hoisting_left=np.array(rec["wl"]),
-                        hoisting_right=np.array(rec["wr"]), backend="numpy", info=info,
-                        sheave_tension=np.array(rec["T_sheave"]).reshape(-1, 2),
-                        conveyance_tension=np.array(rec["T_conv"]).reshape(-1, 2),
-                        conveyance_acceleration=np.array(rec["acc_conv"]).reshape(-1, 2),
-                        attachment_force=np.array(rec["F_att"]).reshape(-1, 2, 3),
+        # the outputs recorded completely (an exception inside callback leaves a last row
+        # without its later channels)
+        n = len(rec["F_att"])
+        R = {key: v[:n] for key, v in rec.items()}
+        qb_r = np.array(R["r"]) if R["r"] else np.zeros((0, nn, 3))
+        return Solution(scenario=scenario, t=np.array(R["t"]), conveyance=np.array(R["conv"]),
+                        balance_rope=BalanceRopeHistory(node_s_history(R["s"], mesh0.node_s),
+                                                        qb_r, np.array(R["phi"])),
+                        end_twist_rate=np.array(R["rate"]), rbrsd_slip=np.array(R["slip"]),
+                        rbrsd_torque=np.array(R["torque"]), hoisting_left=np.array(R["wl"]),
+                        hoisting_right=np.array(R["wr"]), backend="numpy", info=info,
+                        sheave_tension=np.array(R["T_sheave"]).reshape(-1, 2),
+                        conveyance_tension=np.array(R["T_conv"]).reshape(-1, 2),
+                        conveyance_acceleration=np.array(R["acc_conv"]).reshape(-1, 2),
+                        attachment_force=np.array(R["F_att"]).reshape(-1, 2, 3),
                         trip=stored_trip(S.trip, scenario, t_end, ga.h))
 
     def callback(g):
@@ -423,16 +409,40 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         rec["T_conv"].append(Tc)
         rec["acc_conv"].append(acc)
         rec["F_att"].append(F)
-        if out_dir is not None and time.perf_counter() - last_write[0] >= partial_every:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            build(dict(partial=True, t_reached=float(g.t))).save(out_dir / PARTIAL_NAME)
-            last_write[0] = time.perf_counter()
+        if (out_dir is not None and g.t < t_end - 1e-9 * max(1.0, t_end)
+                and saves.due(g.t)):
+            saves.saved(g.t)
+            save_partial()
+
+    def save_partial(**extra):
+        out_dir.mkdir(parents=True, exist_ok=True)
+        n = len(rec["F_att"])
+        build(dict(partial=True, t_reached=float(rec["t"][n - 1]), **extra)).save(
+            out_dir / PARTIAL_NAME)
 
     mesh0 = S.mesh
     try:
-        wall_int = _drive(S, ga, t_end, dt_out, callback, _Progress(progress),
+        wall_int = _drive(S, ga, t_end, dt_out, callback, Progress(progress, "numpy"),
                           _events(S.trip, t_end),
                           on_output=on_output if (loop_following or chart_following) else None)
+    except BaseException as exc:
+        if not rec["F_att"]:
+            raise
+        # keep the outputs computed so far
+        why = (dict(interrupted=True) if isinstance(exc, KeyboardInterrupt) else
+               dict(failed=True, t_failed=float(ga.t), error=str(exc).split("\n")[0]))
+        if out_dir is not None:
+            save_partial(**why)
+        if isinstance(exc, NewtonFailure):
+            n = len(rec["F_att"])
+            t_kept = float(rec["t"][n - 1])
+            kept = f"results up to t = {t_kept:g} s are kept" + (
+                "" if out_dir is None else f" in {out_dir / PARTIAL_NAME}")
+            raise SimulationError(f"the reference time integration failed: {exc}; {kept}",
+                                  t_failed=float(exc.t), t_kept=t_kept,
+                                  partial=build(dict(partial=True, t_reached=t_kept, **why))
+                                  ) from exc
+        raise
     finally:
         if S.mesh is not mesh0:           # the system (maybe the caller's) back to its mesh
             S.set_balance_rope_mesh(mesh0)
