@@ -7,8 +7,8 @@ Jacobian per step: docs/exudyn_notes.md d) is initialised ONCE and advanced outp
 output interval (MainSolverImplicitSecondOrder.SolveSteps with it.endTime moved on: the
 integrator state, incl. the algorithmic accelerations, carries over exactly -- checked against
 one SolveSystem call to round-off). After each interval the outputs are read from the state;
-every ``save_every`` simulated seconds and every ``checkpoint_every`` wall seconds the partial
-Solution and a checkpoint are written to out_dir.
+at the first output after every ``save_every`` simulated seconds (progress.SavePolicy) the
+partial Solution and a checkpoint are written to out_dir.
 Outputs as the NumPy reference (reference/run.py): conveyance = total q_C (static + dynamic,
 positive down, relative to the rigid motion); hoisting_left/right = nodal w; balance rope r, phi;
 end twist rates; RBRSD slip flags and the friction torque on the rope ends.
@@ -39,6 +39,9 @@ from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
 from ..clearance import set_clearance, set_linking
 from ..timegrid import time_grid
+from ..progress import (CHECKPOINT_NAME, PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy,
+                        SimulationError)
+from ..records import ChartSwitch, RemeshRecord
 from ..runfolder import atomic_write, locked
 from .rbrsd import attach_solver, configure_settings
 from ..tension import rope_end_tensions
@@ -47,8 +50,6 @@ from ..trip import stored_trip
 __all__ = ["simulate", "resume", "read_checkpoint", "SimulationError", "build_hoist", "hoist_settings",
            "remesh_loop_following", "switch_chart", "PARTIAL_NAME", "CHECKPOINT_NAME"]
 
-PARTIAL_NAME = "solution.partial.npz"
-CHECKPOINT_NAME = "checkpoint.npz"
 
 
 def hoist_settings(scenario, t_end, h=None, rho_inf=None, newton_rtol=None, newton_atol=1e-4,
@@ -188,7 +189,7 @@ def remesh_loop_following(mbs, items, t, k=None):
     reference coordinates) together with the unchanged hoisting-rope / conveyance / torsion
     coordinates. The caller re-initialises the solver from it (a consistent restart: Exudyn's
     generalized-alpha computes the initial accelerations of the remapped state).
-    Returns None or the same record as reference.run.remesh_loop_following (energy: strain +
+    Returns None or a records.RemeshRecord, as reference.run.remesh_loop_following (energy: strain +
     kinetic on the reference element chain; attachment force: the Y multipliers of the
     attachment constraints, before = last converged step, after = filled in by simulate() from
     the restarted solver's initial (consistent) multipliers)."""
@@ -206,15 +207,14 @@ def remesh_loop_following(mbs, items, t, k=None):
     _write_rope_state(mbs, items, Xn, Vn, assemble=True)
     E1 = _rope_energy(mbs, items, Xn, Vn)
     # attachment_force_after / force_jump: filled in by simulate() after the solver restart
-    return dict(t=float(t), k=int(k), s_loop=float(s_loop), energy_before=E0, energy_after=E1,
-                energy_jump=float((E1 - E0) / abs(E0)), attachment_force_before=F0,
-                attachment_force_after=np.full(2, np.nan), force_jump=np.nan)
+    return RemeshRecord(t=float(t), k=int(k), s_loop=float(s_loop), energy_before=E0,
+                        energy_after=E1, attachment_force_before=F0)
 
 
 def resplit_moving_mesh(mbs, items, t):
     """Re-split the axially moving mesh (moving_mesh.resplit) at time t when its transition
-    elements have changed by half a coarse element; None or a record like
-    remesh_loop_following's (k = +1 / -1; energy on the mesh at t before and after)."""
+    elements have changed by half a coarse element; None or a records.RemeshRecord
+    (k = +1 / -1, s_loop NaN; energy on the mesh at t before and after)."""
     from ..moving_mesh import resplit, resplit_due
     br = items.balance_rope
     motion = br.coupling.motion
@@ -233,9 +233,8 @@ def resplit_moving_mesh(mbs, items, t):
     _write_rope_state(mbs, items, Xn, Vn, assemble=False)
     items.cache["t_energy"] = t
     E1 = _rope_energy(mbs, items, Xn, Vn)
-    return dict(t=float(t), k=int(k), s_loop=float(np.nan), energy_before=E0, energy_after=E1,
-                energy_jump=float((E1 - E0) / abs(E0)), attachment_force_before=F0,
-                attachment_force_after=np.full(2, np.nan), force_jump=np.nan)
+    return RemeshRecord(t=float(t), k=int(k), s_loop=float(np.nan), energy_before=E0,
+                        energy_after=E1, attachment_force_before=F0)
 
 
 def _set_moving_mesh(items, m):
@@ -489,8 +488,7 @@ def switch_chart(mbs, items, t, psi=None, accelerations=()):
     unchanged, the twist tau kept at the nodes), the torsion object evaluates in the new chart
     (TorsionCoupling.set_chart) and the state is written to the Initial and Current
     configurations; the caller restarts the solver, as after a remesh. Returns None or a
-    record: t, psi_from, psi_to [rad], distance_before/after (smallest |e x t| of the nodes),
-    energy_before/after/jump (as for a remesh) and the attachment forces.
+    records.ChartSwitch (attachment_force_after filled in by simulate() after the restart).
     accelerations: global ODE2 acceleration vectors (the solver's q_tt and algorithmic a_alg)
     whose rope rows are carried to the new chart with the state
     (kinematics.remap_chart_accelerations), in place, for a restart that continues with them
@@ -526,11 +524,9 @@ def switch_chart(mbs, items, t, psi=None, accelerations=()):
     _write_rope_state(mbs, items, Xn, Vn, assemble=False)
     items.cache["t_energy"] = t
     E1 = _rope_energy(mbs, items, Xn, Vn)
-    return dict(t=float(t), psi_from=float(psi0), psi_to=float(psi), distance_before=d0,
-                distance_after=float(np.min(singular_distance(X[:, 4:7], psi))),
-                energy_before=E0, energy_after=E1, energy_jump=float((E1 - E0) / abs(E0)),
-                attachment_force_before=F0, attachment_force_after=np.full(2, np.nan),
-                force_jump=np.nan)
+    return ChartSwitch(t=float(t), psi_from=float(psi0), psi_to=float(psi), distance_before=d0,
+                       distance_after=float(np.min(singular_distance(X[:, 4:7], psi))),
+                       energy_before=E0, energy_after=E1, attachment_force_before=F0)
 
 
 def _write_rope_state(mbs, items, Xn, Vn, assemble):
@@ -690,8 +686,8 @@ def read_checkpoint(run_dir):
     path = run_dir / CHECKPOINT_NAME
     if not path.exists():
         raise FileNotFoundError(f"{path} not found: {run_dir} holds no resumable run (a run "
-                                f"writes its checkpoint every checkpoint_every wall seconds and "
-                                f"every save_every simulated seconds)")
+                                f"writes its checkpoint every save_every simulated seconds, 5 by "
+                                f"default)")
     try:
         z = _read_npz(path)
         snap = {k: z[k] for k in z if k != "meta_json"}
@@ -753,7 +749,7 @@ def _restore(mbs, items, snap, meta):
     if meta.get("moving_mesh"):
         _restore_motion(items, snap)
     else:
-        K = int(sum(r["k"] for r in meta["remeshes"]))
+        K = int(sum(int(r["k"]) for r in meta["remeshes"]))
         m = shifted_mesh(items.mesh, K) if K else items.mesh
         le = np.asarray(snap["element_lengths"], float)
         if m.element_lengths.shape != le.shape or np.max(np.abs(m.element_lengths - le)) > 1e-9:
@@ -836,16 +832,6 @@ def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
                     _resume=(snap, meta, part), **options)
 
 
-class SimulationError(RuntimeError):
-    """The time integration stopped before t_end. ``partial`` is the Solution up to the last
-    output before the failure (t_kept); with an out_dir it is also written there with the
-    checkpoint (``exuhoist run --resume DIR`` can continue after a change of settings)."""
-
-    def __init__(self, message, t_failed, t_kept, partial):
-        super().__init__(message)
-        self.t_failed, self.t_kept, self.partial = t_failed, t_kept, partial
-
-
 def _first_line(text):
     lines = [ln.strip() for ln in str(text).splitlines() if ln.strip()]
     for ln in lines:
@@ -903,26 +889,6 @@ class _StopRequest:
         self._old = {}
 
 
-class _Progress:
-    """One line on stderr: simulated time, wall time, ETA."""
-
-    def __init__(self, enabled, t_start=0.0):
-        self.enabled, self.t_start = enabled, float(t_start)
-
-    def __call__(self, t, t_end, wall, extra=""):
-        """wall: seconds since t_start (a resumed run's ETA counts from where it resumed)."""
-        if not self.enabled:
-            return
-        span = t_end - self.t_start
-        frac = min(1.0, (t - self.t_start) / span) if span > 0 else 1.0
-        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
-        sys.stderr.write(f"\r[exudyn] t = {t:8.3f} / {t_end:g} s | wall {wall:8.1f} s | "
-                         f"ETA {eta:8.1f} s {extra}")
-        if frac >= 1.0:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-
 def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bool:
     """simulate(moving_mesh=None): the axially moving mesh for one balance rope whose mesh
     allows it (parts I and IX of equal elements, as the re-split needs), unless a
@@ -943,7 +909,8 @@ def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bo
 @locked("out_dir")
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *, h=None,
              rho_inf=None, newton_atol=1e-4, newton_rtol=None, modified_newton="adaptive",
-             static=None, save_every=5.0, checkpoint_every=60.0, verbose=0, hoist_options=None,
+             static=None, save_every=SAVE_EVERY, save_every_wall=None, verbose=0,
+             hoist_options=None,
              loop_following=None, remesh_interval=None, chart_following=True,
              moving_mesh=None, newton_options=None, _resume=None) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end with Exudyn; returns a
@@ -952,10 +919,11 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     output_interval: default scenario.output.interval (rounded to whole steps); h / rho_inf
     override scenario.solver; static: a StaticSolution to start from (default:
     plugin.static.solve_static); out_dir: ``solution.partial.npz`` and ``checkpoint.npz``
-    written every ``save_every`` simulated seconds and every ``checkpoint_every`` wall seconds
-    (at the first output after; 0: at every output), whichever comes first (the partial file
-    is removed at the end, when ``solution.npz`` is written there; the folder is locked for
-    the run, runfolder.py); hoist_options: keywords for add_hoist;
+    written at the first output after every ``save_every`` simulated seconds (default 5; 0: at
+    every output) and, if ``save_every_wall`` is given, also after that many wall seconds
+    without a save (progress.SavePolicy; the partial file is removed at the end, when
+    ``solution.npz`` is written there; the folder is locked for the run, runfolder.py);
+    hoist_options: keywords for add_hoist;
     newton_rtol (default scenario.solver.newton_rtol), newton_atol: Newton tolerances;
     modified_newton: True (modified Newton, a Jacobian per step), False (full Newton) or
     "adaptive" (default, _NewtonPolicy: modified, and full Newton for a while wherever more
@@ -1134,7 +1102,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                      wall_time_build=wall_build, t_end=float(t_end),
                      t_end_requested=grid.t_end_requested)
     counts = [0, 0]              # Newton iterations / Jacobians of solvers closed by a remesh
-    next_save = save_every
+    saves = SavePolicy(save_every, save_every_wall)
     t_now, k_start, wall_before, switches_before = 0.0, 0, 0.0, 0
     if _resume is not None:
         snap0, meta, part = _resume
@@ -1147,14 +1115,10 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                              f"{t_end:g} s (pass a later t_end to extend it)")
         _restore(mbs, items, snap0, meta)
         _restore_records(rec, part, nn, items.contact is not None)
-        remeshes = [dict(r, attachment_force_before=np.asarray(r["attachment_force_before"]),
-                         attachment_force_after=np.asarray(r["attachment_force_after"]))
-                    for r in meta["remeshes"]]
-        charts = [dict(c, attachment_force_before=np.asarray(c["attachment_force_before"]),
-                       attachment_force_after=np.asarray(c["attachment_force_after"]))
-                  for c in meta.get("chart_switches", [])]
+        remeshes = [RemeshRecord.from_dict(r) for r in meta["remeshes"]]
+        charts = [ChartSwitch.from_dict(c) for c in meta.get("chart_switches", [])]
         counts = list(meta["counts"])
-        next_check, next_save = meta["next_check"], meta["next_save"]
+        next_check, saves.next_save = meta["next_check"], float(meta["next_save"])
         wall_before, switches_before = meta["wall_integration"], meta["rbrsd_switches"]
         if "newton_policy" in snap0:
             import json
@@ -1167,8 +1131,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     newton_policy.restarted(solver)
     if _resume is None:
         record(0.0)
-    prog = _Progress(progress, t_now)
-    wall_int0 = last = time.perf_counter()
+    prog = Progress(progress, "exudyn", t_now)
+    wall_int0 = time.perf_counter()
     snap = _snapshot(mbs, items, t_now, k_start, solver, newton_policy)
 
     def meta_now():
@@ -1178,8 +1142,9 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                             counts[1] + int(it_now.newtonJacobiCount)],
                     loop_following=loop_following, remesh_interval=remesh_dt,
                     moving_mesh=moving_mesh,
-                    next_check=next_check, next_save=next_save,
-                    remeshes=remeshes, chart_switches=charts,
+                    next_check=next_check, next_save=saves.next_save,
+                    remeshes=[r.to_dict() for r in remeshes],
+                    chart_switches=[c.to_dict() for c in charts],
                     wall_integration=wall_before + time.perf_counter() - wall_int0,
                     rbrsd_switches=switches_before + int(sum(len(d.switches) for d in devs
                                                              if d is not None)),
@@ -1188,7 +1153,6 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     def save_partial(**extra):
         """solution.partial.npz + checkpoint.npz, both ending at the last snapshot."""
         n_rec = snap["k_out"] + 1                 # outputs 0..k_out
-        last_save[0] = time.perf_counter()
         out_dir.mkdir(parents=True, exist_ok=True)
         build(dict(base_info, partial=True, t_reached=snap["t"], **extra), n_rec).save(
             out_dir / PARTIAL_NAME)
@@ -1200,7 +1164,6 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     jumps = [float(x) for x in (find_jumps(t_end) if find_jumps else ()) if x > t_now]
     crossed = []
     timers = [0.0] * len(TIMER_FIELDS)      # Exudyn's timers of solvers closed by a restart
-    last_save = [time.perf_counter()]
     stop = _StopRequest()
     try:
         for k in range(k_start + 1, n_out + 1):
@@ -1277,7 +1240,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                     c = switch_chart(mbs, v, t_target, psi=forced_chart(t_target),
                                      accelerations=acc[:2])
                     if c is not None:
-                        c["rope"] = j
+                        c.rope = j
                         changed.append(c)
                         charts.append(c)
             if resplit is not None:
@@ -1288,7 +1251,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 for j, v in enumerate(items.views):        # each rope of a set on its own
                     r = remesh_loop_following(mbs, v, t_target)
                     if r is not None:
-                        r["rope"] = j
+                        r.rope = j
                         changed.append(r)
                         remeshes.append(r)
             if changed:
@@ -1300,19 +1263,15 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 solver.FinalizeSolver(mbs, ss)
                 ss.timeIntegration.startTime = t_target
                 ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
-                only_charts = all("psi_from" in r for r in changed)
+                only_charts = all(isinstance(r, ChartSwitch) for r in changed)
                 solver = _start_solver(mbs, items, ss, t_target, h=hh,
                                        accelerations=acc if only_charts else None)
                 newton_policy.restarted(solver)
                 F1 = _attachment_forces(mbs, items)
                 for r in changed:
-                    F0 = r["attachment_force_before"]
-                    r["attachment_force_after"] = F1
-                    # a restart that carries the multipliers over does not measure them
-                    r["force_jump"] = (float("nan") if only_charts else
-                                       float(np.max(np.abs(F1 - F0))
-                                             / max(np.max(np.abs(F0)), 1e-300)))
-                    r["wall"] = time.perf_counter() - wall_r   # remap + Assemble + restart
+                    # a restart that carries the multipliers over does not measure them;
+                    # wall: remap + Assemble + restart
+                    r.restarted(F1, wall=time.perf_counter() - wall_r, measured=not only_charts)
             now = time.perf_counter()
             tm = solver.timer
             wall_at_output.append((t_target, wall_before + now - wall_int0,
@@ -1320,14 +1279,10 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                                    counts[1] + int(solver.it.newtonJacobiCount))
                                   + tuple(timers[j] + getattr(tm, f)
                                           for j, f in enumerate(TIMER_FIELDS)))
-            if now - last >= 1.0 or k == n_out:
-                prog(t_target, t_end, now - wall_int0)
-                last = now
+            prog(t_target, t_end, now - wall_int0)
             snap = _snapshot(mbs, items, t_target, k, solver, newton_policy)
-            due_wall = time.perf_counter() - last_save[0] >= checkpoint_every
-            if out_dir is not None and k < n_out and (t_target >= next_save - 1e-9 or due_wall):
-                if t_target >= next_save - 1e-9:
-                    next_save += save_every
+            if out_dir is not None and k < n_out and saves.due(t_target):
+                saves.saved(t_target)
                 save_partial()
     except KeyboardInterrupt:
         stop.restore()
