@@ -836,6 +836,8 @@ def load_summary(solution) -> dict:
     m, tm = min_slip_margin(solution)
     out["min_sheave_slip_margin"] = m
     out["t_min_sheave_slip_margin"] = tm
+    from .hoisting_rope_set import rope_set_summary
+    out.update(rope_set_summary(solution))
     acc = np.asarray(solution.conveyance_acceleration, float)
     F = np.linalg.norm(np.asarray(solution.attachment_force, float), axis=2)
     for j, side in enumerate(("left", "right")):

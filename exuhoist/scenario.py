@@ -23,7 +23,7 @@ from functools import lru_cache
 from typing import Any, Optional, get_type_hints as _get_type_hints
 
 __all__ = [
-    "Scenario", "ScenarioError", "HoistingRopes", "Conveyances", "Sheave", "TripSpec", "EmergencyStop",
+    "Scenario", "ScenarioError", "HoistingRopes", "HoistingRopeOverride", "Conveyances", "Sheave", "TripSpec", "EmergencyStop",
     "Geometry", "BalanceRope", "RopeOverride", "RBRSD", "Contact", "MeshSpec", "SolverSettings", "OutputSettings",
     "field_source", "iter_fields", "derived_sources", "UPPER_BOUNDS", "MAX_BALANCE_ROPE_ELEMENTS",
     "MIN_ELEMENT_LENGTH",
@@ -51,6 +51,20 @@ CHOICE = "choice (not in the paper)"
 
 
 @dataclass(frozen=True)
+class HoistingRopeOverride:
+    """One hoisting rope of a set (``[[hoisting_ropes.ropes]]``, one table per rope, with
+    ``tension_balancing = false``) where it differs from the others, on both sides of the
+    sheave (exuhoist/hoisting_rope_set.py): ``length_offset`` [m] added to the rope's
+    unstretched hanging length on each side; ``groove_radius_offset`` [m] dR of its sheave
+    groove: the groove of radius R + dR moves rope at (R + dR)/R times the sheave speed."""
+    length_offset: float = 0.0
+    groove_radius_offset: float = 0.0
+
+
+HOISTING_ROPE_OVERRIDE_KEYS = ("length_offset", "groove_radius_offset")
+
+
+@dataclass(frozen=True)
 class HoistingRopes:
     """The two equivalent hoisting ropes (MODEL.md s.3)."""
     Q_a_left: float = _f(1.097e8, "N", PAPER + " (Q_a2)", "axial stiffness EA, left rope", min_open=0)
@@ -61,6 +75,17 @@ class HoistingRopes:
                        "at the k=2 excitation 4.8 rad/s", "Kelvin-Voigt damping coefficient", min=0)
     n_elements: int = _f(10, "-", "paper s.4 (10 elements, 21 nodes per rope)",
                          "3-node elements per rope", min_open=0)
+    count: int = _f(1, "-", "paper s.2 (one equivalent rope per side for the set)",
+                    "hoisting ropes per side; Q_a and rho above are the whole set's, each rope "
+                    "has Q_a/count and rho/count (exuhoist/hoisting_rope_set.py)", min_open=0)
+    tension_balancing: bool = _f(True, "-", "paper s.2 (equal tensions: the equivalent rope)",
+                                 "true: the ropes share the load equally (one equivalent rope); "
+                                 "false: each rope its own rod on the same conveyance, with "
+                                 "the per-rope overrides")
+    ropes: tuple[HoistingRopeOverride, ...] = _f((), "m, m", CHOICE + ": none (all ropes alike)",
+                                                 "per-rope overrides (tension_balancing = "
+                                                 "false), one table per rope: {length_offset "
+                                                 "[m], groove_radius_offset [m]}")
 
 
 @dataclass(frozen=True)
@@ -337,6 +362,8 @@ class Scenario:
             problems = _check_trip_profile(self)
         if not problems:
             problems = _check_rope_set(self)
+        if not problems:
+            problems = _check_hoisting_rope_set(self)
         if problems:
             raise ScenarioError(_message(problems))
 
@@ -510,6 +537,8 @@ def _plain(v):
     if isinstance(v, tuple) and v and isinstance(v[0], RopeOverride):
         return [{k: getattr(o, k) for k in ROPE_OVERRIDE_KEYS if getattr(o, k) is not None}
                 for o in v]
+    if isinstance(v, tuple) and v and isinstance(v[0], HoistingRopeOverride):
+        return [{k: getattr(o, k) for k in HOISTING_ROPE_OVERRIDE_KEYS} for o in v]
     return list(v) if isinstance(v, tuple) else v
 
 
@@ -632,6 +661,8 @@ def _coerce(path, value, hint, problems):
         return _coerce_stop(path, value, problems)
     if hint == tuple[RopeOverride, ...]:
         return _coerce_ropes(path, value, problems)
+    if hint == tuple[HoistingRopeOverride, ...]:
+        return _coerce_hoisting_ropes(path, value, problems)
     if getattr(hint, "__origin__", None) is tuple:
         if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__") \
                 or hasattr(value, "ndim") and value.ndim != 1:
@@ -732,6 +763,65 @@ def _coerce_ropes(path, value, problems):
             return value
         out.append(RopeOverride(**kw))
     return tuple(out)
+
+
+def _coerce_hoisting_ropes(path, value, problems):
+    """hoisting_ropes.ropes: a list of tables {length_offset, groove_radius_offset}
+    (``[[hoisting_ropes.ropes]]`` in TOML), or HoistingRopeOverride objects; each value checked
+    here (their number and the ropes' tautness in _check_hoisting_rope_set)."""
+    if value is None:
+        return ()
+    form = "{length_offset = ..., groove_radius_offset = ...}"
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__") \
+            or hasattr(value, "ndim") and value.ndim != 1:
+        problems.append(f"{path} = {_short(value)}: expected a list of tables {form}, one per "
+                        f"rope")
+        return value
+    out = []
+    for k, item in enumerate(value):
+        where = f"{path}[{k}]"
+        if isinstance(item, HoistingRopeOverride):
+            item = {n: getattr(item, n) for n in HOISTING_ROPE_OVERRIDE_KEYS}
+        if not isinstance(item, Mapping):
+            problems.append(f"{where} = {_short(item)}: expected a table {form}")
+            return value
+        bad = [key for key in item if key not in HOISTING_ROPE_OVERRIDE_KEYS]
+        if bad:
+            problems.append(_unknown(f"{where}.{bad[0]}", {f"{where}.{n}": None
+                                                           for n in HOISTING_ROPE_OVERRIDE_KEYS}))
+            return value
+        kw = {}
+        for name in HOISTING_ROPE_OVERRIDE_KEYS:
+            x = item.get(name, 0.0)
+            if not _is_real(x) or not math.isfinite(x):
+                problems.append(f"{where}.{name} = {_short(x)}: expected a finite number of "
+                                f"metres")
+            elif name == "length_offset" and abs(x) > MAX_LENGTH_OFFSET:
+                problems.append(f"{where}.length_offset = {_short(x)}: at most "
+                                f"{MAX_LENGTH_OFFSET:g} m either way (the ropes of a set are "
+                                f"cut to about the same length)")
+            else:
+                kw[name] = float(x)
+        if len(kw) < len(HOISTING_ROPE_OVERRIDE_KEYS):
+            return value
+        out.append(HoistingRopeOverride(**kw))
+    return tuple(out)
+
+
+def _check_hoisting_rope_set(sc) -> list[str]:
+    """Several hoisting ropes per side: one override table per rope, overrides only without
+    tension balancing, every rope long and taut over the trip (hoisting_rope_set.py)."""
+    hr = sc.hoisting_ropes
+    if hr.ropes and len(hr.ropes) != hr.count:
+        return [f"hoisting_ropes.ropes: {len(hr.ropes)} tables but hoisting_ropes.count = "
+                f"{hr.count}: give one per rope (or none)"]
+    if hr.ropes and hr.tension_balancing:
+        return ["hoisting_ropes.ropes: per-rope overrides need hoisting_ropes.tension_balancing "
+                "= false (with balancing the ropes share the load equally: one equivalent rope)"]
+    if hr.tension_balancing:
+        return []
+    from .hoisting_rope_set import check_rope_set
+    return check_rope_set(sc)
 
 
 def _check_rope_set(sc) -> list[str]:
@@ -837,6 +927,8 @@ UPPER_BOUNDS = {
     "hoisting_ropes.rho_left": (1e4, _STEEL_RHO),
     "hoisting_ropes.rho_right": (1e4, _STEEL_RHO),
     "hoisting_ropes.zeta_v": (1.0, _DAMPING),
+    "hoisting_ropes.count": (12, "real Koepe hoists hang 4-6 ropes per side, the largest "
+                             "up to 10"),
     "hoisting_ropes.n_elements": (1000, "1000 elements are 1 mm long on a 1 m rope (the "
                                   "shortest trip.l_min allows); 10 give the first two "
                                   "frequencies to 1e-7 and 1e-5"),

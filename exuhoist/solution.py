@@ -32,6 +32,9 @@ key                          shape       meaning
 ``conveyance_tension``       (nt,2)      hoisting-rope tension at the conveyance [N]
 ``conveyance_acceleration``  (nt,2)      conveyance vertical acceleration, positive up [m/s^2]
 ``attachment_force``         (nt,2,3)    force of the balance rope on each conveyance, X Y Z [N]
+``rope_sheave_tension``      (nt,2,N)    separate hoisting ropes (hoisting_ropes.tension_balancing
+                                         = false): each rope's tension at the sheave [N]
+``rope_conveyance_tension``  (nt,2,N)    the same at the conveyance [N]
 ``balance_ropes/k/<name>``   as above    rope k = 1..N-1 of a set (balance_rope.count = N),
                                          the names and shapes of ``balance_rope/``
 ``trip/breaks`` ...          (m+1,) ...  the Trip the run used (trip.Trip.to_arrays)
@@ -167,6 +170,8 @@ class Solution:
     trip: object = None                                # the trip.Trip the run used
     versions: dict = field(default_factory=versions)   # packages that made the run
     other_balance_ropes: list = field(default_factory=list)   # BalanceRopeHistory, ropes 1..N-1
+    rope_sheave_tension: np.ndarray | None = None      # (nt, 2, N) [N], separate hoisting ropes
+    rope_conveyance_tension: np.ndarray | None = None  # (nt, 2, N) [N]
 
     kind = "dynamic"
 
@@ -194,6 +199,13 @@ class Solution:
         sh = self.scenario.sheave
         T = np.asarray(self.sheave_tension, float)
         return slip_margin(T[:, 0], T[:, 1], sh.mu_lining, sh.wrap_angle)
+
+    @property
+    def rope_slip_margin(self):
+        """(nt, N) slip margin of each hoisting rope in its own groove (hoisting_rope_set.py;
+        the equivalent rope's shared equally with tension balancing); None without tensions."""
+        from .hoisting_rope_set import rope_slip_margins
+        return rope_slip_margins(self)
 
     def to_xarray(self):
         """The run as an xarray.Dataset with named variables, units and long names
@@ -342,7 +354,8 @@ def load(path):
                     **_load_format_data(d, scenario, path))
 
 
-_CHANNELS = ("sheave_tension", "conveyance_tension", "conveyance_acceleration", "attachment_force")
+_CHANNELS = ("sheave_tension", "conveyance_tension", "conveyance_acceleration", "attachment_force",
+             "rope_sheave_tension", "rope_conveyance_tension")
 
 
 def _format_data(sol) -> dict:

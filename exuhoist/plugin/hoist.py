@@ -25,6 +25,11 @@ Components (items in ``HoistItems``):
     position plus the conveyance's motion); the conveyances carry the sum of the ropes' loads
     (P = sum of each rope's P_k); one contact object over all ropes (each with itself and with
     the others); HoistItems.rope_views holds one HoistItems per rope;
+  * several hoisting ropes per side without tension balancing (hoisting_ropes.count = N,
+    tension_balancing = false, exuhoist/hoisting_rope_set.py): N rods per side, each with
+    Q_a/N and rho/N, its own length l(t) + d_k(t) and its last node at q_C - d_k(t) on the
+    one conveyance; rope_left / rope_right are rope 0 of each side, HoistItems.hoisting_rope_set
+    holds all of them (with tension balancing: the one equivalent rope per side, as the paper);
   * gravity -g e_Y everywhere.
 Initial state = static equilibrium at t = 0: balance rope from the static solution, RBRSD in the
 static state (slip at the limit torque -> slipping in the direction of T_int), hoisting ropes
@@ -50,7 +55,8 @@ from .hoisting_rope import (HoistingRopeItems, VariableLengthRod, add_hoisting_r
 from .rbrsd import RBRSDItems, add_rbrsd
 from ..rope_set import rope_scenario, rope_set_states, rope_static_info, static_overlap_message
 
-__all__ = ["HoistItems", "add_hoist", "balance_rope_support", "static_rope_displacement"]
+__all__ = ["HoistItems", "add_hoist", "balance_rope_support", "static_rope_displacement",
+           "static_rope_set_displacement"]
 
 
 @dataclass
@@ -84,6 +90,31 @@ class HoistItems:
     rope_scenario: object = None
     #: the HoistItems of the whole set a rope view belongs to (None: this one)
     owner: object = None
+    #: hoisting_ropes.tension_balancing = false: [left ropes, right ropes], each a list of
+    #: the HoistingRopeItems of ropes 0..N-1 (exuhoist/hoisting_rope_set.py); None: one
+    #: equivalent rope per side (rope_left, rope_right)
+    hoisting_rope_set: list | None = None
+
+    @property
+    def hoisting_ropes(self) -> list:
+        """[left ropes, right ropes]: the HoistingRopeItems of every hoisting rope per side."""
+        return self.hoisting_rope_set or [[self.rope_left], [self.rope_right]]
+
+    def rope_tensions(self, mbs, t):
+        """(T at the sheave (2, N), T at the conveyance (2, N)) [N] of every hoisting rope at
+        time t (exuhoist/tension.py on each rope's own nodal w, HoistingRopeItems.nodal_w);
+        rows left, right."""
+        from ..tension import rope_end_tensions
+        zeta = self.scenario.hoisting_ropes.zeta_v
+        sets = self.hoisting_ropes
+        Ts, Tc = np.zeros((2, len(sets[0]))), np.zeros((2, len(sets[0])))
+        for j, ropes in enumerate(sets):
+            for k, rope in enumerate(ropes):
+                l, l_dot, _ = rope.length_function(t)
+                Ts[j, k], Tc[j, k] = rope_end_tensions(
+                    rope.nodal_w(mbs, t), rope.nodal_w(mbs, t, velocities=True), l, l_dot,
+                    rope.rod.Q_a, zeta)
+        return Ts, Tc
 
     @property
     def balance_ropes(self) -> list:
@@ -127,8 +158,9 @@ class HoistItems:
         """Re-base the split masses (plugin/split_mass.py: hoisting ropes M(l(t)), balance rope
         M_rot(q)) to the current configuration at time t; call before (re)initialising a
         solver there (start, resume, remesh, chart switch)."""
-        rebase_rope_mass(mbs, self.rope_left, t)
-        rebase_rope_mass(mbs, self.rope_right, t)
+        for ropes in self.hoisting_ropes:
+            for rope in ropes:
+                rebase_rope_mass(mbs, rope, t)
         for bro in self.balance_ropes:
             rebase_rotary_mass(mbs, bro, t)
 
@@ -183,6 +215,60 @@ def static_rope_displacement(rod: VariableLengthRod, l, e0, end_load):
     F[-1] += end_load
     wf = np.linalg.solve(K[1:, 1:], F[1:] - K[1:, 0] * e0)
     return np.concatenate([[e0], wf])
+
+
+def static_rope_set_displacement(rods, lengths, e0, offsets, end_load):
+    """Static object coordinates of hoisting ropes hanging side by side on one conveyance
+    (exuhoist/hoisting_rope_set.py), v = a = 0: rope i's nodal w_i = [e0, u_i, q_C - d_i]
+    (top at the sheave, last node held at the common conveyance coordinate less the rope's
+    length offset d_i). Rows of the rod equations K_i w_i = F_i (plugin/hoisting_rope.py): the
+    interior rows of each rope, and the sum of the end rows with the downward end load [N]
+    (conveyance weight + balance-rope branch) on q_C. Returns (list of (2n+1,) object
+    coordinates [u_i.., last = q_C], q_C)."""
+    blocks = [rod.matrices(l, 0.0, 0.0) for rod, l in zip(rods, lengths)]
+    sizes = [rod.ndof - 2 for rod in rods]
+    n = sum(sizes) + 1
+    A, b = np.zeros((n, n)), np.zeros(n)
+    b[-1] = end_load
+    start = 0
+    for (_, _, K, F), m, d in zip(blocks, sizes, offsets):
+        r = slice(start, start + m)
+        A[r, r] = K[1:-1, 1:-1]
+        A[r, -1] = K[1:-1, -1]
+        b[r] = F[1:-1] - K[1:-1, 0] * e0 + K[1:-1, -1] * d
+        A[-1, r] = K[-1, 1:-1]
+        A[-1, -1] += K[-1, -1]
+        b[-1] += F[-1] - K[-1, 0] * e0 + K[-1, -1] * d
+        start += m
+    x = np.linalg.solve(A, b)
+    out, start = [], 0
+    for m in sizes:
+        out.append(np.concatenate([[e0], x[start:start + m], [x[-1]]]))
+        start += m
+    return out, float(x[-1])
+
+
+def _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin, exc, e0, end_load, mass):
+    """Conveyance and N separate hoisting ropes of one side (exuhoist/hoisting_rope_set.py);
+    returns (ropes, conveyance, static q_C)."""
+    from ..hoisting_rope_set import length_offset_function, rope_count
+    hr = sc.hoisting_ropes
+    N = rope_count(sc)
+    offs = [length_offset_function(sc, side, k, kin) for k in range(N)]
+    lfs = [(lambda t, d=d: tuple(x + y for x, y in zip(lf(t), d(t)))) for d in offs]
+    rods = [VariableLengthRod(Qa / N, rho / N, hr.zeta_v, hr.n_elements, sc.g)
+            for _ in range(N)]
+    w0s, qC = static_rope_set_displacement(rods, [f(0.0)[0] for f in lfs], e0,
+                                           [d(0.0)[0] for d in offs], end_load)
+    nm = "L" if side == "left" else "R"
+    conv = add_conveyance(mbs, M, sc.g, transport_acceleration=lambda t: lf(t)[2],
+                          name=f"conveyance{nm}")
+    ropes = [add_hoisting_rope(mbs, Qa / N, rho / N, hr.zeta_v, hr.n_elements, lfs[k], sc.g,
+                               top_excitation=exc, conveyance=conv, initial_w=w0s[k],
+                               mass=mass, name=f"hoistingRope{nm}{k if k else ''}",
+                               end_offset=offs[k])
+             for k in range(N)]
+    return ropes, conv, qC
 
 
 def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, show=True,
@@ -260,8 +346,21 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
     len_R = lambda t: (sp.l_right_0 + s_(t), v_(t), a_(t))
     e0 = exc(0.0)[0]
     ropes, convs, q_C0 = [], [], np.zeros(2)
+    rope_set = None
+    if not hr.tension_balancing:           # each rope its own rod (hoisting_rope_set.py)
+        rope_set = []
+        kin3 = lambda t: kin(t)[:3]
+        for k, (side, Qa, rho, M, lf) in enumerate((
+                ("left", hr.Q_a_left, hr.rho_left, cv.M_left, len_L),
+                ("right", hr.Q_a_right, hr.rho_right, cv.M_right, len_R))):
+            rs, conv, q_C0[k] = _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin3, exc, e0,
+                                              M * sc.g + P[k] + extra[k], mass)
+            rope_set.append(rs)
+            ropes.append(rs[0])
+            convs.append(conv)
     for k, (Qa, rho, M, lf, nm) in enumerate(((hr.Q_a_left, hr.rho_left, cv.M_left, len_L, "L"),
-                                              (hr.Q_a_right, hr.rho_right, cv.M_right, len_R, "R"))):
+                                              (hr.Q_a_right, hr.rho_right, cv.M_right, len_R, "R"))
+                                             if rope_set is None else ()):
         rod = VariableLengthRod(Qa, rho, hr.zeta_v, hr.n_elements, sc.g)
         w0 = static_rope_displacement(rod, lf(0.0)[0], e0, M * sc.g + P[k] + extra[k])
         q_C0[k] = w0[-1]
@@ -312,6 +411,8 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
                                       name=f"RBRSD{'LR'[k]}{tag}"))
             view.rbrsd_left, view.rbrsd_right = devs
         views.append(view)
+    for v in views:
+        v.hoisting_rope_set = rope_set
     items = views[0]
     if len(views) > 1:
         items.rope_views = views

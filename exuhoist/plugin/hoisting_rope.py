@@ -129,11 +129,21 @@ class HoistingRopeItems:
     conveyance_node: int = -1
     cache: dict = field(default_factory=dict)
     mass_split: bool = False   # mass="split" (plugin/split_mass.py); see rebase_rope_mass
+    end_offset: Callable | None = None   # t -> (d, d_dot, d_ddot): w_2n = q_C - d(t)
+
+    def nodal_w(self, mbs, t, velocities=False):
+        """The rope's own nodal w_0..w_2n (or their rates) at time t: the object coordinates
+        with the last one q_C - d(t) (end_offset; q_C itself without one)."""
+        w = np.array(rope_coordinates(mbs, self, velocities=velocities), float)
+        if self.end_offset is not None:
+            w[-1] -= self.end_offset(t)[1 if velocities else 0]
+        return w
 
 
 def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81,
                       top_excitation=None, conveyance=None, initial_w="static",
-                      initial_w_t=None, damping_rate="material", mass="split", name=""):
+                      initial_w_t=None, damping_rate="material", mass="split", name="",
+                      end_offset=None):
     """Add one hoisting rope (MODEL.md s.3) to mbs; returns HoistingRopeItems.
 
     length_function: t -> (l, l_dot, l_ddot) rope length sheave -> conveyance.
@@ -151,6 +161,12 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
         the force user function, plugin/split_mass.py; keeps the system mass matrix constant;
         `rebase_rope_mass` at a solver restart at t != 0) or "callback" (massMatrixUserFunction
         M(l(t)); Exudyn then re-assembles the system mass matrix at every residual evaluation).
+    end_offset: None or t -> (d, d_dot, d_ddot) [m, m/s, m/s^2]: the rope's last node is held
+        at w_2n = q_C - d(t) (a rope of a set whose unstretched length differs by d from the
+        length the conveyance coordinate is measured from, exuhoist/hoisting_rope_set.py);
+        the rod's force gains K[:, 2n] d + C[:, 2n] d_dot + M[:, 2n] d_ddot (its equation
+        M w'' + C w' + K w = F with w = q - d e_2n, q the object coordinates). initial_w then
+        holds the object coordinates (last = q_C).
     Object-local coordinates = [w_0..w_{2n-1} | q_C] (or w_0..w_2n).
     """
     if mass not in ("split", "callback"):
@@ -206,6 +222,9 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
         # MODEL.md s.3 (rod Eq. of motion, applied-force sign): F - C w_t - K w [- dM w_tt]
         c = _mats(t)
         f = c["F"] - c["C"] @ np.asarray(q_t) - c["K"] @ np.asarray(q)
+        if end_offset is not None:
+            d, d_t, d_tt = end_offset(t)
+            f = f + c["K"][:, -1] * d + c["C"][:, -1] * d_t + c["M"][:, -1] * d_tt
         if split:
             dM = _remainder(mbs, itemNumber, t)
             if dM is not None:
@@ -240,7 +259,7 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
     return HoistingRopeItems(int(node), int(obj), markers, markers[0], markers[-1], tc, gn, gm,
                              rod, length_function, nd,
                              int(conveyance.node) if conveyance is not None else -1, cache,
-                             split)
+                             split, end_offset)
 
 
 def rebase_rope_mass(mbs, items, t):

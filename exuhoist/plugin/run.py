@@ -42,6 +42,7 @@ from ..timegrid import time_grid
 from ..runfolder import atomic_write, locked
 from .rbrsd import attach_solver, configure_settings
 from ..tension import rope_end_tensions
+from ..hoisting_rope_set import rope_tension_channels
 from ..trip import stored_trip
 
 __all__ = ["simulate", "resume", "read_checkpoint", "SimulationError", "build_hoist", "hoist_settings",
@@ -763,6 +764,9 @@ def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
     if part.scenario.balance_rope.count > 1 or part.scenario.balance_rope.ropes:
         raise ValueError(f"{run_dir}: resuming a run with several balance ropes "
                          f"(balance_rope.count > 1) is not built; run it again")
+    if not part.scenario.hoisting_ropes.tension_balancing:
+        raise ValueError(f"{run_dir}: resuming a run with separate hoisting ropes "
+                         f"(hoisting_ropes.tension_balancing = false) is not built; run it again")
     if part.backend != "exudyn":
         raise ValueError(f"{run_dir} holds a {part.backend!r} run; resume it with that backend")
     t_end = float(meta["t_end"] if t_end is None else t_end)
@@ -968,6 +972,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     nn = br.n_nodes
     others = items.views[1:]          # ropes 1..N-1 of a set (balance_rope.count)
     devs = (items.rbrsd_left, items.rbrsd_right)
+    rope_T = []                       # (2, 2, N) per output: hoisting_rope_set tensions
     rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s",
                            "contact", "T_sheave", "T_conv", "acc_conv", "F_att", "others",
                            "clear")}
@@ -1026,6 +1031,9 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
             Rs = [X[:, 0:3]] + [o[0][:, 0:3] for o in row]
             rec["clear"].append(set_clearance(Rs) + (set_linking(Rs),))
         Ts, Tc, acc = _rope_channels(mbs, items, t, wl, wr)
+        if items.hoisting_rope_set is not None:    # ropes per side: each, and the side's sum
+            rope_T.append(items.rope_tensions(mbs, t))
+            Ts, Tc = (x.sum(axis=1) for x in rope_T[-1])
         rec["T_sheave"].append(Ts)
         rec["T_conv"].append(Tc)
         rec["acc_conv"].append(acc)
@@ -1050,6 +1058,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                         conveyance_tension=np.array(R["T_conv"]).reshape(-1, 2),
                         conveyance_acceleration=np.array(R["acc_conv"]).reshape(-1, 2),
                         attachment_force=np.array(R["F_att"]).reshape(-1, 2, 3),
+                        **rope_tension_channels(rope_T[:n]),
                         trip=stored_trip(items.trip, scenario, t_end, hh),
                         other_balance_ropes=[
                             BalanceRopeHistory(node_s_history([row[j][2] for row in R["others"]],
