@@ -98,7 +98,7 @@ def cmd_info(args) -> int:
         md = f.metadata
         changed = "" if value == defaults.get(path) else "   [changed from the paper case]"
         shown = list(value) if isinstance(value, tuple) else value
-        if path == "balance_rope.ropes" and value:
+        if path in ("balance_rope.ropes", "hoisting_ropes.ropes") and value:
             from .scenario import _plain
             shown = _plain(value)
         source = derived.get(path, md.get("source", ""))
