@@ -68,6 +68,13 @@ VARIABLES = {
     "contact_pairs": (("time",), "1", "number of touching balance-rope segment pairs"),
     "contact_overlap": (("time",), "m", "largest overlap of touching rope segments"),
     "contact_force": (("time",), "N", "total rope-rope contact normal force"),
+    "hoisting_rope_sheave_tension": (("time", "side", "hoisting_rope"), "N",
+                                     "tension of each separate hoisting rope at the sheave"),
+    "hoisting_rope_conveyance_tension": (("time", "side", "hoisting_rope"), "N",
+                                         "tension of each separate hoisting rope at the "
+                                         "conveyance"),
+    "hoisting_rope_slip_margin": (("time", "hoisting_rope"), "1",
+                                  "traction margin of each hoisting rope in its own groove"),
 }
 
 
@@ -110,6 +117,10 @@ def _arrays(sol) -> dict:
         out["contact_pairs"] = np.asarray(inf["contact_count"], float)
         out["contact_overlap"] = np.asarray(inf["contact_overlap"], float)
         out["contact_force"] = np.asarray(inf["contact_force"], float)
+    if getattr(sol, "rope_sheave_tension", None) is not None:    # separate hoisting ropes
+        out["hoisting_rope_sheave_tension"] = np.asarray(sol.rope_sheave_tension, float)
+        out["hoisting_rope_conveyance_tension"] = np.asarray(sol.rope_conveyance_tension, float)
+        out["hoisting_rope_slip_margin"] = np.asarray(sol.rope_slip_margin, float)
     return out
 
 
@@ -158,6 +169,10 @@ def to_xarray(sol):
         coords["rope_fraction"] = ("rope", np.linspace(0.0, 1.0, nr),
                                    {"units": "1", "long_name": "node position x / l(t) along "
                                                                "the hoisting rope"})
+    if "hoisting_rope_sheave_tension" in arrays:
+        coords["hoisting_rope"] = ("hoisting_rope",
+                                   np.arange(arrays["hoisting_rope_sheave_tension"].shape[-1]),
+                                   {"long_name": "hoisting rope of the set (groove) index"})
     data = {}
     for name, a in arrays.items():
         dims, units, long_name = VARIABLES[name]

@@ -127,7 +127,7 @@ def test_equal_separate_ropes_are_the_equivalent_rope(small):
     assert bal.rope_slip_margin == pytest.approx(one.sheave_slip_margin[:, None].repeat(3, 1))
 
 
-def test_unequal_lengths_static_split(small):
+def test_unequal_lengths_static_split(small, tmp_path):
     """Three ropes per side of unstretched lengths l + d_k, at rest (no travel).
 
     Closed form (parallel springs on a rigid conveyance): rope k (EA_k = Q_a/3, rho_k = rho/3,
@@ -175,6 +175,15 @@ def test_unequal_lengths_static_split(small):
     s = sol.summary()
     assert s["max_rope_tension_spread_conveyance_right"] == pytest.approx(
         T_conv[1].max() / T_conv[1].min(), rel=1e-4)
+    # the per-rope channels survive the solution file and reach the xarray export
+    from exuhoist import load
+    sol.save(tmp_path / "s.npz")
+    back = load(tmp_path / "s.npz")
+    np.testing.assert_array_equal(back.rope_sheave_tension, sol.rope_sheave_tension)
+    np.testing.assert_array_equal(back.rope_conveyance_tension, sol.rope_conveyance_tension)
+    ds = sol.to_xarray()
+    assert ds["hoisting_rope_conveyance_tension"].dims == ("time", "side", "hoisting_rope")
+    np.testing.assert_array_equal(ds["hoisting_rope_slip_margin"].values, sol.rope_slip_margin)
 
 
 def test_groove_radius_offset_tension_rate(small):
