@@ -870,6 +870,8 @@ def _unit(key):
     if key.startswith(("t_", "predicted_resonance", "resonance_time", "swing_window")) or \
             key == "emergency_stop_time":
         return "s"
+    if "tension_spread" in key:
+        return "-"
     if "tension" in key or "attachment_force" in key:
         return "N"
     if "acceleration" in key or "deceleration" in key:

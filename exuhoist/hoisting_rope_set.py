@@ -32,7 +32,7 @@ import numpy as np
 
 __all__ = ["separate_ropes", "rope_count", "rope_overrides", "length_offset_function",
            "static_tension_split", "check_rope_set", "rope_tension_channels",
-           "rope_tensions", "rope_set_summary", "SIDES"]
+           "rope_tensions", "rope_set_summary", "static_set_displacement", "SIDES"]
 
 SIDES = ("left", "right")
 _SIGMA = {"left": -1.0, "right": 1.0}
@@ -84,6 +84,37 @@ def static_tension_split(EA, rho, L, W, g):
     y = (W + EA.sum() + 0.5 * g * (rho * L).sum()) / (EA / L).sum()
     Tc = EA * (y - L) / L - 0.5 * rho * g * L
     return float(y), Tc, Tc + rho * g * L
+
+
+def static_set_displacement(KF, e0, offsets, end_load):
+    """Static nodal state of ropes hanging side by side on one conveyance (v = a = 0): rope i
+    with static rod matrices (K_i, F_i) of K_i w_i = F_i over its 2n+1 nodes (no end mass) has
+    w_i = [e0, u_i, q_C - d_i] (top at the sheave excitation, last node at the common
+    conveyance coordinate less its length offset d_i, the end compatibility above). Unknowns
+    u_i (interior) and q_C; equations: the interior rows of every rope, and the sum of the
+    ropes' end rows with the downward end load [N] (conveyance weight + balance-rope branch):
+    the conveyance's static balance. Returns (list of (2n+1,) vectors [e0, u_i, q_C], q_C)."""
+    sizes = [np.shape(F)[0] - 2 for _, F in KF]
+    n = sum(sizes) + 1
+    A, b = np.zeros((n, n)), np.zeros(n)
+    b[-1] = end_load
+    start = 0
+    for (K, F), m, d in zip(KF, sizes, offsets):
+        K, F = np.asarray(K.todense() if hasattr(K, "todense") else K, float), np.asarray(F)
+        r = slice(start, start + m)
+        A[r, r] = K[1:-1, 1:-1]
+        A[r, -1] = K[1:-1, -1]
+        b[r] = F[1:-1] - K[1:-1, 0] * e0 + K[1:-1, -1] * d
+        A[-1, r] = K[-1, 1:-1]
+        A[-1, -1] += K[-1, -1]
+        b[-1] += F[-1] - K[-1, 0] * e0 + K[-1, -1] * d
+        start += m
+    x = np.linalg.solve(A, b)
+    out, start = [], 0
+    for m in sizes:
+        out.append(np.concatenate([[e0], x[start:start + m], [x[-1]]]))
+        start += m
+    return out, float(x[-1])
 
 
 def check_rope_set(scenario) -> list[str]:
@@ -186,5 +217,5 @@ def rope_set_summary(solution) -> dict:
     i, k = np.unravel_index(int(np.nanargmin(m)), m.shape)
     out["min_rope_slip_margin"] = float(m[i, k])
     out["t_min_rope_slip_margin"] = float(t[i])
-    out["rope_min_rope_slip_margin"] = int(k)
+    out["rope_of_min_rope_slip_margin"] = int(k)
     return out

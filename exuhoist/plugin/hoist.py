@@ -218,34 +218,12 @@ def static_rope_displacement(rod: VariableLengthRod, l, e0, end_load):
 
 
 def static_rope_set_displacement(rods, lengths, e0, offsets, end_load):
-    """Static object coordinates of hoisting ropes hanging side by side on one conveyance
-    (exuhoist/hoisting_rope_set.py), v = a = 0: rope i's nodal w_i = [e0, u_i, q_C - d_i]
-    (top at the sheave, last node held at the common conveyance coordinate less the rope's
-    length offset d_i). Rows of the rod equations K_i w_i = F_i (plugin/hoisting_rope.py): the
-    interior rows of each rope, and the sum of the end rows with the downward end load [N]
-    (conveyance weight + balance-rope branch) on q_C. Returns (list of (2n+1,) object
-    coordinates [u_i.., last = q_C], q_C)."""
-    blocks = [rod.matrices(l, 0.0, 0.0) for rod, l in zip(rods, lengths)]
-    sizes = [rod.ndof - 2 for rod in rods]
-    n = sum(sizes) + 1
-    A, b = np.zeros((n, n)), np.zeros(n)
-    b[-1] = end_load
-    start = 0
-    for (_, _, K, F), m, d in zip(blocks, sizes, offsets):
-        r = slice(start, start + m)
-        A[r, r] = K[1:-1, 1:-1]
-        A[r, -1] = K[1:-1, -1]
-        b[r] = F[1:-1] - K[1:-1, 0] * e0 + K[1:-1, -1] * d
-        A[-1, r] = K[-1, 1:-1]
-        A[-1, -1] += K[-1, -1]
-        b[-1] += F[-1] - K[-1, 0] * e0 + K[-1, -1] * d
-        start += m
-    x = np.linalg.solve(A, b)
-    out, start = [], 0
-    for m in sizes:
-        out.append(np.concatenate([[e0], x[start:start + m], [x[-1]]]))
-        start += m
-    return out, float(x[-1])
+    """Static object coordinates of hoisting ropes (VariableLengthRod) hanging side by side on
+    one conveyance, v = a = 0 (hoisting_rope_set.static_set_displacement on each rod's static
+    K, F); returns (list of (2n+1,) object coordinates [.., last = q_C], q_C)."""
+    from ..hoisting_rope_set import static_set_displacement
+    KF = [rod.matrices(l, 0.0, 0.0)[2:] for rod, l in zip(rods, lengths)]
+    return static_set_displacement(KF, e0, offsets, end_load)
 
 
 def _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin, exc, e0, end_load, mass):
