@@ -61,14 +61,6 @@ def _check_rope_set(scenario, backend):
                             "only: use backend=\"exudyn\"")
 
 
-def _check_hoisting_rope_set(scenario, backend):
-    """Separate hoisting ropes (no tension balancing) are built in the Exudyn backend only."""
-    if backend == "numpy" and not scenario.hoisting_ropes.tension_balancing:
-        raise NotBuiltError("separate hoisting ropes (hoisting_ropes.tension_balancing = false) "
-                            "are built in the exudyn backend only: use backend=\"exudyn\" (with "
-                            "tension balancing both backends run the equivalent rope)")
-
-
 def solve_static(scenario, backend: str = "exudyn", **options):
     """Static equilibrium of the hoist at t = 0; returns a :class:`~exuhoist.solution.StaticSolution`.
     backend: "exudyn" (default, the plugin) or "numpy" (the reference).
@@ -99,7 +91,6 @@ def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = Tru
     if backend not in BACKENDS:
         raise ValueError(f"backend = {backend!r}: allowed values are {', '.join(map(repr, BACKENDS))}")
     _check_rope_set(scenario, backend)
-    _check_hoisting_rope_set(scenario, backend)
     sv = scenario.solver
     grid = time_grid(t_end, options.get("h") or sv.h,
                      options.get("output_interval") or scenario.output.interval, warn=False)

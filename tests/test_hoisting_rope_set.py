@@ -8,7 +8,9 @@ truth:
    conveyance (closed form derived in the test);
 3. a groove of radius R + dR during the constant-speed phase: the rope's length differs from
    its neighbour's by (dR/R) s(t), and the tension difference follows the closed form of the
-   two stretched rods.
+   two stretched rods;
+4. the NumPy reference (reference/hoisting_rope_set.py, its own rod3 matrices and DAE
+   assembly) and the Exudyn backend on a set with length and groove offsets.
 
 A small hoist (40 m between the attachments, the balance rope of test_channels.py) on a short
 trip (5 m at 1 m/s, 2 m/s^2: constant speed from 0.5 s to 5 s); the runs start from the NumPy
@@ -20,7 +22,6 @@ import numpy as np
 import pytest
 
 from exuhoist import Scenario, ScenarioError, simulate, solve_static
-from exuhoist.api import NotBuiltError
 
 SMALL = {"geometry.H": 40.0, "balance_rope.length": 50.0,
          "mesh.part_lengths": (1.0, 1.0, 1.0, 1.0, 4.0, 2.0, 2.0, 2.0, 36.0),
@@ -90,12 +91,6 @@ def test_rope_set_toml_round_trip(tmp_path):
     assert Scenario.from_toml(tmp_path / "b.toml") == sc
     assert Scenario.paper().hoisting_ropes.count == 1
     assert Scenario.paper().hoisting_ropes.tension_balancing is True
-
-
-def test_reference_refuses_separate_ropes(small):
-    sc = small[0].with_updates({"hoisting_ropes.count": 2, **SEPARATE})
-    with pytest.raises(NotBuiltError, match="tension_balancing = false"):
-        simulate(sc, t_end=0.1, backend="numpy", progress=False)
 
 
 # ------------------------------------------------------------------------------ dynamics
@@ -229,3 +224,25 @@ def test_groove_radius_offset_tension_rate(small):
         assert growth > 1e3
         assert np.sign(cf[win][-1]) == -sigma            # left tighter, right slacker
         np.testing.assert_allclose(run[win], cf[win], rtol=0, atol=0.002 * growth)
+
+
+def test_backends_agree_on_a_rope_set(small):
+    """Three ropes with length and groove offsets, 0.3 s from rest (ramp), NumPy reference
+    against Exudyn. The tolerance is the backends' agreement on the equivalent rope of the
+    same hoist (measured over 0.5 s: q_C 1.26e-8 m, the side's tension 0.29 N; the set: the
+    same 1.26e-8 m and 0.1 N per rope): q_C within 5e-8 m, each rope's tensions within
+    0.5 N of about 3e4 N."""
+    sc0, st = small
+    sc = sc0.with_updates({"hoisting_ropes.count": 3, **SEPARATE, "hoisting_ropes.ropes": [
+        {"groove_radius_offset": 0.005}, {"length_offset": 0.002},
+        {"length_offset": -0.002, "groove_radius_offset": -0.003}]})
+    ref = simulate(sc, t_end=0.3, backend="numpy", progress=False, static=st)
+    exu = _run(sc, st, 0.3)
+    np.testing.assert_allclose(ref.conveyance, exu.conveyance, rtol=0, atol=5e-8)
+    for name in ("rope_sheave_tension", "rope_conveyance_tension"):
+        a, b = getattr(ref, name), getattr(exu, name)
+        assert a.shape == b.shape == (exu.t.size, 2, 3)
+        np.testing.assert_allclose(a, b, rtol=0, atol=0.5)
+    assert np.ptp(ref.rope_conveyance_tension[-1, 1]) > 5e3      # far from an equal split
+    np.testing.assert_allclose(ref.sheave_tension, ref.rope_sheave_tension.sum(axis=2),
+                               rtol=1e-12)

@@ -22,6 +22,7 @@ from ..mesh import (fine_part_centre, loop_coordinate, loop_following_available,
                     shift_and_remap, shift_plan)
 from ..solution import BalanceRopeHistory, Solution, chart_info, contact_info, node_s_history, remesh_info
 from ..tension import rope_end_tensions
+from ..hoisting_rope_set import rope_tension_channels
 from ..timegrid import time_grid
 from ..trip import stored_trip
 from ..runfolder import locked
@@ -43,6 +44,9 @@ def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None
     stick/slip ambiguous and the static loading path decides); the consistent accelerations
     are computed with those torques. "consistent": genalpha's own stick test at t = 0 (an end
     whose holding torque does not exceed the limit sticks)."""
+    if system is None and not scenario.hoisting_ropes.tension_balancing:
+        from .hoisting_rope_set import HoistRopeSetSystem      # separate hoisting ropes
+        system = HoistRopeSetSystem(scenario, **system_options)
     S = HoistSystem(scenario, **system_options) if system is None else system
     ini = S.initial_state() if initial is None else initial
     sv = scenario.solver
@@ -391,6 +395,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         if r is not None:
             remeshes.append(r)
 
+    rope_T = []                    # (2, 2, N) per output: separate hoisting ropes
+
     def build(info):
         qb_r = np.array(rec["r"]) if rec["r"] else np.zeros((0, nn, 3))
         return Solution(scenario=scenario, t=np.array(rec["t"]), conveyance=np.array(rec["conv"]),
@@ -403,7 +409,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                         conveyance_tension=np.array(rec["T_conv"]).reshape(-1, 2),
                         conveyance_acceleration=np.array(rec["acc_conv"]).reshape(-1, 2),
                         attachment_force=np.array(rec["F_att"]).reshape(-1, 2, 3),
-                        trip=stored_trip(S.trip, scenario, t_end, ga.h))
+                        trip=stored_trip(S.trip, scenario, t_end, ga.h),
+                        **rope_tension_channels(rope_T))
 
     def callback(g):
         q, v = g.q, g.v
@@ -422,6 +429,9 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         if S.contact is not None:
             rec["contact"].append(S.contact.state(qb[:, 0:3], v[iB].reshape(nn, 8)[:, 0:3]))
         Ts, Tc, acc, F = _channels(S, g)
+        if hasattr(S, "rope_tensions"):          # separate ropes: each, and the side's sum
+            rope_T.append(S.rope_tensions(g.q, g.v, g.t))
+            Ts, Tc = (x.sum(axis=1) for x in rope_T[-1])
         rec["T_sheave"].append(Ts)
         rec["T_conv"].append(Tc)
         rec["acc_conv"].append(acc)

@@ -85,16 +85,16 @@ class HoistSystem:
     """
 
     mass_constant = False
+    separate_ropes = False      # hoisting_ropes.tension_balancing = false: HoistRopeSetSystem
 
     def __init__(self, scenario, trip=None, static=None, couple_balance_rope=True,
                  quadratic_velocity=True, mass_jacobian=True):
         self.scenario = sc = scenario
         self.trip = Trip(scenario) if trip is None else trip
         hr, cv = sc.hoisting_ropes, sc.conveyances
-        if not hr.tension_balancing:
-            from ..api import NotBuiltError
-            raise NotBuiltError("separate hoisting ropes (hoisting_ropes.tension_balancing = "
-                                "false) are built in the exudyn backend only")
+        if not hr.tension_balancing and not self.separate_ropes:
+            raise ValueError("separate hoisting ropes (hoisting_ropes.tension_balancing = "
+                             "false): use reference.hoisting_rope_set.HoistRopeSetSystem")
         self.rope_L = HoistingRope(hr.Q_a_left, hr.rho_left, hr.zeta_v, hr.n_elements, sc.g,
                                    end_mass=cv.M_left)
         self.rope_R = HoistingRope(hr.Q_a_right, hr.rho_right, hr.zeta_v, hr.n_elements, sc.g,
