@@ -454,6 +454,10 @@ def plot_loads(solution, path=None):
     m = solution.sheave_slip_margin
     sh = solution.scenario.sheave
     ax[2].plot(t, m, color="C4", lw=1.2)
+    if getattr(solution, "rope_sheave_tension", None) is not None:    # separate hoisting ropes
+        for k, mk in enumerate(np.asarray(solution.rope_slip_margin, float).T):
+            ax[2].plot(t, mk, color="C7", lw=0.6, alpha=0.8,
+                       label="each hoisting rope in its groove" if k == 0 else None)
     ax[2].axhline(1.0, color="C3", ls="--", lw=1, label="slip (T_max / T_min = exp(mu alpha))")
     mm, tm = min_slip_margin(solution)
     if np.isfinite(mm):

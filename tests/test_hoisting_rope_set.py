@@ -179,6 +179,8 @@ def test_unequal_lengths_static_split(small, tmp_path):
     ds = sol.to_xarray()
     assert ds["hoisting_rope_conveyance_tension"].dims == ("time", "side", "hoisting_rope")
     np.testing.assert_array_equal(ds["hoisting_rope_slip_margin"].values, sol.rope_slip_margin)
+    sol.plot(tmp_path / "loads.png")                 # the per-rope margins drawn
+    assert (tmp_path / "loads.png").stat().st_size > 0
 
 
 def test_groove_radius_offset_tension_rate(small):
