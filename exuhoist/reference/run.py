@@ -21,6 +21,7 @@ from ..mesh import (fine_part_centre, loop_coordinate, loop_following_available,
                     shift_and_remap, shift_plan)
 from ..solution import BalanceRopeHistory, Solution, chart_info, contact_info, node_s_history, remesh_info
 from ..tension import rope_end_tensions
+from ..hoisting_rope_set import rope_tension_channels
 from ..timegrid import time_grid
 from ..trip import stored_trip
 from ..progress import PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy, SimulationError
@@ -42,6 +43,9 @@ def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None
     stick/slip ambiguous and the static loading path decides); the consistent accelerations
     are computed with those torques. "consistent": genalpha's own stick test at t = 0 (an end
     whose holding torque does not exceed the limit sticks)."""
+    if system is None and not scenario.hoisting_ropes.tension_balancing:
+        from .hoisting_rope_set import HoistRopeSetSystem      # separate hoisting ropes
+        system = HoistRopeSetSystem(scenario, **system_options)
     S = HoistSystem(scenario, **system_options) if system is None else system
     ini = S.initial_state() if initial is None else initial
     sv = scenario.solver
@@ -370,6 +374,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         if r is not None:
             remeshes.append(r)
 
+    rope_T = []                    # (2, 2, N) per output: separate hoisting ropes
+
     def build(info):
         # the outputs recorded completely (an exception inside callback leaves a last row
         # without its later channels)
@@ -386,7 +392,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                         conveyance_tension=np.array(R["T_conv"]).reshape(-1, 2),
                         conveyance_acceleration=np.array(R["acc_conv"]).reshape(-1, 2),
                         attachment_force=np.array(R["F_att"]).reshape(-1, 2, 3),
-                        trip=stored_trip(S.trip, scenario, t_end, ga.h))
+                        trip=stored_trip(S.trip, scenario, t_end, ga.h),
+                        **rope_tension_channels(rope_T[:n]))
 
     def callback(g):
         q, v = g.q, g.v
@@ -405,6 +412,9 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         if S.contact is not None:
             rec["contact"].append(S.contact.state(qb[:, 0:3], v[iB].reshape(nn, 8)[:, 0:3]))
         Ts, Tc, acc, F = _channels(S, g)
+        if hasattr(S, "rope_tensions"):          # separate ropes: each, and the side's sum
+            rope_T.append(S.rope_tensions(g.q, g.v, g.t))
+            Ts, Tc = (x.sum(axis=1) for x in rope_T[-1])
         rec["T_sheave"].append(Ts)
         rec["T_conv"].append(Tc)
         rec["acc_conv"].append(acc)
