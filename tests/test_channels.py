@@ -101,14 +101,18 @@ def test_rigid_hoist_emergency_stop_against_m_a(small):
     """Very stiff hoisting ropes (Q_a = 1e12 N): the conveyances move with the sheave, so
     during an emergency stop (1.5 s, 3 m/s^2, from 1 m/s) T_conveyance = M_C (g + a_up) + the
     balance rope's pull, T_sheave - T_conveyance = rho l (g + a_up), the conveyance
-    acceleration = a_up = +-a(t), all by hand. Windows start 0.2 s after each jump of a (the
-    stiff ropes' transient decays by then: zeta_v damping and rho_inf = 0.8); tolerance 1 % of
-    the jump of the m a term (the residual ringing of the stiff rope)."""
+    acceleration = a_up = +-a(t), all by hand. Windows start 0.2 s after each jump of a: a
+    step ends on the jump and the solver is carried across it with the jump of the consistent
+    accelerations, which rings in the stiff ropes' axial modes (omega h ~ 1e2, far beyond what
+    the step resolves); generalized-alpha damps that at rho_inf per step, so rho_inf = 0.5
+    here (0.5^20 = 1e-6 after 0.2 s; at the paper's 0.8 it is 1 % of M_C times the jump, the
+    test's whole budget); tolerance 1 % of the jump of the m a term (the residual ringing of
+    the stiff rope)."""
     sc0, st = small
     sc = sc0.with_updates({"trip.travel": 10.0, "trip.v_max": 1.0, "trip.a_max": 1.0,
                            "trip.emergency_stop": {"time": 1.5, "deceleration": 3.0},
                            "hoisting_ropes.Q_a_left": 1e12, "hoisting_ropes.Q_a_right": 1e12,
-                           "sheave.A0": 0.0})
+                           "sheave.A0": 0.0, "solver.rho_inf": 0.5})
     sol = simulate(sc, t_end=1.85, backend="exudyn", progress=False, static=st)
     tr = sol.trip
     assert tr.duration == pytest.approx(1.5 + 1.0 / 3.0)

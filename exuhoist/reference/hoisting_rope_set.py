@@ -21,7 +21,7 @@ import scipy.sparse as sp
 
 from ..hoisting_rope_set import length_offset_function, rope_count, static_set_displacement
 from .rod3 import HoistingRope
-from .system import HoistSystem, InitialState, _block_diag
+from .system import HoistSystem, InitialState, block_diag as _block_diag
 
 __all__ = ["HoistRopeSetSystem"]
 
