@@ -943,6 +943,8 @@ def load_summary(solution) -> dict:
     m, tm = min_slip_margin(solution)
     out["min_sheave_slip_margin"] = m
     out["t_min_sheave_slip_margin"] = tm
+    from .hoisting_rope_set import rope_set_summary
+    out.update(rope_set_summary(solution))
     acc = np.asarray(solution.conveyance_acceleration, float)
     F = np.linalg.norm(np.asarray(solution.attachment_force, float), axis=2)
     for j, side in enumerate(("left", "right")):
@@ -975,6 +977,8 @@ def _unit(key):
     if key.startswith(("t_", "predicted_resonance", "resonance_time", "swing_window")) or \
             key == "emergency_stop_time":
         return "s"
+    if "tension_spread" in key:
+        return "-"
     if "tension" in key or "attachment_force" in key:
         return "N"
     if "acceleration" in key or "deceleration" in key:

@@ -72,6 +72,21 @@ def solve_static(scenario, backend: str = "exudyn", **options):
     return _backend_module(backend, "static").solve_static(scenario, **options)
 
 
+def linearise(scenario, static=None, backend: str = "exudyn"):
+    """K0, M0 and the constraint matrix G of the hoist about its static state (modal analysis,
+    exuhoist.modes.linear; ``scenario`` is usually one frozen at a trip state,
+    modes.frozen_scenario); returns a :class:`~exuhoist.modes.linear.LinearSystem`. static: a
+    StaticSolution of ``scenario`` from the same backend (None: solved here). backend:
+    "exudyn" (default, the plugin) or "numpy" (the reference)."""
+    from .modes.linear import LinearSystem
+    _check_rope_set(scenario, backend)
+    module = _backend_module(backend, "linearise")
+    if static is None:
+        static = solve_static(scenario, backend=backend)
+    return LinearSystem(**module.linear_system(scenario, static), scenario=scenario,
+                        static=static, backend=backend)
+
+
 def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = True, *,
              force: bool = False, **options):
     """Integrate the hoist over a trip from its static equilibrium; returns a
@@ -146,5 +161,5 @@ def _no_checkpoint(run_dir) -> str:
             return (f"{run_dir} has {name} but no checkpoint.npz: the checkpoint was removed or "
                     f"the run was written by an older exuhoist; run it again")
     return (f"{run_dir} holds no checkpoint.npz: no run was made here, or it was stopped (killed) "
-            f"before its first checkpoint (written after checkpoint_every wall seconds, 60 by "
-            f"default, every 5 simulated seconds, and on Ctrl-C or SIGTERM); run it again")
+            f"before its first checkpoint (written every save_every simulated seconds, 5 by "
+            f"default, and on Ctrl-C or SIGTERM); run it again")
