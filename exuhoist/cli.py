@@ -442,8 +442,8 @@ def main(argv=None) -> int:
                         "default for one balance rope whose parts I and IX have equal elements)")
     a.add_argument("--loop-following", action="store_true",
                    help="exudyn backend: Exudyn's cable elements on a mesh re-meshed with the "
-                        "loop instead of the moving mesh: 3-4 times slower, closer to a fine "
-                        "mesh on the same elements (README, mesh study)")
+                        "loop instead of the moving mesh: slower, closer to a fine mesh on "
+                        "the same elements (README, mesh study)")
     a.set_defaults(func=cmd_run)
     a = sub.add_parser("export", help="write a stored run's channels (with units) as netCDF "
                        "or CSV")

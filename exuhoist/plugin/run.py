@@ -943,8 +943,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     cable elements (on the loop-following mesh where the mesh allows it). The two descriptions
     converge to the same motion as the bend is refined; on Table 2's 0.2 m elements the moving
     mesh's Kelvin-Voigt damping, read in material strain rates of a rope flowing through the
-    bend's bending boundary layer (about sqrt(EI / T) = 0.16 m long), makes the loop's in-plane
-    extremes differ by up to 1.4 % of their peak (README, mesh study).
+    bend's bending boundary layer (about sqrt(EI / T) long), makes the loop's in-plane
+    extremes differ slightly more from a fine mesh (README, mesh study).
     loop_following: move the fine part V onto the loop at output times at least
     ``remesh_interval`` apart (default every output interval; remesh_loop_following, then a
     solver restart from the remapped state with consistent accelerations); None = when the
