@@ -95,7 +95,13 @@ def coarse(tmp_path):
 def test_ctrl_c_during_the_static_solve(tmp_path, coarse):
     """Ctrl-C while Exudyn's static solver runs (inside a Python user function, which Exudyn
     turns into its own error): exit 130 with one line, no traceback, no result files, the
-    folder's lock released."""
+    folder's lock released. The compiled kernels are built into numba's cache first: a
+    signal that arrives while numba compiles lands in llvmlite's ctypes callback, which
+    drops the KeyboardInterrupt (a second Ctrl-C is needed then), and on a fresh install
+    the first static solve is where they compile."""
+    from exuhoist.api import solve_static
+    from exuhoist.scenario import Scenario
+    solve_static(Scenario.from_toml(coarse), backend="exudyn")
     out = tmp_path / "run"
     cli = Cli("run", coarse, "--t-end", "0.3", "--out", out, cwd=tmp_path)
     cli.wait_for("static equilibrium, then")
