@@ -15,6 +15,10 @@ def base():
     return synthetic(t_end=60.0, ds=2.0)[0]
 
 
+# the checks of the conveyance and twist-rate measures read the loop at the nodes (fast)
+NODES = None
+
+
 def _row(cmp, start):
     rows = [r for r in cmp.rows if r["quantity"].startswith(start)]
     assert rows, start
@@ -38,17 +42,17 @@ def test_shifted_resonance_and_scaled_amplitude_are_measured():
         return 0.02 * np.exp(-0.5 * ((t - 36.0 - dt) / 6.0) ** 2) * np.sin(2 * np.pi * 0.76 * t)
     sol.conveyance[:, 0] = packet(0.3)
     base.conveyance[:, 0] = packet(0.0)
-    r = _row(C.compare(sol, base), "conveyance left [m]: resonance time")
+    r = _row(C.compare(sol, base, loop_spacing=NODES), "conveyance left [m]: resonance time")
     assert abs(r["difference"] - 0.3) <= 0.05 + 1e-9          # one output interval
     assert r["within"]
     sol.conveyance[:, 0] = packet(1.0)
-    cmp = C.compare(sol, base)
+    cmp = C.compare(sol, base, loop_spacing=NODES)
     assert abs(_row(cmp, "conveyance left [m]: resonance time")["difference"] - 1.0) <= 0.05 + 1e-9
     assert not cmp.passed
     # the right conveyance scaled by 1.03: the envelope (linear in the signal) by 1.03
     sol.conveyance[:, 0] = base.conveyance[:, 0]
     sol.conveyance[:, 1] = 1.03 * base.conveyance[:, 1]
-    cmp = C.compare(sol, base)
+    cmp = C.compare(sol, base, loop_spacing=NODES)
     r = _row(cmp, "conveyance right [m]: envelope peak")
     assert r["difference"] == pytest.approx(0.03, rel=1e-9)
     assert not r["within"] and not cmp.passed
@@ -57,9 +61,9 @@ def test_shifted_resonance_and_scaled_amplitude_are_measured():
     # a twist rate 4 % larger passes (5 %), 6 % fails
     sol.conveyance[:, 1] = base.conveyance[:, 1]
     sol.end_twist_rate[:, 0] = 1.04 * base.end_twist_rate[:, 0]
-    assert C.compare(sol, base).passed
+    assert C.compare(sol, base, loop_spacing=NODES).passed
     sol.end_twist_rate[:, 0] = 1.06 * base.end_twist_rate[:, 0]
-    r = _row(C.compare(sol, base), "end twist rate left [rad/s]: peak")
+    r = _row(C.compare(sol, base, loop_spacing=NODES), "end twist rate left [rad/s]: peak")
     assert r["difference"] == pytest.approx(0.06, rel=1e-9) and not r["within"]
 
 
@@ -79,12 +83,12 @@ def test_loop_extremes(base):
 
 def test_window_and_t_max(base):
     short = synthetic(t_end=30.0, ds=2.0)[0]
-    cmp = C.compare(short, base)
+    cmp = C.compare(short, base, loop_spacing=NODES)
     assert cmp.window == (0.0, 30.0)
-    assert C.compare(base, base, t_max=20.0).window == (0.0, 20.0)
+    assert C.compare(base, base, t_max=20.0, loop_spacing=NODES).window == (0.0, 20.0)
     late = synthetic(t_end=60.0, ds=2.0, t0=40.0)[0]
     with pytest.raises(ValueError, match="no time window"):
-        C.compare(late, base, t_max=30.0)
+        C.compare(late, base, t_max=30.0, loop_spacing=NODES)
 
 
 def test_external_csv(base, tmp_path):
