@@ -8,14 +8,12 @@ import exuhoist
 from exuhoist.scenario import Scenario
 from exuhoist.trip import Trip
 
-# the small hoist of the reference's tests (50 m balance rope); a triangular trip of 0.5 m:
+from test_reference_system import SMALL as REFERENCE_SMALL
+
+# the small hoist of the reference's tests (50 m balance rope) on a triangular trip of 0.5 m:
 # a_max = 0.75 m/s^2 until t = sqrt(0.5 / 0.75) = 0.8165 s (off the 0.02 s output grid),
 # then -a_max
-SMALL = {"geometry.H": 40.0, "balance_rope.length": 50.0,
-         "mesh.part_lengths": (1.0, 1.0, 1.0, 1.0, 4.0, 2.0, 2.0, 2.0, 36.0),
-         "mesh.element_lengths": (1.0, 1.0, 1.0, 1.0, 0.5, 1.0, 1.0, 1.0, 4.0),
-         "trip.l_left_0": 60.0, "trip.l_right_0": 10.0, "trip.travel": 0.5,
-         "output.observation_depth": 2.0}
+SMALL = {**REFERENCE_SMALL, "trip.travel": 0.5}
 
 
 @pytest.fixture(scope="module")
