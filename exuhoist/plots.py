@@ -5,7 +5,8 @@
 lateral loop displacement, ``plot_fig8`` left observation point and its time-frequency map,
 ``plot_fig9`` rope configurations, ``plot_fig10`` phase portraits, ``plot_campbell`` rope
 frequencies vs excitation lines, ``plot_loads`` rope tensions, slip margin, conveyance
-accelerations and the balance rope's pull; ``plot_all`` writes them all as PNG. Each returns the Figure
+accelerations and the balance rope's pull, ``plot_rope_set`` the clearance and twining of
+several balance ropes; ``plot_all`` writes them all as PNG. Each returns the Figure
 (closed after saving when ``path`` is given). Definitions: :mod:`exuhoist.analysis`.
 """
 from __future__ import annotations
@@ -59,6 +60,10 @@ def plot_static(solutions, path=None, labels=None, window=40.0):
 
 # -- the trip figures (paper Figs. 5-10 and a Campbell chart), from a Solution only ------------
 FIGURES = ("fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "campbell", "clearance", "loads")
+#: the figures of a run with several balance ropes, written by plot_all besides FIGURES
+SET_FIGURES = ("rope_set",)
+#: line styles of ropes 1, 2, ... of a set where rope 0 is drawn solid
+SET_STYLES = ("-", "--", ":", "-.")
 
 
 def _finish(fig, path, plt):
@@ -242,6 +247,12 @@ def plot_fig9(solution, path=None, times=None, window=40.0, static=None):
         lab = f"t = {solution.t[i]:.2f} s" + (f" (closest to {', '.join(far)} s)" if far else "")
         for ax, c in zip(axes, (0, 2)):
             ax.plot(ri[sel, c], ri[sel, 1], lw=1.5, color=f"C{k}", label=lab)
+        for j, rope in enumerate(solution.balance_ropes[1:], start=1):   # the rest of a set
+            rj = np.asarray(rope.r[i], float)
+            sj = rj[:, 1] <= y_low + window
+            for ax, c in zip(axes, (0, 2)):
+                ax.plot(rj[sj, c], rj[sj, 1], lw=1.0, color=f"C{k}", ls=SET_STYLES[j % 4],
+                        label=f"rope {j}" if k == 0 else None)
     axes[0].set_xlabel("X (in plane) [m]")
     axes[1].set_xlabel("Z (out of plane) [m]")
     axes[0].set_ylabel("Y (height) [m]")
@@ -403,6 +414,69 @@ def plot_clearance(solution, path=None, contact_distance=None):
     return _finish(fig, path, plt)
 
 
+def plot_rope_set(solution, path=None, window=20.0):
+    """Several balance ropes (clearance.py): the distance between each pair of ropes over time
+    (neighbours bold) against the rope diameter, with the first contact; the linking integral
+    of each pair over the loop region (twining); and the ropes near the loop, X-Y and Z-Y, at
+    the neighbours' closest approach (the closest points marked), ``window`` m above the
+    lowest node."""
+    from .clearance import clearance_history, polyline_distance
+    plt = _mpl()
+    cl = clearance_history(solution)
+    if cl is None:
+        raise ValueError("plot_rope_set needs a solution with several balance ropes")
+    fig = plt.figure(figsize=(12, 10))
+    gs = fig.add_gridspec(3, 2, height_ratios=(1.3, 0.8, 1.6))
+    ax_d, ax_l = fig.add_subplot(gs[0, :]), fig.add_subplot(gs[1, :])
+    nb = set(cl.neighbours.tolist())
+    for c, (i, j) in enumerate(cl.pairs):
+        style = dict(lw=1.2 if c in nb else 0.7, alpha=1.0 if c in nb else 0.6)
+        ax_d.semilogy(cl.t, np.maximum(cl.distance[:, c], 1e-4), label=f"ropes {i}-{j}", **style)
+        ax_l.plot(cl.t, cl.linking[:, c], label=f"ropes {i}-{j}", **style)
+    ax_d.axhline(cl.diameter, color="k", ls="--", lw=1,
+                 label=f"contact: {1e3 * cl.diameter:g} mm (rope diameter)")
+    hit = np.argwhere(cl.distance < cl.diameter)
+    if hit.size:
+        k, c = hit[0]
+        ax_d.plot(cl.t[k], max(cl.distance[k, c], 1e-4), "ko")
+        ax_d.annotate(f"first contact {cl.t[k]:.2f} s, ropes {cl.pairs[c][0]}-{cl.pairs[c][1]}, "
+                      f"{cl.height[k, c]:.1f} m above the loop bottom",
+                      (cl.t[k], max(cl.distance[k, c], 1e-4)), textcoords="offset points",
+                      xytext=(10, -14), fontsize=8)
+        touching = cl.touching > 0
+        for a in (ax_d, ax_l):
+            a.fill_between(cl.t, 0, 1, where=touching, color="C3", alpha=0.12,
+                           transform=a.get_xaxis_transform(), lw=0)
+    ax_d.set_ylabel("distance between\ncentre lines [m]")
+    ax_d.legend(fontsize=8, loc="lower left", ncol=2)
+    ax_l.set_ylabel("linking integral\n(loop region)")
+    ax_l.set_xlabel("time t [s]")
+    for a in (ax_d, ax_l):
+        a.grid(alpha=0.3, which="both")
+    cols = sorted(nb)
+    k, c = np.unravel_index(int(np.argmin(cl.distance[:, cols])), (cl.t.size, len(cols)))
+    c = cols[c]
+    R = [np.asarray(rope.r[k], float) for rope in solution.balance_ropes]
+    y_low = min(float(r[:, 1].min()) for r in R)
+    a, b = cl.pairs[c]
+    _, A, B = polyline_distance(R[a], R[b])
+    for ax, comp, name in ((fig.add_subplot(gs[2, 0]), 0, "X (in plane)"),
+                           (fig.add_subplot(gs[2, 1]), 2, "Z (out of plane)")):
+        for j, r in enumerate(R):
+            sel = r[:, 1] <= y_low + window
+            ax.plot(r[sel, comp], r[sel, 1], lw=1.3, ls=SET_STYLES[j % 4], label=f"rope {j}")
+        ax.plot([A[comp], B[comp]], [A[1], B[1]], "ko", ms=4, label="closest points")
+        ax.set_xlabel(f"{name} [m]")
+        ax.set_ylabel("Y (height) [m]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(f"t = {cl.t[k]:.2f} s: ropes {a}-{b} {cl.distance[k, c]:.3f} m apart",
+                     fontsize=9)
+    fig.suptitle(f"{len(R)} balance ropes, {solution.scenario.balance_rope.spacing:g} m apart: "
+                 f"clearance and twining ({_case(solution)})", fontsize=11)
+    return _finish(fig, path, plt)
+
+
 def plot_loads(solution, path=None):
     """The hoist loads over the run, from the stored channels and the stored trip: travel speed
     and acceleration; hoisting-rope tensions at the sheave and at the conveyances; the sheave's
@@ -498,15 +572,17 @@ def plot_loads(solution, path=None):
 
 
 def plot_all(solution, out_dir, prefix=""):
-    """Write all trip figures (fig5..fig10, campbell) as PNG into ``out_dir``; returns the paths."""
+    """Write all trip figures (FIGURES, and SET_FIGURES for several balance ropes) as PNG into
+    ``out_dir``; returns the paths."""
     from pathlib import Path
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     funcs = {"fig5": plot_fig5, "fig6": plot_fig6, "fig7": plot_fig7, "fig8": plot_fig8,
              "fig9": plot_fig9, "fig10": plot_fig10, "campbell": plot_campbell,
-             "clearance": plot_clearance, "loads": plot_loads}
+             "clearance": plot_clearance, "loads": plot_loads, "rope_set": plot_rope_set}
     paths = []
-    for name in FIGURES:
+    names = FIGURES + (SET_FIGURES if len(solution.balance_ropes) > 1 else ())
+    for name in names:
         p = out / f"{prefix}{name}.png"
         funcs[name](solution, path=p)
         paths.append(p)

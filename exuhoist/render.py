@@ -188,6 +188,7 @@ class _History:
     slip: np.ndarray | None     # (nt, 2) or None (no RBRSD)
     q_CL0: float
     kind: str = "dynamic"
+    others: tuple = ()          # (nt, n_k, 3) of ropes 1, 2, ... of a set of balance ropes
 
 
 def _history(sol) -> _History:
@@ -199,14 +200,16 @@ def _history(sol) -> _History:
         if has_rbrsd:
             slip = np.array([[float(sol.info.get("rbrsd_left", "stick") == "slip"),
                               float(sol.info.get("rbrsd_right", "stick") == "slip")]])
+        others = tuple(np.asarray(o.r, float)[None] for o in sol.balance_ropes[1:])
         return _History(sc, np.zeros(1), r[None], r, slip, float(sol.info.get("q_CL0", 0.0)),
-                        "static")
+                        "static", others)
     r = np.asarray(sol.balance_rope.r, float)
     r_static = (np.asarray(sol.static.r, float) if getattr(sol, "static", None) is not None
                 and np.shape(sol.static.r) == r.shape[1:] else r[0])
     slip = np.asarray(sol.rbrsd_slip, float) if has_rbrsd and sol.rbrsd_slip is not None else None
     q0 = conveyance_reference(sol)[0]
-    return _History(sc, np.asarray(sol.t, float), r, r_static, slip, float(q0), "dynamic")
+    others = tuple(np.asarray(o.r, float) for o in sol.balance_ropes[1:])
+    return _History(sc, np.asarray(sol.t, float), r, r_static, slip, float(q0), "dynamic", others)
 
 
 def frame_indices(t, times=None, t_start=None, t_end=None, every=None, max_frames=200):
@@ -313,6 +316,13 @@ class Replay:
         h = self.h
         t = float(h.t[i])
         rope = lateral_exaggeration(h.r[i], h.r_static, self.exaggerate, self.y_cut)
+        # the rest of a set, each exaggerated about its own Z offset (a set's static shapes
+        # differ only by it and, for the opposite lay, by a mirror image in Z)
+        others = []
+        for o in h.others:
+            dz = np.array([0.0, 0.0, float(o[0][0, 2] - h.r[0][0, 2])])
+            others.append(lateral_exaggeration(o[i] - dz, h.r_static, self.exaggerate,
+                                               self.y_cut) + dz)
         ends = rope[[0, -1]].copy()
         lines = [f"t = {t:.2f} s" if h.kind == "dynamic" else "static equilibrium (t = 0)"]
         if h.kind == "dynamic":
@@ -320,7 +330,7 @@ class Replay:
             lines.append(f"travel {s:.1f} m, v = {v:.2f} m/s")
         if self.exaggerate != 1.0:
             lines.append(f"lateral displacement x {self.exaggerate:g}")
-        return {"rope": rope, "static": self.static_drawn, "ends": ends,
+        return {"rope": rope, "others": others, "static": self.static_drawn, "ends": ends,
                 "slip": None if h.slip is None else h.slip[i], "radius": self.radius,
                 "conveyance_height": self.hc, "conveyance_width": self.wc,
                 "sheave": ((0.5 * h.scenario.geometry.S_c, self.y_top), h.scenario.sheave.R),

@@ -115,3 +115,32 @@ def test_plot_static_still_works(tmp_path):
     p = tmp_path / "static.png"
     st.plot(path=p)
     assert _is_png(p)
+
+
+def test_rope_set_figure_shows_the_clearance_and_the_closest_approach(tmp_path, monkeypatch):
+    """A set made from a coarse synthetic run (equivalent_set, three ropes of the same lay
+    0.6 m apart: copies, so every neighbouring pair is 0.6 m apart at rest): plot_all adds the
+    set's figure (the single-rope figures, drawn by test_plot_all, are stubbed here), whose
+    distance curves are the recorded clearance and whose snapshot is at the neighbours'
+    closest approach; a single rope is refused."""
+    from exuhoist.equivalent_set import equivalent_set
+    mod = lambda t: 0.1 + np.exp(-0.5 * ((t - 20.0) / 4.0) ** 2)  # noqa: E731
+    coarse, _ = synthetic(t_end=30.0, dt=1.0, ds=2.0, modulation=mod)
+    coarse.static = BalanceRopeState(s=coarse.balance_rope.s.copy(), r=coarse.balance_rope.r[0],
+                                     phi=coarse.balance_rope.phi[0].copy())
+    s3 = equivalent_set(coarse, 3, spacing=0.6, until_contact=False)
+    for name in plots.FIGURES:
+        monkeypatch.setattr(plots, f"plot_{name}", lambda sol, path: path.write_bytes(b""))
+    paths = plots.plot_all(s3, tmp_path / "figs")
+    assert [p.stem for p in paths] == list(plots.FIGURES + plots.SET_FIGURES)
+    assert _is_png(paths[-1])
+    fig = plots.plot_rope_set(s3)
+    d = s3.info["rope_clearance"]
+    assert np.allclose(d[0], [0.6, 1.2, 0.6], atol=1e-9)
+    line = fig.axes[0].get_lines()[0]                      # ropes 0-1
+    assert np.allclose(line.get_ydata(), np.maximum(d[:, 0], 1e-4))
+    k = int(np.argmin(d[:, [0, 2]].min(axis=1)))
+    assert f"t = {s3.t[k]:.2f} s" in fig.axes[2].get_title()
+    assert len(fig.axes[3].get_lines()) == 4               # three ropes and the closest points
+    with pytest.raises(ValueError, match="several balance ropes"):
+        plots.plot_rope_set(coarse)

@@ -310,3 +310,25 @@ def test_cli_views_are_the_graphics_presets():
     from exuhoist import render
     from exuhoist.plugin import graphics as g
     assert render.VIEWS == g.VIEWS and set(g.VIEW_HELP) == set(g.VIEWS)
+
+
+def test_a_set_of_ropes_is_drawn_each_where_the_model_says(stored):
+    """Two ropes 0.6 m apart in Z (the second a copy of the first: equivalent_set) seen from
+    the side (loop_side: Z to the right): the second rope's pixels (graphics.SET_COLORS[0],
+    blue) lie on the projection of its own nodes, 0.6 m to the right of the first rope's."""
+    from exuhoist.equivalent_set import equivalent_set
+    from exuhoist.plugin.graphics import SET_COLORS
+    two = equivalent_set(load(stored), 2, spacing=0.6, until_contact=False)
+    rp = Replay(two, view="loop_side", threads=2)
+    cam = rp.camera
+    img = rp.image(0).astype(float)
+    r, g, b = (img[..., k] for k in range(3))
+    assert SET_COLORS[0][2] > 2 * SET_COLORS[0][0]
+    blue = (b > 90) & (b > 1.8 * r) & (b > 1.3 * g)
+    assert blue.sum() > 1000
+    rad = rp.radius * cam.px_per_m
+    px = np.argwhere(blue)[:, ::-1] + 0.5
+    d_own = seg_distance(px, cam.to_pixels(two.balance_ropes[1].r[0]))
+    d_first = seg_distance(px, cam.to_pixels(two.balance_ropes[0].r[0]))
+    assert np.quantile(d_own, 0.999) < rad + 1.5
+    assert np.median(d_first) > 0.5 * 0.6 * cam.px_per_m

@@ -55,6 +55,9 @@ VIEW_HELP = {"shaft": "whole shaft, front (X-Y)",
 
 ROPE_COLOR = [0.80, 0.08, 0.08, 1.0]        # balance rope (red: the test finds it by colour)
 STATIC_COLOR = [0.65, 0.65, 0.65, 1.0]      # static shape, drawn thin behind the rope
+#: ropes 1, 2, ... of a set of balance ropes (rope 0 is ROPE_COLOR)
+SET_COLORS = ([0.10, 0.30, 0.85, 1.0], [0.10, 0.60, 0.20, 1.0], [0.85, 0.55, 0.05, 1.0],
+              [0.55, 0.15, 0.70, 1.0])
 HOIST_COLOR = [0.15, 0.25, 0.85, 1.0]       # hoisting ropes
 CONVEYANCE_COLOR = [0.95, 0.65, 0.15, 1.0]
 STICK_COLOR = [0.10, 0.65, 0.15, 1.0]       # RBRSD sticking
@@ -278,7 +281,8 @@ def replay_graphics(frame, camera: Camera, font_size=12, rope_radius=None):
       'rope' (n, 3) balance-rope node positions; 'static' (n, 3) or None (drawn thin, grey);
       'ends' (2, 3) the attachments; 'slip' (2,) 1 = RBRSD slipping (None: no RBRSD);
       'conveyance_height', 'conveyance_width', 'sheave' ((x, y) of the contact height, R) or None;
-      'radius' the rope's drawing radius [m]; 'lines' list of text lines (top left).
+      'radius' the rope's drawing radius [m]; 'lines' list of text lines (top left);
+      optionally 'others': node positions (n_k, 3) of ropes 1, 2, ... of a set (SET_COLORS).
     rope_radius overrides frame['radius']."""
     out = []
     px = 1.0 / camera.px_per_m                            # one pixel [m]
@@ -301,6 +305,10 @@ def replay_graphics(frame, camera: Camera, font_size=12, rope_radius=None):
                     back = -camera.rotation[2] * max(1.0, 20.0 * radius)
                     out.append(gfx.Lines((st[run] + back).tolist(), color=STATIC_COLOR))
     out += rope_tube(rope, radius, ROPE_COLOR, mask=vis)
+    for j, other in enumerate(frame.get("others") or ()):
+        other = np.asarray(other, float)
+        out += rope_tube(other, radius, SET_COLORS[j % len(SET_COLORS)],
+                         mask=_grow(camera.visible(other, margin=margin)))
     hc = float(frame.get("conveyance_height", 4.0))
     wc = float(frame.get("conveyance_width", 1.5))
     ends = np.asarray(frame["ends"], float)
