@@ -79,7 +79,13 @@ def linearise(scenario, static=None, backend: str = "exudyn"):
     StaticSolution of ``scenario`` from the same backend (None: solved here). backend:
     "exudyn" (default, the plugin) or "numpy" (the reference)."""
     from .modes.linear import LinearSystem
-    _check_rope_set(scenario, backend)
+    from .rope_set import is_rope_set
+    if is_rope_set(scenario):
+        raise NotBuiltError(
+            "the modal analysis of several balance ropes (balance_rope.count > 1 or "
+            "balance_rope.ropes) is not built: the modes of N identical ropes in phase are those "
+            "of one rope of N-fold section (equivalent_set.SCALED_ROPE times N, the set's "
+            "equivalent rope); analyse that scenario")
     module = _backend_module(backend, "linearise")
     if static is None:
         static = solve_static(scenario, backend=backend)

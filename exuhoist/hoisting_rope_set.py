@@ -13,6 +13,8 @@ are the same rope, in the same groove):
 
     L_k(t) = l(t) + d_k(t),   d_k(t) = length_offset_k + sigma (dR_k / R) s(t),
 
+(length_offset_k of the side: ``length_offset``, or ``length_offset_left`` / ``_right``)
+
 with l(t) the equivalent rope's length (l_left_0 - s on the left, l_right_0 + s on the
 right), s(t) the travel of the sheave's nominal radius R, sigma = -1 on the left (the rope
 pays in) and +1 on the right (it pays out): a groove of radius R + dR moves rope at
@@ -48,19 +50,19 @@ def rope_count(scenario) -> int:
     return int(scenario.hoisting_ropes.count)
 
 
-def rope_overrides(scenario):
-    """((N,) length offsets [m], (N,) groove radius offsets [m]) of the ropes of a side."""
+def rope_overrides(scenario, side="left"):
+    """((N,) length offsets [m] on ``side``, (N,) groove radius offsets [m]) of the ropes."""
     hr = scenario.hoisting_ropes
     if not hr.ropes:
         return np.zeros(hr.count), np.zeros(hr.count)
-    return (np.array([o.length_offset for o in hr.ropes], float),
+    return (np.array([o.side_offset(side) for o in hr.ropes], float),
             np.array([o.groove_radius_offset for o in hr.ropes], float))
 
 
 def length_offset_function(scenario, side, k, kinematics):
     """t -> (d_k, d_k_dot, d_k_ddot) of rope k on ``side`` (module docstring:
     d_k = length_offset_k + sigma (dR_k / R) s(t)); kinematics: t -> (s, v, a) of the travel."""
-    off, dR = rope_overrides(scenario)
+    off, dR = rope_overrides(scenario, side)
     c = _SIGMA[side] * float(dR[k]) / scenario.sheave.R
     d0 = float(off[k])
 
@@ -124,7 +126,7 @@ def check_rope_set(scenario) -> list[str]:
     static load: the balance rope only adds to it). Dynamic slack is not checked here."""
     sc = scenario
     hr, tr, R = sc.hoisting_ropes, sc.trip, sc.sheave.R
-    off, dR = rope_overrides(sc)
+    _, dR = rope_overrides(sc)
     out = []
     for k in np.flatnonzero(np.abs(dR) > 0.1 * R):
         out.append(f"hoisting_ropes.ropes[{k}].groove_radius_offset = {dR[k]!r}: at most a "
@@ -135,6 +137,7 @@ def check_rope_set(scenario) -> list[str]:
     sides = (("left", tr.l_left_0, -1.0, hr.Q_a_left, hr.rho_left, sc.conveyances.M_left),
              ("right", tr.l_right_0, 1.0, hr.Q_a_right, hr.rho_right, sc.conveyances.M_right))
     for side, l0, sigma, Qa, rho, M in sides:
+        off = rope_overrides(sc, side)[0]
         for s, when in ((0.0, "at the start"), (tr.travel, "at the end of the travel")):
             L = l0 + sigma * s + off + sigma * dR / R * s
             short = np.flatnonzero(L < tr.l_min)

@@ -55,13 +55,23 @@ class HoistingRopeOverride:
     """One hoisting rope of a set (``[[hoisting_ropes.ropes]]``, one table per rope, with
     ``tension_balancing = false``) where it differs from the others, on both sides of the
     sheave (exuhoist/hoisting_rope_set.py): ``length_offset`` [m] added to the rope's
-    unstretched hanging length on each side; ``groove_radius_offset`` [m] dR of its sheave
+    unstretched hanging length on each side, or ``length_offset_left`` / ``length_offset_right``
+    [m] on one side each (a rope installed with more of its length on one side); ``groove_radius_offset`` [m] dR of its sheave
     groove: the groove of radius R + dR moves rope at (R + dR)/R times the sheave speed."""
     length_offset: float = 0.0
     groove_radius_offset: float = 0.0
+    length_offset_left: float | None = None
+    length_offset_right: float | None = None
+
+    def side_offset(self, side) -> float:
+        """The length offset [m] on ``side`` ("left" / "right")."""
+        v = getattr(self, f"length_offset_{side}")
+        return self.length_offset if v is None else v
 
 
-HOISTING_ROPE_OVERRIDE_KEYS = ("length_offset", "groove_radius_offset")
+HOISTING_ROPE_OVERRIDE_KEYS = ("length_offset", "groove_radius_offset", "length_offset_left",
+                               "length_offset_right")
+_OPTIONAL_HOISTING_KEYS = ("length_offset_left", "length_offset_right")
 
 
 @dataclass(frozen=True)
@@ -85,7 +95,8 @@ class HoistingRopes:
     ropes: tuple[HoistingRopeOverride, ...] = _f((), "m, m", CHOICE + ": none (all ropes alike)",
                                                  "per-rope overrides (tension_balancing = "
                                                  "false), one table per rope: {length_offset "
-                                                 "[m], groove_radius_offset [m]}")
+                                                 "[m] (or length_offset_left / _right [m], "
+                                                 "one side each), groove_radius_offset [m]}")
 
 
 @dataclass(frozen=True)
@@ -538,7 +549,8 @@ def _plain(v):
         return [{k: getattr(o, k) for k in ROPE_OVERRIDE_KEYS if getattr(o, k) is not None}
                 for o in v]
     if isinstance(v, tuple) and v and isinstance(v[0], HoistingRopeOverride):
-        return [{k: getattr(o, k) for k in HOISTING_ROPE_OVERRIDE_KEYS} for o in v]
+        return [{k: getattr(o, k) for k in HOISTING_ROPE_OVERRIDE_KEYS
+                 if getattr(o, k) is not None} for o in v]
     return list(v) if isinstance(v, tuple) else v
 
 
@@ -766,7 +778,8 @@ def _coerce_ropes(path, value, problems):
 
 
 def _coerce_hoisting_ropes(path, value, problems):
-    """hoisting_ropes.ropes: a list of tables {length_offset, groove_radius_offset}
+    """hoisting_ropes.ropes: a list of tables {length_offset (or length_offset_left /
+    length_offset_right), groove_radius_offset}
     (``[[hoisting_ropes.ropes]]`` in TOML), or HoistingRopeOverride objects; each value checked
     here (their number and the ropes' tautness in _check_hoisting_rope_set)."""
     if value is None:
@@ -791,18 +804,24 @@ def _coerce_hoisting_ropes(path, value, problems):
                                                            for n in HOISTING_ROPE_OVERRIDE_KEYS}))
             return value
         kw = {}
-        for name in HOISTING_ROPE_OVERRIDE_KEYS:
+        names = [n for n in HOISTING_ROPE_OVERRIDE_KEYS
+                 if n not in _OPTIONAL_HOISTING_KEYS or item.get(n) is not None]
+        for name in names:
             x = item.get(name, 0.0)
             if not _is_real(x) or not math.isfinite(x):
                 problems.append(f"{where}.{name} = {_short(x)}: expected a finite number of "
                                 f"metres")
-            elif name == "length_offset" and abs(x) > MAX_LENGTH_OFFSET:
-                problems.append(f"{where}.length_offset = {_short(x)}: at most "
+            elif name.startswith("length_offset") and abs(x) > MAX_LENGTH_OFFSET:
+                problems.append(f"{where}.{name} = {_short(x)}: at most "
                                 f"{MAX_LENGTH_OFFSET:g} m either way (the ropes of a set are "
                                 f"cut to about the same length)")
             else:
                 kw[name] = float(x)
-        if len(kw) < len(HOISTING_ROPE_OVERRIDE_KEYS):
+        if len(kw) < len(names):
+            return value
+        if kw.get("length_offset", 0.0) != 0.0 and any(n in kw for n in _OPTIONAL_HOISTING_KEYS):
+            problems.append(f"{where}: give length_offset (both sides) or length_offset_left / "
+                            f"length_offset_right (one side each), not both")
             return value
         out.append(HoistingRopeOverride(**kw))
     return tuple(out)

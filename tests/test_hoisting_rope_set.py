@@ -66,6 +66,12 @@ def _run(sc, st, t_end):
      ["hoisting_ropes.ropes[0].length_offset", "finite"]),
     ({"hoisting_ropes.count": 1, **SEPARATE, "hoisting_ropes.ropes": "x"},
      ["hoisting_ropes.ropes", "list of tables"]),
+    ({"hoisting_ropes.count": 2, **SEPARATE,
+      "hoisting_ropes.ropes": [{"length_offset": 0.01, "length_offset_left": 0.02}, {}]},
+     ["hoisting_ropes.ropes[0]", "not both"]),
+    ({"hoisting_ropes.count": 2, **SEPARATE,
+      "hoisting_ropes.ropes": [{"length_offset_right": 60.0}, {}]},
+     ["hoisting_ropes.ropes[0].length_offset_right", "at most"]),
     ({"hoisting_ropes.count": 0}, ["hoisting_ropes.count", "positive"]),
     ({"hoisting_ropes.count": 50}, ["hoisting_ropes.count", "at most 12"]),
 ])
@@ -79,7 +85,7 @@ def test_bad_rope_sets_are_refused(upd, words):
 def test_rope_set_toml_round_trip(tmp_path):
     text = ("[hoisting_ropes]\ncount = 2\ntension_balancing = false\n"
             "[[hoisting_ropes.ropes]]\nlength_offset = 0.001\n"
-            "[[hoisting_ropes.ropes]]\ngroove_radius_offset = 1e-5\n")
+            "[[hoisting_ropes.ropes]]\ngroove_radius_offset = 1e-5\nlength_offset_right = 0.002\n")
     p = tmp_path / "s.toml"
     p.write_text(text)
     sc = Scenario.from_toml(p)
@@ -87,6 +93,8 @@ def test_rope_set_toml_round_trip(tmp_path):
     assert hr.count == 2 and not hr.tension_balancing
     assert [(o.length_offset, o.groove_radius_offset) for o in hr.ropes] == [(0.001, 0.0),
                                                                             (0.0, 1e-5)]
+    assert [(o.side_offset("left"), o.side_offset("right")) for o in hr.ropes] == [
+        (0.001, 0.001), (0.0, 0.002)]
     sc.to_toml(tmp_path / "b.toml")
     assert Scenario.from_toml(tmp_path / "b.toml") == sc
     assert Scenario.paper().hoisting_ropes.count == 1
@@ -123,7 +131,9 @@ def test_equal_separate_ropes_are_the_equivalent_rope(small):
 
 
 def test_unequal_lengths_static_split(small, tmp_path):
-    """Three ropes per side of unstretched lengths l + d_k, at rest (no travel).
+    """Three ropes per side of unstretched lengths l + d_k, at rest (no travel); rope 0
+    longer on both sides (length_offset), ropes 1 and 2 on one side each differently
+    (length_offset_left / _right), so that the two sides split differently.
 
     Closed form (parallel springs on a rigid conveyance): rope k (EA_k = Q_a/3, rho_k = rho/3,
     unstretched hanging length L_k) carries T_k at the conveyance and T_k + rho_k g (L_k - x)
@@ -141,9 +151,12 @@ def test_unequal_lengths_static_split(small, tmp_path):
     0.09 N, tolerance 2e-5 of the 2.5e4-4.3e4 N per rope). Per-rope slip margin: exp(mu alpha)
     min/max of rope k's two sheave tensions."""
     sc0, st = small
-    d = np.array([0.0, 0.002, -0.003])
+    d_side = {"left": np.array([0.001, 0.002, -0.003]), "right": np.array([0.001, -0.002, 0.0])}
     sc = sc0.with_updates({"trip.travel": 0.0, "hoisting_ropes.count": 3, **SEPARATE,
-                           "hoisting_ropes.ropes": [{"length_offset": x} for x in d]})
+                           "hoisting_ropes.ropes": [
+                               {"length_offset": 0.001},
+                               {"length_offset_left": 0.002, "length_offset_right": -0.002},
+                               {"length_offset_left": -0.003}]})
     sol = _run(sc, st, 0.5)
     hr, g, N = sc.hoisting_ropes, sc.g, 3
     T_conv, T_sheave = [], []
@@ -151,7 +164,7 @@ def test_unequal_lengths_static_split(small, tmp_path):
                                   sc.conveyances.M_left),
                                  ("right", sc.trip.l_right_0, hr.Q_a_right, hr.rho_right,
                                   sc.conveyances.M_right)):
-        EA, rk, L = Qa / N, rho / N, l0 + d
+        EA, rk, L = Qa / N, rho / N, l0 + d_side[side]
         W = M * g + sol.info[f"balance_load_{side}"]
         y = (W + N * EA + 0.5 * g * rk * L.sum()) / (EA / L).sum()
         Tc = EA * (y - L) / L - 0.5 * rk * g * L

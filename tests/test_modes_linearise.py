@@ -186,3 +186,14 @@ def test_hoist_linearisation_is_dispatched_by_backend():
         modes.linear_system(exuhoist.Scenario.paper(), backend="fortran")
     with pytest.raises(ValueError, match="backend = 'fortran': allowed values"):
         exuhoist.api.linearise(exuhoist.Scenario.paper(), backend="fortran")
+
+
+def test_modes_of_a_rope_set_are_refused_naming_the_equivalent_rope():
+    """The modal analysis takes the hoist with one balance rope; a set is refused before any
+    work, with the scenario that gives its in-phase modes."""
+    from exuhoist import Scenario
+    from exuhoist.api import NotBuiltError, linearise
+    sc = Scenario.paper().with_updates({"balance_rope.count": 2})
+    for backend in ("exudyn", "numpy"):
+        with pytest.raises(NotBuiltError, match="N-fold section"):
+            linearise(sc, backend=backend)
