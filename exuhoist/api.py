@@ -52,13 +52,22 @@ def _check_options(backend, options):
                          f"{', '.join(unknown)}{hint}; its options: {', '.join(sorted(names))}")
 
 
-def _check_rope_set(scenario, backend):
-    """Several balance ropes (or per-rope overrides) are built in the Exudyn backend only."""
+def _check_rope_set(scenario, backend, what="solve"):
+    """Several balance ropes (or per-rope overrides) in the NumPy reference: static and
+    dynamic solves are built (reference/rope_set.py); with separate hoisting ropes
+    (hoisting_ropes.tension_balancing = false) and for the linearisation they are not."""
     from .rope_set import is_rope_set
-    if backend == "numpy" and is_rope_set(scenario):
-        raise NotBuiltError("several balance ropes (balance_rope.count > 1) or per-rope "
-                            "overrides (balance_rope.ropes) are built in the exudyn backend "
-                            "only: use backend=\"exudyn\"")
+    if backend != "numpy" or not is_rope_set(scenario):
+        return
+    if what == "linearise":
+        raise NotBuiltError("the numpy backend's linearisation of several balance ropes "
+                            "(balance_rope.count > 1 or balance_rope.ropes) is not built: use "
+                            "backend=\"exudyn\"")
+    if not scenario.hoisting_ropes.tension_balancing:
+        raise NotBuiltError("several balance ropes (balance_rope.count > 1 or "
+                            "balance_rope.ropes) together with separate hoisting ropes "
+                            "(hoisting_ropes.tension_balancing = false) are not built in the "
+                            "numpy backend: use backend=\"exudyn\"")
 
 
 def solve_static(scenario, backend: str = "exudyn", **options):
@@ -79,7 +88,7 @@ def linearise(scenario, static=None, backend: str = "exudyn"):
     StaticSolution of ``scenario`` from the same backend (None: solved here). backend:
     "exudyn" (default, the plugin) or "numpy" (the reference)."""
     from .modes.linear import LinearSystem
-    _check_rope_set(scenario, backend)
+    _check_rope_set(scenario, backend, "linearise")
     module = _backend_module(backend, "linearise")
     if static is None:
         static = solve_static(scenario, backend=backend)

@@ -38,7 +38,7 @@ from .contact import near_segment_pairs, segment_distances
 
 __all__ = ["polyline_distance", "rope_pairs", "set_clearance", "RopeSetClearance",
            "clearance_history", "clearance_summary", "linking_integral", "loop_part",
-           "set_linking", "LOOP_HEIGHT"]
+           "set_linking", "clearance_info", "LOOP_HEIGHT"]
 
 #: height above the lowest node of the region where the ropes' twining is measured [m]
 #: (about the fine part V of the paper mesh, which follows the loop: 16 m of rope)
@@ -147,6 +147,18 @@ class RopeSetClearance:
     def neighbours(self):
         """Column indices of the neighbouring pairs (j = i + 1)."""
         return np.flatnonzero(self.pairs[:, 1] == self.pairs[:, 0] + 1)
+
+
+def clearance_info(rows):
+    """Solution.info entries of a rope set's clearance from per-output rows (distances (m,),
+    heights (m,), linking integrals (m,); set_clearance + set_linking): rope_clearance,
+    rope_clearance_height (nt, m) [m], rope_linking (nt, m); empty for a single rope (no
+    rows)."""
+    if not rows:
+        return {}
+    return dict(rope_clearance=np.array([r[0] for r in rows]),
+                rope_clearance_height=np.array([r[1] for r in rows]),
+                rope_linking=np.array([r[2] for r in rows]))
 
 
 def clearance_history(solution):

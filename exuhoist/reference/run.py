@@ -26,6 +26,8 @@ from ..timegrid import time_grid
 from ..trip import stored_trip
 from ..progress import PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy, SimulationError
 from ..records import ChartSwitch, RemeshRecord
+from ..rope_set import is_rope_set
+from ..clearance import clearance_info
 from ..runfolder import locked
 from .genalpha import GeneralizedAlpha, NewtonFailure, NewtonOptions
 from .system import HoistSystem
@@ -46,6 +48,9 @@ def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None
     if system is None and not scenario.hoisting_ropes.tension_balancing:
         from .hoisting_rope_set import HoistRopeSetSystem      # separate hoisting ropes
         system = HoistRopeSetSystem(scenario, **system_options)
+    if system is None and is_rope_set(scenario):
+        from .rope_set import BalanceRopeSetSystem            # several balance ropes
+        system = BalanceRopeSetSystem(scenario, **system_options)
     S = HoistSystem(scenario, **system_options) if system is None else system
     ini = S.initial_state() if initial is None else initial
     sv = scenario.solver
@@ -180,7 +185,7 @@ def _acceleration(S, q, v, t, lamT, stick=None):
     [M G^T W_s^T; G 0 0; W_s 0 0] [acc; lam; -lam_s] = [-f + W_T^T lamT_slip; c; 0]."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
-    stick = np.zeros(2, bool) if stick is None else np.asarray(stick, bool)
+    stick = np.zeros(len(S.i_twist), bool) if stick is None else np.asarray(stick, bool)
     lamT = np.where(stick, 0.0, lamT)
     M = S.mass(q, t)
     rhs_q = -S.force(q, v, t)
@@ -233,6 +238,8 @@ def _channels(S, ga):
     acc = -(l_ddot + ga.acc[S.i_conv])
     lam = np.asarray(ga.lam, float)
     F = np.stack([lam[2:5], lam[5:8]]) if lam.size >= 8 else np.full((2, 3), np.nan)
+    if hasattr(S, "attachment_force"):     # several balance ropes: the sum over the ropes
+        F = S.attachment_force(lam)
     return Ts, Tc, acc, F
 
 
@@ -341,9 +348,10 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     dt_out, t_end = grid.output_interval, grid.t_end
     nn = S.el.n_nodes
     iB = S.iB
+    views = getattr(S, "rope_views", None) or [S]     # each rope of a set (reference/rope_set.py)
     if loop_following is None:
-        loop_following = loop_following_available(S.mesh)
-    elif loop_following and not loop_following_available(S.mesh):
+        loop_following = all(loop_following_available(V.mesh) for V in views)
+    elif loop_following and not all(loop_following_available(V.mesh) for V in views):
         raise ValueError("loop_following needs equal element lengths in parts I and IX")
     loop_following = bool(loop_following)
     remesh_dt = dt_out if remesh_interval is None else float(remesh_interval)
@@ -352,7 +360,8 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     forced_chart = chart_schedule(chart_following)
     next_check = [remesh_dt]
     rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s",
-                           "contact", "T_sheave", "T_conv", "acc_conv", "F_att")}
+                           "contact", "T_sheave", "T_conv", "acc_conv", "F_att", "others",
+                           "clear")}
     out_dir = Path(out_dir) if out_dir is not None else None
     saves = SavePolicy(save_every, save_every_wall)
 
@@ -360,9 +369,11 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         if g.t >= t_end - 1e-9 * max(1.0, t_end):
             return                          # the run ends here
         if chart_following:
-            c = switch_chart(S, g, psi=forced_chart(g.t))
-            if c is not None:
-                charts.append(c)
+            for j, V in enumerate(views):
+                c = switch_chart(V, g, psi=forced_chart(g.t))
+                if c is not None:
+                    c.rope = j if V is not S else None
+                    charts.append(c)
         if loop_following:
             remesh(g)
 
@@ -370,9 +381,11 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         if g.t < next_check[0] - 1e-9 * max(1.0, g.t):
             return                          # not yet due
         next_check[0] += remesh_dt
-        r = remesh_loop_following(S, g, acceleration=remesh_acceleration)
-        if r is not None:
-            remeshes.append(r)
+        for j, V in enumerate(views):
+            r = remesh_loop_following(V, g, acceleration=remesh_acceleration)
+            if r is not None:
+                r.rope = j if V is not S else None
+                remeshes.append(r)
 
     rope_T = []                    # (2, 2, N) per output: separate hoisting ropes
 
@@ -387,13 +400,16 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                                                         qb_r, np.array(R["phi"])),
                         end_twist_rate=np.array(R["rate"]), rbrsd_slip=np.array(R["slip"]),
                         rbrsd_torque=np.array(R["torque"]), hoisting_left=np.array(R["wl"]),
-                        hoisting_right=np.array(R["wr"]), backend="numpy", info=info,
+                        hoisting_right=np.array(R["wr"]), backend="numpy",
+                        info=dict(info, **clearance_info(R["clear"])),
                         sheave_tension=np.array(R["T_sheave"]).reshape(-1, 2),
                         conveyance_tension=np.array(R["T_conv"]).reshape(-1, 2),
                         conveyance_acceleration=np.array(R["acc_conv"]).reshape(-1, 2),
                         attachment_force=np.array(R["F_att"]).reshape(-1, 2, 3),
                         trip=stored_trip(S.trip, scenario, t_end, ga.h),
-                        **rope_tension_channels(rope_T[:n]))
+                        **rope_tension_channels(rope_T[:n]),
+                        other_balance_ropes=(S.other_rope_histories(R["others"], meshes0)
+                                             if len(views) > 1 else []))
 
     def callback(g):
         q, v = g.q, g.v
@@ -406,10 +422,16 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         phi, rate = twist_in_chart(qb, v[iB].reshape(nn, 8), S.el.psi)   # the paper's chart
         rec["phi"].append(phi)
         rec["rate"].append(rate[[0, -1]])
-        rec["slip"].append((g.friction_state != 0).astype(float))
-        rec["torque"].append(g.lam_T.copy())
+        rec["slip"].append((g.friction_state[:2] != 0).astype(float))    # rope 0's RBRSDs
+        rec["torque"].append(g.lam_T[:2].copy())
         rec["s"].append(S.mesh.node_s.copy())
-        if S.contact is not None:
+        if len(views) > 1:                       # several balance ropes: ropes 1..N-1
+            others, clear = S.rope_set_row(q, v)
+            rec["others"].append(others)
+            rec["clear"].append(clear)
+            if S.contact is not None:
+                rec["contact"].append(S.contact_state(q, v))
+        elif S.contact is not None:
             rec["contact"].append(S.contact.state(qb[:, 0:3], v[iB].reshape(nn, 8)[:, 0:3]))
         Ts, Tc, acc, F = _channels(S, g)
         if hasattr(S, "rope_tensions"):          # separate ropes: each, and the side's sum
@@ -431,6 +453,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
             out_dir / PARTIAL_NAME)
 
     mesh0 = S.mesh
+    meshes0 = [V.mesh for V in views]
     try:
         wall_int = _drive(S, ga, t_end, dt_out, callback, Progress(progress, "numpy"),
                           _events(S.trip, t_end),
@@ -454,8 +477,9 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                                   ) from exc
         raise
     finally:
-        if S.mesh is not mesh0:           # the system (maybe the caller's) back to its mesh
-            S.set_balance_rope_mesh(mesh0)
+        for V, m0 in zip(views, meshes0):  # the system (maybe the caller's) back to its mesh
+            if V.mesh is not m0:
+                V.set_balance_rope_mesh(m0)
         S.set_chart(0.0)
     wall = time.perf_counter() - wall0
     st = dict(ga.stats, wall=wall_int)

@@ -184,7 +184,14 @@ def solve_static(scenario, axial="green", tol=1e-7, max_iterations=None, progres
 
     Returns a StaticSolution with s, r, phi, q and the axial force and twisting moment at the
     nodes; ``info`` holds iterations, wall time, end torques and the RBRSD states.
+    Several balance ropes (balance_rope.count > 1, or per-rope overrides): each rope's
+    single-rope scenario is solved (identical ones once) and ``balance_ropes`` holds the states
+    moved to the attachments' Z offsets (exuhoist/rope_set.py solve_set_static).
     """
+    from ..rope_set import is_rope_set, solve_set_static
+    if is_rope_set(scenario):
+        return solve_set_static(scenario, lambda sc: solve_static(
+            sc, axial, tol, max_iterations, progress), "numpy")
     t0 = time.perf_counter()
     mesh = balance_rope_mesh(scenario)
     el = balance_rope_elements(scenario, mesh, axial)
