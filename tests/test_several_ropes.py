@@ -356,11 +356,15 @@ def test_overrides_round_trip_through_toml(tmp_path):
     assert r1.balance_rope.count == 1 and not r1.balance_rope.ropes
 
 
-def test_numpy_backend_refuses_a_rope_set():
+def test_numpy_backend_refuses_a_rope_set_with_separate_hoisting_ropes():
+    """The reference builds a set (tests/test_reference_rope_set.py), not with separate
+    hoisting ropes."""
     from exuhoist import solve_static
     from exuhoist.api import NotBuiltError
-    with pytest.raises(NotBuiltError, match="exudyn backend only"):
-        solve_static(PAPER.with_updates({"balance_rope.count": 2}), backend="numpy")
+    with pytest.raises(NotBuiltError, match="separate hoisting ropes"):
+        solve_static(PAPER.with_updates({"balance_rope.count": 2,
+                                         "hoisting_ropes.tension_balancing": False}),
+                     backend="numpy")
 
 
 def test_opposite_lay_is_the_mirror_image():

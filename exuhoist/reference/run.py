@@ -369,8 +369,9 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         if g.t >= t_end - 1e-9 * max(1.0, t_end):
             return                          # the run ends here
         if chart_following:
+            psi = forced_chart(g.t)          # once per output: a forced psi for every rope
             for j, V in enumerate(views):
-                c = switch_chart(V, g, psi=forced_chart(g.t))
+                c = switch_chart(V, g, psi=psi)
                 if c is not None:
                     c.rope = j if V is not S else None
                     charts.append(c)
