@@ -198,3 +198,46 @@ def test_what_is_not_built_for_a_set_is_refused_by_name():
                  backend="numpy", progress=False)
     with pytest.raises(NotBuiltError, match="linearisation of several balance ropes"):
         linearise(sc, backend="numpy")
+
+
+@pytest.mark.slow          # about 3 min on a shared 2-core machine (the finer mesh's solves)
+def test_chart_switch_and_remesh_act_on_each_rope_of_a_set():
+    """Two identical ropes 5 m apart and the rope of 2-fold section (as above) on a mesh whose
+    parts I and IX have equal elements (loop following available), a few steps from the static
+    state; then each rope's frame moved to the chart psi = 60 deg (reference/run.py
+    switch_chart on each rope's RopeView) and each rope's fine part shifted by one coarse
+    element (remesh_loop_following, k = 1), as the single rope's; a few steps more. Each rope
+    of the set is then the single rope shifted by its Z offset, also in its node arc lengths:
+    1e-9 of the positions; phi (in the paper's chart, about 0.3 rad) to 1e-8 rad: the restart
+    with consistent accelerations after the switch wakes the light torsional modes, whose
+    Newton iterates stop at rtol 1e-12 of forces against a soft twist stiffness."""
+    from exuhoist.kinematics import twist_in_chart
+    from exuhoist.reference.run import make_integrator, remesh_loop_following, switch_chart
+    from exuhoist.rope_set import rope_offsets
+    base = Scenario.paper().with_updates(
+        SMALL | TIGHT | {"mesh.element_lengths": (1.0, 1.0, 1.0, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0)})
+    sc = base.with_updates({"balance_rope.count": 2, "balance_rope.spacing": 5.0})
+    runs = []
+    for s_ in (_n_fold(base, 2), sc):
+        S, ga, _ = make_integrator(s_)
+        for _ in range(3):
+            ga.step(ga.h)
+        views = getattr(S, "rope_views", [S])
+        for V in views:
+            assert switch_chart(V, ga, psi=np.radians(60.0)) is not None
+        for V in views:
+            assert remesh_loop_following(V, ga, k=1) is not None
+        for _ in range(3):
+            ga.step(ga.h)
+        runs.append((S, ga, views))
+    (S1, g1, (V1,)), (S2, g2, views) = runs
+    X1 = g1.q[S1.iB].reshape(-1, 8)
+    phi1 = twist_in_chart(X1, g1.v[S1.iB].reshape(-1, 8), S1.el.psi)[0]
+    size = np.abs(X1[:, :3]).max()
+    for z, V in zip(rope_offsets(sc), views):
+        X = g2.q[V.iB].reshape(-1, 8)
+        assert V.el.psi == S1.el.psi and np.array_equal(V.mesh.node_s, S1.mesh.node_s)
+        assert np.abs(X[:, :3] - X1[:, :3] - [0.0, 0.0, z]).max() <= 1e-9 * size
+        assert np.abs(twist_in_chart(X, g2.v[V.iB].reshape(-1, 8), V.el.psi)[0] - phi1).max() <= 1e-8
+    from exuhoist.mesh import balance_rope_mesh
+    assert not np.array_equal(S1.mesh.node_s, balance_rope_mesh(base).node_s)   # it moved
