@@ -200,18 +200,20 @@ def test_what_is_not_built_for_a_set_is_refused_by_name():
         linearise(sc, backend="numpy")
 
 
-@pytest.mark.slow          # about 3 min on a shared 2-core machine (the finer mesh's solves)
-def test_chart_switch_and_remesh_act_on_each_rope_of_a_set():
+def test_remesh_and_chart_switch_act_on_each_rope_of_a_set():
     """Two identical ropes 5 m apart and the rope of 2-fold section (as above) on a mesh whose
-    parts I and IX have equal elements (loop following available), a few steps from the static
-    state; then each rope's frame moved to the chart psi = 60 deg (reference/run.py
-    switch_chart on each rope's RopeView) and each rope's fine part shifted by one coarse
-    element (remesh_loop_following, k = 1), as the single rope's; a few steps more. Each rope
-    of the set is then the single rope shifted by its Z offset, also in its node arc lengths:
-    1e-9 of the positions; phi (in the paper's chart, about 0.3 rad) to 1e-8 rad: the restart
-    with consistent accelerations after the switch wakes the light torsional modes, whose
-    Newton iterates stop at rtol 1e-12 of forces against a soft twist stiffness."""
+    parts I and IX have equal elements (loop following available): a few steps from the static
+    state, each rope's fine part shifted by one coarse element (reference/run.py
+    remesh_loop_following on each rope's RopeView, k = 1) as the single rope's, a step more,
+    then each rope's frame moved to the chart psi = 20 deg (switch_chart, a restart with
+    the consistent accelerations). Each rope of the set is then the single rope shifted by its
+    Z offset, in its node arc lengths, chart, coordinates and phi in the paper's chart (1e-9
+    of the coordinates' size, as in the copies test), velocities and the restart's accelerations (1e-8 of their size:
+    the Newton iterates stop at rtol 1e-12, and generalized-alpha turns a position iterate's
+    error into a velocity error about gamma / (beta h) ~ 3000 times larger, an acceleration
+    error 1 / (beta h^2) times larger)."""
     from exuhoist.kinematics import twist_in_chart
+    from exuhoist.mesh import balance_rope_mesh
     from exuhoist.reference.run import make_integrator, remesh_loop_following, switch_chart
     from exuhoist.rope_set import rope_offsets
     base = Scenario.paper().with_updates(
@@ -220,24 +222,23 @@ def test_chart_switch_and_remesh_act_on_each_rope_of_a_set():
     runs = []
     for s_ in (_n_fold(base, 2), sc):
         S, ga, _ = make_integrator(s_)
-        for _ in range(3):
+        for _ in range(2):
             ga.step(ga.h)
         views = getattr(S, "rope_views", [S])
         for V in views:
-            assert switch_chart(V, ga, psi=np.radians(60.0)) is not None
-        for V in views:
             assert remesh_loop_following(V, ga, k=1) is not None
-        for _ in range(3):
-            ga.step(ga.h)
+        ga.step(ga.h)
+        for V in views:
+            assert switch_chart(V, ga, psi=np.radians(20.0)) is not None
         runs.append((S, ga, views))
-    (S1, g1, (V1,)), (S2, g2, views) = runs
-    X1 = g1.q[S1.iB].reshape(-1, 8)
-    phi1 = twist_in_chart(X1, g1.v[S1.iB].reshape(-1, 8), S1.el.psi)[0]
-    size = np.abs(X1[:, :3]).max()
-    for z, V in zip(rope_offsets(sc), views):
-        X = g2.q[V.iB].reshape(-1, 8)
-        assert V.el.psi == S1.el.psi and np.array_equal(V.mesh.node_s, S1.mesh.node_s)
-        assert np.abs(X[:, :3] - X1[:, :3] - [0.0, 0.0, z]).max() <= 1e-9 * size
-        assert np.abs(twist_in_chart(X, g2.v[V.iB].reshape(-1, 8), V.el.psi)[0] - phi1).max() <= 1e-8
-    from exuhoist.mesh import balance_rope_mesh
+    (S1, g1, _), (S2, g2, views) = runs
     assert not np.array_equal(S1.mesh.node_s, balance_rope_mesh(base).node_s)   # it moved
+    X1, V1, A1 = (x[S1.iB].reshape(-1, 8) for x in (g1.q, g1.v, g1.acc))
+    phi1 = twist_in_chart(X1, V1, S1.el.psi)[0]
+    for z, V in zip(rope_offsets(sc), views):
+        X, Vd, A = (x[V.iB].reshape(-1, 8) for x in (g2.q, g2.v, g2.acc))
+        assert V.el.psi == S1.el.psi and np.array_equal(V.mesh.node_s, S1.mesh.node_s)
+        assert np.abs(X - X1 - [0, 0, z, 0, 0, 0, 0, 0]).max() <= 1e-9 * np.abs(X1).max()
+        assert np.abs(Vd - V1).max() <= 1e-8 * np.abs(V1).max()
+        assert np.abs(A - A1).max() <= 1e-8 * np.abs(A1).max()
+        assert np.abs(twist_in_chart(X, Vd, V.el.psi)[0] - phi1).max() <= 1e-9 * np.abs(X1).max()
