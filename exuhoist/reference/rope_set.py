@@ -30,10 +30,13 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ..clearance import set_clearance, set_linking
 from ..contact import ContactParameters, RopeContact, assemble_blocks
+from ..kinematics import twist_in_chart
 from ..mesh import balance_rope_mesh
 from ..rope_set import rope_offsets, rope_scenario, rope_set_states, static_overlap_message
 from ..trip import Trip
+from .friction import CoulombFriction
 from .static import balance_rope_elements
 from .system import HoistSystem, InitialState, block_diag
 
@@ -240,7 +243,7 @@ class BalanceRopeSetSystem(HoistSystem):
         return np.repeat([s.rbrsd.mu * abs(s.rbrsd.T_m) for s in self.rope_scenarios], 2)
 
     def friction(self):
-        from .friction import CoulombFriction
+        """CoulombFriction on the 2N end twist angles (RBRSD, Eqs. 19, 26-28)."""
         names = [f"{side} RBRSD{'' if k == 0 else ' ' + str(k)}"
                  for k in range(self.n_ropes) for side in ("left", "right")]
         return CoulombFriction.on_coordinates(self.i_twist, self.n, self.friction_bound(),
@@ -313,8 +316,6 @@ class BalanceRopeSetSystem(HoistSystem):
         """(others, clearance) of one output: for ropes 1..N-1 (r (n, 3), phi (n,) in the
         paper's chart, node arc lengths (n,)), and clearance.set_clearance + set_linking of all
         ropes (distances, heights, linking integrals per pair of clearance.rope_pairs)."""
-        from ..clearance import set_clearance, set_linking
-        from ..kinematics import twist_in_chart
         Rs, others = [], []
         for k, (el, i, m) in enumerate(zip(self.els, self.iBs, self.meshes)):
             X, V = q[i].reshape(-1, 8), v[i].reshape(-1, 8)

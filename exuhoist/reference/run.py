@@ -8,6 +8,8 @@ the output interval from scenario.output.interval.
 Loop following (default when the mesh allows it): at output times the fine part V is
 moved onto the U-loop (remesh_loop_following); q, v and the integrator's acc / algorithmic a
 are remapped with the same linear Hermite map, so the integration continues without a restart.
+Several balance ropes (reference/rope_set.py): the set's system, each rope remeshed and its
+chart switched on its own (its RopeView), ropes 1..N-1 and the clearance recorded per output.
 """
 from __future__ import annotations
 
