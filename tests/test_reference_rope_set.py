@@ -242,3 +242,38 @@ def test_remesh_and_chart_switch_act_on_each_rope_of_a_set():
         assert np.abs(Vd - V1).max() <= 1e-8 * np.abs(V1).max()
         assert np.abs(A - A1).max() <= 1e-8 * np.abs(A1).max()
         assert np.abs(twist_in_chart(X, Vd, V.el.psi)[0] - phi1).max() <= 1e-9 * np.abs(X1).max()
+
+
+@pytest.mark.slow          # four runs at small steps: 20-45 s on a shared 2-core machine
+def test_contact_across_ropes_converges_to_the_exudyn_backend():
+    """Two ropes 5 cm apart, the second of the opposite lay: their static loops lean towards
+    each other (rope_set.static_overlap_message), so the run starts with a 6 mm penalty overlap
+    and the ropes are pushed apart by the contact across ropes (which moves them by
+    centimetres against the same run without contact). Both backends from the same static
+    state, 0.04 s: the same contacts at t = 0 (count, overlap, force: the same law on the same
+    positions, to round-off), and the backends' difference halves with the step (h = 2 ms and
+    1 ms; a ratio of 0.4-0.6): the contact releases within a step, where generalized-alpha
+    is first order, each scheme at its own point of the step, so both converge to one motion
+    (the axial strain measures' difference is far below, test above)."""
+    import warnings
+    from exuhoist import simulate, solve_static
+    base = Scenario.paper().with_updates(SMALL)
+    sc = base.with_updates({"balance_rope.count": 2, "balance_rope.spacing": 0.05,
+                            "balance_rope.ropes": ({}, {"lay": -1})})
+    st = solve_static(sc, backend="numpy")
+    d = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # the overlap of the static states
+        for h in (0.002, 0.001):
+            kw = dict(t_end=0.04, progress=False, static=st, h=h, output_interval=0.01)
+            e, r = simulate(sc, backend="exudyn", **kw), simulate(sc, backend="numpy", **kw)
+            d[h] = _differences(e, r)
+        r0 = simulate(sc.with_updates({"contact.enabled": False}), backend="numpy", **kw)
+    for key in ("contact_count", "contact_overlap", "contact_force"):
+        assert r.info[key][0] == pytest.approx(e.info[key][0], rel=1e-9)
+    assert r.info["contact_count"][0] > 0 and r.info["contact_overlap"][0] > 5e-3
+    effect = _differences(r0, r)
+    assert max(effect["r"]) > 0.01
+    for key in ("r", "phi"):
+        ratio = max(d[0.001][key]) / max(d[0.002][key])
+        assert 0.4 <= ratio <= 0.6, (key, ratio)
