@@ -93,7 +93,9 @@ def test_at_rest_stays_static(paper_static):
 @pytest.mark.slow
 def test_paper_case_2s_via_api(tmp_path):
     """exuhoist.simulate(sc, t_end=2, backend='exudyn') (own static solve) -> Solution with
-    the reference backend's shapes; the partial file is removed at the end; save/load."""
+    the reference backend's shapes; the partial file is removed at the end; save/load. The
+    default mesh is the axially moving one: the nodes' material coordinates are stored per
+    output."""
     import exuhoist
     from exuhoist.solution import load
     sc = Scenario.paper()
@@ -103,7 +105,8 @@ def test_paper_case_2s_via_api(tmp_path):
     assert sol.t.shape == (nt,) and np.allclose(sol.t, np.linspace(0, 2, nt))
     assert sol.conveyance.shape == (nt, 2)
     assert sol.hoisting_left.shape == sol.hoisting_right.shape == (nt, 21)
-    assert sol.balance_rope.s.shape == (nn,)
+    assert sol.info["moving_mesh"] is True
+    assert sol.balance_rope.s.shape == (nt, nn)
     assert sol.balance_rope.r.shape == (nt, nn, 3) and sol.balance_rope.phi.shape == (nt, nn)
     assert sol.end_twist_rate.shape == sol.rbrsd_slip.shape == sol.rbrsd_torque.shape == (nt, 2)
     assert sol.static is not None and sol.static.r.shape == (nn, 3)
@@ -201,11 +204,14 @@ def test_matches_numpy_reference_2s(paper_static):
     """Paper case, 2 s (hoisting start, mu = 0.1) against the NumPy reference backend
     (reference/run.py; Green strain there, engineering here, docs in plugin/balance_rope.py).
     Measured: conveyances 1.8e-6 m, hoisting ropes 1.8e-6 m, positions 1.0e-3 m and twist
-    1.0e-2 rad (both = the static strain-measure difference at t = 0), end twist rates ~1 %."""
+    1.0e-2 rad (both = the static strain-measure difference at t = 0), end twist rates ~1 %.
+    Both on the loop-following mesh (moving_mesh=False), so that the nodes are the same
+    material points (the moving mesh's nodes are not; it is compared along the arc in
+    validation notebook 4)."""
     from exuhoist.plugin.run import simulate
     from exuhoist.reference.run import simulate as ref_simulate
     sc = Scenario.paper()
-    e = simulate(sc, 2.0, progress=False, static=paper_static)
+    e = simulate(sc, 2.0, progress=False, static=paper_static, moving_mesh=False)
     r = ref_simulate(sc, 2.0, progress=False)
     assert np.allclose(e.t, r.t)
     assert np.abs(e.conveyance - r.conveyance).max() < 1e-5
