@@ -20,7 +20,6 @@ Python); these are the only re-initialisations of the solver during a run.
 """
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
@@ -32,8 +31,7 @@ from ..kinematics import (chain_energy, chart_schedule, choose_chart, remap_char
                           singular_distance, twist_in_chart)
 from ..mesh import (loop_coordinate, loop_following_available, shift_and_remap, shift_plan,
                     shifted_mesh)
-from ..solution import (BalanceRopeHistory, BalanceRopeState, Solution, chart_info, contact_info,
-                        node_s_history, remesh_info)
+from ..solution import BalanceRopeHistory, BalanceRopeState, Solution, remesh_info
 from .cable import dynamic_settings
 from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
@@ -42,10 +40,10 @@ from ..timegrid import time_grid
 from ..progress import (CHECKPOINT_NAME, PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy,
                         SimulationError)
 from ..records import ChartSwitch, RemeshRecord
+from ..run_loop import Recorder, RunState, StepFailure, Stepper, drive
 from ..runfolder import atomic_write, locked
 from .rbrsd import attach_solver, configure_settings
 from ..tension import rope_end_tensions
-from ..hoisting_rope_set import rope_tension_channels
 from ..trip import stored_trip
 
 __all__ = ["simulate", "resume", "read_checkpoint", "SimulationError", "build_hoist", "hoist_settings",
@@ -92,17 +90,6 @@ def build_hoist(scenario, static=None, **hoist_options):
         SC.renderer.Attach()     # the renderer links to the first SystemContainer made (the
                                  # static solve makes its own): SC.renderer.Start() needs this one
     return SC, mbs, items
-
-
-def _clearance_info(rows):
-    """Solution.info entries of a rope set's clearance (exuhoist/clearance.py) from per-output
-    rows (distances (m,), heights (m,), linking integrals (m,)): rope_clearance,
-    rope_clearance_height (nt, m) [m], rope_linking (nt, m); empty for a single rope."""
-    if not rows:
-        return {}
-    return dict(rope_clearance=np.array([r[0] for r in rows]),
-                rope_clearance_height=np.array([r[1] for r in rows]),
-                rope_linking=np.array([r[2] for r in rows]))
 
 
 def _rope_energy(mbs, items, X, V):
@@ -740,17 +727,18 @@ def _first_outputs(sol, n):
         hoisting_right=None if sol.hoisting_right is None else sol.hoisting_right[:n])
 
 
-def _restore(mbs, items, snap, meta):
-    """Put an assembled, freshly built hoist into the state of a checkpoint: the mesh after the
-    recorded remesh shifts, the coordinates, velocities and data coordinates, the RBRSD states."""
+def _restore(mbs, items, snap, state):
+    """Put an assembled, freshly built hoist into the state of a checkpoint (its arrays
+    ``snap`` and its run_loop.RunState): the mesh after the recorded remesh shifts (or the
+    moving mesh), the coordinates, velocities and data coordinates, the RBRSD states."""
     sd = mbs.systemData
     if snap["q"].size != sd.ODE2Size():
         raise ValueError(f"resume: checkpoint has {snap['q'].size} coordinates, the hoist built "
                          f"from its scenario {sd.ODE2Size()}")
-    if meta.get("moving_mesh"):
+    if state.settings.get("moving_mesh"):
         _restore_motion(items, snap)
     else:
-        K = int(sum(int(r["k"]) for r in meta["remeshes"]))
+        K = int(sum(int(r["k"]) for r in state.remeshes))
         m = shifted_mesh(items.mesh, K) if K else items.mesh
         le = np.asarray(snap["element_lengths"], float)
         if m.element_lengths.shape != le.shape or np.max(np.abs(m.element_lengths - le)) > 1e-9:
@@ -777,41 +765,6 @@ def _restore(mbs, items, snap, meta):
         items.contact.contact.set_broad_phase_state(snap)
 
 
-def _restore_records(rec, sol, nn, with_contact):
-    """Output lists of simulate() from a stored (partial) Solution."""
-    nt = sol.t.size
-    s = np.asarray(sol.balance_rope.s, float)
-    rows = {"t": list(map(float, sol.t)), "conv": list(sol.conveyance), "wl": list(sol.hoisting_left),
-            "wr": list(sol.hoisting_right), "r": list(sol.balance_rope.r),
-            "phi": list(sol.balance_rope.phi), "rate": list(sol.end_twist_rate),
-            "slip": list(sol.rbrsd_slip), "torque": list(sol.rbrsd_torque),
-            "s": list(s) if s.ndim == 2 else [s.copy() for _ in range(nt)]}
-    rows.update(_channel_rows(sol, nt))
-    rows["others"] = [[] for _ in range(nt)]      # a resumed run has one balance rope
-    rows["clear"] = []
-    inf = sol.info
-    if "contact_count" in inf:
-        rows["contact"] = [tuple(r) for r in zip(inf["contact_count"], inf["contact_overlap"],
-                                                inf["contact_force"])]
-    else:                       # a run without contact records (contact off, or older)
-        rows["contact"] = [(0, 0.0, 0.0)] * nt if with_contact else []
-    for key in rec:
-        rec[key][:] = rows[key]
-
-
-def _channel_rows(sol, nt):
-    """The engineer's channels of a stored (partial) Solution as output lists (NaN rows for a
-    file written without them)."""
-    out = {}
-    for key, name, shape in (("T_sheave", "sheave_tension", (2,)),
-                             ("T_conv", "conveyance_tension", (2,)),
-                             ("acc_conv", "conveyance_acceleration", (2,)),
-                             ("F_att", "attachment_force", (2, 3))):
-        v = getattr(sol, name, None)
-        out[key] = list(v) if v is not None else [np.full(shape, np.nan) for _ in range(nt)]
-    return out
-
-
 def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
     """Continue an interrupted run (or extend a finished one) stored in run_dir by
     simulate(out_dir=run_dir): the hoist is rebuilt from the stored scenario (static solve
@@ -827,13 +780,14 @@ def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
                          f"(hoisting_ropes.tension_balancing = false) is not built; run it again")
     if part.backend != "exudyn":
         raise ValueError(f"{run_dir} holds a {part.backend!r} run; resume it with that backend")
+    state = RunState.from_meta(meta, snap, records=part)
     t_end = float(meta["t_end"] if t_end is None else t_end)
     options.setdefault("loop_following", meta["loop_following"])
     options.setdefault("remesh_interval", meta["remesh_interval"])
     options.setdefault("moving_mesh", meta.get("moving_mesh", False))
     return simulate(part.scenario, t_end, progress=progress, out_dir=run_dir,
-                    output_interval=meta["output_interval"], h=meta["h"],
-                    _resume=(snap, meta, part), **options)
+                    output_interval=meta["output_interval"], h=meta["h"], state=state,
+                    **options)
 
 
 def _first_line(text):
@@ -844,7 +798,7 @@ def _first_line(text):
     return lines[0] if lines else str(text)
 
 
-def _failure_message(t_failed, t_target, reason, snap, out_dir):
+def _failure_message(t_failed, t_target, reason, t_kept, out_dir):
     why = _first_line(reason)
     msg = (f"Exudyn's time integration failed at t = {t_failed:.6g} s (output interval ending "
            f"at {t_target:.6g} s): {why}")
@@ -854,43 +808,10 @@ def _failure_message(t_failed, t_target, reason, snap, out_dir):
                 "kinematics.py 'Charts'); with chart_following the chart is changed long before "
                 "that, so the tangents turned within one output interval (or the iteration "
                 "diverged)")
-    kept = f"results up to t = {snap['t']:g} s are kept"
+    kept = f"results up to t = {t_kept:g} s are kept"
     if out_dir is not None:
         kept += f" in {Path(out_dir) / PARTIAL_NAME} (with {CHECKPOINT_NAME})"
     return msg + "; " + kept
-
-
-class _StopRequest:
-    """Ctrl-C (SIGINT) and kill (SIGTERM) during a run: the first one is remembered and the run
-    stops after the current output interval with its checkpoint written (an exception raised
-    inside SolveSteps would surface as Exudyn's ModelError from whichever user function was
-    running); a second one interrupts at once. Only in the main thread."""
-
-    def __init__(self):
-        import signal
-        import threading
-        self.requested = None
-        self._old = {}
-        if threading.current_thread() is not threading.main_thread():
-            return
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            self._old[sig] = signal.getsignal(sig)
-            signal.signal(sig, self._handler)
-
-    def _handler(self, signum, frame):
-        import signal
-        if self.requested:
-            self.restore()
-            raise KeyboardInterrupt(f"signal {signum}")
-        self.requested = f"signal {signal.Signals(signum).name}"
-        sys.stderr.write(f"\n[exudyn] {self.requested}: stopping after this output interval "
-                         f"(again to stop at once)\n")
-
-    def restore(self):
-        import signal
-        for sig, h in self._old.items():
-            signal.signal(sig, h)
-        self._old = {}
 
 
 def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bool:
@@ -910,13 +831,204 @@ def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bo
     return loop_following_available(balance_rope_mesh(scenario))
 
 
+class _ExudynStepper(Stepper):
+    """The Exudyn backend's side of run_loop.drive: one generalized-alpha solver advanced by
+    SolveSteps from output to output (crossing the trip's acceleration jumps with
+    cross_acceleration_jump), the outputs read from the system's state, and at an output the
+    moving mesh's re-split, chart switches and loop-following remeshes followed by a solver
+    restart. ``state``: the RunState the run starts from (its counts, switches and crossed
+    jumps are carried on); ``timers``: Exudyn's timers of the solvers closed so far."""
+
+    label = "exudyn"
+    resumable = True
+
+    def __init__(self, mbs, items, ss, h, t_end, state, solver, newton_policy, *, moving_mesh,
+                 chart_following, forced_chart, loop_following):
+        self.mbs, self.items, self.ss, self.h, self.t_end = mbs, items, ss, h, t_end
+        self.solver, self.newton_policy = solver, newton_policy
+        self.moving_mesh, self.chart_following = moving_mesh, chart_following
+        self.forced_chart, self.loop_following = forced_chart, loop_following
+        self.br = items.balance_rope
+        self.devs = (items.rbrsd_left, items.rbrsd_right)
+        self.others = items.views[1:]          # ropes 1..N-1 of a set (balance_rope.count)
+        self.t_now = float(state.t)
+        self.closed = [int(c) for c in state.counts]  # Newton iterations / Jacobians so far
+        self.switches_before = int(state.rbrsd_switches)
+        self.crossed = list(state.crossed)
+        # jumps of the trip's acceleration still ahead (Trip.acceleration_jumps)
+        find_jumps = getattr(items.trip, "acceleration_jumps", None)
+        self.jumps = [float(x) for x in (find_jumps(t_end) if find_jumps else ())
+                      if x > self.t_now]
+        self.timers = [0.0] * len(TIMER_FIELDS)
+        self.wall_at_output = []   # (t, integration wall s, Newton its, Jacobians, timers)
+
+    @property
+    def t(self):
+        return self.t_now
+
+    def _close(self):
+        """Add the current solver's Newton counts and timers to those of closed solvers."""
+        it0 = self.solver.it
+        self.closed[0] += int(it0.newtonStepsCount)
+        self.closed[1] += int(it0.newtonJacobiCount)
+        for j, f in enumerate(TIMER_FIELDS):
+            self.timers[j] += getattr(self.solver.timer, f)
+
+    def _solve(self, t_end):
+        self.solver.it.endTime = t_end
+        try:
+            return self.solver.SolveSteps(self.mbs, self.ss), None
+        except Exception as exc:   # noqa: BLE001 - a user function raised inside Exudyn
+            return False, str(exc)
+
+    def advance(self, t_target):
+        mbs, items, ss, hh = self.mbs, self.items, self.ss, self.h
+        jumps = self.jumps
+        # a jump of the trip's acceleration inside (t_now, t_target]: a step ends on it with
+        # the left-limit forcing, and the solver is carried across it
+        eps_t = 1e-9 * max(1.0, t_target)
+        while jumps and jumps[0] <= self.t_now + eps_t:
+            jumps.pop(0)
+        t_seg = jumps[0] if jumps and jumps[0] < t_target + eps_t else t_target
+        on_jump = bool(jumps) and t_seg == jumps[0]
+        items.clock.side = -1 if on_jump else 0
+        try:
+            ok, reason = self._solve(t_seg)
+        finally:
+            items.clock.side = 0
+        self.t_now = float(self.solver.it.currentTime)
+        if ok and on_jump and self.t_now >= t_seg - eps_t:
+            jumps.pop(0)
+            self._close()
+            self.solver = cross_acceleration_jump(mbs, items, ss, self.solver, t_seg, hh)
+            self.newton_policy.restarted(self.solver)
+            self.crossed.append(t_seg)
+            if t_seg < t_target - eps_t:         # the rest of the output interval
+                ok, reason = self._solve(t_target)
+                self.t_now = float(self.solver.it.currentTime)
+        if not ok or self.t_now < t_target - 1e-9 * max(1.0, t_target):
+            if reason is None:
+                reason = self.solver.GetErrorString()
+            try:
+                self.solver.FinalizeSolver(mbs, ss)
+            except Exception:      # noqa: BLE001 - the failure itself is reported
+                pass
+            raise StepFailure(self.t_now, dict(failed=True, t_failed=self.t_now,
+                                               error=_first_line(reason)), reason)
+        self.newton_policy.after_interval(self.solver, t_target)
+        if self.moving_mesh:
+            items.mesh = self.br.coupling.motion.mesh_at(t_target)
+
+    def record(self, t, recorder):
+        mbs, items, br, devs = self.mbs, self.items, self.br, self.devs
+        X = br.coordinates(mbs)
+        V = br.velocities(mbs)
+        wl = rope_coordinates(mbs, items.rope_left)
+        wr = rope_coordinates(mbs, items.rope_right)
+        phi, rate = twist_in_chart(X, V, br.coupling.psi)        # in the paper's chart
+        row = dict(t=float(t), conv=[wl[-1], wr[-1]], wl=wl, wr=wr, r=X[:, 0:3].copy(), phi=phi,
+                   rate=[rate[0], rate[-1]],
+                   slip=[0.0 if (d is None or d.stick) else 1.0 for d in devs],
+                   torque=[0.0 if d is None else d.friction_torque(mbs, t) for d in devs],
+                   s=(br.coupling.motion.mesh_at(t).node_s if self.moving_mesh
+                      else np.asarray(br.node_s, float).copy()))
+        ropes = []
+        for v in self.others:
+            Xo, Vo = v.balance_rope.coordinates(mbs), v.balance_rope.velocities(mbs)
+            ropes.append((Xo, Vo, twist_in_chart(Xo, Vo, v.balance_rope.coupling.psi)[0],
+                          np.asarray(v.balance_rope.node_s, float).copy()))
+        if items.contact is not None:
+            # several ropes: one contact over all of them, rope after rope
+            Rc = np.concatenate([X[:, 0:3]] + [o[0][:, 0:3] for o in ropes])
+            Vc = np.concatenate([V[:, 0:3]] + [o[1][:, 0:3] for o in ropes])
+            row["contact"] = items.contact.contact.state(Rc, Vc)
+        if self.others:
+            Rs = [X[:, 0:3]] + [o[0][:, 0:3] for o in ropes]
+            row["clear"] = set_clearance(Rs) + (set_linking(Rs),)
+        Ts, Tc, acc = _rope_channels(mbs, items, t, wl, wr)
+        if items.hoisting_rope_set is not None:    # ropes per side: each, and the side's sum
+            row["rope_T"] = items.rope_tensions(mbs, t)
+            Ts, Tc = (x.sum(axis=1) for x in row["rope_T"])
+        row.update(T_sheave=Ts, T_conv=Tc, acc_conv=acc,
+                   F_att=_attachment_force_vectors(mbs, items),
+                   others=[(o[0][:, 0:3].copy(), o[2], o[3]) for o in ropes])
+        recorder.append(**row)
+
+    def adapt(self, t_target, remesh_due):
+        mbs, items, ss, hh = self.mbs, self.items, self.ss, self.h
+        changed = []
+        wall_r = time.perf_counter()
+        resplit = resplit_moving_mesh(mbs, items, t_target) if self.moving_mesh else None
+        acc = None
+        # a chart switch waits for the output after a re-split (which solves for new
+        # initial accelerations) and otherwise carries the accelerations over
+        if self.chart_following and resplit is None:
+            acc = (np.array(mbs.systemData.GetODE2Coordinates_tt(), float),
+                   np.asarray(self.solver.GetAAlgorithmic(), float).copy(),
+                   np.array(mbs.systemData.GetAECoordinates(), float))
+            for j, v in enumerate(items.views):
+                c = switch_chart(mbs, v, t_target, psi=self.forced_chart(t_target),
+                                 accelerations=acc[:2])
+                if c is not None:
+                    c.rope = j
+                    changed.append(c)
+        if resplit is not None:
+            changed.append(resplit)
+        if self.loop_following and remesh_due:
+            for j, v in enumerate(items.views):        # each rope of a set on its own
+                r = remesh_loop_following(mbs, v, t_target)
+                if r is not None:
+                    r.rope = j
+                    changed.append(r)
+        if changed:
+            self._close()
+            self.solver.FinalizeSolver(mbs, ss)
+            ss.timeIntegration.startTime = t_target
+            ss.timeIntegration.numberOfSteps = max(1, int(round((self.t_end - t_target) / hh)))
+            only_charts = all(isinstance(r, ChartSwitch) for r in changed)
+            self.solver = _start_solver(mbs, items, ss, t_target, h=hh,
+                                        accelerations=acc if only_charts else None)
+            self.newton_policy.restarted(self.solver)
+            F1 = _attachment_forces(mbs, items)
+            for r in changed:
+                # a restart that carries the multipliers over does not measure them;
+                # wall: remap + Assemble + restart
+                r.restarted(F1, wall=time.perf_counter() - wall_r, measured=not only_charts)
+        return changed
+
+    def statistics(self):
+        it = self.solver.it
+        return dict(counts=[self.closed[0] + int(it.newtonStepsCount),
+                            self.closed[1] + int(it.newtonJacobiCount)],
+                    rbrsd_switches=self.switches_before + int(sum(len(d.switches)
+                                                                  for d in self.devs
+                                                                  if d is not None)),
+                    crossed=list(self.crossed))
+
+    def observe(self, state):
+        tm = self.solver.timer
+        self.wall_at_output.append((state.t, state.wall_integration) + tuple(state.counts)
+                                   + tuple(self.timers[j] + getattr(tm, f)
+                                           for j, f in enumerate(TIMER_FIELDS)))
+
+    def snapshot(self, state):
+        return _snapshot(self.mbs, self.items, state.t, state.k_out, self.solver,
+                         self.newton_policy)
+
+    def checkpoint(self, out_dir, state):
+        _write_checkpoint(out_dir, state.snapshot, state.to_meta())
+
+    def failure_message(self, failure, t_target, t_kept, out_dir):
+        return _failure_message(failure.t_failed, t_target, failure.reason, t_kept, out_dir)
+
+
 @locked("out_dir")
 def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None, *, h=None,
              rho_inf=None, newton_atol=1e-4, newton_rtol=None, modified_newton="adaptive",
              static=None, save_every=SAVE_EVERY, save_every_wall=None, verbose=0,
              hoist_options=None,
              loop_following=None, remesh_interval=None, chart_following=True,
-             moving_mesh=None, newton_options=None, _resume=None) -> Solution:
+             moving_mesh=None, newton_options=None, state=None) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end with Exudyn; returns a
     Solution (backend "exudyn", same fields as the reference backend).
 
@@ -963,6 +1075,9 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     _snapshot) is written with every partial file, at the end, and when the run is interrupted
     (KeyboardInterrupt, e.g. Ctrl-C, or SIGTERM through the CLI): ``resume(out_dir)``
     continues it (or extends a finished run to a later t_end).
+    state: the run_loop.RunState of a checkpoint to continue from (resume() builds it from the
+    run folder, with the checkpoint's arrays and the outputs so far); None: a run from t = 0.
+    The output loop itself is run_loop.drive with this backend's stepper (_ExudynStepper).
     """
     sv = scenario.solver
     grid = time_grid(t_end, sv.h if h is None else h,
@@ -1002,13 +1117,6 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     # switches charts long before that)
     for b in items.balance_ropes:
         b.coupling.nan_on_singular = True
-    nn = br.n_nodes
-    others = items.views[1:]          # ropes 1..N-1 of a set (balance_rope.count)
-    devs = (items.rbrsd_left, items.rbrsd_right)
-    rope_T = []                       # (2, 2, N) per output: hoisting_rope_set tensions
-    rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s",
-                           "contact", "T_sheave", "T_conv", "acc_conv", "F_att", "others",
-                           "clear")}
     frozen_mass = br.coupling.mass_update == "constant" and br.coupling.J_m > 0
     if loop_following is None:
         # the frozen rotary mass matrix (mass_update="constant") belongs to the initial mesh
@@ -1021,87 +1129,15 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                          "rotary mass matrix belongs to the initial mesh)")
     loop_following = bool(loop_following)
     remesh_dt = dt_out if remesh_interval is None else float(remesh_interval)
-    next_check = remesh_dt
-    remeshes = []
-    charts = []
-    forced_chart = chart_schedule(chart_following)
     st = items.static.balance_rope
     static_state = BalanceRopeState(s=np.asarray(st.s), r=np.asarray(st.r), phi=np.asarray(st.phi),
                                     q=None if st.q is None else np.asarray(st.q),
                                     axial_force=st.axial_force, twisting_moment=st.twisting_moment)
     out_dir = Path(out_dir) if out_dir is not None else None
-
-    def record(t):
-        X = br.coordinates(mbs)
-        V = br.velocities(mbs)
-        wl = rope_coordinates(mbs, items.rope_left)
-        wr = rope_coordinates(mbs, items.rope_right)
-        rec["t"].append(float(t))
-        rec["conv"].append([wl[-1], wr[-1]])
-        rec["wl"].append(wl)
-        rec["wr"].append(wr)
-        rec["r"].append(X[:, 0:3].copy())
-        phi, rate = twist_in_chart(X, V, br.coupling.psi)        # in the paper's chart
-        rec["phi"].append(phi)
-        rec["rate"].append([rate[0], rate[-1]])
-        rec["slip"].append([0.0 if (d is None or d.stick) else 1.0 for d in devs])
-        rec["torque"].append([0.0 if d is None else d.friction_torque(mbs, t) for d in devs])
-        if moving_mesh:
-            rec["s"].append(br.coupling.motion.mesh_at(t).node_s)
-        else:
-            rec["s"].append(np.asarray(br.node_s, float).copy())
-        row = []
-        for v in others:
-            Xo, Vo = v.balance_rope.coordinates(mbs), v.balance_rope.velocities(mbs)
-            row.append((Xo, Vo, twist_in_chart(Xo, Vo, v.balance_rope.coupling.psi)[0],
-                        np.asarray(v.balance_rope.node_s, float).copy()))
-        if items.contact is not None:
-            # several ropes: one contact over all of them, rope after rope
-            Rc = np.concatenate([X[:, 0:3]] + [o[0][:, 0:3] for o in row])
-            Vc = np.concatenate([V[:, 0:3]] + [o[1][:, 0:3] for o in row])
-            rec["contact"].append(items.contact.contact.state(Rc, Vc))
-        if others:
-            Rs = [X[:, 0:3]] + [o[0][:, 0:3] for o in row]
-            rec["clear"].append(set_clearance(Rs) + (set_linking(Rs),))
-        Ts, Tc, acc = _rope_channels(mbs, items, t, wl, wr)
-        if items.hoisting_rope_set is not None:    # ropes per side: each, and the side's sum
-            rope_T.append(items.rope_tensions(mbs, t))
-            Ts, Tc = (x.sum(axis=1) for x in rope_T[-1])
-        rec["T_sheave"].append(Ts)
-        rec["T_conv"].append(Tc)
-        rec["acc_conv"].append(acc)
-        rec["F_att"].append(_attachment_force_vectors(mbs, items))
-        rec["others"].append([(o[0][:, 0:3].copy(), o[2], o[3]) for o in row])
-
-    def build(info, n=None):
-        R = {key: v[:n] for key, v in rec.items()}
-        return Solution(scenario=scenario, t=np.array(R["t"]), conveyance=np.array(R["conv"]),
-                        balance_rope=BalanceRopeHistory(node_s_history(R["s"], br.node_s),
-                                                        np.array(R["r"]).reshape(-1, nn, 3),
-                                                        np.array(R["phi"]).reshape(-1, nn)),
-                        end_twist_rate=np.array(R["rate"]).reshape(-1, 2),
-                        rbrsd_slip=np.array(R["slip"]).reshape(-1, 2),
-                        rbrsd_torque=np.array(R["torque"]).reshape(-1, 2),
-                        hoisting_left=np.array(R["wl"]), hoisting_right=np.array(R["wr"]),
-                        backend="exudyn", info=dict(info, **contact_info(R["contact"]),
-                                                    **chart_info(charts),
-                                                    **_clearance_info(R["clear"])),
-                        static=static_state,
-                        sheave_tension=np.array(R["T_sheave"]).reshape(-1, 2),
-                        conveyance_tension=np.array(R["T_conv"]).reshape(-1, 2),
-                        conveyance_acceleration=np.array(R["acc_conv"]).reshape(-1, 2),
-                        attachment_force=np.array(R["F_att"]).reshape(-1, 2, 3),
-                        **rope_tension_channels(rope_T[:n]),
-                        trip=stored_trip(items.trip, scenario, t_end, hh),
-                        other_balance_ropes=[
-                            BalanceRopeHistory(node_s_history([row[j][2] for row in R["others"]],
-                                                              v.balance_rope.node_s),
-                                               np.array([row[j][0] for row in R["others"]]
-                                                        ).reshape(-1, v.balance_rope.n_nodes, 3),
-                                               np.array([row[j][1] for row in R["others"]]
-                                                        ).reshape(-1, v.balance_rope.n_nodes))
-                            for j, v in enumerate(others)])
-
+    recorder = Recorder(scenario, "exudyn", br.node_s, static=static_state,
+                        trip=lambda: stored_trip(items.trip, scenario, t_end, hh),
+                        other_ropes=[(v.balance_rope.node_s, v.balance_rope.n_nodes)
+                                     for v in items.views[1:]])
     base_info = dict(q_CL0=float(items.q_C0[0]), q_CR0=float(items.q_C0[1]),
                      balance_load_left=float(items.P[0]), balance_load_right=float(items.P[1]),
                      static_end_torque_left=float(items.end_torques[0]),
@@ -1110,230 +1146,72 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                      output_interval=dt_out, n_coordinates=int(mbs.systemData.ODE2Size()),
                      wall_time_build=wall_build, t_end=float(t_end),
                      t_end_requested=grid.t_end_requested)
-    counts = [0, 0]              # Newton iterations / Jacobians of solvers closed by a remesh
-    saves = SavePolicy(save_every, save_every_wall)
-    t_now, k_start, wall_before, switches_before = 0.0, 0, 0.0, 0
-    if _resume is not None:
-        snap0, meta, part = _resume
-        t_now, k_start = snap0["t"], snap0["k_out"]
-        if abs(meta["output_interval"] - dt_out) > 1e-12 or abs(meta["h"] - hh) > 1e-15:
-            raise ValueError(f"resume: the run used h = {meta['h']:g} s and output interval "
-                             f"{meta['output_interval']:g} s; got {hh:g} s and {dt_out:g} s")
+    saves = SavePolicy(save_every, save_every_wall,
+                       next_save=None if state is None else state.next_save)
+    resumed = state is not None
+    if not resumed:
+        state = RunState(next_check=remesh_dt)
+    else:
+        snap0 = state.snapshot
+        t_now = state.t
+        if abs(state.settings["output_interval"] - dt_out) > 1e-12 or abs(state.settings["h"] - hh) > 1e-15:
+            raise ValueError(f"resume: the run used h = {state.settings['h']:g} s and output "
+                             f"interval {state.settings['output_interval']:g} s; got {hh:g} s "
+                             f"and {dt_out:g} s")
         if not t_end > t_now + 0.5 * hh:
             raise ValueError(f"resume: the run already reached t = {t_now:g} s >= t_end = "
                              f"{t_end:g} s (pass a later t_end to extend it)")
-        _restore(mbs, items, snap0, meta)
-        _restore_records(rec, part, nn, items.contact is not None)
-        remeshes = [RemeshRecord.from_dict(r) for r in meta["remeshes"]]
-        charts = [ChartSwitch.from_dict(c) for c in meta.get("chart_switches", [])]
-        counts = list(meta["counts"])
-        next_check, saves.next_save = meta["next_check"], float(meta["next_save"])
-        wall_before, switches_before = meta["wall_integration"], meta["rbrsd_switches"]
+        _restore(mbs, items, snap0, state)
+        recorder.restore(state.records, items.contact is not None)
         if "newton_policy" in snap0:
             import json
             newton_policy.set_state(json.loads(str(snap0["newton_policy"])))
         # the solver's own clock (steps of h added up), not the output time it ends near
         ss.timeIntegration.startTime = float(snap0.get("t_solver", t_now))
         ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_now) / hh)))
-    solver = _start_solver(mbs, items, ss, t_now, state=None if _resume is None else _resume[0],
+    state.settings = dict(t_end=float(t_end), h=hh, output_interval=dt_out,
+                          loop_following=loop_following, remesh_interval=remesh_dt,
+                          moving_mesh=moving_mesh, n_coordinates=int(mbs.systemData.ODE2Size()))
+    solver = _start_solver(mbs, items, ss, state.t, state=state.snapshot if resumed else None,
                            h=hh)
     newton_policy.restarted(solver)
-    if _resume is None:
-        record(0.0)
-    prog = Progress(progress, "exudyn", t_now)
-    wall_int0 = time.perf_counter()
-    snap = _snapshot(mbs, items, t_now, k_start, solver, newton_policy)
-
-    def meta_now():
-        it_now = solver.it
-        return dict(t_end=float(t_end), h=hh, output_interval=dt_out,
-                    counts=[counts[0] + int(it_now.newtonStepsCount),
-                            counts[1] + int(it_now.newtonJacobiCount)],
-                    loop_following=loop_following, remesh_interval=remesh_dt,
-                    moving_mesh=moving_mesh,
-                    next_check=next_check, next_save=saves.next_save,
-                    remeshes=[r.to_dict() for r in remeshes],
-                    chart_switches=[c.to_dict() for c in charts],
-                    wall_integration=wall_before + time.perf_counter() - wall_int0,
-                    rbrsd_switches=switches_before + int(sum(len(d.switches) for d in devs
-                                                             if d is not None)),
-                    n_coordinates=int(mbs.systemData.ODE2Size()))
-
-    def save_partial(**extra):
-        """solution.partial.npz + checkpoint.npz, both ending at the last snapshot."""
-        n_rec = snap["k_out"] + 1                 # outputs 0..k_out
-        out_dir.mkdir(parents=True, exist_ok=True)
-        build(dict(base_info, partial=True, t_reached=snap["t"], **extra), n_rec).save(
-            out_dir / PARTIAL_NAME)
-        _write_checkpoint(out_dir, snap, meta_now())
-
-    wall_at_output = []          # (t, integration wall s, Newton iterations, Jacobians, timers)
-    # jumps of the trip's acceleration still ahead (Trip.acceleration_jumps), and those crossed
-    find_jumps = getattr(items.trip, "acceleration_jumps", None)
-    jumps = [float(x) for x in (find_jumps(t_end) if find_jumps else ()) if x > t_now]
-    crossed = []
-    timers = [0.0] * len(TIMER_FIELDS)      # Exudyn's timers of solvers closed by a restart
-    stop = _StopRequest()
-    try:
-        for k in range(k_start + 1, n_out + 1):
-            if stop.requested:
-                raise KeyboardInterrupt(stop.requested)
-            # output k at k dt_out however long the run is (min(k dt_out, t_end) would end
-            # the interval 1e-16 s earlier in a run that stops there: not the same steps)
-            t_target = k * dt_out if k * dt_out <= t_end * (1 + 1e-12) else t_end
-            # a jump of the trip's acceleration inside (t_now, t_target]: a step ends on it
-            # with the left-limit forcing, and the solver is carried across it
-            eps_t = 1e-9 * max(1.0, t_target)
-            while jumps and jumps[0] <= t_now + eps_t:
-                jumps.pop(0)
-            t_seg = jumps[0] if jumps and jumps[0] < t_target + eps_t else t_target
-            on_jump = bool(jumps) and t_seg == jumps[0]
-            items.clock.side = -1 if on_jump else 0
-            solver.it.endTime = t_seg
-            try:
-                ok, reason = solver.SolveSteps(mbs, ss), None
-            except Exception as exc:   # noqa: BLE001 - a user function raised inside Exudyn
-                ok, reason = False, str(exc)
-            finally:
-                items.clock.side = 0
-            t_now = float(solver.it.currentTime)
-            if ok and on_jump and t_now >= t_seg - eps_t:
-                jumps.pop(0)
-                it0 = solver.it
-                counts[0] += int(it0.newtonStepsCount)
-                counts[1] += int(it0.newtonJacobiCount)
-                for j, f in enumerate(TIMER_FIELDS):
-                    timers[j] += getattr(solver.timer, f)
-                solver = cross_acceleration_jump(mbs, items, ss, solver, t_seg, hh)
-                newton_policy.restarted(solver)
-                crossed.append(t_seg)
-                if t_seg < t_target - eps_t:         # the rest of the output interval
-                    solver.it.endTime = t_target
-                    try:
-                        ok, reason = solver.SolveSteps(mbs, ss), None
-                    except Exception as exc:   # noqa: BLE001 - as above
-                        ok, reason = False, str(exc)
-                    t_now = float(solver.it.currentTime)
-            if not ok or t_now < t_target - 1e-9 * max(1.0, t_target):
-                if reason is None:
-                    reason = solver.GetErrorString()
-                try:
-                    solver.FinalizeSolver(mbs, ss)
-                except Exception:      # noqa: BLE001 - the failure itself is reported below
-                    pass
-                err = dict(failed=True, t_failed=t_now, error=_first_line(reason))
-                if out_dir is not None:
-                    save_partial(**err)
-                raise SimulationError(_failure_message(t_now, t_target, reason, snap, out_dir),
-                                      t_failed=t_now, t_kept=snap["t"],
-                                      partial=build(dict(base_info, partial=True,
-                                                         t_reached=snap["t"], **err),
-                                                    snap["k_out"] + 1))
-            newton_policy.after_interval(solver, t_target)
-            if moving_mesh:
-                items.mesh = br.coupling.motion.mesh_at(t_target)
-            record(t_target)
-            changed = []
-            wall_r = time.perf_counter()
-            resplit = None
-            if moving_mesh and k < n_out:
-                resplit = resplit_moving_mesh(mbs, items, t_target)
-            acc = None
-            # a chart switch waits for the output after a re-split (which solves for new
-            # initial accelerations) and otherwise carries the accelerations over
-            if chart_following and k < n_out and resplit is None:
-                acc = (np.array(mbs.systemData.GetODE2Coordinates_tt(), float),
-                       np.asarray(solver.GetAAlgorithmic(), float).copy(),
-                       np.array(mbs.systemData.GetAECoordinates(), float))
-                for j, v in enumerate(items.views):
-                    c = switch_chart(mbs, v, t_target, psi=forced_chart(t_target),
-                                     accelerations=acc[:2])
-                    if c is not None:
-                        c.rope = j
-                        changed.append(c)
-                        charts.append(c)
-            if resplit is not None:
-                changed.append(resplit)
-                remeshes.append(resplit)
-            if loop_following and k < n_out and t_target >= next_check - 1e-9 * max(1.0, t_target):
-                next_check += remesh_dt
-                for j, v in enumerate(items.views):        # each rope of a set on its own
-                    r = remesh_loop_following(mbs, v, t_target)
-                    if r is not None:
-                        r.rope = j
-                        changed.append(r)
-                        remeshes.append(r)
-            if changed:
-                it0 = solver.it
-                counts[0] += int(it0.newtonStepsCount)
-                counts[1] += int(it0.newtonJacobiCount)
-                for j, f in enumerate(TIMER_FIELDS):
-                    timers[j] += getattr(solver.timer, f)
-                solver.FinalizeSolver(mbs, ss)
-                ss.timeIntegration.startTime = t_target
-                ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_target) / hh)))
-                only_charts = all(isinstance(r, ChartSwitch) for r in changed)
-                solver = _start_solver(mbs, items, ss, t_target, h=hh,
-                                       accelerations=acc if only_charts else None)
-                newton_policy.restarted(solver)
-                F1 = _attachment_forces(mbs, items)
-                for r in changed:
-                    # a restart that carries the multipliers over does not measure them;
-                    # wall: remap + Assemble + restart
-                    r.restarted(F1, wall=time.perf_counter() - wall_r, measured=not only_charts)
-            now = time.perf_counter()
-            tm = solver.timer
-            wall_at_output.append((t_target, wall_before + now - wall_int0,
-                                   counts[0] + int(solver.it.newtonStepsCount),
-                                   counts[1] + int(solver.it.newtonJacobiCount))
-                                  + tuple(timers[j] + getattr(tm, f)
-                                          for j, f in enumerate(TIMER_FIELDS)))
-            prog(t_target, t_end, now - wall_int0)
-            snap = _snapshot(mbs, items, t_target, k, solver, newton_policy)
-            if out_dir is not None and k < n_out and saves.due(t_target):
-                saves.saved(t_target)
-                save_partial()
-    except KeyboardInterrupt:
-        stop.restore()
-        if out_dir is not None:
-            save_partial(interrupted=True)
-            sys.stderr.write(f"\n[exudyn] interrupted at t = {snap['t']:g} s: kept in {out_dir} "
-                             f"(continue with: exuhoist run --resume {out_dir})\n")
-        raise
-    finally:
-        stop.restore()
-    wall_int = time.perf_counter() - wall_int0 + wall_before
-    steps = int(round(t_now / hh))
-    it = solver.it
-    newton = int(it.newtonStepsCount) + counts[0]
-    jac = int(it.newtonJacobiCount) + counts[1]
+    stepper = _ExudynStepper(mbs, items, ss, hh, t_end, state, solver, newton_policy,
+                             moving_mesh=moving_mesh, chart_following=chart_following,
+                             forced_chart=chart_schedule(chart_following),
+                             loop_following=loop_following)
+    # output k at k dt_out however long the run is (min(k dt_out, t_end) would end the
+    # interval 1e-16 s earlier in a run that stops there: not the same steps)
+    times = [k * dt_out if k * dt_out <= t_end * (1 + 1e-12) else t_end
+             for k in range(1, n_out + 1)]
+    drive(stepper, recorder, times, state, saves=saves,
+          progress=Progress(progress, "exudyn", state.t), out_dir=out_dir, base_info=base_info,
+          remesh_every=remesh_dt if loop_following else None, signals=True)
+    solver = stepper.solver
+    wall_int = state.wall_integration
+    steps = int(round(stepper.t / hh))
+    newton, jac = state.counts
     solver.FinalizeSolver(mbs, ss)
     attach_solver(mbs, None)
     info = dict(base_info, wall_time=time.perf_counter() - wall0, wall_time_integration=wall_int,
                 wall_per_simulated_second=wall_int / max(t_end, 1e-300), steps=steps,
                 newton_iterations=newton, newton_iterations_per_step=newton / max(steps, 1),
-                jacobians=jac,
-                rbrsd_switches=switches_before + int(sum(len(d.switches) for d in devs
-                                                         if d is not None)),
+                jacobians=jac, rbrsd_switches=state.rbrsd_switches,
                 force_calls_torsion=int(br.coupling.stats["force"]),
                 jacobian_calls_torsion=int(br.coupling.stats["jacobian"]))
-    info.update(newton_policy.info(t_now))
-    info["acceleration_jumps_crossed"] = crossed
-    info.update(remesh_info(loop_following or moving_mesh, remeshes))
+    info.update(newton_policy.info(stepper.t))
+    info["acceleration_jumps_crossed"] = list(state.crossed)
+    info.update(remesh_info(loop_following or moving_mesh, state.remeshes))
     info["moving_mesh"] = moving_mesh
-    info["wall_at_output"] = np.array(wall_at_output).reshape(-1, 4 + len(TIMER_FIELDS))
+    info["wall_at_output"] = np.array(stepper.wall_at_output).reshape(-1, 4 + len(TIMER_FIELDS))
     info["wall_at_output_columns"] = ("t wall newton_iterations jacobians "
                                       + " ".join(TIMER_FIELDS))
-    info.update(chart_info(charts))
-    info.update(contact_info(rec["contact"]))
-    info.update(_clearance_info(rec["clear"]))
-    if _resume is not None:
-        info.update(resumed_from=float(_resume[0]["t"]))
-    sol = build(info)
+    if resumed:
+        info.update(resumed_from=float(state.resumed_from))
+    sol = recorder.solution(info, charts=state.charts)
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
         sol.save(out_dir / "solution.npz")
-        _write_checkpoint(out_dir, snap, meta_now())     # a finished run can be extended
+        stepper.checkpoint(out_dir, state)         # a finished run can be extended
         partial = out_dir / PARTIAL_NAME
         if partial.exists():
             partial.unlink()
