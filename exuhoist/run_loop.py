@@ -217,8 +217,8 @@ class Recorder:
 
     def restore(self, sol, with_contact):
         """Take the outputs of a stored (partial) Solution of one balance rope as the rows so
-        far (a resumed run); with_contact: the model has a contact (NaN-free zero rows for a
-        file written without contact records). Channels a file lacks get NaN rows."""
+        far (a resumed run); with_contact: the model has a contact (zero contact rows for a
+        file written without contact records). Tension channels a file lacks get NaN rows."""
         nt = sol.t.size
         s = np.asarray(sol.balance_rope.s, float)
         rows = {"t": list(map(float, sol.t)), "conv": list(sol.conveyance),

@@ -8,6 +8,8 @@ the output interval from scenario.output.interval.
 Loop following (default when the mesh allows it): at output times the fine part V is
 moved onto the U-loop (remesh_loop_following); q, v and the integrator's acc / algorithmic a
 are remapped with the same linear Hermite map, so the integration continues without a restart.
+The output loop (progress, partial saves, failures) is run_loop.drive with this backend's
+stepper (_ReferenceStepper).
 """
 from __future__ import annotations
 
@@ -19,13 +21,13 @@ import numpy as np
 from ..kinematics import chart_schedule, choose_chart, remap_chart, singular_distance, twist_in_chart
 from ..mesh import (fine_part_centre, loop_coordinate, loop_following_available,
                     shift_and_remap, shift_plan)
-from ..solution import BalanceRopeHistory, Solution, chart_info, contact_info, node_s_history, remesh_info
+from ..solution import Solution, chart_info, remesh_info
 from ..tension import rope_end_tensions
-from ..hoisting_rope_set import rope_tension_channels
 from ..timegrid import time_grid
 from ..trip import stored_trip
-from ..progress import PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy, SimulationError
+from ..progress import PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy
 from ..records import ChartSwitch, RemeshRecord
+from ..run_loop import Recorder, RunState, StepFailure, Stepper, drive
 from ..runfolder import locked
 from .genalpha import GeneralizedAlpha, NewtonFailure, NewtonOptions
 from .system import HoistSystem
@@ -249,49 +251,100 @@ def _events(trip, t_end):
     return sorted({float(t) for t in ts if 0 < t < t_end})
 
 
-def _drive(system, ga, t_end, dt_out, callback, progress, events, progress_interval=1.0,
-           on_output=None):
-    """Step ga to t_end with steps of at most ga.h that end exactly on every output time
-    k dt_out and on the events: the step ending on an event sees the left limit of the trip
-    acceleration, and the integrator restarts there with the right limit (_restart);
-    callback(ga) at t = 0 and at each output time, then on_output(ga) (if given) at each
-    output time t > 0."""
-    h = ga.h
+def _output_times(t_end, dt_out, h):
+    """The output times min(k dt_out, t_end), k = 1, 2, ... up to the first within 1e-9 h of
+    t_end (the integrator's time is set to each exactly when a step ends within that)."""
     eps = 1e-9 * h
-    callback(ga)
-    wall0 = last = time.perf_counter()
-    k_out = 1
-    ev = list(events)
-    while ga.t < t_end - eps:
-        t_out = min(k_out * dt_out, t_end)
-        while ev and ev[0] <= ga.t + eps:
-            ev.pop(0)
-        target = min(t_out, ev[0]) if ev else t_out
-        hs = min(h, target - ga.t)
-        if target - (ga.t + hs) < 1e-3 * h:        # do not leave a sliver before the target
-            hs = target - ga.t
-        on_event = bool(ev) and abs(ga.t + hs - ev[0]) <= eps
-        if on_event:
-            system.time_side = -1          # this step ends on the jump: left-limit forcing
+    times, k = [], 1
+    while True:
+        times.append(min(k * dt_out, t_end))
+        if times[-1] >= t_end - eps:
+            return times
+        k += 1
+
+
+class _ReferenceStepper(Stepper):
+    """The NumPy reference's side of run_loop.drive: ga stepped with steps of at most ga.h that
+    end exactly on every output time and on the events (the trip's acceleration jumps: the step
+    ending on one sees the left limit of the trip acceleration, and the integrator is carried
+    across it with the right limit, _restart); the outputs read from ga's state; at an output
+    the chart switch and the loop-following remesh (remapped state, no restart)."""
+
+    label = "numpy"
+    resumable = False
+
+    def __init__(self, S, ga, events, *, chart_following, forced_chart, loop_following,
+                 remesh_acceleration):
+        self.S, self.ga, self.ev = S, ga, list(events)
+        self.chart_following, self.forced_chart = chart_following, forced_chart
+        self.loop_following, self.remesh_acceleration = loop_following, remesh_acceleration
+
+    @property
+    def t(self):
+        return float(self.ga.t)
+
+    def advance(self, t_out):
+        system, ga, ev = self.S, self.ga, self.ev
+        h = ga.h
+        eps = 1e-9 * h
         try:
-            ga.step(hs)
-        finally:
-            system.time_side = 0
-        if on_event:
-            ga.t = ev[0]
-            _restart(system, ga, ev[0])    # right-limit forcing from here on
-        if abs(ga.t - t_out) <= eps:
-            ga.t = t_out                            # no drift of the output times
-            callback(ga)
-            if on_output is not None:
-                on_output(ga)                       # e.g. the loop-following remesh
-            k_out += 1
-        now = time.perf_counter()
-        if now - last >= progress_interval:
-            progress(ga.t, t_end, now - wall0)
-            last = now
-    progress(ga.t, t_end, time.perf_counter() - wall0)
-    return time.perf_counter() - wall0
+            while abs(ga.t - t_out) > eps:
+                while ev and ev[0] <= ga.t + eps:
+                    ev.pop(0)
+                target = min(t_out, ev[0]) if ev else t_out
+                hs = min(h, target - ga.t)
+                if target - (ga.t + hs) < 1e-3 * h:    # do not leave a sliver before the target
+                    hs = target - ga.t
+                on_event = bool(ev) and abs(ga.t + hs - ev[0]) <= eps
+                if on_event:
+                    system.time_side = -1      # this step ends on the jump: left-limit forcing
+                try:
+                    ga.step(hs)
+                finally:
+                    system.time_side = 0
+                if on_event:
+                    ga.t = ev[0]
+                    _restart(system, ga, ev[0])   # right-limit forcing from here on
+        except NewtonFailure as exc:
+            raise StepFailure(exc.t, dict(failed=True, t_failed=float(ga.t),
+                                          error=str(exc).split("\n")[0]), str(exc), cause=exc)
+        ga.t = t_out                                # no drift of the output times
+
+    def record(self, t, recorder):
+        S, g = self.S, self.ga
+        iB, nn = S.iB, S.el.n_nodes
+        q, v = g.q, g.v
+        qb = q[iB].reshape(nn, 8)
+        phi, rate = twist_in_chart(qb, v[iB].reshape(nn, 8), S.el.psi)   # the paper's chart
+        row = dict(t=g.t, conv=q[S.i_conv].copy(), wl=q[S.iL].copy(), wr=q[S.iR].copy(),
+                   r=qb[:, 0:3].copy(), phi=phi, rate=rate[[0, -1]],
+                   slip=(g.friction_state != 0).astype(float), torque=g.lam_T.copy(),
+                   s=S.mesh.node_s.copy())
+        if S.contact is not None:
+            row["contact"] = S.contact.state(qb[:, 0:3], v[iB].reshape(nn, 8)[:, 0:3])
+        Ts, Tc, acc, F = _channels(S, g)
+        if hasattr(S, "rope_tensions"):          # separate ropes: each, and the side's sum
+            row["rope_T"] = S.rope_tensions(g.q, g.v, g.t)
+            Ts, Tc = (x.sum(axis=1) for x in row["rope_T"])
+        row.update(T_sheave=Ts, T_conv=Tc, acc_conv=acc, F_att=F)
+        recorder.append(**row)
+
+    def adapt(self, t, remesh_due):
+        out = []
+        if self.chart_following:
+            c = switch_chart(self.S, self.ga, psi=self.forced_chart(self.ga.t))
+            if c is not None:
+                out.append(c)
+        if self.loop_following and remesh_due:
+            r = remesh_loop_following(self.S, self.ga, acceleration=self.remesh_acceleration)
+            if r is not None:
+                out.append(r)
+        return out
+
+    def failure_message(self, failure, t_target, t_kept, out_dir):
+        kept = f"results up to t = {t_kept:g} s are kept" + (
+            "" if out_dir is None else f" in {Path(out_dir) / PARTIAL_NAME}")
+        return f"the reference time integration failed: {failure.reason}; {kept}"
 
 
 @locked("out_dir")
@@ -339,124 +392,31 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                                  **system_options)
     t_static = time.perf_counter() - wall0
     dt_out, t_end = grid.output_interval, grid.t_end
-    nn = S.el.n_nodes
-    iB = S.iB
     if loop_following is None:
         loop_following = loop_following_available(S.mesh)
     elif loop_following and not loop_following_available(S.mesh):
         raise ValueError("loop_following needs equal element lengths in parts I and IX")
     loop_following = bool(loop_following)
     remesh_dt = dt_out if remesh_interval is None else float(remesh_interval)
-    remeshes = []
-    charts = []
-    forced_chart = chart_schedule(chart_following)
-    next_check = [remesh_dt]
-    rec = {k: [] for k in ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s",
-                           "contact", "T_sheave", "T_conv", "acc_conv", "F_att")}
     out_dir = Path(out_dir) if out_dir is not None else None
     saves = SavePolicy(save_every, save_every_wall)
-
-    def on_output(g):
-        if g.t >= t_end - 1e-9 * max(1.0, t_end):
-            return                          # the run ends here
-        if chart_following:
-            c = switch_chart(S, g, psi=forced_chart(g.t))
-            if c is not None:
-                charts.append(c)
-        if loop_following:
-            remesh(g)
-
-    def remesh(g):
-        if g.t < next_check[0] - 1e-9 * max(1.0, g.t):
-            return                          # not yet due
-        next_check[0] += remesh_dt
-        r = remesh_loop_following(S, g, acceleration=remesh_acceleration)
-        if r is not None:
-            remeshes.append(r)
-
-    rope_T = []                    # (2, 2, N) per output: separate hoisting ropes
-
-    def build(info):
-        # the outputs recorded completely (an exception inside callback leaves a last row
-        # without its later channels)
-        n = len(rec["F_att"])
-        R = {key: v[:n] for key, v in rec.items()}
-        qb_r = np.array(R["r"]) if R["r"] else np.zeros((0, nn, 3))
-        return Solution(scenario=scenario, t=np.array(R["t"]), conveyance=np.array(R["conv"]),
-                        balance_rope=BalanceRopeHistory(node_s_history(R["s"], mesh0.node_s),
-                                                        qb_r, np.array(R["phi"])),
-                        end_twist_rate=np.array(R["rate"]), rbrsd_slip=np.array(R["slip"]),
-                        rbrsd_torque=np.array(R["torque"]), hoisting_left=np.array(R["wl"]),
-                        hoisting_right=np.array(R["wr"]), backend="numpy", info=info,
-                        sheave_tension=np.array(R["T_sheave"]).reshape(-1, 2),
-                        conveyance_tension=np.array(R["T_conv"]).reshape(-1, 2),
-                        conveyance_acceleration=np.array(R["acc_conv"]).reshape(-1, 2),
-                        attachment_force=np.array(R["F_att"]).reshape(-1, 2, 3),
-                        trip=stored_trip(S.trip, scenario, t_end, ga.h),
-                        **rope_tension_channels(rope_T[:n]))
-
-    def callback(g):
-        q, v = g.q, g.v
-        qb = q[iB].reshape(nn, 8)
-        rec["t"].append(g.t)
-        rec["conv"].append(q[S.i_conv].copy())
-        rec["wl"].append(q[S.iL].copy())
-        rec["wr"].append(q[S.iR].copy())
-        rec["r"].append(qb[:, 0:3].copy())
-        phi, rate = twist_in_chart(qb, v[iB].reshape(nn, 8), S.el.psi)   # the paper's chart
-        rec["phi"].append(phi)
-        rec["rate"].append(rate[[0, -1]])
-        rec["slip"].append((g.friction_state != 0).astype(float))
-        rec["torque"].append(g.lam_T.copy())
-        rec["s"].append(S.mesh.node_s.copy())
-        if S.contact is not None:
-            rec["contact"].append(S.contact.state(qb[:, 0:3], v[iB].reshape(nn, 8)[:, 0:3]))
-        Ts, Tc, acc, F = _channels(S, g)
-        if hasattr(S, "rope_tensions"):          # separate ropes: each, and the side's sum
-            rope_T.append(S.rope_tensions(g.q, g.v, g.t))
-            Ts, Tc = (x.sum(axis=1) for x in rope_T[-1])
-        rec["T_sheave"].append(Ts)
-        rec["T_conv"].append(Tc)
-        rec["acc_conv"].append(acc)
-        rec["F_att"].append(F)
-        if (out_dir is not None and g.t < t_end - 1e-9 * max(1.0, t_end)
-                and saves.due(g.t)):
-            saves.saved(g.t)
-            save_partial()
-
-    def save_partial(**extra):
-        out_dir.mkdir(parents=True, exist_ok=True)
-        n = len(rec["F_att"])
-        build(dict(partial=True, t_reached=float(rec["t"][n - 1]), **extra)).save(
-            out_dir / PARTIAL_NAME)
-
     mesh0 = S.mesh
+    recorder = Recorder(scenario, "numpy", mesh0.node_s,
+                        trip=lambda: stored_trip(S.trip, scenario, t_end, ga.h))
+    stepper = _ReferenceStepper(S, ga, _events(S.trip, t_end), chart_following=chart_following,
+                                forced_chart=chart_schedule(chart_following),
+                                loop_following=loop_following,
+                                remesh_acceleration=remesh_acceleration)
+    state = RunState(next_check=remesh_dt)
     try:
-        wall_int = _drive(S, ga, t_end, dt_out, callback, Progress(progress, "numpy"),
-                          _events(S.trip, t_end),
-                          on_output=on_output if (loop_following or chart_following) else None)
-    except BaseException as exc:
-        if not rec["F_att"]:
-            raise
-        # keep the outputs computed so far
-        why = (dict(interrupted=True) if isinstance(exc, KeyboardInterrupt) else
-               dict(failed=True, t_failed=float(ga.t), error=str(exc).split("\n")[0]))
-        if out_dir is not None:
-            save_partial(**why)
-        if isinstance(exc, NewtonFailure):
-            n = len(rec["F_att"])
-            t_kept = float(rec["t"][n - 1])
-            kept = f"results up to t = {t_kept:g} s are kept" + (
-                "" if out_dir is None else f" in {out_dir / PARTIAL_NAME}")
-            raise SimulationError(f"the reference time integration failed: {exc}; {kept}",
-                                  t_failed=float(exc.t), t_kept=t_kept,
-                                  partial=build(dict(partial=True, t_reached=t_kept, **why))
-                                  ) from exc
-        raise
+        drive(stepper, recorder, _output_times(t_end, dt_out, ga.h), state, saves=saves,
+              progress=Progress(progress, "numpy"), out_dir=out_dir,
+              remesh_every=remesh_dt if loop_following else None)
     finally:
         if S.mesh is not mesh0:           # the system (maybe the caller's) back to its mesh
             S.set_balance_rope_mesh(mesh0)
         S.set_chart(0.0)
+    wall_int = state.wall_integration
     wall = time.perf_counter() - wall0
     st = dict(ga.stats, wall=wall_int)
     steps = max(st["steps"], 1)
@@ -473,10 +433,9 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 static_end_torque_right=float(ini.end_torques[1]),
                 formulation=ga.formulation, t_end=float(t_end),
                 t_end_requested=grid.t_end_requested)
-    info.update(remesh_info(loop_following, remeshes))
-    info.update(chart_info(charts))
-    info.update(contact_info(rec["contact"]))
-    sol = build(info)
+    info.update(remesh_info(loop_following, state.remeshes))
+    info.update(chart_info(state.charts))
+    sol = recorder.solution(info, charts=state.charts)
     if out_dir is not None:
         sol.save(out_dir / "solution.npz")            # before the partial file goes
         partial = out_dir / PARTIAL_NAME
