@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .clearance import clearance_info
 from .hoisting_rope_set import rope_tension_channels
 from .progress import PARTIAL_NAME, SimulationError
 from .records import ChartSwitch, RemeshRecord
@@ -136,17 +137,6 @@ CHANNELS = ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s", 
 #: the channels every output has (the others only where the model has them)
 _REQUIRED = ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s", "T_sheave",
              "T_conv", "acc_conv", "F_att")
-
-
-def clearance_info(rows):
-    """Solution.info entries of a rope set's clearance (exuhoist/clearance.py) from per-output
-    rows (distances (m,), heights (m,), linking integrals (m,)): rope_clearance,
-    rope_clearance_height (nt, m) [m], rope_linking (nt, m); empty for a single rope."""
-    if not rows:
-        return {}
-    return dict(rope_clearance=np.array([r[0] for r in rows]),
-                rope_clearance_height=np.array([r[1] for r in rows]),
-                rope_linking=np.array([r[2] for r in rows]))
 
 
 class Recorder:

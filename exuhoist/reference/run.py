@@ -8,6 +8,8 @@ the output interval from scenario.output.interval.
 Loop following (default when the mesh allows it): at output times the fine part V is
 moved onto the U-loop (remesh_loop_following); q, v and the integrator's acc / algorithmic a
 are remapped with the same linear Hermite map, so the integration continues without a restart.
+Several balance ropes (reference/rope_set.py): the set's system, each rope remeshed and its
+chart switched on its own (its RopeView), ropes 1..N-1 and the clearance recorded per output.
 The output loop (progress, partial saves, failures) is run_loop.drive with this backend's
 stepper (_ReferenceStepper).
 """
@@ -27,6 +29,7 @@ from ..timegrid import time_grid
 from ..trip import stored_trip
 from ..progress import PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy
 from ..records import ChartSwitch, RemeshRecord
+from ..rope_set import is_rope_set
 from ..run_loop import Recorder, RunState, StepFailure, Stepper, drive
 from ..runfolder import locked
 from .genalpha import GeneralizedAlpha, NewtonFailure, NewtonOptions
@@ -48,6 +51,9 @@ def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None
     if system is None and not scenario.hoisting_ropes.tension_balancing:
         from .hoisting_rope_set import HoistRopeSetSystem      # separate hoisting ropes
         system = HoistRopeSetSystem(scenario, **system_options)
+    if system is None and is_rope_set(scenario):
+        from .rope_set import BalanceRopeSetSystem            # several balance ropes
+        system = BalanceRopeSetSystem(scenario, **system_options)
     S = HoistSystem(scenario, **system_options) if system is None else system
     ini = S.initial_state() if initial is None else initial
     sv = scenario.solver
@@ -182,7 +188,7 @@ def _acceleration(S, q, v, t, lamT, stick=None):
     [M G^T W_s^T; G 0 0; W_s 0 0] [acc; lam; -lam_s] = [-f + W_T^T lamT_slip; c; 0]."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
-    stick = np.zeros(2, bool) if stick is None else np.asarray(stick, bool)
+    stick = np.zeros(len(S.i_twist), bool) if stick is None else np.asarray(stick, bool)
     lamT = np.where(stick, 0.0, lamT)
     M = S.mass(q, t)
     rhs_q = -S.force(q, v, t)
@@ -235,6 +241,8 @@ def _channels(S, ga):
     acc = -(l_ddot + ga.acc[S.i_conv])
     lam = np.asarray(ga.lam, float)
     F = np.stack([lam[2:5], lam[5:8]]) if lam.size >= 8 else np.full((2, 3), np.nan)
+    if hasattr(S, "attachment_force"):     # several balance ropes: the sum over the ropes
+        F = S.attachment_force(lam)
     return Ts, Tc, acc, F
 
 
@@ -268,14 +276,15 @@ class _ReferenceStepper(Stepper):
     end exactly on every output time and on the events (the trip's acceleration jumps: the step
     ending on one sees the left limit of the trip acceleration, and the integrator is carried
     across it with the right limit, _restart); the outputs read from ga's state; at an output
-    the chart switch and the loop-following remesh (remapped state, no restart)."""
+    the chart switch and the loop-following remesh (remapped state, no restart), of each rope
+    of a set on its own (views: the set's RopeViews, else [S])."""
 
     label = "numpy"
     resumable = False
 
-    def __init__(self, S, ga, events, *, chart_following, forced_chart, loop_following,
+    def __init__(self, S, ga, events, *, views, chart_following, forced_chart, loop_following,
                  remesh_acceleration):
-        self.S, self.ga, self.ev = S, ga, list(events)
+        self.S, self.ga, self.ev, self.views = S, ga, list(events), list(views)
         self.chart_following, self.forced_chart = chart_following, forced_chart
         self.loop_following, self.remesh_acceleration = loop_following, remesh_acceleration
 
@@ -318,9 +327,13 @@ class _ReferenceStepper(Stepper):
         phi, rate = twist_in_chart(qb, v[iB].reshape(nn, 8), S.el.psi)   # the paper's chart
         row = dict(t=g.t, conv=q[S.i_conv].copy(), wl=q[S.iL].copy(), wr=q[S.iR].copy(),
                    r=qb[:, 0:3].copy(), phi=phi, rate=rate[[0, -1]],
-                   slip=(g.friction_state != 0).astype(float), torque=g.lam_T.copy(),
-                   s=S.mesh.node_s.copy())
-        if S.contact is not None:
+                   slip=(g.friction_state[:2] != 0).astype(float),      # rope 0's RBRSDs
+                   torque=g.lam_T[:2].copy(), s=S.mesh.node_s.copy())
+        if len(self.views) > 1:                  # several balance ropes: ropes 1..N-1
+            row["others"], row["clear"] = S.rope_set_row(q, v)
+            if S.contact is not None:
+                row["contact"] = S.contact_state(q, v)
+        elif S.contact is not None:
             row["contact"] = S.contact.state(qb[:, 0:3], v[iB].reshape(nn, 8)[:, 0:3])
         Ts, Tc, acc, F = _channels(S, g)
         if hasattr(S, "rope_tensions"):          # separate ropes: each, and the side's sum
@@ -332,13 +345,18 @@ class _ReferenceStepper(Stepper):
     def adapt(self, t, remesh_due):
         out = []
         if self.chart_following:
-            c = switch_chart(self.S, self.ga, psi=self.forced_chart(self.ga.t))
-            if c is not None:
-                out.append(c)
+            psi = self.forced_chart(self.ga.t)     # once per output: a forced psi for every rope
+            for j, V in enumerate(self.views):
+                c = switch_chart(V, self.ga, psi=psi)
+                if c is not None:
+                    c.rope = j if V is not self.S else None
+                    out.append(c)
         if self.loop_following and remesh_due:
-            r = remesh_loop_following(self.S, self.ga, acceleration=self.remesh_acceleration)
-            if r is not None:
-                out.append(r)
+            for j, V in enumerate(self.views):
+                r = remesh_loop_following(V, self.ga, acceleration=self.remesh_acceleration)
+                if r is not None:
+                    r.rope = j if V is not self.S else None
+                    out.append(r)
         return out
 
     def failure_message(self, failure, t_target, t_kept, out_dir):
@@ -392,18 +410,22 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                                  **system_options)
     t_static = time.perf_counter() - wall0
     dt_out, t_end = grid.output_interval, grid.t_end
+    views = getattr(S, "rope_views", None) or [S]     # each rope of a set (reference/rope_set.py)
     if loop_following is None:
-        loop_following = loop_following_available(S.mesh)
-    elif loop_following and not loop_following_available(S.mesh):
+        loop_following = all(loop_following_available(V.mesh) for V in views)
+    elif loop_following and not all(loop_following_available(V.mesh) for V in views):
         raise ValueError("loop_following needs equal element lengths in parts I and IX")
     loop_following = bool(loop_following)
     remesh_dt = dt_out if remesh_interval is None else float(remesh_interval)
     out_dir = Path(out_dir) if out_dir is not None else None
     saves = SavePolicy(save_every, save_every_wall)
-    mesh0 = S.mesh
-    recorder = Recorder(scenario, "numpy", mesh0.node_s,
-                        trip=lambda: stored_trip(S.trip, scenario, t_end, ga.h))
-    stepper = _ReferenceStepper(S, ga, _events(S.trip, t_end), chart_following=chart_following,
+    meshes0 = [V.mesh for V in views]
+    recorder = Recorder(scenario, "numpy", meshes0[0].node_s,
+                        trip=lambda: stored_trip(S.trip, scenario, t_end, ga.h),
+                        other_ropes=[(m.node_s, V.el.n_nodes)
+                                     for V, m in zip(views[1:], meshes0[1:])])
+    stepper = _ReferenceStepper(S, ga, _events(S.trip, t_end), views=views,
+                                chart_following=chart_following,
                                 forced_chart=chart_schedule(chart_following),
                                 loop_following=loop_following,
                                 remesh_acceleration=remesh_acceleration)
@@ -413,8 +435,9 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
               progress=Progress(progress, "numpy"), out_dir=out_dir,
               remesh_every=remesh_dt if loop_following else None)
     finally:
-        if S.mesh is not mesh0:           # the system (maybe the caller's) back to its mesh
-            S.set_balance_rope_mesh(mesh0)
+        for V, m0 in zip(views, meshes0):  # the system (maybe the caller's) back to its mesh
+            if V.mesh is not m0:
+                V.set_balance_rope_mesh(m0)
         S.set_chart(0.0)
     wall_int = state.wall_integration
     wall = time.perf_counter() - wall0
