@@ -595,3 +595,20 @@ def test_linking_integral_of_closed_and_side_by_side_curves():
                         np.stack([x[1:-1], -10 + 0 * x[1:-1], 0 * x[1:-1]], 1),
                         np.stack([2.5 + 0 * y, y[::-1], 0 * y], 1)])
     assert set_linking([U, U + [0.0, 0.0, 0.6]]) == pytest.approx([0.0], abs=1e-12)
+
+
+def test_a_forced_chart_reaches_every_rope_of_a_set(small_static):
+    """simulate(chart_following=[(t, psi)]) switches every rope of a set at that output (the
+    schedule is read once per output), and two ropes far apart stay copies across it."""
+    from exuhoist import simulate
+    from exuhoist.rope_set import solve_set_static
+    from exuhoist.reference.static import solve_static as numpy_static
+    base, _ = small_static
+    sc = base.with_updates({"balance_rope.count": 2, "balance_rope.spacing": 5.0})
+    st = solve_set_static(sc, numpy_static, "numpy")
+    sol = simulate(sc, 0.1, backend="exudyn", progress=False, static=st,
+                   chart_following=[(0.05, 0.5)])
+    assert sol.info["chart_switch_count"] == 2
+    assert sol.info["chart_switch_times"] == [0.05, 0.05]
+    A, B = sol.balance_ropes
+    assert np.abs(B.r - A.r - [0.0, 0.0, 5.0]).max() <= 1e-9 * np.abs(A.r).max()

@@ -966,9 +966,9 @@ class _ExudynStepper(Stepper):
             acc = (np.array(mbs.systemData.GetODE2Coordinates_tt(), float),
                    np.asarray(self.solver.GetAAlgorithmic(), float).copy(),
                    np.array(mbs.systemData.GetAECoordinates(), float))
+            psi = self.forced_chart(t_target)      # once per output: for every rope
             for j, v in enumerate(items.views):
-                c = switch_chart(mbs, v, t_target, psi=self.forced_chart(t_target),
-                                 accelerations=acc[:2])
+                c = switch_chart(mbs, v, t_target, psi=psi, accelerations=acc[:2])
                 if c is not None:
                     c.rope = j
                     changed.append(c)
