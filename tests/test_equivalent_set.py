@@ -96,17 +96,20 @@ def test_set_run_moves_as_the_equivalent_rope_split():
     """The truth: a run of the set itself. Three ropes of 1/3 section, lays (+1, -1, +1), 1 m
     apart, from the equivalent rope's static state split (equivalent_set_static), against the
     equivalent rope's run split by equivalent_set: the same positions, twist, conveyances and
-    clearance over 0.2 s of the trip start. Tolerance 1e-9 of the positions' size: the systems
+    clearance over 1.5 s of the trip start, on the axially moving mesh (parts I and IX of 1 m
+    elements), each rope re-split on its own at the same times as the equivalent rope. Tolerance 1e-9 of the positions' size: the systems
     differ in round-off and in the Newton iterates' stopping tests (rtol 1e-10). RBRSD
     friction mu = 0.02, so that the swivels slip at rest and in the run (the torque scale T_m
     then enters)."""
     from exuhoist import simulate, solve_static
-    sc = PAPER.with_updates(dict(SMALL, **{"rbrsd.mu": 0.02}))
+    sc = PAPER.with_updates(dict(SMALL, **{"rbrsd.mu": 0.02, "trip.travel": 20.0,
+                                           "trip.l_left_0": 70.0, "mesh.element_lengths":
+                                           (1.0, 1.0, 1.0, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0)}))
     st = solve_static(sc, backend="numpy")
     lays, d = (1, -1, 1), 1.0
     st3 = equivalent_set_static(st, 3, spacing=d, lays=lays)
     assert min(st3.info["rope_static_clearance"]) > sc.contact.diameter
-    kw = dict(t_end=0.2, backend="exudyn", progress=False, newton_rtol=1e-10, newton_atol=1e-10)
+    kw = dict(t_end=1.5, backend="exudyn", progress=False, newton_rtol=1e-10, newton_atol=1e-10)
     one = simulate(sc, static=st, **kw)
     real = simulate(st3.scenario, static=st3, **kw)
     split = equivalent_set(one, 3, spacing=d, lays=lays)
@@ -114,8 +117,12 @@ def test_set_run_moves_as_the_equivalent_rope_split():
     assert np.abs(one.balance_rope.r[-1] - one.balance_rope.r[0]).max() > 1e-3
     assert st.info["rbrsd_left"] == "slip" and one.rbrsd_slip.any()
     assert len(split.t) == len(real.t)
+    assert one.info["moving_mesh"] and real.info["moving_mesh"]
+    assert one.info["remesh_count"] >= 1
+    assert real.info["remesh_times"] == sorted(3 * one.info["remesh_times"])
     for a, b in zip(real.balance_ropes, split.balance_ropes):
         assert np.abs(a.r - b.r).max() <= 1e-9 * size
+        assert np.array_equal(a.s, b.s)               # the same material points
         assert np.abs(a.phi - b.phi).max() <= 1e-9
     assert np.abs(real.conveyance - split.conveyance).max() <= 1e-9 * np.abs(one.conveyance).max()
     assert np.allclose(real.info["rope_clearance"], split.info["rope_clearance"], atol=1e-9 * size)

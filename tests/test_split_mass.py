@@ -162,11 +162,14 @@ def test_restart_needs_rebase():
 @pytest.mark.slow          # two paper-hoist runs with the mass callback (the slow variant)
 def test_hoist_split_equals_callback():
     """The paper hoist, 0.3 s from the static state with a forced chart switch at 0.1 s (a
-    solver restart, rebase_mass): split and callback masses give the same run."""
+    solver restart, rebase_mass): split and callback masses give the same run (both on
+    Exudyn's cable elements, moving_mesh=False: the mass callback has no moving-mesh
+    element)."""
     import exuhoist
     sc = exuhoist.Scenario.paper()
     runs = [exuhoist.simulate(sc, t_end=0.3, backend="exudyn", progress=False,
-                              hoist_options=dict(mass=m), chart_following=[(0.1, 0.6)])
+                              hoist_options=dict(mass=m), chart_following=[(0.1, 0.6)],
+                              moving_mesh=False)
             for m in ("callback", "split")]
     a, b = runs
     assert a.info["chart_switch_count"] == b.info["chart_switch_count"] == 1

@@ -366,9 +366,6 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
         ropes.append(rope)
         convs.append(conv)
 
-    if moving_mesh and len(Xs) > 1:
-        raise ValueError("moving_mesh with several balance ropes (balance_rope.count > 1) is "
-                         "not built")
     qL0, qR0 = float(q_C0[0]), float(q_C0[1])
     views = []
     for j, Xj in enumerate(Xs):
@@ -382,7 +379,7 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
         if moving_mesh:
             from ..moving_mesh import MeshMotion, pattern_weights
             opts.update(element="kernel", motion=MeshMotion(
-                mesh, pattern_weights(mesh), lambda t: (s_(t), v_(t), a_(t)), 0.0))
+                mesh_j, pattern_weights(mesh_j), lambda t: (s_(t), v_(t), a_(t)), 0.0))
         bro = add_balance_rope(mbs, mesh_j.element_lengths, br.Q_a, br.Q_b, br.Q_c, br.Q_d,
                                br.EI, br.rho, br.J_m, br.zeta_B, sc.g, Xj, show=show, **opts)
         # attachments: displacement of the end node from its (static) reference position

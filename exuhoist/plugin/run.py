@@ -231,8 +231,9 @@ def _set_moving_mesh(items, m):
     br.element_lengths = m.element_lengths.copy()
     br.node_s = m.node_s.copy()
     br.cable.element_lengths = m.element_lengths.copy()
-    if items.contact is not None:
-        items.contact.contact.set_arc(m.node_s)
+    top = items.owner or items              # a rope of a set: the set's contact object
+    if top.contact is not None:
+        top.contact.contact.set_arc(_contact_arcs(top))
     items.mesh = m
 
 
@@ -815,8 +816,9 @@ def _failure_message(t_failed, t_target, reason, t_kept, out_dir):
 
 
 def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bool:
-    """simulate(moving_mesh=None): the axially moving mesh for one balance rope whose mesh
-    allows it (parts I and IX of equal elements, as the re-split needs), unless a
+    """simulate(moving_mesh=None): the axially moving mesh for balance ropes whose meshes
+    allow it (parts I and IX of equal elements, as the re-split needs; each rope of a set on
+    its own), unless a
     loop-following or fixed mesh is asked for (loop_following not None), the rope's element
     is chosen (hoist_options balance_rope_options element) or its rotary mass is frozen
     (mass_update="constant") or given by a callback (mass="callback")."""
@@ -826,9 +828,11 @@ def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bo
     br = scenario.balance_rope
     if (loop_following is not None or "moving_mesh" in ho or "element" in bro
             or bro.get("mass_update") == "constant" or ho.get("mass", "split") != "split"
-            or bro.get("mass", "split") != "split" or br.count != 1 or br.ropes):
+            or bro.get("mass", "split") != "split"):
         return False
-    return loop_following_available(balance_rope_mesh(scenario))
+    from ..rope_set import rope_scenario
+    return all(loop_following_available(balance_rope_mesh(rope_scenario(scenario, k)))
+               for k in range(br.count))
 
 
 class _ExudynStepper(Stepper):
@@ -917,7 +921,8 @@ class _ExudynStepper(Stepper):
                                                error=_first_line(reason)), reason)
         self.newton_policy.after_interval(self.solver, t_target)
         if self.moving_mesh:
-            items.mesh = self.br.coupling.motion.mesh_at(t_target)
+            for v in items.views:
+                v.mesh = v.balance_rope.coupling.motion.mesh_at(t_target)
 
     def record(self, t, recorder):
         mbs, items, br, devs = self.mbs, self.items, self.br, self.devs
@@ -936,7 +941,8 @@ class _ExudynStepper(Stepper):
         for v in self.others:
             Xo, Vo = v.balance_rope.coordinates(mbs), v.balance_rope.velocities(mbs)
             ropes.append((Xo, Vo, twist_in_chart(Xo, Vo, v.balance_rope.coupling.psi)[0],
-                          np.asarray(v.balance_rope.node_s, float).copy()))
+                          v.balance_rope.coupling.motion.mesh_at(t).node_s if self.moving_mesh
+                          else np.asarray(v.balance_rope.node_s, float).copy()))
         if items.contact is not None:
             # several ropes: one contact over all of them, rope after rope
             Rc = np.concatenate([X[:, 0:3]] + [o[0][:, 0:3] for o in ropes])
@@ -958,11 +964,16 @@ class _ExudynStepper(Stepper):
         mbs, items, ss, hh = self.mbs, self.items, self.ss, self.h
         changed = []
         wall_r = time.perf_counter()
-        resplit = resplit_moving_mesh(mbs, items, t_target) if self.moving_mesh else None
+        resplits = []
+        for j, v in enumerate(items.views if self.moving_mesh else ()):   # each rope's own
+            r = resplit_moving_mesh(mbs, v, t_target)
+            if r is not None:
+                r.rope = j
+                resplits.append(r)
         acc = None
         # a chart switch waits for the output after a re-split (which solves for new
         # initial accelerations) and otherwise carries the accelerations over
-        if self.chart_following and resplit is None:
+        if self.chart_following and not resplits:
             acc = (np.array(mbs.systemData.GetODE2Coordinates_tt(), float),
                    np.asarray(self.solver.GetAAlgorithmic(), float).copy(),
                    np.array(mbs.systemData.GetAECoordinates(), float))
@@ -972,8 +983,7 @@ class _ExudynStepper(Stepper):
                 if c is not None:
                     c.rope = j
                     changed.append(c)
-        if resplit is not None:
-            changed.append(resplit)
+        changed += resplits
         if self.loop_following and remesh_due:
             for j, v in enumerate(items.views):        # each rope of a set on its own
                 r = remesh_loop_following(mbs, v, t_target)
@@ -1050,7 +1060,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     moving_mesh: the balance rope on the axially moving mesh (exuhoist/moving_mesh.py: the
     loop's fine part stays put while the rope's material flows through it; the whole rope in
     one Exudyn object, plugin/rope_element.py); None (default): the moving mesh wherever
-    :func:`moving_mesh_default` allows it (one balance rope, parts I and IX of equal elements,
+    :func:`moving_mesh_default` allows it (each balance rope with parts I and IX of equal elements,
     no loop-following or fixed mesh asked for), else Exudyn's cable elements; False: Exudyn's
     cable elements (on the loop-following mesh where the mesh allows it). The two descriptions
     converge to the same motion as the bend is refined; on Table 2's 0.2 m elements the moving
