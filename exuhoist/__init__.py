@@ -5,11 +5,13 @@ from .trip import Trip
 from .api import solve_static, simulate, resume, NotBuiltError
 from .solution import StaticSolution, Solution, load
 from .studies import sweep
+from .options import SolverOptions, OutputOptions, ExudynOptions, NumpyOptions
 
 __version__ = "0.1.0"
 __all__ = ["Scenario", "ScenarioError", "balance_rope_mesh", "BalanceRopeMesh", "Trip",
            "solve_static", "simulate", "resume", "NotBuiltError", "StaticSolution", "Solution", "load",
-           "sweep", "SimulationError"]
+           "sweep", "SimulationError", "SolverOptions", "OutputOptions", "ExudynOptions",
+           "NumpyOptions"]
 
 
 def __getattr__(name):

@@ -101,7 +101,7 @@ def linearise(scenario, static=None, backend: str = "exudyn"):
 
 
 def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = True, *,
-             force: bool = False, **options):
+             force: bool = False, solver=None, output=None, backend_options=None, **options):
     """Integrate the hoist over a trip from its static equilibrium; returns a
     :class:`~exuhoist.solution.Solution`. ``t_end`` defaults to ``scenario.t_end``; backend:
     "exudyn" (default, the plugin) or "numpy" (the reference).
@@ -110,7 +110,12 @@ def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = Tru
     (resources.py), and with ``out_dir`` the output folder (runfolder.py: writable, not holding
     another scenario's results unless ``force``, locked for the run; the checkpoint and partial
     solution of an earlier run there are removed, as this one starts again from t = 0). With
-    ``out_dir`` the Solution is written there as ``solution.npz`` at the end."""
+    ``out_dir`` the Solution is written there as ``solution.npz`` at the end.
+
+    The options may also be given as objects (exuhoist/options.py): ``solver``
+    (SolverOptions: h, rho_inf), ``output`` (OutputOptions: output_interval, out_dir,
+    save_every, save_every_wall) and ``backend_options`` (ExudynOptions or NumpyOptions, the
+    backend's own); an option given twice is an error, as is one the backend does not take."""
     from . import runfolder
     from .resources import check_run
     from .timegrid import time_grid
@@ -118,6 +123,8 @@ def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = Tru
         t_end = scenario.t_end
     if backend not in BACKENDS:
         raise ValueError(f"backend = {backend!r}: allowed values are {', '.join(map(repr, BACKENDS))}")
+    from .options import merge_options
+    options = merge_options(backend, options, solver, output, backend_options)
     _check_rope_set(scenario, backend)
     sv = scenario.solver
     grid = time_grid(t_end, options.get("h") or sv.h,
