@@ -77,20 +77,22 @@ def equivalent_set_scenario(scenario, count, spacing=None, lays=None):
 
 
 def _state_copy(state, lay, z, count):
-    """A BalanceRopeState mirrored (lay -1) and moved by z e_Z; section forces / count. The
-    coordinate vector q (8 per node: r, phi, r', phi') mirrors in r_Z, phi, r'_Z, phi'."""
-    r = np.asarray(state.r, float) * [1.0, 1.0, lay] + [0.0, 0.0, z]
+    """A BalanceRopeState mirrored (lay -1) and moved by z e_Z (rope_set.shifted_state); section
+    forces / count. The coordinate vector q (8 per node: r, phi, r', phi') mirrors in r_Z, phi,
+    r'_Z, phi'."""
+    from .rope_set import shifted_state
     q = None
     if state.q is not None:
         q = np.array(state.q, float, copy=True)
         for i in (2, 3, 6, 7):
             q[i::8] *= lay
-        q[2::8] += z
-    return dataclasses.replace(
-        state, r=r, q=q, phi=lay * np.asarray(state.phi, float),
+    mirrored = dataclasses.replace(
+        state, r=np.asarray(state.r, float) * [1.0, 1.0, lay], q=q,
+        phi=lay * np.asarray(state.phi, float),
         axial_force=None if state.axial_force is None else np.asarray(state.axial_force) / count,
         twisting_moment=None if state.twisting_moment is None
         else lay * np.asarray(state.twisting_moment) / count)
+    return shifted_state(mirrored, z)
 
 
 def equivalent_set_static(static, count, spacing=None, lays=None):
@@ -188,12 +190,7 @@ def equivalent_set(solution, count, spacing=None, lays=None, until_contact=True,
 
     static = solution.static
     if static is not None:
-        static = dataclasses.replace(static, r=static.r * [1.0, 1.0, lays[0]] + [0.0, 0.0, z[0]],
-                                     phi=lays[0] * np.asarray(static.phi), q=None,
-                                     axial_force=None if static.axial_force is None
-                                     else np.asarray(static.axial_force) / count,
-                                     twisting_moment=None if static.twisting_moment is None
-                                     else lays[0] * np.asarray(static.twisting_moment) / count)
+        static = _state_copy(static, lays[0], z[0], count)
     return dataclasses.replace(
         solution, scenario=scenario, t=part(solution.t), conveyance=part(solution.conveyance),
         balance_rope=ropes[0], other_balance_ropes=ropes[1:],

@@ -84,12 +84,8 @@ def test_mirrored_ropes_meet_on_their_mid_plane():
 
 exu = pytest.importorskip("exudyn")
 
-#: the small hoist of tests/test_several_ropes.py
-SMALL = {"geometry.H": 40.0, "balance_rope.length": 50.0,
-         "mesh.part_lengths": (1.0, 1.0, 1.0, 1.0, 4.0, 2.0, 2.0, 2.0, 36.0),
-         "mesh.element_lengths": (1.0, 1.0, 1.0, 1.0, 0.5, 1.0, 1.0, 1.0, 4.0),
-         "trip.l_left_0": 60.0, "trip.l_right_0": 10.0, "trip.travel": 2.0,
-         "output.observation_depth": 2.0}
+#: the small hoist (40 m between the attachments, 27 balance-rope elements)
+from test_reference_system import SMALL  # noqa: E402  (the small hoist of the reference's tests)
 
 
 def test_set_run_moves_as_the_equivalent_rope_split():

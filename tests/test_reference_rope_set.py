@@ -14,12 +14,8 @@ from exuhoist import Scenario
 
 #: the small hoist of test_reference_system.py / test_several_ropes.py (40 m between the
 #: attachments, 27 balance-rope elements)
-SMALL = {"geometry.H": 40.0, "balance_rope.length": 50.0,
-         "mesh.part_lengths": (1.0, 1.0, 1.0, 1.0, 4.0, 2.0, 2.0, 2.0, 36.0),
-         "mesh.element_lengths": (1.0, 1.0, 1.0, 1.0, 0.5, 1.0, 1.0, 1.0, 4.0),
-         "trip.l_left_0": 60.0, "trip.l_right_0": 10.0, "trip.travel": 2.0,
-         "output.observation_depth": 2.0}
-SCALED = ("Q_a", "Q_b", "Q_c", "Q_d", "EI", "rho", "J_m")
+from test_reference_system import SMALL  # noqa: E402  (the small hoist of the reference's tests)
+from exuhoist.equivalent_set import SCALED_ROPE as SCALED  # noqa: E402
 TIGHT = {"solver.newton_rtol": 1e-12, "solver.newton_atol": 1e-12}
 
 

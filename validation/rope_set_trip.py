@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from exuhoist.clearance import clearance_summary
+from exuhoist.clearance import clearance_summary, rope_pairs
 from exuhoist.equivalent_set import equivalent_set, lay_layouts
 
 COUNTS = (2, 3)
@@ -88,7 +88,7 @@ def plot_overview(results, path):
     for ax, n in zip(np.atleast_1d(axes), COUNTS):
         for k, (name, (s, summ)) in enumerate(x for x in results.items() if x[1][1]["count"] == n):
             d = np.asarray(s.info["rope_clearance"], float)
-            pairs = np.asarray([(i, j) for i in range(n) for j in range(i + 1, n)])
+            pairs = rope_pairs(n)
             nb = np.flatnonzero(pairs[:, 1] == pairs[:, 0] + 1)
             lab = f"lays {', '.join(f'{v:+d}' for v in summ['lays'])}"
             ax.semilogy(s.t, np.maximum(d[:, nb].min(axis=1), 1e-3), lw=0.8, color=f"C{k}",
@@ -124,7 +124,7 @@ def main(argv=None):
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     results = study(sol, a.spacing)
-    summary = {k: {kk: vv for kk, vv in s.items()} for k, (_, s) in results.items()}
+    summary = {k: s for k, (_, s) in results.items()}
     (out / "rope_set_trip.json").write_text(json.dumps(summary, indent=1, default=float))
     plot_overview(results, out / "rope_set_trip.png")
     for name, (s, summ) in results.items():

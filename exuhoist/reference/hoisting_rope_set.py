@@ -108,11 +108,7 @@ class HoistRopeSetSystem(HoistSystem):
     def force(self, q, v, t):
         f = np.zeros(self.n)
         qb, vb = q[self.iB], v[self.iB]
-        fb = self.el.elastic_force(qb) - self._f_grav
-        if self.el.zeta_B:
-            fb += self.el.damping_force(qb, vb)
-        if self.use_qv:
-            fb += self.el.quadratic_velocity_force(qb, vb)
+        fb = self._rope_force(self.el, qb, vb, self._f_grav)
         if self.contact is not None:
             nn = self.el.n_nodes
             Fc = self.contact.forces(qb.reshape(nn, 8)[:, :3], vb.reshape(nn, 8)[:, :3])

@@ -190,13 +190,7 @@ class BalanceRopeSetSystem(HoistSystem):
         f[self.iL] = CL @ v[self.iL] + KL @ q[self.iL] - FL
         f[self.iR] = CR @ v[self.iR] + KR @ q[self.iR] - FR
         for el, i, fg in zip(self.els, self.iBs, self._f_gravs):
-            qb, vb = q[i], v[i]
-            fb = el.elastic_force(qb) - fg
-            if el.zeta_B:
-                fb += el.damping_force(qb, vb)
-            if self.use_qv:
-                fb += el.quadratic_velocity_force(qb, vb)
-            f[i] = fb
+            f[i] = self._rope_force(el, q[i], v[i], fg)
         if self.contact is not None:
             Fc = self.contact.forces(*self._contact_nodes(q, v))
             f[self.iBB].reshape(-1, 8)[:, :3] -= Fc      # a view: iBB is one slice
@@ -209,18 +203,9 @@ class BalanceRopeSetSystem(HoistSystem):
         (_, CL, KL, _), (_, CR, KR, _) = self.rope_matrices(t)
         Ks, Cs = [], []
         for el, i in zip(self.els, self.iBs):
-            qb, vb = q[i], v[i]
-            _, Kb = el.elastic_force_and_stiffness(qb)
-            Cb = None
-            if el.zeta_B:
-                Kd, Cb = el.damping_jacobians(qb, vb)
-                Kb = Kb + Kd
-            if self.use_qv:
-                Kq, Cq = el.inertia_jacobians(qb, vb, np.zeros_like(vb))
-                Kb = Kb + Kq
-                Cb = Cq if Cb is None else Cb + Cq
+            Kb, Cb = self._rope_jacobians(el, q[i], v[i])
             Ks.append(Kb)
-            Cs.append(sp.csr_matrix(Kb.shape) if Cb is None else Cb)
+            Cs.append(Cb)
         KB, CB = block_diag(Ks), block_diag(Cs)
         if self.contact is not None:
             self.contact.forces(*self._contact_nodes(q, v))

@@ -211,6 +211,29 @@ class HoistSystem:
         (ML, *_), (MR, *_) = self.rope_matrices(t)
         return block_diag((ML, MR, self.el.mass_matrix(q[self.iB])))
 
+    def _rope_force(self, el, qb, vb, f_grav):
+        """One balance rope's f_el + f_damp + f_qv - f_grav (MODEL.md Eq. 22 without contact;
+        f_qv dropped with quadratic_velocity=False)."""
+        fb = el.elastic_force(qb) - f_grav
+        if el.zeta_B:
+            fb += el.damping_force(qb, vb)
+        if self.use_qv:
+            fb += el.quadratic_velocity_force(qb, vb)
+        return fb
+
+    def _rope_jacobians(self, el, qb, vb):
+        """(K, C) of _rope_force: d/dq and d/dv, exact, CSR (C zero without damping and f_qv)."""
+        _, Kb = el.elastic_force_and_stiffness(qb)
+        Cb = None
+        if el.zeta_B:
+            Kd, Cb = el.damping_jacobians(qb, vb)
+            Kb = Kb + Kd
+        if self.use_qv:
+            Kq, Cq = el.inertia_jacobians(qb, vb, np.zeros_like(vb))
+            Kb = Kb + Kq
+            Cb = Cq if Cb is None else Cb + Cq
+        return Kb, (sp.csr_matrix(Kb.shape) if Cb is None else Cb)
+
     def force(self, q, v, t):
         """f = f_int - f_ext (rod3: C w' + K w - F; balance rope: f_el + f_damp + f_qv - f_grav)."""
         (_, CL, KL, FL), (_, CR, KR, FR) = self.rope_matrices(t)
@@ -218,11 +241,7 @@ class HoistSystem:
         f[self.iL] = CL @ v[self.iL] + KL @ q[self.iL] - FL
         f[self.iR] = CR @ v[self.iR] + KR @ q[self.iR] - FR
         qb, vb = q[self.iB], v[self.iB]
-        fb = self.el.elastic_force(qb) - self._f_grav
-        if self.el.zeta_B:
-            fb += self.el.damping_force(qb, vb)
-        if self.use_qv:
-            fb += self.el.quadratic_velocity_force(qb, vb)
+        fb = self._rope_force(self.el, qb, vb, self._f_grav)
         if self.contact is not None:      # applied contact forces on the node positions
             nn = self.el.n_nodes
             Fc = self.contact.forces(qb.reshape(nn, 8)[:, :3], vb.reshape(nn, 8)[:, :3])
@@ -236,17 +255,7 @@ class HoistSystem:
         """(K, C) = (df/dq, df/dv), exact, CSR."""
         (_, CL, KL, _), (_, CR, KR, _) = self.rope_matrices(t)
         qb, vb = q[self.iB], v[self.iB]
-        _, Kb = self.el.elastic_force_and_stiffness(qb)
-        Cb = None
-        if self.el.zeta_B:
-            Kd, Cb = self.el.damping_jacobians(qb, vb)
-            Kb = Kb + Kd
-        if self.use_qv:
-            Kq, Cq = self.el.inertia_jacobians(qb, vb, np.zeros_like(vb))
-            Kb = Kb + Kq
-            Cb = Cq if Cb is None else Cb + Cq
-        if Cb is None:
-            Cb = sp.csr_matrix(Kb.shape)
+        Kb, Cb = self._rope_jacobians(self.el, qb, vb)
         if self.contact is not None:
             nn = self.el.n_nodes
             self.contact.forces(qb.reshape(nn, 8)[:, :3], vb.reshape(nn, 8)[:, :3])
