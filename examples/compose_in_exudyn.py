@@ -5,9 +5,12 @@ A 2 t mass hangs from the left conveyance on a spring-damper (a suspended load, 
 as the hoist. ``add_hoist(..., conveyance_loads=...)`` takes its weight into the static start,
 so the composed system starts in equilibrium; a PostNewton function of your own joins the
 RBRSD friction's (``add_post_newton``) instead of replacing it; ``mbs.SolveDynamic`` runs
-Exudyn's generalized-alpha solver.
+Exudyn's generalized-alpha solver. With ``--continue-at T`` the solve stops at T and a new one
+continues from there with ``exuhoist.plugin.solve_dynamic``, which re-bases the hoist's split
+mass matrices for a start at T (a plain ``mbs.SolveDynamic`` there, without
+``items.rebase_mass(mbs, T)``, is refused).
 
-    python examples/compose_in_exudyn.py [--t-end 1.0]
+    python examples/compose_in_exudyn.py [--t-end 1.0] [--continue-at 0.5]
 
 Prints the spring's stretch q_load - q_C against its quasi-static value m (g + a) / k
 (both coordinates relative to the rigid hoisting motion, positive down).
@@ -21,7 +24,7 @@ import exudyn as exu
 import exudyn.itemInterface as eii
 
 import exuhoist
-from exuhoist.plugin import add_hoist, add_post_newton
+from exuhoist.plugin import add_hoist, add_post_newton, solve_dynamic
 from exuhoist.plugin.conveyance import add_conveyance
 from exuhoist.plugin.run import hoist_settings
 
@@ -59,16 +62,32 @@ def build(scenario=None, mass=2000.0, frequency=4.0, damping_ratio=0.3, static=N
     return SC, mbs, items, load, sensors, calls, k
 
 
-def run(t_end=1.0, **kw):
+def run(t_end=1.0, continue_at=None, continue_with=None, **kw):
     """Build, solve with mbs.SolveDynamic (full Newton: Exudyn's own solver loop has no hook
     for the RBRSD's Jacobian request) and return a dict: t, q_load, q_conveyance (the left
     conveyance's q_C), stretch = q_load - q_C, its quasi-static value m (g + a) / k, q_C0 and
-    the user's PostNewton calls."""
+    the user's PostNewton calls. continue_at: stop there and continue to t_end in a new solve
+    from that state, started by ``continue_with(mbs, items, ss)`` (default
+    plugin.solve_dynamic)."""
     SC, mbs, items, load, sensors, calls, k = build(**kw)
-    ss = hoist_settings(items.scenario, t_end, modified_newton=False)
-    mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
-    q_load = mbs.GetSensorStoredData(sensors["load"])
-    q_conv = mbs.GetSensorStoredData(sensors["conveyance"])
+    rows = {name: [] for name in sensors}
+    ends = [0.0, t_end] if continue_at is None else [0.0, continue_at, t_end]
+    for i, (t0, t1) in enumerate(zip(ends[:-1], ends[1:])):
+        ss = hoist_settings(items.scenario, t1, modified_newton=False)
+        ss.timeIntegration.startTime = t0
+        ss.timeIntegration.numberOfSteps = int(round((t1 - t0) / items.scenario.solver.h))
+        if i == 0:
+            mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        else:
+            # Exudyn starts from the Initial configuration: the state reached at t0
+            sd = mbs.systemData
+            sd.SetSystemState(sd.GetSystemState(exu.ConfigurationType.Current),
+                              exu.ConfigurationType.Initial)
+            (continue_with or solve_dynamic)(mbs, items, ss)
+        for name, s in sensors.items():
+            d = mbs.GetSensorStoredData(s)
+            rows[name].append(d if i == 0 else d[1:])     # t0 is the last row of the solve before
+    q_load, q_conv = (np.vstack(rows[n]) for n in ("load", "conveyance"))
     t = q_load[:, 0]
     return dict(t=t, q_load=q_load[:, 1], q_conveyance=q_conv[:, 1],
                 stretch=q_load[:, 1] - q_conv[:, 1],
@@ -79,8 +98,10 @@ def run(t_end=1.0, **kw):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--t-end", type=float, default=1.0)
+    ap.add_argument("--continue-at", type=float, default=None,
+                    help="stop the solve there and continue it with plugin.solve_dynamic")
     a = ap.parse_args(argv)
-    r = run(a.t_end)
+    r = run(a.t_end, continue_at=a.continue_at)
     for i in np.linspace(0, r["t"].size - 1, 6).astype(int):
         print(f"t = {r['t'][i]:5.2f} s   stretch {1e3 * r['stretch'][i]:8.3f} mm   quasi-static "
               f"{1e3 * r['quasi_static'][i]:8.3f} mm")

@@ -49,7 +49,7 @@ import numpy as np
 
 from .analysis import conveyance_reference
 
-__all__ = ["add_arguments", "main", "Replay", "render_solution", "lateral_exaggeration",
+__all__ = ["Replay", "render_solution", "lateral_exaggeration",
            "lateral_displacement", "bend_top", "frame_indices", "write_gif", "live",
            "resolve_solution_path", "RenderResult"]
 
@@ -406,87 +406,3 @@ def live(SC, mbs, items, view="loop", **options):
     use; plugin/graphics.py: start_renderer, options as there). Returns the Camera."""
     from .plugin.graphics import start_renderer
     return start_renderer(SC, mbs, items, view=view, **options)
-
-
-# --------------------------------------------------------------------------------------------
-# command line
-# --------------------------------------------------------------------------------------------
-def _size(text):
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        import argparse
-        raise argparse.ArgumentTypeError(f"size {text!r}: expected WIDTHxHEIGHT, e.g. 600x1000")
-    if w < 16 or h < 16:
-        import argparse
-        raise argparse.ArgumentTypeError(f"size {text!r}: at least 16x16 pixels")
-    return (w, h)
-
-
-def add_arguments(parser):
-    """Command-line arguments of ``exuhoist render``."""
-    parser.add_argument("solution", help="solution.npz / solution.partial.npz / static.npz of "
-                        "exuhoist run or static, or the folder holding it")
-    parser.add_argument("--out", default=None,
-                        help="output folder (default: render/ next to the solution)")
-    parser.add_argument("--view", choices=VIEWS, default="loop",
-                        help="view preset: shaft (whole shaft), loop (lowest ~40 m, front), bend "
-                        "(U bend close-up), loop_side (Z-Y: out-of-plane swing), loop_3d "
-                        "(oblique); default %(default)s")
-    parser.add_argument("--times", type=float, nargs="+", default=None, metavar="T",
-                        help="render the stored outputs nearest to these times [s]")
-    parser.add_argument("--t-start", type=float, default=None, help="first frame time [s]")
-    parser.add_argument("--t-end", type=float, default=None, help="last frame time [s]")
-    parser.add_argument("--every", type=float, default=None, metavar="DT",
-                        help="simulated seconds between frames (default: the output interval, "
-                        "widened to at most --max-frames frames)")
-    parser.add_argument("--max-frames", type=int, default=200,
-                        help="upper limit on the frame count without --every (default %(default)s)")
-    parser.add_argument("--fps", type=float, default=10.0,
-                        help="GIF frames per second (default %(default)s)")
-    parser.add_argument("--exaggerate", type=float, default=1.0, metavar="F",
-                        help="draw lateral displacements (X from the static shape, and Z) F times "
-                        "larger (default %(default)s)")
-    parser.add_argument("--size", type=_size, default=None, metavar="WxH",
-                        help="image size in pixels (default per view, e.g. 600x1000 for loop)")
-    parser.add_argument("--threads", type=int, default=None,
-                        help="ray-tracer threads (default: all cores)")
-    parser.add_argument("--font-size", type=float, default=12.0, help="text size [px]")
-    parser.add_argument("--multisampling", type=int, choices=(1, 2, 3, 4), default=2,
-                        help="ray-tracer rays per pixel and axis (default %(default)s; 1 is about "
-                        "twice as fast)")
-    parser.add_argument("--no-gif", action="store_true", help="write the PNG frames only")
-    parser.add_argument("--prefix", default=None, help="file name prefix (default: the view)")
-
-
-def main(args) -> int:
-    import sys
-    try:
-        path = resolve_solution_path(args.solution)
-    except FileNotFoundError as exc:
-        print(f"exuhoist render: {exc}", file=sys.stderr)
-        return 2
-    out = Path(args.out) if args.out else path.parent / "render"
-    from .solution import load
-    sol = load(path)
-    try:
-        res = render_solution(sol, out, view=args.view, times=args.times, t_start=args.t_start,
-                              t_end=args.t_end, every=args.every, max_frames=args.max_frames,
-                              fps=args.fps, exaggerate=args.exaggerate, size=args.size,
-                              threads=args.threads, gif=not args.no_gif, prefix=args.prefix,
-                              progress=sys.stdout.isatty(), font_size=args.font_size,
-                              multisampling=args.multisampling)
-    except ValueError as exc:
-        print(f"exuhoist render: {exc}", file=sys.stderr)
-        return 2
-    cam = res.camera
-    print(f"rendered {len(res.frames)} frame(s) of {path} (view {args.view}, "
-          f"{cam.size[0]}x{cam.size[1]} px, {cam.px_per_m:.3g} px/m, ray tracer): "
-          f"{res.wall_per_frame:.3f} s per frame")
-    if len(res.times) > 1:
-        span = res.times[-1] - res.times[0]
-        print(f"  t = {res.times[0]:g} ... {res.times[-1]:g} s; at {args.fps:g} fps the GIF "
-              f"plays {span / max(len(res.times) - 1, 1) * args.fps:.3g} simulated s per second")
-    print(f"wrote {res.frames[0].parent}/{res.frames[0].name} ... ({len(res.frames)} PNG)"
-          + (f", {res.gif}" if res.gif else ""))
-    return 0

@@ -819,32 +819,3 @@ def _report(rs: RopeStiffness) -> str:
     ]
     lines += _report_layers(rs.core, rs.layers, 2)
     return "\n".join(lines)
-
-
-def add_arguments(parser):
-    """Command-line arguments of ``exuhoist rope``."""
-    parser.add_argument("construction", nargs="?", default=None,
-                        help="catalogue name or construction file (TOML); without it: the "
-                             "catalogue's names")
-    parser.add_argument("--no-poisson", action="store_true",
-                        help="leave out the Poisson contraction of the helix radii")
-    parser.add_argument("--no-wire-moments", action="store_true",
-                        help="leave out the wires' bending and twisting moments")
-
-
-def main(args) -> int:
-    """``exuhoist rope NAME|FILE``: the coefficients and the intermediate quantities."""
-    if args.construction is None:
-        print(f"catalogue ({catalogue_path()}):")
-        for name, con in catalogue().items():
-            print(f"  {name:28s} {con.source}")
-        return 0
-    try:
-        rs = costello(args.construction, poisson=not args.no_poisson,
-                      wire_moments=not args.no_wire_moments)
-    except ConstructionError as exc:
-        import sys
-        print(f"exuhoist: {exc}", file=sys.stderr)
-        return 2
-    print(rs.report())
-    return 0

@@ -46,11 +46,14 @@ def test_example_runs_on_exudyns_solver(static):
     and the hung mass both stay at rest absolutely, so the spring keeps its static stretch
     m g / k (the rod's dispersion lets a small precursor through: 1e-3). After it, the rope
     pulls the conveyance and the stretch moves towards m (g + a) / k, overshooting that by at
-    most the step response's overshoot (damping ratio 0.3: 37 % of m a / k)."""
+    most the step response's overshoot (damping ratio 0.3: 37 % of m a / k). The solve is
+    stopped at 0.2 s and continued by plugin.solve_dynamic, so the bounds hold across a solver
+    start at t != 0 too; a plain Exudyn start there without re-basing is refused by name."""
     sc = exuhoist.Scenario.paper()
     hr = sc.hoisting_ropes
     t_w = sc.trip.l_left_0 / np.sqrt(hr.Q_a_left / hr.rho_left)
-    r = ex.run(0.4, scenario=sc, mass=MASS, frequency=FREQ, static=static)
+    r = ex.run(0.4, continue_at=0.2, scenario=sc, mass=MASS, frequency=FREQ, static=static)
+    assert np.all(np.diff(r["t"]) > 0) and r["t"][-1] == pytest.approx(0.4)
     t, d, d_qs, k = r["t"], r["stretch"], r["quasi_static"], r["k"]
     d0, a = MASS * sc.g / k, float(exuhoist.Trip(sc).a(0.1))
     assert a > 0 and d[0] == pytest.approx(d0, rel=1e-9)
@@ -59,3 +62,13 @@ def test_example_runs_on_exudyns_solver(static):
     assert d[-1] > d0 + 0.25 * (MASS * a / k)                          # moving towards d_qs
     assert np.max(d) <= d_qs[-1] + 0.37 * MASS * a / k
     assert r["post_newton_calls"] >= round(0.4 / sc.solver.h)           # at least once a step
+
+
+def test_plain_exudyn_restart_without_rebase_is_refused(static):
+    """The split mass matrices were based for t = 0: a second mbs.SolveDynamic from 0.05 s
+    without items.rebase_mass would compute its initial accelerations with them."""
+    def plain(mbs, items, ss):
+        mbs.SolveDynamic(ss, solverType=ex.exu.DynamicSolverType.GeneralizedAlpha)
+    with pytest.raises(Exception, match=r"starts at t = 0.05 s.*items.rebase_mass"):
+        ex.run(0.1, continue_at=0.05, continue_with=plain, mass=MASS, frequency=FREQ,
+               static=static)

@@ -238,7 +238,7 @@ def _assert_keeps_energy(t_end):
     nonlinearity's (about 1e-5 over 10 s at h = 0.01, a tenth of the bound). Newton's
     relative tolerance is set to 1e-10 so that the absolute 1e-4 N binds: relative to the
     predictor residual, which at rho_inf = 1 carries the undamped stiff axial modes, the
-    default 1e-6 leaves residuals that add energy in single steps (docs/exudyn_notes.md k).
+    default 1e-6 leaves residuals that add energy in single steps (docs/design.md "Energy at rho_inf = 1").
     Much faster twist (5 rad/s) drifts by 1e-2 at h = 0.01 and 4.5e-3 at h = 0.005: the
     integrator's nonlinear energy error, which rho_inf < 1 (the default 0.8) damps."""
     t, drift, E = _undamped_drift(t_end)

@@ -83,6 +83,7 @@ def test_plugin_remesh_of_dynamic_state(paper):
     solver.FinalizeSolver(mbs, ss)
     ss.timeIntegration.startTime = 0.2
     ss.timeIntegration.numberOfSteps = int(round((t_end - 0.2) / h))
+    items.rebase_mass(mbs, 0.2)                 # a solver start at t != 0 (split masses)
     solver = exu.MainSolverImplicitSecondOrder()
     solver.InitializeSolver(mbs, ss)
     F0, F1 = r.attachment_force_before, _attachment_forces(mbs, items)

@@ -37,7 +37,7 @@ def uninterrupted(paper_static):
 
 def assert_same_run(sol, ref, rtol=1e-12):
     """Every stored output of sol equals ref's to rtol of the field's peak (the goal of a
-    resume: the checkpoint holds the integrator's whole state, docs/exudyn_notes.md f)."""
+    resume: the checkpoint holds the integrator's whole state, docs/design.md "Checkpoints and resume")."""
     assert sol.t.shape == ref.t.shape and np.array_equal(sol.t, ref.t)
     for name in ("conveyance", "end_twist_rate", "rbrsd_slip", "rbrsd_torque",
                  "hoisting_left", "hoisting_right"):

@@ -14,7 +14,9 @@ import exudyn.itemInterface as eii  # noqa: E402
 
 from exuhoist.plugin.conveyance import add_conveyance  # noqa: E402
 from exuhoist.plugin.hoisting_rope import add_hoisting_rope, rebase_rope_mass  # noqa: E402
-from exuhoist.plugin.split_mass import (current_accelerations, mass_container,  # noqa: E402
+from exuhoist.plugin.solver_start import solve_dynamic  # noqa: E402
+from exuhoist.plugin.split_mass import (MassBaseError, current_accelerations,  # noqa: E402
+                                        mass_container,
                                         newton_mass_factor)
 
 
@@ -135,8 +137,9 @@ def test_hoisting_rope_split_equals_callback():
     assert sol_s.it.newtonStepsCount == sol_c.it.newtonStepsCount
 
 
-def _restart(mass, rebase):
-    """Run 0 -> 8 s, restart a new solver from that state at 8 s, run to 9 s."""
+def _restart(mass, rebase, solve=None):
+    """Run 0 -> 8 s, restart a new solver from that state at 8 s, run to 9 s (``solve``:
+    the restart's solve, default a plain Exudyn solver)."""
     _, mbs, rope, s = _rope(mass)
     _run(mbs, s, 0.0, 8.0)
     sd = mbs.systemData
@@ -145,18 +148,79 @@ def _restart(mass, rebase):
     sd.SetODE2Coordinates_t(sd.GetODE2Coordinates_t(configuration=cur), configuration=ini)
     if rebase:
         rebase_rope_mass(mbs, rope, 8.0)
-    d, _ = _run(mbs, s, 8.0, 9.0)
+    if solve is None:
+        d, _ = _run(mbs, s, 8.0, 9.0)
+    else:
+        solve(mbs, rope, _settings(8.0, 9.0))
+        d = mbs.GetSensorStoredData(s)
     return d[:, 1]
 
 
 def test_restart_needs_rebase():
-    """A restart at 8 s: Exudyn's initial accelerations see M0 only. After rebase_rope_mass
-    the split run is the callback run to round-off; without it the stale M0 = M(l(0)) (0.61 of
-    the mass) gives a visibly different restart."""
+    """A restart at 8 s: Exudyn's initial accelerations see M0 only. After rebase_rope_mass,
+    or started by plugin.solve_dynamic, the split run is the callback run to round-off;
+    without it the start is refused by name (the stale M0 = M(l(0)) is 0.61 of the mass)."""
     ref = _restart("callback", False)
     span = np.ptp(ref)
     assert np.max(np.abs(_restart("split", True) - ref)) < 1e-9 * span
-    assert np.max(np.abs(_restart("split", False) - ref)) > 5e-5 * span
+    assert np.max(np.abs(_restart("split", False, solve=solve_dynamic) - ref)) < 1e-9 * span
+    with pytest.raises(Exception, match=r"starts at t = 8 s.*based for a start at t = 0 s"
+                                        r".*rebase_rope_mass") as err:
+        _restart("split", False)
+    assert "MassBaseError" in str(err.value) or isinstance(err.value, MassBaseError)
+
+
+def _balance_rope(element, mass="split"):
+    """A free 6-element balance rope (a twisted, stretched helix turn, tests/test_energy.py's
+    arc) with its first node's position held: it falls and swings."""
+    from exuhoist.plugin.balance_rope import add_balance_rope
+    from test_energy import G, J_M, LE, P, _arc_state
+    X, V = _arc_state(LE, seed=5)
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    kw = dict(element=element) if element == "kernel" else dict(mass=mass)
+    items = add_balance_rope(mbs, LE, P["Q_a"], P["Q_b"], P["Q_c"], P["Q_d"], P["EI"], P["rho"],
+                             J_M, 0.0, G, X, initial_velocities=V, show=False, **kw)
+    node = items.cable_nodes[0]
+    for c in range(3):
+        m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=c))
+        g = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))
+        gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=g, coordinate=0))
+        mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[gm, m],
+                                               visualization=eii.VCoordinateConstraint(show=False)))
+    mbs.Assemble()
+    return SC, mbs, items
+
+
+def _balance_rope_restart(element, mass, start):
+    """0 -> 0.02 s, then a new solver from that state to 0.03 s started by ``start``;
+    returns the final ODE2 coordinates."""
+    SC, mbs, items = _balance_rope(element, mass)
+    ss = _settings(0.0, 0.02, h=1e-3)
+    exu.MainSolverImplicitSecondOrder().SolveSystem(mbs, ss)
+    sd = mbs.systemData
+    cur, ini = exu.ConfigurationType.Current, exu.ConfigurationType.Initial
+    sd.SetSystemState(sd.GetSystemState(configuration=cur), configuration=ini)
+    start(mbs, items, _settings(0.02, 0.03, h=1e-3))
+    return np.array(sd.GetODE2Coordinates(), float)
+
+
+@pytest.mark.parametrize("element", ["cable", "kernel"])
+def test_balance_rope_restart_needs_rebase(element):
+    """The balance rope's rotary mass M_rot(q) (and, on the kernel element, its whole mass):
+    a restart at 0.02 s with Exudyn's own solver and no re-basing is refused by name;
+    plugin.solve_dynamic re-bases it, and on the cable element its run is the mass callback's
+    run to the Newton tolerance."""
+    def plain(mbs, items, ss):
+        exu.MainSolverImplicitSecondOrder().SolveSystem(mbs, ss)
+    with pytest.raises(Exception, match=r"starts at t = 0.02 s.*balance rope.*"
+                                        r"rebase_rotary_mass"):
+        _balance_rope_restart(element, "split", plain)
+    q = _balance_rope_restart(element, "split", solve_dynamic)
+    assert np.all(np.isfinite(q))
+    if element == "cable":
+        ref = _balance_rope_restart(element, "callback", plain)
+        assert np.max(np.abs(q - ref)) < 1e-9 * np.max(np.abs(ref))
 
 
 @pytest.mark.slow          # two paper-hoist runs with the mass callback (the slow variant)

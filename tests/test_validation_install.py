@@ -178,8 +178,8 @@ def test_pyproject_installs_every_package_and_the_notebooks():
     folders that hold Python files."""
     tomllib = pytest.importorskip("tomllib")
     conf = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
-    assert conf["package-dir"] == {"exuhoist.validation": "validation"}
-    expected = set()
+    assert conf["package-dir"] == {"exuhoist.validation": "validation", "exuhoist.docs": "docs"}
+    expected = {"exuhoist.docs"}
     for top, name in (("exuhoist", "exuhoist"), ("validation", "exuhoist.validation")):
         for folder in [ROOT / top, *(ROOT / top).rglob("*")]:
             if folder.is_dir() and folder.name != "__pycache__" and any(folder.glob("*.py")):
@@ -187,6 +187,22 @@ def test_pyproject_installs_every_package_and_the_notebooks():
                 expected.add(".".join((name, *rel)))
     assert set(conf["packages"]) == expected
     assert "*.ipynb" in conf["package-data"]["exuhoist.validation"]
+    assert "*.md" in conf["package-data"]["exuhoist.docs"]
+
+
+def test_cited_documents_exist():
+    """Every docs/<name>.md that the code, the tests, the examples or the README cite is a file
+    of docs/ (installed as exuhoist/docs)."""
+    import re
+    cited = {}
+    for path in [ROOT / "README.md", *ROOT.glob("exuhoist/**/*.py"), *ROOT.glob("tests/*.py"),
+                 *ROOT.glob("examples/*.py"), *ROOT.glob("validation/**/*.py"),
+                 *ROOT.glob("benchmarks/*.py")]:
+        for name in re.findall(r"docs/([A-Za-z0-9_./-]+?\.md)", path.read_text()):
+            cited.setdefault(name, path.relative_to(ROOT))
+    assert "MODEL.md" in cited and "design.md" in cited
+    missing = {n: str(p) for n, p in cited.items() if not (ROOT / "docs" / n).is_file()}
+    assert not missing
 
 
 def test_kernel_imports_the_running_checkout():

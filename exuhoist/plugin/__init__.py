@@ -1,6 +1,7 @@
 """The Exudyn plugin: the hoist as native Exudyn items (add_hoist, add_balance_rope,
-add_hoisting_rope, add_rbrsd), its static solve and simulate(); the balance rope's energy on a
-running mbs. Names are imported on first use, so that ``import exuhoist.plugin`` stays light."""
+add_hoisting_rope, add_rbrsd), its static solve, simulate() and solve_dynamic() (Exudyn's
+solver on an mbs composed with them); the balance rope's energy on a running mbs.
+Names are imported on first use, so that ``import exuhoist.plugin`` stays light."""
 from importlib import import_module
 
 from .energy import BalanceRopeEnergy, balance_rope_energy
@@ -13,6 +14,7 @@ _LAZY = {
     "add_rbrsd": "rbrsd", "RBRSDItems": "rbrsd", "add_post_newton": "rbrsd",
     "solve_static": "static", "StaticSolveError": "static",
     "simulate": "run", "resume": "run", "SimulationError": "run",
+    "solve_dynamic": "solver_start", "MassBaseError": "split_mass",
 }
 
 __all__ = ["BalanceRopeEnergy", "balance_rope_energy", *_LAZY]

@@ -48,7 +48,7 @@ Items created by ``add_balance_rope``:
     q_n+1 - q_pred = beta h^2 q_tt; for the stiff torsion modes, whose inertia is J_m alone and
     which no practical h resolves, beta h^2 q_tt does not shrink with h while q_tt grows like
     1/h^2, so the error grows as h shrinks; without numerical dissipation (rho_inf = 1) it
-    adds energy (docs/exudyn_notes.md k), with rho_inf < 1 and the rope damping it is far
+    adds energy (docs/design.md "Energy at rho_inf = 1"), with rho_inf < 1 and the rope damping it is far
     below the Newton tolerance), 'constant' (M_rot(q0) as a constant sparse massMatrix, no
     remainder: only for small motions about the initial state: NOT for a trip, where the
     material runs through the loop and M_rot(r') turns with the tangent). f_qv is always the
@@ -85,7 +85,8 @@ from .. import kinematics as kin
 from . import torsion_kernel as tk
 from .cable import CableItems, add_cable
 from .torsion_operators import TorsionOperators
-from .split_mass import current_accelerations, mass_container, newton_mass_factor
+from .split_mass import (check_solver_start, current_accelerations, mass_container,
+                         newton_mass_factor)
 
 __all__ = ["TorsionCoupling", "TorsionOperators", "BalanceRopeItems", "add_balance_rope",
            "rebase_rotary_mass", "default_J_m", "local_forces", "quadratic_velocity_local"]
@@ -213,6 +214,7 @@ class TorsionCoupling:
         self.mass_split, self._M0, self._dM, self._ltg = False, None, None, None
         self._M0_csr = None             # CSR matrix of _M0 (built on first use)
         self._dM_csr = None             # (the _dM it was built from, its CSR matrix)
+        self.mass_base_time = 0.0       # the solver start M0 is the base for (check_solver_start)
         self.nan_on_singular = False   # True: singular frame -> NaN force (static line search)
         self.use_kernel = tk.AVAILABLE  # compiled callbacks (plugin/torsion_kernel.py, numba)
 
@@ -504,6 +506,8 @@ class TorsionCoupling:
             f = np.full(self.n, np.nan)
         self.internal_force = f
         if self.mass_split:
+            check_solver_start(mbs, t, self.mass_base_time, "the balance rope",
+                               "rebase_rotary_mass(mbs, rope_items, t)")
             acc = current_accelerations(mbs, self._object_ltg(mbs, itemNumber))
             if acc.any():
                 if self.mass_update == "iteration":
@@ -813,8 +817,10 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
 def rebase_rotary_mass(mbs, items, t=None):
     """Split mass (add_balance_rope(mass="split")): M0 = M_rot of the current configuration
     (and, for element="kernel", the translational mass of the element lengths at time t), so
-    that the remainder vanishes there; call before (re)initialising a solver, e.g. after a
-    remesh or a chart switch (Exudyn's initial accelerations see M0 only). No-op otherwise."""
+    that the remainder vanishes there; call before (re)initialising a solver at t, e.g. after
+    a remesh or a chart switch (Exudyn's initial accelerations see M0 only; a start at another
+    time raises split_mass.MassBaseError). t None: the current configuration's time. No-op
+    for other masses."""
     tc = items.coupling
     if not tc.mass_split:
         return
@@ -822,6 +828,8 @@ def rebase_rotary_mass(mbs, items, t=None):
         tc.rebase_mass(mbs, items.torsion_object, items.object_coordinates(mbs), t)
     else:
         tc.rebase_mass(mbs, items.torsion_object, items.object_coordinates(mbs))
+    tc.mass_base_time = float(mbs.systemData.GetTime(exu.ConfigurationType.Current)
+                              if t is None else t)
 
 
 def _add_rope_object(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zeta_B, g,

@@ -340,8 +340,8 @@ def dynamic_settings(h, t_end, spectral_radius=0.8, modified_newton=True, relati
     """Generalized-alpha settings used throughout the plugin (Exudyn 1.13.6 names).
 
     relative_tolerance: relative to the step's initial residual (~6e4 N for the hanging rope);
-    Exudyn's default 1e-8 / 1e-10 converges but needs 3-5 Newton iterations per step instead
-    of 1.5-3 (measured, bench_cable.py); 1e-6 / 1e-4 (0.06 N) is the working setting.
+    Exudyn's default 1e-8 / 1e-10 converges but needs about twice the Newton iterations;
+    1e-6 / 1e-4 (0.06 N) is the working setting (docs/design.md).
     jacobian_each_step: newton.modifiedNewtonJacUpdatePerStep; while the rope runs through the
     loop the element stiffness rotates quickly and a Jacobian kept over several steps makes the
     modified Newton contract badly (4-8 iterations/step, then a Jacobian update anyway); one

@@ -190,6 +190,17 @@ class HoistItems:
         for bro in self.balance_ropes:
             rebase_rotary_mass(mbs, bro, t)
 
+    def mark_mass_start(self, t):
+        """Record that the split masses' M0 in place are the bases for a solver start at t
+        (split_mass.check_solver_start): after ``rebase_mass`` there, or after restoring the
+        bases an interrupted solver had (a resumed run)."""
+        for ropes in self.hoisting_ropes:
+            for rope in ropes:
+                if rope.mass_split:
+                    rope.cache["M0_t"] = float(t)
+        for bro in self.balance_ropes:
+            bro.coupling.mass_base_time = float(t)
+
     def internal_end_torques(self, mbs, t=None):
         """(T_int left, T_int right) [N m]: twisting torque of the rope on its end phi
         coordinates = minus the torsion object's LHS rows (elastic + damping + quadratic-
@@ -286,7 +297,8 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
     rbrsd_stick_level: 'velocity' (phi_dot = 0 while sticking) or 'position' (rbrsd.add_rbrsd).
     mass: 'split' (default) or 'callback', for the hoisting ropes and the balance rope's rotary
     inertia (plugin/split_mass.py; split: a constant system mass matrix, the same residual;
-    call ``items.rebase_mass(mbs, t)`` before a solver restart at t != 0, plugin.run does).
+    a solver start at t != 0 needs ``items.rebase_mass(mbs, t)`` first: plugin.run and
+    plugin.solve_dynamic do it, and a start without it raises split_mass.MassBaseError).
     moving_mesh: the balance rope on the axially moving mesh of exuhoist/moving_mesh.py (the
     pattern's nodes move with the travel s(t) of ``trip``; the whole rope in one object,
     add_balance_rope(element="kernel")); items.balance_rope.coupling.motion is the MeshMotion.
@@ -317,7 +329,6 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
     states = rope_set_states(static, sc)
     rope_scs = [rope_scenario(sc, j) for j in range(len(states))]
     meshes = [balance_rope_mesh(r) for r in rope_scs]
-    mesh = meshes[0]
     Xs = [np.asarray(st.q, float).reshape(-1, 8) for st in states]
     for X, m in zip(Xs, meshes):
         if X.shape[0] != m.n_nodes:

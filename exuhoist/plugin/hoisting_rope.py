@@ -32,7 +32,8 @@ from typing import Callable
 import numpy as np
 import exudyn.itemInterface as eii
 
-from .split_mass import current_accelerations, mass_container, newton_mass_factor
+from .split_mass import (check_solver_start, current_accelerations, mass_container,
+                         newton_mass_factor)
 
 __all__ = ["VariableLengthRod", "HoistingRopeItems", "add_hoisting_rope", "rebase_rope_mass",
            "prescribe_coordinate", "static_stretch", "rope_coordinates", "top_tension"]
@@ -226,6 +227,9 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
             d, d_t, d_tt = end_offset(t)
             f = f + c["K"][:, -1] * d + c["C"][:, -1] * d_t + c["M"][:, -1] * d_tt
         if split:
+            check_solver_start(mbs, t, cache["M0_t"], f"hoisting rope {name!r}" if name else
+                               f"the hoisting rope (object {itemNumber})",
+                               "rebase_rope_mass(mbs, rope_items, t)")
             dM = _remainder(mbs, itemNumber, t)
             if dM is not None:
                 f = f - dM @ current_accelerations(mbs, cache["ltg"])
@@ -246,7 +250,7 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
     kw = dict(nodeNumbers=nodes, forceUserFunction=force_uf, jacobianUserFunction=jac_uf,
               visualization=eii.VObjectGenericODE2(show=False), name=name)
     if split:
-        cache["M0"] = np.array(_mats(0.0)["M"], float)
+        cache["M0"], cache["M0_t"] = np.array(_mats(0.0)["M"], float), 0.0
         kw["massMatrix"] = mass_container(cache["M0"])
     else:
         kw["massMatrixUserFunction"] = mass_uf
@@ -269,7 +273,7 @@ def rebase_rope_mass(mbs, items, t):
     if not items.mass_split:
         return
     M = np.array(items.rod.matrices(*items.length_function(t))[0], float)
-    items.cache["M0"] = M
+    items.cache["M0"], items.cache["M0_t"] = M, float(t)
     items.cache.pop("dM_t", None)
     items.cache.pop("ltg", None)
     mbs.SetObjectParameter(items.object, "massMatrix", mass_container(M))

@@ -31,7 +31,8 @@ import scipy.sparse as sp
 from .. import kinematics as kin
 from . import rope_kernel as rk
 from .balance_rope import TorsionCoupling
-from .split_mass import current_accelerations, mass_container, newton_mass_factor
+from .split_mass import (check_solver_start, current_accelerations, mass_container,
+                         newton_mass_factor)
 
 __all__ = ["RopeElement"]
 
@@ -132,14 +133,16 @@ class RopeElement(TorsionCoupling):
 
     def _update_operators(self, elements, L):
         """Hermite operators of the inherited parts for the elements whose length changed
-        (the Gauss-point values and weights the rotary mass and the end torques use; the
-        strain operators B are refreshed by ``_refresh_operators`` when asked for)."""
-        le = self.le.copy()
+        (the Gauss-point values and weights the rotary mass and the end torques use, written
+        to the shared torsion_operators.TorsionOperators; the NumPy evaluators' strain
+        operators B are refreshed by ``_refresh_operators`` when asked for)."""
+        ops = self.operators
+        le = ops.le.copy()
         le[elements] = L[elements]
-        self.le = le
-        N, dN, ddN = kin.hermite(le[elements], self.xi)
-        self._N[elements], self._dN[elements], self._ddN[elements] = N, dN, ddN
-        self.wl[elements] = le[elements, None] * self._wg[None, :]
+        ops.le = le
+        N, dN, ddN = kin.hermite(le[elements], ops.xi)
+        ops.N[elements], ops.dN[elements], ops.ddN[elements] = N, dN, ddN
+        ops.wl[elements] = le[elements, None] * self._wg[None, :]
         self._stale = elements if self._stale.size == 0 else np.union1d(self._stale, elements)
 
     def _refresh_operators(self):
@@ -292,6 +295,8 @@ class RopeElement(TorsionCoupling):
                 raise
             f = np.full(self.n, np.nan)
         self.internal_force = f
+        check_solver_start(mbs, t, self.mass_base_time, "the balance rope",
+                           "rebase_rotary_mass(mbs, rope_items, t)")
         acc = current_accelerations(mbs, self._object_ltg(mbs, itemNumber))
         if acc.any():
             dM = self._mass_remainder(q, t)

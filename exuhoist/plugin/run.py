@@ -3,7 +3,7 @@
 The system of plugin/hoist.py (add_hoist) starts from its static equilibrium at t = 0 (zero
 velocities, static RBRSD state). Exudyn's implicit second-order solver (generalized-alpha,
 spectral radius scenario.solver.rho_inf, step scenario.solver.h, modified Newton with one
-Jacobian per step: docs/exudyn_notes.md d) is initialised ONCE and advanced output interval by
+Jacobian per step: docs/design.md "Generalized-alpha and Newton") is initialised ONCE and advanced output interval by
 output interval (MainSolverImplicitSecondOrder.SolveSteps with it.endTime moved on: the
 integrator state, incl. the algorithmic accelerations, carries over exactly -- checked against
 one SolveSystem call to round-off). After each interval the outputs are read from the state;
@@ -12,11 +12,12 @@ partial Solution and a checkpoint are written to out_dir.
 Outputs as the NumPy reference (reference/run.py): conveyance = total q_C (static + dynamic,
 positive down, relative to the rigid motion); hoisting_left/right = nodal w; balance rope r, phi;
 end twist rates; RBRSD slip flags and the friction torque on the rope ends.
-Loop following (default when the mesh allows it): at output times the fine part V is
-moved onto the loop (remesh_loop_following: remap, new cable lengths and torsion operators,
-Assemble) and the solver is initialised again from the remapped state at that time -- a
-restart with consistent accelerations (Exudyn's generalized-alpha state cannot be remapped from
-Python); these are the only re-initialisations of the solver during a run.
+The balance rope's mesh: the axially moving mesh by default (moving_mesh_default; re-split
+at output times, resplit_moving_mesh), or loop following (at output times the fine part V is
+moved onto the loop: remesh_loop_following, remap, new cable lengths and torsion operators,
+Assemble). Either change, a chart switch of the torsion frame and a jump of the trip's
+acceleration re-initialise the solver at that time (_start_solver: the split masses re-based
+first); there are no other re-initialisations during a run.
 """
 from __future__ import annotations
 
@@ -55,17 +56,11 @@ def hoist_settings(scenario, t_end, h=None, rho_inf=None, newton_rtol=None, newt
                    jacobian_each_step=True, modified_newton=True, verbose=0,
                    max_modified_newton_iterations=None):
     """SimulationSettings for the hoist: generalized-alpha with the scenario's h, rho_inf,
-    relative Newton tolerance and max iterations; absolute tolerance 1e-4 (N-scale residual,
-    exudyn_notes d: the scenario's newton_atol is the reference's scaled tolerance); modified
-    Newton with a Jacobian update per step (exudyn_notes d, trip); EigenSparse; RBRSD
-    discontinuous-iteration settings (rbrsd.configure_settings).
-    max_modified_newton_iterations: newton.maxModifiedNewtonIterations (None: Exudyn's 8).
-    At travel speed the first iteration leaves a residual that is geometrically nonlinear
-    (stiff cable EA/T ~ 2e3 bent round the 1.25 m loop) and the Jacobian of the predictor
-    contracts only ~x0.66 per iteration; Exudyn then waits for the contractivity check at
-    iteration 3 before a new Jacobian (5 iterations, 2 Jacobians per step). 2 refreshes the
-    Jacobian from iteration 3 on: paper case 0-5 s 3.61 -> 3.29 it/step, but 1.69 -> 1.76
-    Jacobians/step and no wall-time gain (exudyn_notes d, "Newton at travel speed")."""
+    relative Newton tolerance and max iterations; absolute tolerance 1e-4 (an N-scale
+    residual; the scenario's newton_atol is the NumPy reference's scaled tolerance); modified
+    Newton with a Jacobian update per step; EigenSparse; RBRSD discontinuous-iteration
+    settings (rbrsd.configure_settings). Reasons: docs/design.md "Generalized-alpha and Newton".
+    max_modified_newton_iterations: newton.maxModifiedNewtonIterations (None: Exudyn's 8)."""
     sv = scenario.solver
     ss = dynamic_settings(sv.h if h is None else h, t_end,
                           spectral_radius=sv.rho_inf if rho_inf is None else rho_inf,
@@ -252,9 +247,9 @@ class _NewtonPolicy:
     falls back again doubles the hold (up to ``max_hold``), a clean one keeps the modified
     Newton. A switch is written to the solver's own copy of the Newton settings (taken at
     InitializeSolver; changing ss alone acts only from the next restart), so it needs none.
-    Measured on the paper trip (docs/exudyn_notes.md j), wall s per simulated s, modified vs
-    full: start 0-1 s 2.01 vs 2.18, travel 12-14 s 5.3-5.5 vs 5.1, swing 105.5-107.5 s
-    10.4-11.8 vs 6.6-7.6 (75 of 100 steps fell back there). Disabled: the settings stay."""
+    Why (docs/design.md "Generalized-alpha and Newton"): in the big swing most steps of the
+    modified Newton fall back to full Newton, elsewhere it is the cheaper one. Disabled: the
+    settings stay."""
 
     def __init__(self, ss, enabled, steps_per_interval, share=0.3, hold=1.0, max_hold=8.0):
         self.ss, self.enabled = ss, bool(enabled)
@@ -349,6 +344,7 @@ def _start_solver(mbs, items, ss, t, state=None, h=None, accelerations=None):
         _set_mass_bases(mbs, items, state)
     else:
         items.rebase_mass(mbs, t)
+    items.mark_mass_start(ss.timeIntegration.startTime)
     carried_ae = None
     if accelerations is not None and not resumed:        # a restart that carries them on
         q_tt, a_alg, carried_ae = accelerations
@@ -582,7 +578,7 @@ def _snapshot(mbs, items, t, k_out, solver=None, policy=None):
     offset); with the solver its integrator state (algorithmic accelerations a_alg, the exact
     time it.currentTime, the step size it.maxStepSize, the split-mass bases M0); the Newton
     policy's state; the contact's broad-phase cache (candidate pairs and the positions they
-    were found at). Everything a step depends on (docs/exudyn_notes.md f), so that a resumed
+    were found at). Everything a step depends on (docs/design.md "Checkpoints and resume"), so that a resumed
     run repeats the uninterrupted one."""
     import json
     sd = mbs.systemData
@@ -1053,8 +1049,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     newton_rtol (default scenario.solver.newton_rtol), newton_atol: Newton tolerances;
     modified_newton: True (modified Newton, a Jacobian per step), False (full Newton) or
     "adaptive" (default, _NewtonPolicy: modified, and full Newton for a while wherever more
-    than 30 % of an output interval's steps had to fall back to it; measured: the trip start
-    is 8 % faster modified, travel at 6 m/s 4 % and the big swing 27 % faster full).
+    than 30 % of an output interval's steps had to fall back to it).
     info: q_CL0/q_CR0 (static conveyance displacements), balance_load_left/right, static end
     torques, wall times, steps, Newton iterations, wall_per_simulated_second.
     moving_mesh: the balance rope on the axially moving mesh (exuhoist/moving_mesh.py: the

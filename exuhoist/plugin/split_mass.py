@@ -2,8 +2,8 @@
 
 Why: as soon as one object of an mbs has a massMatrixUserFunction, Exudyn's implicit solver
 re-assembles the WHOLE system mass matrix (all 421 cable elements included) at every residual
-evaluation; on the paper hoist that was 18 % of the wall time at the start of the trip and more
-at travel speed, where Newton needs more iterations. The hoist's only variable masses are the
+evaluation, a large share of the wall time on the paper hoist, more at travel speed, where
+Newton needs more iterations. The hoist's only variable masses are the
 balance rope's rotary inertia M_rot(q) (MODEL.md Eq. 12/22) and the hoisting ropes' M(l(t))
 (MODEL.md s.3). They are written as
 
@@ -15,15 +15,16 @@ user function with q_tt = the solver's current Newton iterate of the acceleratio
 residual is M q_tt - f with exactly that q_tt), its Jacobian fM dM added in the jacobian user
 function. The residual is the same as with the mass callback; M0 is re-based to the current
 M at every solver (re)initialisation (`rebase`), so that Exudyn's initial accelerations, which
-are computed with M0 alone, are exact too.
+are computed with M0 alone, are exact too; a solver start at a time M0 was not based for is
+refused by the force callbacks (check_solver_start, MassBaseError).
 """
 from __future__ import annotations
 
 import numpy as np
 import exudyn as exu
 
-__all__ = ["newton_mass_factor", "current_accelerations", "mass_container"]
-
+__all__ = ["newton_mass_factor", "current_accelerations", "mass_container", "MassBaseError",
+           "check_solver_start"]
 
 def newton_mass_factor(fODE2, fODE2_t):
     """Coefficient fM of the mass matrix in Exudyn's scaled generalized-alpha Newton matrix
@@ -64,3 +65,34 @@ def mass_container(M):
     else:
         mc.SetWithDenseMatrix(np.asarray(M, float), useDenseMatrix=False)
     return mc
+
+
+START_TOLERANCE = 1e-9
+"""[s] per second of |t|: two start times this close are the same solver start (the plugin's
+own clock and Exudyn's sum of steps differ in the last bits)."""
+
+
+class MassBaseError(RuntimeError):
+    """A solver started at a time other than the one a split mass's M0 was based for."""
+
+
+def check_solver_start(mbs, t, base_time, what, rebase):
+    """Refuse a solver start that M0 was not re-based for (a force callback's check).
+
+    Exudyn computes a new solver's initial accelerations with the constant M0 alone, from
+    the force callbacks evaluated at the start time, the time of the Initial configuration.
+    M0 = M at ``base_time`` (the last re-basing, or the object's creation at t = 0); a start at
+    another time would give initial accelerations of the wrong mass, so this raises
+    MassBaseError there, naming ``what`` and its ``rebase`` call. Calls during the steps (t
+    after the start) pass."""
+    tol = START_TOLERANCE * (1.0 + abs(t))
+    if abs(t - base_time) <= tol:
+        return
+    t_start = mbs.systemData.GetTime(exu.ConfigurationType.Initial)
+    if abs(t - t_start) <= tol:
+        raise MassBaseError(
+            f"a solver starts at t = {t_start:.9g} s, but the split mass of {what} was based "
+            f"for a start at t = {base_time:.9g} s: Exudyn's initial accelerations would see "
+            f"the wrong mass matrix. Re-base before mbs.SolveDynamic: items.rebase_mass(mbs, "
+            f"t) for a hoist of add_hoist, {rebase} for this item alone; or start the solver "
+            f"with exuhoist.plugin.solve_dynamic(mbs, items, simulationSettings), which does.")

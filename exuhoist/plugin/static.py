@@ -17,7 +17,7 @@ End torques in ``info`` are the support torques applied TO the rope (about its t
 coordinate phi), as in the reference. Node axial force (tension, N = Q_a eps + Q_bc tau) and
 twisting moment: mean of the two adjacent element end values, as in the reference.
 
-Exudyn recipe (docs/exudyn_notes.md d, cable.solve_static_u_loop): reference = stress-free U
+Exudyn recipe (docs/design.md "The static start", cable.solve_static_u_loop): reference = stress-free U
 (two vertical branches + half circle of diameter S_c), strainIsRelativeToReference = 1, gravity
 in load steps (adaptive), then strainIsRelativeToReference = 0 and a full-load solve; every
 further solve starts from the previous state (copied to the initial configuration).

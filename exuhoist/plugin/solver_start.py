@@ -1,0 +1,78 @@
+"""Exudyn's generalized-alpha solve of an mbs the user composed with the hoist builders,
+started as the plugin starts its own solvers: the split masses re-based for the start time
+(plugin/split_mass.py), the RBRSDs' PostNewton chain checked, and the solver attached so that
+a switch to stick can ask it for a new Jacobian (the modified Newton then stays exact)."""
+from __future__ import annotations
+
+import exudyn as exu
+
+from .rbrsd import attach_solver, check_post_newton
+
+__all__ = ["solve_dynamic"]
+
+
+def _rebase(mbs, items, t):
+    from .balance_rope import BalanceRopeItems, rebase_rotary_mass
+    from .hoist import HoistItems
+    from .hoisting_rope import HoistingRopeItems, rebase_rope_mass
+    for it in (items if isinstance(items, (list, tuple)) else [items]):
+        if isinstance(it, HoistItems):
+            it.rebase_mass(mbs, t)
+        elif isinstance(it, BalanceRopeItems):
+            rebase_rotary_mass(mbs, it, t)
+        elif isinstance(it, HoistingRopeItems):
+            rebase_rope_mass(mbs, it, t)
+        else:
+            raise TypeError(f"solve_dynamic: items must be HoistItems, BalanceRopeItems or "
+                            f"HoistingRopeItems (or a list of them), got {type(it).__name__}")
+
+
+def solve_dynamic(mbs, items, simulationSettings):
+    """Solve mbs with Exudyn's generalized-alpha solver from its Initial configuration at
+    ``simulationSettings.timeIntegration.startTime``, the split masses of ``items`` re-based
+    for that start first.
+
+    Exudyn computes a new solver's initial accelerations with the constant part M0 of every
+    split mass; a start at a time M0 was not based for is refused by the force callbacks
+    (split_mass.MassBaseError). This function is ``mbs.SolveDynamic`` with that re-basing
+    done. To continue an earlier solve, copy its final state to the Initial configuration and
+    set ``startTime`` to its end time, as for any Exudyn solve.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The assembled system holding the items.
+    items : HoistItems, BalanceRopeItems or HoistingRopeItems, or a list of them
+        What the builders (add_hoist, add_balance_rope, add_hoisting_rope) returned.
+    simulationSettings : exudyn.SimulationSettings
+        Settings of the solve (e.g. ``plugin.run.hoist_settings``).
+
+    Returns
+    -------
+    exudyn.MainSolverImplicitSecondOrder
+        The finished solver (its ``it``, ``conv`` and ``timer`` hold the statistics).
+
+    Raises
+    ------
+    exudyn.SolverError
+        When the solver does not reach the end time.
+    """
+    if not mbs.systemIsConsistent:
+        raise ValueError("solve_dynamic: the system is not assembled (call mbs.Assemble() first)")
+    sd = mbs.systemData
+    ini, cur = exu.ConfigurationType.Initial, exu.ConfigurationType.Current
+    t0 = float(simulationSettings.timeIntegration.startTime)
+    sd.SetSystemState(sd.GetSystemState(configuration=ini), configuration=cur)  # the start state
+    _rebase(mbs, items, t0)
+    check_post_newton(mbs)
+    solver = exu.MainSolverImplicitSecondOrder()
+    attach_solver(mbs, solver)
+    try:
+        ok = solver.SolveSystem(mbs, simulationSettings)
+    finally:
+        attach_solver(mbs, None)
+    if not ok:
+        raise exu.SolverError(f"solve_dynamic: the solver stopped at t = "
+                              f"{solver.it.currentTime:.9g} s before the end time "
+                              f"{simulationSettings.timeIntegration.endTime:.9g} s")
+    return solver
