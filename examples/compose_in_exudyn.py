@@ -63,8 +63,9 @@ def build(scenario=None, mass=2000.0, frequency=4.0, damping_ratio=0.3, static=N
 
 
 def run(t_end=1.0, continue_at=None, continue_with=None, **kw):
-    """Build, solve with mbs.SolveDynamic (full Newton: Exudyn's own solver loop has no hook
-    for the RBRSD's Jacobian request) and return a dict: t, q_load, q_conveyance (the left
+    """Build, solve with mbs.SolveDynamic (the hoist's settings, plugin.run.hoist_settings:
+    modified Newton; a switch of the RBRSDs to stick asks the solver that SolveDynamic keeps in
+    mbs.sys for a new Jacobian) and return a dict: t, q_load, q_conveyance (the left
     conveyance's q_C), stretch = q_load - q_C, its quasi-static value m (g + a) / k, q_C0 and
     the user's PostNewton calls. continue_at: stop there and continue to t_end in a new solve
     from that state, started by ``continue_with(mbs, items, ss)`` (default
@@ -73,7 +74,7 @@ def run(t_end=1.0, continue_at=None, continue_with=None, **kw):
     rows = {name: [] for name in sensors}
     ends = [0.0, t_end] if continue_at is None else [0.0, continue_at, t_end]
     for i, (t0, t1) in enumerate(zip(ends[:-1], ends[1:])):
-        ss = hoist_settings(items.scenario, t1, modified_newton=False)
+        ss = hoist_settings(items.scenario, t1)
         ss.timeIntegration.startTime = t0
         ss.timeIntegration.numberOfSteps = int(round((t1 - t0) / items.scenario.solver.h))
         if i == 0:

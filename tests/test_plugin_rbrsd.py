@@ -368,7 +368,8 @@ def test_switch_to_stick_requests_a_jacobian_for_the_repeated_step():
     """rbrsd_post_newton asks the attached solver for a new Jacobian when a device switches to
     stick (Exudyn's modified Newton would otherwise repeat the step with a Jacobian in which
     the new stick constraint is absent); not after stick -> slip or a reversal (the old
-    Jacobian converges on the new residual), not without a switch or without a solver."""
+    Jacobian converges on the new residual), not without a switch or without a solver; with
+    none attached, the solver mbs.SolveDynamic stored in mbs.sys["dynamicSolver"]."""
     from exuhoist.plugin.rbrsd import attach_solver
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
@@ -401,3 +402,11 @@ def test_switch_to_stick_requests_a_jacobian_for_the_repeated_step():
     dev.set_stick(mbs, False, direction=1.0)
     mbs.systemData.SetODE2Coordinates_t([-1.0], configuration=cur)
     assert rbrsd_post_newton(mbs, 0.04)[0] > 0                           # no solver: no error
+    # no solver attached: the one mbs.SolveDynamic keeps in mbs.sys (storeSolver=True) is asked
+    stored = FakeSolver()
+    stored.conv = Conv()
+    mbs.sys["dynamicSolver"] = stored
+    dev.set_stick(mbs, False, direction=1.0)
+    mbs.systemData.SetODE2Coordinates_t([-1.0], configuration=cur)
+    assert rbrsd_post_newton(mbs, 0.05)[0] > 0 and dev.stick             # slip -> stick
+    assert stored.conv.jacobianUpdateRequested is True

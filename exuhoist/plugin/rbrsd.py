@@ -28,9 +28,11 @@ takes more of them; a function set with ``mbs.SetPostNewtonUserFunction`` after 
 replaces the chain and switches the friction off, which :func:`check_post_newton` (called at
 every solver start of plugin/run.py) reports.
 Switch instants are resolved to O(h) (no event location).
-With Exudyn's modified Newton, register the solver object with `attach_solver(mbs, solver)`
-(plugin/run.py does): a switch to stick then requests a new Jacobian for the repeated step,
-without which the newly active stick constraint is not enforced in that step.
+With Exudyn's modified Newton, a switch to stick requests a new Jacobian for the repeated step,
+without which the newly active stick constraint is not enforced in that step. The request goes
+to the solver registered with `attach_solver(mbs, solver)` (plugin/run.py and
+plugin.solve_dynamic do it), or else to the one ``mbs.SolveDynamic`` keeps in
+``mbs.sys["dynamicSolver"]`` (its default ``storeSolver=True``).
 """
 from __future__ import annotations
 
@@ -141,7 +143,8 @@ class RBRSDItems:
 def rbrsd_post_newton(mbs, t):
     """PostNewton hook for all RBRSDs of mbs: [discontinuous error, recommended step (-1)].
 
-    With the solver attached (:func:`attach_solver`), a switch also requests a new Jacobian for
+    With the solver attached (:func:`attach_solver`, else the one mbs.SolveDynamic stored in
+    mbs.sys["dynamicSolver"]), a switch also requests a new Jacobian for
     the repeated step: with the modified Newton, Exudyn would repeat the step with the Jacobian
     of the old active set, in which the newly active stick constraint is not enforced
     (measured on the paper hoist: phi_dot = -2.44 rad/s at the re-stick step instead of 0,
@@ -155,9 +158,12 @@ def rbrsd_post_newton(mbs, t):
         if dev._update(mbs, t):
             err = SWITCH_ERROR
             stuck = stuck or dev.stick
-    solver = mbs.variables.get(_SOLVER)
-    if stuck and solver is not None:
-        solver.conv.jacobianUpdateRequested = True
+    if stuck:
+        solver = mbs.variables.get(_SOLVER)
+        if solver is None:
+            solver = mbs.sys.get("dynamicSolver")
+        if solver is not None:
+            solver.conv.jacobianUpdateRequested = True
     return [err, -1.0]
 
 

@@ -1188,15 +1188,18 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     # interval 1e-16 s earlier in a run that stops there: not the same steps)
     times = [k * dt_out if k * dt_out <= t_end * (1 + 1e-12) else t_end
              for k in range(1, n_out + 1)]
-    drive(stepper, recorder, times, state, saves=saves,
-          progress=Progress(progress, "exudyn", state.t), out_dir=out_dir, base_info=base_info,
-          remesh_every=remesh_dt if loop_following else None, signals=True)
+    try:
+        drive(stepper, recorder, times, state, saves=saves,
+              progress=Progress(progress, "exudyn", state.t), out_dir=out_dir,
+              base_info=base_info, remesh_every=remesh_dt if loop_following else None,
+              signals=True)
+    finally:
+        attach_solver(mbs, None)        # a later solve of this mbs brings its own solver
     solver = stepper.solver
     wall_int = state.wall_integration
     steps = int(round(stepper.t / hh))
     newton, jac = state.counts
     solver.FinalizeSolver(mbs, ss)
-    attach_solver(mbs, None)
     info = dict(base_info, wall_time=time.perf_counter() - wall0, wall_time_integration=wall_int,
                 wall_per_simulated_second=wall_int / max(t_end, 1e-300), steps=steps,
                 newton_iterations=newton, newton_iterations_per_step=newton / max(steps, 1),
