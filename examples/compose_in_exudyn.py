@@ -24,9 +24,8 @@ import exudyn as exu
 import exudyn.itemInterface as eii
 
 import exuhoist
-from exuhoist.plugin import add_hoist, add_post_newton, solve_dynamic
-from exuhoist.plugin.conveyance import add_conveyance
-from exuhoist.plugin.run import hoist_settings
+from exuhoist.plugin import (add_conveyance, add_hoist, add_post_newton, hoist_settings,
+                             solve_dynamic)
 
 
 def build(scenario=None, mass=2000.0, frequency=4.0, damping_ratio=0.3, static=None,

@@ -11,9 +11,15 @@ _LAZY = {
     "add_balance_rope": "balance_rope", "rebase_rotary_mass": "balance_rope",
     "BalanceRopeItems": "balance_rope",
     "add_hoisting_rope": "hoisting_rope", "HoistingRopeItems": "hoisting_rope",
+    "rebase_rope_mass": "hoisting_rope",
+    "add_conveyance": "conveyance", "ConveyanceItems": "conveyance",
     "add_rbrsd": "rbrsd", "RBRSDItems": "rbrsd", "add_post_newton": "rbrsd",
+    "add_rbrsd_sensor": "rbrsd",
+    "add_cable": "cable", "pin_end": "cable",
+    "add_rope_contact": "contact",
+    "add_hoist_graphics": "graphics",
     "solve_static": "static", "StaticSolveError": "static",
-    "simulate": "run", "resume": "run", "SimulationError": "run",
+    "simulate": "run", "resume": "run", "SimulationError": "run", "hoist_settings": "run",
     "solve_dynamic": "solver_start", "MassBaseError": "split_mass",
 }
 
