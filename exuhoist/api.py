@@ -96,6 +96,10 @@ def linearise(scenario, static=None, backend: str = "exudyn"):
     module = _backend_module(backend, "linearise")
     if static is None:
         static = solve_static(scenario, backend=backend)
+    elif getattr(static, "backend", backend) != backend:
+        # the two backends' static states differ in their strain measure and coordinates
+        raise ValueError(f"linearise(backend={backend!r}): the static solution comes from the "
+                         f"{static.backend!r} backend; pass one of the same backend or none")
     return LinearSystem(**module.linear_system(scenario, static), scenario=scenario,
                         static=static, backend=backend)
 

@@ -356,7 +356,8 @@ def modes_arguments(parser):
                         help="frequency-versus-H table (Fig. 3) at these H values [m]")
     parser.add_argument("--ends", choices=ENDS, default="auto",
                         help="RBRSD end twist: free, stuck, or as the static state (default)")
-    parser.add_argument("--backend", choices=("numpy", "exudyn"), default="numpy")
+    parser.add_argument("--backend", choices=("exudyn", "numpy"), default="exudyn",
+                        help="exudyn (the plugin, default) or numpy (the reference)")
     parser.add_argument("--out", default=None, help="output folder (modes.npz / table CSV, figure)")
 
 

@@ -99,7 +99,7 @@ def test_trip_state_bad_input(kw, text):
 # ------------------------------------------------------------------ the hoist
 @pytest.fixture(scope="module")
 def modes_t0():
-    return modes.natural_frequencies(MU0, t=0.0, n=110)
+    return modes.natural_frequencies(MU0, t=0.0, n=110, backend="numpy")
 
 
 def test_hoist_modes_and_classification(modes_t0):
@@ -138,7 +138,10 @@ def test_hoist_modes_and_classification(modes_t0):
 
 def test_stuck_ends_remove_the_spin_mode(modes_t0):
     static = modes_t0.system.static
-    m = modes.natural_frequencies(MU0, t=0.0, n=20, ends="stuck", static=static, find=())
+    with pytest.raises(ValueError, match="static solution comes from the 'numpy' backend"):
+        modes.natural_frequencies(MU0, t=0.0, n=20, static=static, backend="exudyn")
+    m = modes.natural_frequencies(MU0, t=0.0, n=20, ends="stuck", static=static, find=(),
+                                  backend="numpy")
     assert m.ends == "stuck" and m.frequencies[0] > 0.01
     # the pendulum modes stay (those bending out of the loop's plane feel the end twist: the
     # curved loop couples out-of-plane bending with torsion)

@@ -11,7 +11,7 @@ rope longitudinal / torsional / lateral) and the split modes grouped into famili
 result is a ``Modes`` (result.py), and the Fig. 3 table of the first two longitudinal families
 versus H with the excitation lines a ``FrequencyTable`` (table.py, plot.py).
 
-Options: ``backend`` "numpy" (reference) | "exudyn" (plugin); ``ends`` (RBRSD) "auto" (as the
+Options: ``backend`` "exudyn" (plugin; default) | "numpy" (reference); ``ends`` (RBRSD) "auto" (as the
 static state; default) | "free" (twist free: a zero-frequency spin mode) | "stuck" (twist
 fixed); ``conveyances`` "free" | "fixed". The paper's Fig. 3 is for mu = 0 (free).
 The command line is ``exuhoist modes`` (cli.py).

@@ -84,7 +84,7 @@ def rows_to_csr(rows, n):
     return sp.csr_matrix((v, (r, c)), shape=(len(rows), n))
 
 
-def linear_system(frozen, static=None, backend="numpy") -> LinearSystem:
+def linear_system(frozen, static=None, backend="exudyn") -> LinearSystem:
     """K0, M0, G of the frozen scenario about its static state (module docstring), built by the
     backend's own linearisation (api.linearise)."""
     from ..api import BACKENDS, linearise

@@ -105,7 +105,7 @@ class _Pool:
                 self.rigid[o])
 
 
-def natural_frequencies(scenario, t=None, H=None, n=120, f_max=None, backend="numpy",
+def natural_frequencies(scenario, t=None, H=None, n=120, f_max=None, backend="exudyn",
                         ends="auto", conveyances="free",
                         find=("hoisting_left", "hoisting_right", "balance_longitudinal"),
                         n_find=2, static=None, keep_shapes=True, window=40, max_window=320,

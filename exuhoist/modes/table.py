@@ -41,7 +41,7 @@ class FrequencyTable:
     excitation_2: np.ndarray
     shares: dict = field(default_factory=dict)
     spectra: list = field(default_factory=list)
-    backend: str = "numpy"
+    backend: str = "exudyn"
     ends: str = "free"
     modes: list = field(default_factory=list)
     info: list = field(default_factory=list)
@@ -104,7 +104,7 @@ class FrequencyTable:
         return plot_frequency_table(self, path=path, f_max=f_max, scatter=scatter)
 
 
-def frequency_table(scenario, H_values=None, t_values=None, backend="numpy", ends="auto",
+def frequency_table(scenario, H_values=None, t_values=None, backend="exudyn", ends="auto",
                     n=40, f_max=5.0, keep_modes=False, progress=False, **options):
     """First two longitudinal frequencies of the hoisting ropes and the balance rope and the
     excitation lines versus H (the paper's Fig. 3; FrequencyTable) at the given H values or trip
