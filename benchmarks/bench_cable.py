@@ -2,7 +2,7 @@
 Python ObjectGenericODE2 (torsion coordinates + tension-torsion coupling) with an analytic
 sparse jacobian.  Prints wall seconds per simulated second, measured in this run.
 
-    PYTHONPATH=/work/main python benchmarks/bench_cable.py [--t-end 5] [--h 0.01]
+    python benchmarks/bench_cable.py [--t-end 5] [--h 0.01]
 
 Setup: the paper's Table 2 mesh hanging in its static U-loop (plugin.cable recipe), ends pinned,
 a lateral (Z) force 50 N sin(2 pi 0.4 t) at the lowest node to keep Newton busy; generalized

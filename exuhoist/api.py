@@ -36,7 +36,7 @@ def _backend_options(backend):
         names |= set(inspect.signature(HoistSystem.__init__).parameters) - {"self"}
     elif var:
         return None                     # a backend that takes any keyword
-    return names - {"scenario", "t_end", "progress"}
+    return names - {"scenario", "t_end", "progress", "state"}   # state: resume's run state
 
 
 def _check_options(backend, options):

@@ -259,13 +259,14 @@ def _resume_folder(path):
 def _finish(out, run) -> int:
     """Run (simulate or resume, which write solution.npz), then the report; a failed run
     reports what it computed (exit 4)."""
+    from .progress import SimulationError
     try:
         sol = run()
-    except RuntimeError as exc:
-        partial = getattr(exc, "partial", None)      # progress.SimulationError
-        if partial is None:
-            raise
+    except SimulationError as exc:
+        partial = exc.partial
         print(f"\nexuhoist: {exc}", file=sys.stderr)
+        if partial is None:
+            return 4
         if partial.t.size > 2:
             print(f"exuhoist: summary and figures of the run up to t = {partial.t[-1]:g} s:",
                   file=sys.stderr)

@@ -32,7 +32,7 @@ displacement x F". Two refinements keep vertical motion from reading as lateral:
 From Python::
 
     from exuhoist.render import render_solution, Replay
-    res = render_solution("/tmp/full_trip/solution.npz", "/tmp/full_trip/render", view="loop",
+    res = render_solution("trip_run/solution.npz", "trip_run/render", view="loop",
                           exaggerate=20, every=0.5)
     rp = Replay(exuhoist.load(path), view="bend");  img = rp.image(0)   # (H, W, 3) uint8
 

@@ -30,6 +30,9 @@ def test_option_classes_name_every_keyword_of_each_backend():
         own = set(cls.__dataclass_fields__) - {"system_options"}
         assert not own & SHARED
         assert _keywords(func) - internal == own | SHARED, cls.__name__
+    import exuhoist
+    with pytest.raises(ValueError, match="takes no option state"):
+        exuhoist.simulate(Scenario.paper(), 1.0, backend="exudyn", state=None)
 
 
 def test_objects_merge_into_keywords_and_twice_is_an_error():

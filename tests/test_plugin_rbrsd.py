@@ -328,6 +328,8 @@ def test_post_newton_chain_keeps_the_users_functions():
     mbs.SetPostNewtonUserFunction(before)
     with pytest.raises(RuntimeError, match="add_post_newton"):
         check_post_newton(mbs)
+    with pytest.raises(Exception, match="friction is switched off.*add_post_newton"):
+        _solve(mbs, _settings(0.01, 0.1))         # Exudyn's own solver start finds it too
 
 
 @pytest.mark.parametrize("stick_level", ["velocity", "position"])

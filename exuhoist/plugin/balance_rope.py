@@ -574,6 +574,11 @@ class TorsionCoupling:
         self._dM, self._mass_t, self._ltg = None, None, None
         mbs.SetObjectParameter(obj, "massMatrix", mass_container(self._csr_data(self._M0)))
 
+    def mass_base(self):
+        """The split mass's base in use, as ``rebase_mass(data=...)`` takes it back: a dict
+        with "data", the CSR data of M0 (a resumed run restores it)."""
+        return {"data": np.array(self._M0, float)}
+
     def forget_time(self):
         """Forget what was evaluated once per time t (the mass remainder of mass_update
         "step"): the trip's forcing at t changed, as at a jump of its acceleration."""

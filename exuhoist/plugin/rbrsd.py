@@ -25,8 +25,9 @@ paper's model is T_break = T_F (default). One PostNewton hook per mbs serves all
 (registry in mbs.variables). Exudyn has one PostNewton slot per mbs: the devices take it
 through a chain (:func:`add_post_newton`) that keeps a function the user had set before and
 takes more of them; a function set with ``mbs.SetPostNewtonUserFunction`` after the devices
-replaces the chain and switches the friction off, which :func:`check_post_newton` (called at
-every solver start of plugin/run.py) reports.
+replaces the chain and switches the friction off, which :func:`check_post_newton` reports at
+every solver start (the devices' loads check it at the start time, also under Exudyn's own
+mbs.SolveDynamic).
 Switch instants are resolved to O(h) (no event location).
 With Exudyn's modified Newton, a switch to stick requests a new Jacobian for the repeated step,
 without which the newly active stick constraint is not enforced in that step. The request goes
@@ -147,12 +148,11 @@ def rbrsd_post_newton(mbs, t):
     mbs.sys["dynamicSolver"]), a switch also requests a new Jacobian for
     the repeated step: with the modified Newton, Exudyn would repeat the step with the Jacobian
     of the old active set, in which the newly active stick constraint is not enforced
-    (measured on the paper hoist: phi_dot = -2.44 rad/s at the re-stick step instead of 0,
-    stuck only from the next step on; full Newton gives 0). Only a switch TO stick asks for
-    it: a reversal leaves the Jacobian as it is (the slip torque is a constant load), and
-    after stick -> slip the old Jacobian (with the constraint row) still converges on the new
-    residual (paper hoist, 0-1 s: 11 Jacobians of 124 saved, +4 Newton iterations; end twist
-    rates within 0.2 % of their peak, the Newton tolerance's share on J_m ~ 1e-3 kg m)."""
+    (on the paper hoist phi_dot stayed -2.44 rad/s at the re-stick step instead of 0, stuck
+    only from the next step on; full Newton gives 0). Only a switch TO stick asks for it: a
+    reversal leaves the Jacobian as it is (the slip torque is a constant load), and after
+    stick -> slip the old Jacobian (with the constraint row) still converges on the new
+    residual (the end twist rates stay within the Newton tolerance's share on J_m)."""
     err, stuck = 0.0, False
     for dev in mbs.variables.get(_REGISTRY, []):
         if dev._update(mbs, t):
@@ -259,6 +259,8 @@ def add_rbrsd(mbs, coordinate, torque_limit, internal_torque, breakaway_torque=N
                      direction=float(np.sign(direction) or 1.0))
 
     def load_uf(mbs, t, load):
+        if t == mbs.systemData.GetTime(exu.ConfigurationType.Initial):
+            check_post_newton(mbs)      # a solver starts (also Exudyn's own): the chain is in
         return 0.0 if dev.stick else -dev.direction * dev.torque_limit
 
     dev.load = int(mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=0.0,

@@ -261,6 +261,12 @@ class RopeElement(TorsionCoupling):
         mbs.SetObjectParameter(obj, "massMatrix",
                                mass_container(self._csr_data(self._M0 + self._Mt0)))
 
+    def mass_base(self):
+        """The split mass's base in use, as ``rebase_mass(data=..., L0=...)`` takes it back:
+        "data", the rotary CSR data of M0, and "L0", the element lengths of its translational
+        part."""
+        return {"data": np.array(self._M0, float), "L0": self._L0.copy()}
+
     def initial_mass(self, q):
         """exu MatrixContainer of M0 = M_rot(q) + M(L) for the object's creation."""
         self._M0 = self._rotary_mass_data(np.asarray(q, float)) if self.J_m > 0 else \

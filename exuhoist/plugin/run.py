@@ -441,9 +441,10 @@ def _mass_bases(items):
     """Split-mass bases M0 in use (plugin/split_mass.py): the rotary mass's CSR data and the
     two hoisting ropes' matrices (empty arrays where the mass is not split)."""
     tc = items.balance_rope.coupling
-    out = dict(rotary_M0=np.asarray(tc._M0 if tc.mass_split else (), float))
-    if tc.mass_split and getattr(tc, "_L0", None) is not None:     # the moving-mesh element
-        out["rope_L0"] = np.asarray(tc._L0, float).copy()
+    base = tc.mass_base() if tc.mass_split else {}
+    out = dict(rotary_M0=np.asarray(base.get("data", ()), float))
+    if "L0" in base:                                        # the whole-rope element
+        out["rope_L0"] = base["L0"]
     for side, rope in (("left", items.rope_left), ("right", items.rope_right)):
         out[f"rope_M0_{side}"] = np.asarray(rope.cache["M0"] if rope.mass_split else (), float)
     return out

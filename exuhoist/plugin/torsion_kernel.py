@@ -9,8 +9,7 @@ ImportError and ``TorsionCoupling`` evaluates the same closed forms with NumPy
 The independent evaluators the tests compare both against are in plugin/torsion_oracles.py.
 
 Compilation: serial (the machine has 2 cores and Exudyn runs beside it), ``cache=True``
-(machine code kept in __pycache__: compiled once per machine, later processes load it in
-~0.2 s), ``error_model='numpy'`` (IEEE division as in NumPy, no ZeroDivisionError branches) and
+(machine code kept in __pycache__: compiled once per machine, later processes load it), ``error_model='numpy'`` (IEEE division as in NumPy, no ZeroDivisionError branches) and
 WITHOUT ``fastmath``: its no-NaN/no-inf assumptions would break the NaN path of a singular
 frame (``nan_on_singular``) and re-association / FMA contraction change the rounding (results
 must not depend on the CPU's FMA support).
