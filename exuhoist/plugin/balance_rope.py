@@ -736,30 +736,80 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
                      strain_relative_to_reference=0.0, n_gauss=5, jacobian_format="csr",
                      mass_update=None, mass="split", show=True,
                      element="cable", motion=None):
-    """Add the ANCF16LC balance rope (module docstring) to ``mbs``; returns BalanceRopeItems.
+    """Add the ANCF16LC balance rope (module docstring) to ``mbs``.
 
-    element_lengths (ne,) arc lengths [m]; Q_a [N], Q_b, Q_c [N m], Q_d, EI [N m^2]; rho [kg/m];
-    J_m [kg m] per bending axis (None: rho d^2/16, d = 40 mm); zeta_B [s]; g [m/s^2] (-g e_Y).
-    initial_coordinates (n, 8) absolute [r, phi, r', phi'] (exuhoist order); reference_coordinates
-    (n, 8) or None (= initial): the cable nodes' reference (stress free when
-    strain_relative_to_reference = 1); the torsion reference is 0 (the coupling/torsion energy is
-    always measured from the absolute eps = 0, tau = 0). initial_velocities (n, 8) or None.
-    n_gauss: Gauss points of the torsion object (the cable uses Exudyn's own rules);
-    jacobian_format 'csr' | 'container' | 'dense'; mass_update 'iteration' | 'step' |
-    'constant' (module docstring); mass_update None:
-    'iteration' for element 'cable' (M_rot exact at every Newton iterate: energy-consistent
-    at rho_inf = 1), 'step' for element 'kernel' (M_rot and the moving mesh's translational
-    mass once per step, at the predictor).
-    mass (with mass_update 'step' or 'iteration'): 'split' (default; constant massMatrix
-    M0 = M_rot(q0) and the remainder (M_rot(q) - M0) q_tt in the force callback,
-    plugin/split_mass.py, so that Exudyn keeps the system mass matrix constant; call
-    ``rebase_rotary_mass`` before re-initialising a solver after a remesh or a chart switch) or
-    'callback' (massMatrixUserFunction; Exudyn re-assembles the system mass matrix at every
-    residual evaluation). The same residual either way.
-    element: 'cable' (Exudyn's ObjectANCFCable per element + the torsion object) or 'kernel'
-    (the whole rope in one object, plugin/rope_element.py: the same discretisation on a fixed
-    mesh, and the axially moving mesh ``motion``, a moving_mesh.MeshMotion whose mesh has these
-    element lengths; split mass only).
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system the rope's items are added to.
+    element_lengths : array_like, shape (ne,)
+        Element arc lengths [m].
+    Q_a : float
+        Axial stiffness [N].
+    Q_b : float
+        Axial-torsion coupling coefficient [N m] (the model uses Q_bc = (Q_b + Q_c) / 2).
+    Q_c : float
+        Axial-torsion coupling coefficient [N m].
+    Q_d : float
+        Torsional stiffness [N m^2].
+    EI : float
+        Bending stiffness [N m^2].
+    rho : float
+        Mass per length [kg/m].
+    J_m : float or None
+        Rotary inertia per length and bending axis [kg m] (None: rho d^2/16, d = 40 mm).
+    zeta_B : float
+        Kelvin-Voigt damping time [s] (the dampings are zeta_B times the stiffnesses).
+    g : float
+        Gravity [m/s^2], acting along -g e_Y.
+    initial_coordinates : array_like, shape (n, 8)
+        Absolute nodal [r, phi, r', phi'] (exuhoist order) of the initial state.
+    reference_coordinates : array_like, shape (n, 8), default None
+        The cable nodes' reference (None: = initial_coordinates); stress free when
+        strain_relative_to_reference = 1. The torsion reference is 0 (the coupling/torsion
+        energy is always measured from the absolute eps = 0, tau = 0).
+    initial_velocities : array_like, shape (n, 8), default None
+        Initial nodal velocities in the same order (None: zeros).
+    strain_relative_to_reference : float, default 0.0
+        The cable elements' strainIsRelativeToReference (1: the reference is stress free).
+    n_gauss : int, default 5
+        Gauss points of the torsion object (the cable uses Exudyn's own rules).
+    jacobian_format : {'csr', 'container', 'dense'}, default 'csr'
+        The torsion object's Jacobian as handed to Exudyn: scipy CSR, an Exudyn
+        MatrixContainer or a dense array.
+    mass_update : {'iteration', 'step', 'constant'} or None, default None
+        When the rotary mass M_rot is evaluated (module docstring). None: 'iteration' for
+        element 'cable' (M_rot exact at every Newton iterate: energy-consistent at
+        rho_inf = 1), 'step' for element 'kernel' (M_rot and the moving mesh's translational
+        mass once per step, at the predictor).
+    mass : {'split', 'callback'}, default 'split'
+        The rotary mass with mass_update 'step' or 'iteration'. 'split': constant massMatrix
+        M0 = M_rot(q0) and the remainder (M_rot(q) - M0) q_tt in the force callback
+        (plugin/split_mass.py), so that Exudyn keeps the system mass matrix constant; call
+        ``rebase_rotary_mass`` before re-initialising a solver after a remesh or a chart
+        switch. 'callback': massMatrixUserFunction; Exudyn re-assembles the system mass
+        matrix at every residual evaluation. The same residual either way.
+    show : bool, default True
+        Exudyn's renderer draws the cable elements (element 'cable').
+    element : {'cable', 'kernel'}, default 'cable'
+        'cable': Exudyn's ObjectANCFCable per element + the torsion object. 'kernel': the
+        whole rope in one object (plugin/rope_element.py): the same discretisation on a fixed
+        mesh, and the axially moving mesh ``motion``; split mass only.
+    motion : moving_mesh.MeshMotion, default None
+        The axially moving mesh (element 'kernel' only), whose mesh has these element
+        lengths; None: a fixed mesh.
+
+    Returns
+    -------
+    BalanceRopeItems
+        The rope's Exudyn items (cable nodes and elements, torsion node and object) and its
+        ``coupling`` (TorsionCoupling; RopeElement for element 'kernel').
+
+    Raises
+    ------
+    ValueError
+        For an unknown element, mass or mass_update, a motion without element 'kernel', or
+        mass_update 'constant' with element 'kernel'.
     """
     if mass_update is None:
         mass_update = "step" if element == "kernel" else "iteration"
@@ -815,12 +865,27 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
 
 
 def rebase_rotary_mass(mbs, items, t=None):
-    """Split mass (add_balance_rope(mass="split")): M0 = M_rot of the current configuration
-    (and, for element="kernel", the translational mass of the element lengths at time t), so
-    that the remainder vanishes there; call before (re)initialising a solver at t, e.g. after
-    a remesh or a chart switch (Exudyn's initial accelerations see M0 only; a start at another
-    time raises split_mass.MassBaseError). t None: the current configuration's time. No-op
-    for other masses."""
+    """Re-base the split rotary mass of a balance rope (add_balance_rope(mass="split")).
+
+    M0 = M_rot of the current configuration (and, for element="kernel", the translational
+    mass of the element lengths at time t), so that the remainder vanishes there. Call it
+    before (re)initialising a solver at t, e.g. after a remesh or a chart switch: Exudyn's
+    initial accelerations see M0 only, and a start at another time raises
+    split_mass.MassBaseError. No-op for other masses.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The assembled system holding the rope.
+    items : BalanceRopeItems
+        What add_balance_rope returned.
+    t : float, default None
+        The time [s] of the solver start (None: the current configuration's time).
+
+    Returns
+    -------
+    None
+    """
     tc = items.coupling
     if not tc.mass_split:
         return

@@ -105,14 +105,56 @@ def add_cable(mbs, element_lengths, positions, slopes, mass_per_length, axial_st
               bending_stiffness, axial_damping=0.0, bending_damping=0.0, gravity=(0.0, -9.81, 0.0),
               reference_axial_strain=0.0, strain_relative_to_reference=0.0,
               reduced_integration=0, initial_positions=None, initial_slopes=None, show=True):
-    """Add an ANCF cable with arbitrary (non-uniform) element lengths.
+    """Add an ANCF cable with arbitrary (non-uniform) element lengths to mbs.
 
-    positions, slopes: (n_el+1, 3) reference node positions and slopes (the reference
-    configuration; slopes should be unit tangents for a stress-free reference).
-    initial_positions/slopes: optional different initial configuration (written as initial
-    displacement = initial - reference).
     Each element gets length = its element length (not the chord).
-    Returns CableItems.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system the cable's items are added to.
+    element_lengths : array_like, shape (n_el,)
+        Element lengths [m].
+    positions : array_like, shape (n_el+1, 3)
+        Reference node positions [m] (the reference configuration).
+    slopes : array_like, shape (n_el+1, 3)
+        Reference node slopes r' (unit tangents for a stress-free reference).
+    mass_per_length : float
+        rho [kg/m].
+    axial_stiffness : float
+        EA [N] on Exudyn's strain eps = |r'| - 1.
+    bending_stiffness : float
+        EI [N m^2].
+    axial_damping : float, default 0.0
+        d_a [N s] of the axial force d_a eps_t.
+    bending_damping : float, default 0.0
+        d_b [N m^2 s] of the moment d_b kappa_t.
+    gravity : array_like (3,) or None, default (0.0, -9.81, 0.0)
+        Gravity vector [m/s^2] of a LoadMassProportional per element; None: no gravity.
+    reference_axial_strain : float, default 0.0
+        Exudyn's referenceAxialStrain eps0 (N = EA (eps - eps0)).
+    strain_relative_to_reference : float, default 0.0
+        Exudyn's strainIsRelativeToReference (1: the reference configuration is stress free).
+    reduced_integration : int, default 0
+        Exudyn's useReducedOrderIntegration (0, 1 or 2: the Gauss rules of the module
+        docstring).
+    initial_positions : array_like, shape (n_el+1, 3), default None
+        An initial configuration different from the reference (written as initial
+        displacement = initial - reference); None: the reference.
+    initial_slopes : array_like, shape (n_el+1, 3), default None
+        The same for the slopes.
+    show : bool, default True
+        Exudyn's renderer draws the cable elements.
+
+    Returns
+    -------
+    CableItems
+        The nodes, elements, gravity markers and loads, and the end position markers.
+
+    Raises
+    ------
+    ValueError
+        When positions or slopes do not have shape (n_elements+1, 3).
     """
     le = np.asarray(element_lengths, float)
     P = np.asarray(positions, float)
@@ -173,7 +215,20 @@ def add_cable_nodes(mbs, element_lengths, positions, slopes, initial_positions=N
 def pin_end(mbs, marker, ground_position=None):
     """Pin a cable end (position only, slope free) to ground with a SphericalJoint.
 
-    Returns (ground object, ground marker, joint)."""
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system holding the cable.
+    marker : int
+        A position marker of the end node (e.g. CableItems.end_markers[0] or [-1]).
+    ground_position : array_like (3,), default None
+        The ground point [m] the end is held at (None: the origin).
+
+    Returns
+    -------
+    tuple of int
+        (ground object, ground marker, joint).
+    """
     gp = [0.0, 0.0, 0.0] if ground_position is None else list(ground_position)
     g = mbs.AddObject(eii.ObjectGround(referencePosition=gp))
     mg = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=g, localPosition=[0, 0, 0]))

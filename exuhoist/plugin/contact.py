@@ -47,10 +47,29 @@ class _Callbacks:
 
 
 def add_rope_contact(mbs, balance_rope, params=None, **kw):
-    """Add the self-contact of ``balance_rope`` (BalanceRopeItems) to mbs, or, given a list of
-    BalanceRopeItems, the contact of those ropes with themselves and each other (one object
-    over all their cable nodes, rope after rope: RopeContact.of_ropes); returns
-    RopeContactItems. params: ContactParameters (default), or keywords of it."""
+    """Add the rope-rope contact of one balance rope, or of several, to mbs.
+
+    One rope: its self-contact. A list of ropes: the contact of those ropes with themselves
+    and each other (one object over all their cable nodes, rope after rope:
+    RopeContact.of_ropes).
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system holding the rope(s).
+    balance_rope : BalanceRopeItems or list of BalanceRopeItems
+        What add_balance_rope returned.
+    params : ContactParameters, default None
+        The contact parameters (None: ContactParameters(**kw)).
+    **kw
+        Keywords of ContactParameters (diameter, stiffness, damping, min_arc, margin,
+        height), used when params is None.
+
+    Returns
+    -------
+    RopeContactItems
+        The contact object's number and its RopeContact.
+    """
     if params is None:
         params = ContactParameters(**kw)
     ropes = list(balance_rope) if isinstance(balance_rope, (list, tuple)) else [balance_rope]

@@ -29,11 +29,33 @@ class ConveyanceItems:
 
 
 def add_conveyance(mbs, mass, g=9.81, transport_acceleration=None, q0=0.0, v0=0.0, name=""):
-    """Add a conveyance of mass M_C with coordinate q_C (positive down); returns ConveyanceItems.
+    """Add a conveyance of mass M_C with coordinate q_C (positive down) to mbs.
 
-    transport_acceleration: t -> a(t) = l_ddot of its hoisting rope, or None: then
-    add_hoisting_rope(conveyance=...) fills it in from its length_function (0 until then).
-    The load M_C (g - a(t)) is evaluated through items.transport_acceleration at call time."""
+    The load M_C (g - a(t)) is evaluated through items.transport_acceleration at call time.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system the conveyance's items are added to.
+    mass : float
+        The conveyance mass M_C [kg].
+    g : float, default 9.81
+        Gravity [m/s^2].
+    transport_acceleration : callable, default None
+        t -> a(t) = l_ddot of its hoisting rope [m/s^2]; None: add_hoisting_rope(conveyance=...)
+        fills it in from its length_function (0 until then).
+    q0 : float, default 0.0
+        Initial q_C [m] (dynamic displacement relative to the rigid hoisting motion).
+    v0 : float, default 0.0
+        Initial q_C rate [m/s].
+    name : str, default ''
+        Its node is named ``name + "node"`` (no name when empty).
+
+    Returns
+    -------
+    ConveyanceItems
+        The node (coordinate q_C), the ObjectMass1D, the marker on q_C and the load.
+    """
     n = mbs.AddNode(eii.Node1D(referenceCoordinates=[0.0], initialCoordinates=[q0],
                                initialVelocities=[v0], name=name + "node" if name else ""))
     o = mbs.AddObject(eii.ObjectMass1D(nodeNumber=n, mass=mass,

@@ -78,10 +78,31 @@ def _uniform_parameter(mbs, objects, name):
 
 
 def balance_rope_energy(mbs, items, q=None, q_t=None, configuration=None) -> BalanceRopeEnergy:
-    """Energy parts of the balance rope ``items`` (BalanceRopeItems, or HoistItems: its
-    balance rope) in ``mbs`` (assembled) for the global ODE2 displacement vector q and
-    velocities q_t (default: the system's state in ``configuration``, default Current).
-    Returns a BalanceRopeEnergy (module docstring: the equations, measures and quadrature)."""
+    """Energy parts of a balance rope in an assembled ``mbs`` (module docstring).
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The assembled system holding the rope.
+    items : BalanceRopeItems or HoistItems
+        The rope (HoistItems: its balance rope).
+    q : array_like, default None
+        The global ODE2 displacement vector (None: the system's state in ``configuration``).
+    q_t : array_like, default None
+        The global ODE2 velocities (None: the system's state in ``configuration``).
+    configuration : exudyn.ConfigurationType, default None
+        The configuration q and q_t are read from when not given (None: Current).
+
+    Returns
+    -------
+    BalanceRopeEnergy
+        The parts [J] (module docstring: the equations, measures and quadrature).
+
+    Raises
+    ------
+    ValueError
+        When the cable elements differ in section parameters or use reduced integration.
+    """
     br = getattr(items, "balance_rope", items)
     tc = br.coupling
     sd = mbs.systemData

@@ -389,9 +389,24 @@ def hoist_graphics_data(mbs, items, configuration=None, conveyance_height=4.0,
 
 
 def add_hoist_graphics(mbs, items, **options):
-    """Add the ground object drawing the hoist (module docstring); returns its number.
-    options: conveyance_height, conveyance_width (m), balance_rope_radius (m, default: not
-    drawn here; the cable's own graphics draw it)."""
+    """Add the ground object drawing the hoist (module docstring) to mbs.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system holding the hoist.
+    items : HoistItems
+        What add_hoist returned.
+    **options
+        Keywords of hoist_graphics_data: conveyance_height, conveyance_width [m] (default 4.0,
+        1.5), balance_rope_radius [m] (default None: not drawn here; the cable's own graphics
+        draw it).
+
+    Returns
+    -------
+    int
+        The ground object's number.
+    """
     def uf(mbs, itemNumber):
         return hoist_graphics_data(mbs, items, **options)
 

@@ -289,29 +289,61 @@ def _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin, exc, e0, end_load, mass):
 def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, show=True,
               rbrsd_stick_level="velocity", mass="split", moving_mesh=False,
               conveyance_loads=(0.0, 0.0)):
-    """Add the coupled hoist of ``scenario`` to ``mbs`` (module docstring); returns HoistItems.
+    """Add the coupled hoist of ``scenario`` to ``mbs`` (module docstring).
 
-    static: a StaticSolution of the balance rope at t = 0 (default: plugin.static.solve_static);
-    trip: object with s, v, a, excitation(_rate/_acceleration) (default exuhoist.trip.Trip);
-    balance_rope_options: extra keywords for add_balance_rope (e.g. mass_update);
-    rbrsd_stick_level: 'velocity' (phi_dot = 0 while sticking) or 'position' (rbrsd.add_rbrsd).
-    mass: 'split' (default) or 'callback', for the hoisting ropes and the balance rope's rotary
-    inertia (plugin/split_mass.py; split: a constant system mass matrix, the same residual;
-    a solver start at t != 0 needs ``items.rebase_mass(mbs, t)`` first: plugin.run and
-    plugin.solve_dynamic do it, and a start without it raises split_mass.MassBaseError).
-    moving_mesh: the balance rope on the axially moving mesh of exuhoist/moving_mesh.py (the
-    pattern's nodes move with the travel s(t) of ``trip``; the whole rope in one object,
-    add_balance_rope(element="kernel")); items.balance_rope.coupling.motion is the MeshMotion.
-    conveyance_loads: (left, right) static downward loads [N] that the user's own items put
-    on the conveyances (e.g. the weight of a mass hung from one): the hoisting ropes start
-    stretched under M_C g + P + these, so the start is the static equilibrium of the composed
-    system (the user's items start in their own static state).
-    Call mbs.Assemble() afterwards; use rbrsd.configure_settings(ss) (run.hoist_settings does).
+    Call mbs.Assemble() afterwards; use rbrsd.configure_settings(ss) before solving
+    (run.hoist_settings does).
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system the hoist's items are added to.
+    scenario : Scenario
+        The hoist (geometry, ropes, conveyances, trip, RBRSD, contact).
+    static : StaticSolution, default None
+        The balance rope's static solution at t = 0 (None: plugin.static.solve_static).
+    trip : object, default None
+        The trip: an object with s, v, a, excitation(_rate/_acceleration) (None:
+        exuhoist.trip.Trip of the scenario).
+    balance_rope_options : dict, default None
+        Extra keywords for add_balance_rope (e.g. mass_update).
+    show : bool, default True
+        add_balance_rope's ``show``: Exudyn's renderer draws the balance rope's cable elements.
+    rbrsd_stick_level : {'velocity', 'position'}, default 'velocity'
+        The RBRSD stick constraint (rbrsd.add_rbrsd): 'velocity' holds phi_dot = 0 while
+        sticking, 'position' holds phi at its value when it stuck.
+    mass : {'split', 'callback'}, default 'split'
+        The mass of the hoisting ropes and of the balance rope's rotary inertia
+        (plugin/split_mass.py). 'split': a constant system mass matrix, the same residual; a
+        solver start at t != 0 needs ``items.rebase_mass(mbs, t)`` first (plugin.run and
+        plugin.solve_dynamic do it), and a start without it raises split_mass.MassBaseError.
+    moving_mesh : bool, default False
+        True: the balance rope on the axially moving mesh of exuhoist/moving_mesh.py (the
+        pattern's nodes move with the travel s(t) of ``trip``; the whole rope in one object,
+        add_balance_rope(element="kernel")); items.balance_rope.coupling.motion is the
+        MeshMotion.
+    conveyance_loads : (float, float), default (0.0, 0.0)
+        (left, right) static downward loads [N] that the user's own items put on the
+        conveyances (e.g. the weight of a mass hung from one): the hoisting ropes start
+        stretched under M_C g + P + these, so that the start is the static equilibrium of the
+        composed system (the user's items start in their own static state).
 
     Returns
     -------
     HoistItems
-        the item numbers and helper objects (``items.item_numbers()`` lists the Exudyn items).
+        The item numbers and helper objects (``items.item_numbers()`` lists the Exudyn items).
+
+    Raises
+    ------
+    ValueError
+        When conveyance_loads is not two finite loads, or the static solution's balance rope
+        has another number of nodes than the scenario's mesh.
+
+    Warns
+    -----
+    UserWarning
+        With scenario.contact enabled, when the static states of several balance ropes
+        overlap (centrelines closer than contact.diameter; rope_set.static_overlap_message).
     """
     sc = scenario
     extra = np.asarray(conveyance_loads, float).reshape(-1)

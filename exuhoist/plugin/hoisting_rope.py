@@ -145,30 +145,67 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
                       top_excitation=None, conveyance=None, initial_w="static",
                       initial_w_t=None, damping_rate="material", mass="split", name="",
                       end_offset=None):
-    """Add one hoisting rope (MODEL.md s.3) to mbs; returns HoistingRopeItems.
+    """Add one hoisting rope (MODEL.md s.3) to mbs.
 
-    length_function: t -> (l, l_dot, l_ddot) rope length sheave -> conveyance.
-    top_excitation:  t -> (e, e_dot, e_ddot) (Eq. 17, w_0 = e(t), positive down) or None (w_0 = 0);
-        Exudyn uses e (index-3 offset) and e_dot (offsetUserFunction_t); e_ddot is not needed.
+    Object-local coordinates = [w_0..w_{2n-1} | q_C] (or w_0..w_2n without a conveyance).
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system the rope's items are added to.
+    Q_a : float
+        Axial stiffness [N].
+    rho : float
+        Mass per length [kg/m].
+    zeta_v : float
+        Kelvin-Voigt damping [s]: the stress zeta_v Q_a De/Dt (module docstring).
+    n_elements : int
+        Number n of equal elements (2n+1 nodes at fixed fractions of l(t)).
+    length_function : callable
+        t -> (l, l_dot, l_ddot), the rope length sheave -> conveyance [m, m/s, m/s^2].
+    g : float, default 9.81
+        Gravity [m/s^2].
+    top_excitation : callable, default None
+        t -> (e, e_dot, e_ddot) (Eq. 17, w_0 = e(t), positive down); None: w_0 = 0. Exudyn
+        uses e (index-3 offset) and e_dot (offsetUserFunction_t); e_ddot is not needed.
         Start e with e_ddot(0) = 0 if possible: the offset's time dependence is not in
         Exudyn's initial accelerations.
-    conveyance: ConveyanceItems (plugin/conveyance.py) or None (free lower end). Its coordinate
-        becomes w_2n (no constraint); if its transport_acceleration is unset it is set to
-        l_ddot(t) of this rope (load M_C (g - a)).
-    initial_w: "static" (static w of l(0), e(0) under rope + conveyance weight only; written to
-        the conveyance node too; SolveStatic for anything else hanging on q_C), None
-        (zeros) or an array (2n+1); initial_w_t: None (zeros; rope at rest) or array.
-    mass: "split" (default: constant massMatrix M(l(0)) and the remainder (M(l(t)) - M0) w_tt in
-        the force user function, plugin/split_mass.py; keeps the system mass matrix constant;
-        `rebase_rope_mass` at a solver restart at t != 0) or "callback" (massMatrixUserFunction
-        M(l(t)); Exudyn then re-assembles the system mass matrix at every residual evaluation).
-    end_offset: None or t -> (d, d_dot, d_ddot) [m, m/s, m/s^2]: the rope's last node is held
-        at w_2n = q_C - d(t) (a rope of a set whose unstretched length differs by d from the
+    conveyance : ConveyanceItems, default None
+        The conveyance at the lower end (plugin/conveyance.py); None: a free lower end. Its
+        coordinate becomes w_2n (no constraint); if its transport_acceleration is unset it is
+        set to l_ddot(t) of this rope (load M_C (g - a)).
+    initial_w : "static", None or array_like (2n+1,), default "static"
+        "static": the static w of l(0), e(0) under the rope and conveyance weight only (written
+        to the conveyance node too; SolveStatic for anything else hanging on q_C); None: zeros;
+        an array: these. With end_offset it holds the object coordinates (last = q_C).
+    initial_w_t : array_like (2n+1,), default None
+        Initial rates; None: zeros (the rope at rest).
+    damping_rate : {'material', 'spatial'}, default 'material'
+        The strain rate of the damping: 'material' De/Dt (gamma = beta) or 'spatial'
+        (gamma = beta - 1, the paper's Eq. 5); module docstring.
+    mass : {'split', 'callback'}, default 'split'
+        'split': constant massMatrix M(l(0)) and the remainder (M(l(t)) - M0) w_tt in the force
+        user function (plugin/split_mass.py); keeps the system mass matrix constant; call
+        `rebase_rope_mass` at a solver restart at t != 0. 'callback': massMatrixUserFunction
+        M(l(t)); Exudyn then re-assembles the system mass matrix at every residual evaluation.
+    name : str, default ''
+        Name of the Exudyn object (and ``name + "node"`` of its node).
+    end_offset : callable, default None
+        None, or t -> (d, d_dot, d_ddot) [m, m/s, m/s^2]: the rope's last node is held at
+        w_2n = q_C - d(t) (a rope of a set whose unstretched length differs by d from the
         length the conveyance coordinate is measured from, exuhoist/hoisting_rope_set.py);
         the rod's force gains K[:, 2n] d + C[:, 2n] d_dot + M[:, 2n] d_ddot (its equation
-        M w'' + C w' + K w = F with w = q - d e_2n, q the object coordinates). initial_w then
-        holds the object coordinates (last = q_C).
-    Object-local coordinates = [w_0..w_{2n-1} | q_C] (or w_0..w_2n).
+        M w'' + C w' + K w = F with w = q - d e_2n, q the object coordinates).
+
+    Returns
+    -------
+    HoistingRopeItems
+        The rope's node, object, nodal markers, top constraint w_0 = e(t) and its rod.
+
+    Raises
+    ------
+    ValueError
+        For an unknown mass, damping_rate or initial_w string.
     """
     if mass not in ("split", "callback"):
         raise ValueError("mass must be 'split' or 'callback'")
@@ -267,9 +304,24 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
 
 
 def rebase_rope_mass(mbs, items, t):
-    """Split mass (add_hoisting_rope(mass="split")): make M0 = M(l(t)), so that the remainder
-    vanishes at t; call before (re)initialising a solver at time t (Exudyn's initial
-    accelerations see M0 only). No-op for mass="callback"."""
+    """Re-base the split mass of a hoisting rope (add_hoisting_rope(mass="split")).
+
+    Makes M0 = M(l(t)), so that the remainder vanishes at t; call before (re)initialising a
+    solver at time t (Exudyn's initial accelerations see M0 only). No-op for mass="callback".
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system holding the rope.
+    items : HoistingRopeItems
+        What add_hoisting_rope returned.
+    t : float
+        The time [s] of the solver start.
+
+    Returns
+    -------
+    None
+    """
     if not items.mass_split:
         return
     M = np.array(items.rod.matrices(*items.length_function(t))[0], float)

@@ -53,14 +53,35 @@ def linearise(mbs, q=None, coordinates=None, damping=False) -> Linearisation:
     """M0, K0 (and D0 with ``damping``) and the constraint Jacobian G of the assembled ``mbs``
     about the state q at rest (module docstring).
 
-    q: global ODE2 coordinates (Exudyn displacements from the reference, as
-    ``mbs.systemData.GetODE2Coordinates()``) of the state; None: the initial coordinates. The
-    velocities are taken as zero. coordinates: the global ODE2 indices in the order wanted for
-    the rows and columns (a permutation of all of them; None: Exudyn's order), e.g.
-    ``mbs.systemData.GetObjectLTGODE2(object)`` of the parts. Masses that a builder splits into
-    a constant part and a state-dependent remainder (plugin/split_mass.py) enter as built: re-base
-    them (rebase_rotary_mass) at q first when q is not the state they were built at.
-    The system's state is left at q.
+    The velocities are taken as zero. Masses that a builder splits into a constant part and a
+    state-dependent remainder (plugin/split_mass.py) enter as built: re-base them
+    (rebase_rotary_mass) at q first when q is not the state they were built at. The system's
+    state is left at q.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The assembled system.
+    q : array_like, default None
+        Global ODE2 coordinates of the state (Exudyn displacements from the reference, as
+        ``mbs.systemData.GetODE2Coordinates()``); None: the initial coordinates.
+    coordinates : array_like of int, default None
+        The global ODE2 indices in the order wanted for the rows and columns (a permutation of
+        all of them; None: Exudyn's order), e.g. ``mbs.systemData.GetObjectLTGODE2(object)``
+        of the parts.
+    damping : bool, default False
+        Also compute D0 = -d f / dq_t.
+
+    Returns
+    -------
+    Linearisation
+        M, K, D (CSR, n x n; D None unless ``damping``) and G (CSR, m x n) in the order of
+        ``coordinates``.
+
+    Raises
+    ------
+    ValueError
+        When mbs is not assembled, q has the wrong shape or coordinates is not a permutation.
     """
     import exudyn as exu
     import scipy.sparse as sp

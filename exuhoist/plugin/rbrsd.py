@@ -188,11 +188,24 @@ def _current_post_newton(mbs):
 
 
 def add_post_newton(mbs, function):
-    """Add ``function(mbs, t) -> [error, recommended step]`` to the chain that fills the
-    mbs's single PostNewton slot (Exudyn's discontinuous iteration: an error above
-    ``discontinuous.iterationTolerance`` repeats the step; a positive step is a request to
-    the step-size control). A function the mbs had before the first call stays first in the
-    chain. Returns the chain (a list in mbs.variables)."""
+    """Add a function to the chain that fills the mbs's single PostNewton slot.
+
+    Exudyn's discontinuous iteration: an error above ``discontinuous.iterationTolerance``
+    repeats the step; a positive step is a request to the step-size control. A function the
+    mbs had before the first call stays first in the chain.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system whose PostNewton slot the chain fills.
+    function : callable
+        ``function(mbs, t) -> [error, recommended step]``; added once.
+
+    Returns
+    -------
+    list
+        The chain (a list in mbs.variables).
+    """
     chain = mbs.variables.setdefault(_CHAIN, [])
     if not chain:
         prev = _current_post_newton(mbs)
@@ -228,16 +241,46 @@ def attach_solver(mbs, solver):
 
 def add_rbrsd(mbs, coordinate, torque_limit, internal_torque, breakaway_torque=None,
               stick=True, direction=1.0, install_hook=True, stick_level="velocity", name=""):
-    """Add a stick-slip Coulomb friction connector on coordinate = (node, index).
+    """Add a stick-slip Coulomb friction connector (RBRSD) on one ODE2 coordinate.
 
-    torque_limit: T_F = mu |T_m| [N m]; internal_torque: callable (mbs, t) -> T_int [N m], the
-    generalized force of everything but the friction on that coordinate (for the balance rope:
-    minus the elastic/damping/inertia-coupling row of the end twist phi, supplied by the
-    balance-rope object). breakaway_torque: stick -> slip threshold (default T_F).
-    stick/direction: initial state (stick at the node's initial coordinate).
-    install_hook: put rbrsd_post_newton (one for all devices) in the mbs's PostNewton chain
-    (:func:`add_post_newton`; a PostNewton function the user set before stays in it).
-    Use configure_settings(ss) before solving. Returns RBRSDItems."""
+    Use configure_settings(ss) before solving.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system holding the coordinate.
+    coordinate : (int, int)
+        (node, index) of the coordinate phi.
+    torque_limit : float
+        T_F = mu |T_m| [N m] (its magnitude is used).
+    internal_torque : callable
+        (mbs, t) -> T_int [N m], the generalized force of everything but the friction on that
+        coordinate (for the balance rope: minus the elastic/damping/inertia-coupling row of
+        the end twist phi, supplied by the balance-rope object).
+    breakaway_torque : float, default None
+        The stick -> slip threshold T_break [N m] (None: T_F).
+    stick : bool, default True
+        Initial state: sticking (at the node's initial coordinate) or slipping.
+    direction : float, default 1.0
+        Initial slip direction (its sign: the sign of phi_dot while slipping; 0 counts as +1).
+    install_hook : bool, default True
+        Put rbrsd_post_newton (one for all devices) in the mbs's PostNewton chain
+        (:func:`add_post_newton`; a PostNewton function the user set before stays in it).
+    stick_level : {'velocity', 'position'}, default 'velocity'
+        The stick constraint: phi_dot = 0, or phi = phi_stick (module docstring).
+    name : str, default ''
+        Name of the stick CoordinateConstraint.
+
+    Returns
+    -------
+    RBRSDItems
+        The device: its markers, stick constraint, slip load and state.
+
+    Raises
+    ------
+    ValueError
+        When breakaway_torque < torque_limit or stick_level is unknown.
+    """
     node, idx = int(coordinate[0]), int(coordinate[1])
     T_F = abs(float(torque_limit))
     T_b = T_F if breakaway_torque is None else abs(float(breakaway_torque))
@@ -270,8 +313,23 @@ def add_rbrsd(mbs, coordinate, torque_limit, internal_torque, breakaway_torque=N
 
 
 def add_rbrsd_sensor(mbs, items):
-    """SensorUserFunction recording [slipping (0/1), friction torque, internal torque] per step
-    (storeInternal; read with mbs.GetSensorStoredData)."""
+    """Add a SensorUserFunction recording an RBRSD's state per step.
+
+    The sensor stores [slipping (0/1), friction torque, internal torque] (storeInternal; read
+    with mbs.GetSensorStoredData); the torques [N m] act on the coordinate (RBRSDItems.state).
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system holding the RBRSD.
+    items : RBRSDItems
+        What add_rbrsd returned.
+
+    Returns
+    -------
+    int
+        The sensor number.
+    """
     def uf(mbs, t, sensorNumbers, factors, configuration):
         return list(items.state(mbs, t))
 

@@ -55,12 +55,43 @@ __all__ = ["simulate", "resume", "read_checkpoint", "SimulationError", "build_ho
 def hoist_settings(scenario, t_end, h=None, rho_inf=None, newton_rtol=None, newton_atol=1e-4,
                    jacobian_each_step=True, modified_newton=True, verbose=0,
                    max_modified_newton_iterations=None):
-    """SimulationSettings for the hoist: generalized-alpha with the scenario's h, rho_inf,
-    relative Newton tolerance and max iterations; absolute tolerance 1e-4 (an N-scale
-    residual; the scenario's newton_atol is the NumPy reference's scaled tolerance); modified
-    Newton with a Jacobian update per step; EigenSparse; RBRSD discontinuous-iteration
-    settings (rbrsd.configure_settings). Reasons: docs/design.md "Generalized-alpha and Newton".
-    max_modified_newton_iterations: newton.maxModifiedNewtonIterations (None: Exudyn's 8)."""
+    """SimulationSettings for the hoist's generalized-alpha solve.
+
+    Generalized-alpha with the scenario's h, rho_inf, relative Newton tolerance and max
+    iterations; absolute tolerance 1e-4 (an N-scale residual; the scenario's newton_atol is
+    the NumPy reference's scaled tolerance); modified Newton with a Jacobian update per step;
+    EigenSparse; adaptive step (halved on a Newton failure); RBRSD discontinuous-iteration
+    settings (rbrsd.configure_settings).
+    Reasons: docs/design.md "Generalized-alpha and Newton".
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The hoist; scenario.solver gives the defaults and newton_max_iterations.
+    t_end : float
+        End time [s].
+    h : float, default None
+        Time step [s] (None: scenario.solver.h).
+    rho_inf : float, default None
+        Spectral radius at infinity (None: scenario.solver.rho_inf).
+    newton_rtol : float, default None
+        Relative Newton tolerance (None: scenario.solver.newton_rtol).
+    newton_atol : float, default 1e-4
+        Absolute Newton tolerance (an N-scale residual).
+    jacobian_each_step : bool, default True
+        newton.modifiedNewtonJacUpdatePerStep: a Jacobian update per step.
+    modified_newton : bool, default True
+        newton.useModifiedNewton (False: full Newton).
+    verbose : int, default 0
+        timeIntegration.verboseMode.
+    max_modified_newton_iterations : int, default None
+        newton.maxModifiedNewtonIterations (None: Exudyn's 8).
+
+    Returns
+    -------
+    exudyn.SimulationSettings
+        The settings, ready for plugin.solve_dynamic or mbs.SolveDynamic.
+    """
     sv = scenario.solver
     ss = dynamic_settings(sv.h if h is None else h, t_end,
                           spectral_radius=sv.rho_inf if rho_inf is None else rho_inf,
@@ -763,11 +794,41 @@ def _restore(mbs, items, snap, state):
 
 
 def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
-    """Continue an interrupted run (or extend a finished one) stored in run_dir by
-    simulate(out_dir=run_dir): the hoist is rebuilt from the stored scenario (static solve
-    again), put into the checkpoint's state (mesh, coordinates, velocities, RBRSD states) and
-    integrated on to t_end (default: the original run's t_end) with a solver restart (consistent
-    accelerations, as at a remesh). Returns the whole Solution from t = 0."""
+    """Continue an interrupted run (or extend a finished one) stored by simulate(out_dir=).
+
+    The hoist is rebuilt from the stored scenario (static solve again), put into the
+    checkpoint's state (mesh, coordinates, velocities, RBRSD states) and integrated on to
+    t_end with a solver restart (consistent accelerations, as at a remesh).
+
+    Parameters
+    ----------
+    run_dir : str or pathlib.Path
+        The run folder simulate(out_dir=run_dir) wrote.
+    t_end : float, default None
+        End time [s] (None: the original run's t_end).
+    progress : bool, default True
+        Show a progress line on stderr.
+    **options
+        Further keywords for simulate (not out_dir, output_interval, h or state, which are
+        the run's); loop_following, remesh_interval and moving_mesh default to the original
+        run's.
+
+    Returns
+    -------
+    Solution
+        The whole Solution from t = 0.
+
+    Raises
+    ------
+    ValueError
+        For a run of several balance ropes, of separate hoisting ropes (tension_balancing =
+        false) or of another backend, a damaged checkpoint, or a t_end the run already
+        reached.
+    FileNotFoundError
+        When run_dir holds no resumable run.
+    SimulationError
+        When the time integration stops before t_end (as simulate).
+    """
     snap, meta, part = read_checkpoint(run_dir)
     if part.scenario.balance_rope.count > 1 or part.scenario.balance_rope.ropes:
         raise ValueError(f"{run_dir}: resuming a run with several balance ropes "
@@ -1035,54 +1096,109 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
              hoist_options=None,
              loop_following=None, remesh_interval=None, chart_following=True,
              moving_mesh=None, newton_options=None, state=None) -> Solution:
-    """Integrate the hoist from the static state at t = 0 to t_end with Exudyn; returns a
-    Solution (backend "exudyn", same fields as the reference backend).
+    """Integrate the hoist from the static state at t = 0 to t_end with Exudyn.
 
-    output_interval: default scenario.output.interval (rounded to whole steps); h / rho_inf
-    override scenario.solver; static: a StaticSolution to start from (default:
-    plugin.static.solve_static); out_dir: ``solution.partial.npz`` and ``checkpoint.npz``
-    written at the first output after every ``save_every`` simulated seconds (default 5; 0: at
-    every output) and, if ``save_every_wall`` is given, also after that many wall seconds
-    without a save (progress.SavePolicy; the partial file is removed at the end, when
-    ``solution.npz`` is written there; the folder is locked for the run, runfolder.py);
-    hoist_options: keywords for add_hoist;
-    newton_rtol (default scenario.solver.newton_rtol), newton_atol: Newton tolerances;
-    modified_newton: True (modified Newton, a Jacobian per step), False (full Newton) or
-    "adaptive" (default, _NewtonPolicy: modified, and full Newton for a while wherever more
-    than 30 % of an output interval's steps had to fall back to it).
-    info: q_CL0/q_CR0 (static conveyance displacements), balance_load_left/right, static end
-    torques, wall times, steps, Newton iterations, wall_per_simulated_second.
-    moving_mesh: the balance rope on the axially moving mesh (exuhoist/moving_mesh.py: the
-    loop's fine part stays put while the rope's material flows through it; the whole rope in
-    one Exudyn object, plugin/rope_element.py); None (default): the moving mesh wherever
-    :func:`moving_mesh_default` allows it (each balance rope with parts I and IX of equal elements,
-    no loop-following or fixed mesh asked for), else Exudyn's cable elements; False: Exudyn's
-    cable elements (on the loop-following mesh where the mesh allows it). The two descriptions
-    converge to the same motion as the bend is refined; on Table 2's 0.2 m elements the moving
-    mesh's Kelvin-Voigt damping, read in material strain rates of a rope flowing through the
-    bend's bending boundary layer (about sqrt(EI / T) long), makes the loop's in-plane
-    extremes differ slightly more from a fine mesh (README, mesh study).
-    loop_following: move the fine part V onto the loop at output times at least
-    ``remesh_interval`` apart (default every output interval; remesh_loop_following, then a
-    solver restart from the remapped state with consistent accelerations); None = when the
-    mesh allows it. balance_rope.s becomes (nt, n) once a remesh happened; info as in the
-    reference backend
-    (remesh_times, remesh_k, remesh_energy_jump, remesh_force_jump, ...).
-    chart_following: at every output check whether a node's tangent came within 37 degrees (asin 0.6) of
-    the singular axis of the frame's chart and if so move to the best chart (switch_chart,
-    kinematics.py "Charts"; a solver restart as after a remesh): the loop may turn about the
-    vertical in a big swing, and the paper's Eq. 8 frame is singular for a tangent along Z.
-    Stored phi and end twist rates are always in the paper's chart (kinematics.twist_in_chart;
-    undefined only where the tangent is along Z); info chart_switches lists the switches.
-    A list of (t, psi) pairs instead forces those switches (at the first output at or after
-    each t; for tests and studies) and no others.
+    The output loop is run_loop.drive with this backend's stepper (_ExudynStepper).
     Checkpoints: with out_dir, ``checkpoint.npz`` (the full state at the last output, see
     _snapshot) is written with every partial file, at the end, and when the run is interrupted
     (KeyboardInterrupt, e.g. Ctrl-C, or SIGTERM through the CLI): ``resume(out_dir)``
     continues it (or extends a finished run to a later t_end).
-    state: the run_loop.RunState of a checkpoint to continue from (resume() builds it from the
-    run folder, with the checkpoint's arrays and the outputs so far); None: a run from t = 0.
-    The output loop itself is run_loop.drive with this backend's stepper (_ExudynStepper).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The hoist and its trip, solver and output settings.
+    t_end : float
+        End time [s].
+    progress : bool, default True
+        Show a progress line on stderr (progress.Progress).
+    out_dir : str or pathlib.Path, default None
+        Run folder: ``solution.partial.npz`` and ``checkpoint.npz`` are written at the first
+        output after every ``save_every`` simulated seconds and, if ``save_every_wall`` is
+        given, also after that many wall seconds without a save (progress.SavePolicy); the
+        partial file is removed at the end, when ``solution.npz`` is written there. The folder
+        is locked for the run (runfolder.py). None: nothing is written.
+    output_interval : float, default None
+        Output interval [s] (None: scenario.output.interval), rounded to whole steps.
+    h : float, default None
+        Time step [s]; overrides scenario.solver.h.
+    rho_inf : float, default None
+        Spectral radius at infinity; overrides scenario.solver.rho_inf.
+    newton_atol : float, default 1e-4
+        Absolute Newton tolerance.
+    newton_rtol : float, default None
+        Relative Newton tolerance (None: scenario.solver.newton_rtol).
+    modified_newton : {True, False, 'adaptive'}, default 'adaptive'
+        True: modified Newton, a Jacobian per step; False: full Newton; 'adaptive'
+        (_NewtonPolicy): modified, and full Newton for a while wherever more than 30 % of an
+        output interval's steps had to fall back to it.
+    static : StaticSolution, default None
+        The static solution to start from (None: plugin.static.solve_static).
+    save_every : float, default 5
+        Simulated seconds between saves to out_dir (0: at every output).
+    save_every_wall : float, default None
+        Wall seconds without a save after which out_dir is saved too (None: no such saves).
+    verbose : int, default 0
+        Exudyn's timeIntegration.verboseMode; < 0: timers only (show.computationTime).
+    hoist_options : dict, default None
+        Keywords for add_hoist.
+    loop_following : bool or None, default None
+        True: move the fine part V onto the loop at output times at least ``remesh_interval``
+        apart (remesh_loop_following, then a solver restart from the remapped state with
+        consistent accelerations); balance_rope.s becomes (nt, n) once a remesh happened;
+        info as in the reference backend (remesh_times, remesh_k, remesh_energy_jump,
+        remesh_force_jump, ...). None: when the mesh allows it (and the moving mesh is not
+        used). False: a fixed mesh.
+    remesh_interval : float, default None
+        Least time [s] between remeshes of loop_following (None: every output interval).
+    chart_following : bool or list of (float, float), default True
+        True: at every output check whether a node's tangent came within 37 degrees
+        (asin 0.6) of the singular axis of the frame's chart and if so move to the best chart
+        (switch_chart, kinematics.py "Charts"; a solver restart as after a remesh): the loop
+        may turn about the vertical in a big swing, and the paper's Eq. 8 frame is singular
+        for a tangent along Z. Stored phi and end twist rates are always in the paper's chart
+        (kinematics.twist_in_chart; undefined only where the tangent is along Z); info
+        chart_switches lists the switches. A list of (t, psi) pairs instead forces those
+        switches (at the first output at or after each t; for tests and studies) and no
+        others.
+    moving_mesh : bool or None, default None
+        True: the balance rope on the axially moving mesh (exuhoist/moving_mesh.py: the
+        loop's fine part stays put while the rope's material flows through it; the whole
+        rope in one Exudyn object, plugin/rope_element.py; no Jacobian update forced per
+        step). None: the moving mesh wherever :func:`moving_mesh_default` allows it (each
+        balance rope with parts I and IX of equal elements, no loop-following or fixed mesh
+        asked for), else Exudyn's cable elements. False: Exudyn's cable elements (on the
+        loop-following mesh where the mesh allows it). The two descriptions converge to the
+        same motion as the bend is refined; on Table 2's 0.2 m elements the moving mesh's
+        Kelvin-Voigt damping, read in material strain rates of a rope flowing through the
+        bend's bending boundary layer (about sqrt(EI / T) long), makes the loop's in-plane
+        extremes differ slightly more from a fine mesh (README, mesh study).
+    newton_options : dict, default None
+        Exudyn Newton settings (ss.timeIntegration.newton attribute names) set after
+        hoist_settings.
+    state : run_loop.RunState, default None
+        The state of a checkpoint to continue from (resume() builds it from the run folder,
+        with the checkpoint's arrays and the outputs so far); None: a run from t = 0.
+
+    Returns
+    -------
+    Solution
+        Backend "exudyn", the same fields as the reference backend. ``info``: q_CL0/q_CR0
+        (static conveyance displacements), balance_load_left/right, static end torques, wall
+        times, steps, Newton iterations, wall_per_simulated_second, and the remesh and chart
+        entries above.
+
+    Raises
+    ------
+    ValueError
+        For settings that do not fit: moving_mesh with loop_following, an unknown
+        modified_newton or newton_options name, loop_following on a mesh without equal
+        elements in parts I and IX or with mass_update='constant', a ``state`` of another h
+        or output interval or already at t_end. runfolder.RunFolderError (a ValueError) when
+        out_dir is in use by another run.
+    SimulationError
+        When the time integration stops before t_end (its ``partial`` holds the Solution up
+        to the last output before the failure).
     """
     sv = scenario.solver
     grid = time_grid(t_end, sv.h if h is None else h,

@@ -56,6 +56,13 @@ def solve_dynamic(mbs, items, simulationSettings):
     ------
     exudyn.SolverError
         When the solver does not reach the end time.
+    ValueError
+        When mbs is not assembled.
+    TypeError
+        When items are not HoistItems, BalanceRopeItems or HoistingRopeItems.
+    RuntimeError
+        When mbs.SetPostNewtonUserFunction replaced the RBRSDs' PostNewton chain
+        (rbrsd.check_post_newton).
     """
     if not mbs.systemIsConsistent:
         raise ValueError("solve_dynamic: the system is not assembled (call mbs.Assemble() first)")

@@ -171,19 +171,49 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
                  progress=False):
     """Static equilibrium of the balance rope at t = 0 with Exudyn (module docstring).
 
-    load_steps: static load steps of the gravity stage (adaptive); coupling_steps: homotopy
-    factors of Q_bc after the release; torque_steps: continuation steps of the end-torque pair
-    (default as the reference: max(ceil(mu |T_m| / 1 N m), static_load_steps // 4), capped at
-    4 static_load_steps; failed steps are retried with half the increment).
-    Returns a StaticSolution (backend "exudyn") with s, r, phi, q (8n, exuhoist order), axial
-    force and twisting moment at the nodes; ``info`` as the reference's (end torques, RBRSD
-    states, relative_end_twist_free, iterations, wall_time). return_system=True also returns the
-    StaticSystem (its state: the equilibrium, phi_0 = 0 gauge, i.e. before the mean shift).
-    progress: accepted for API symmetry with the reference (Exudyn prints with verbose > 0).
     Several balance ropes (balance_rope.count = N > 1, or per-rope overrides): each rope's own
     single-rope scenario is solved (identical ones once) and ``balance_ropes`` holds the states
     shifted to the attachments' Z offsets (exuhoist/rope_set.py solve_set_static: gravity along
     -Y, so a Z shift maps an equilibrium onto each rope); ``balance_rope`` is the first.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The hoist; its balance rope, geometry, RBRSD and solver settings are used.
+    load_steps : int, default 10
+        Static load steps of the gravity stage (adaptive).
+    coupling_steps : sequence of float, default (0.25, 0.5, 0.75, 1.0)
+        Homotopy factors of Q_bc after the release of the reference strain.
+    torque_steps : int, default None
+        Continuation steps of the end-torque pair; None: as the reference,
+        max(ceil(mu |T_m| / 1 N m), static_load_steps // 4), capped at 4 static_load_steps
+        (scenario.solver.static_load_steps). Failed steps are retried with half the increment.
+    newton_rtol : float, default 1e-6
+        Relative Newton tolerance of Exudyn's static solver.
+    newton_atol : float, default 1e-4
+        Absolute Newton tolerance.
+    verbose : int, default 0
+        Exudyn's staticSolver.verboseMode.
+    return_system : bool, default False
+        Also return the StaticSystem (its state: the equilibrium, phi_0 = 0 gauge, i.e.
+        before the mean shift); single balance rope only.
+    progress : bool, default False
+        Accepted for API symmetry with the reference (Exudyn prints with verbose > 0).
+
+    Returns
+    -------
+    StaticSolution or (StaticSolution, StaticSystem)
+        The StaticSolution (backend "exudyn") with s, r, phi, q (8n, exuhoist order), axial
+        force and twisting moment at the nodes; ``info`` as the reference's (end torques,
+        RBRSD states, relative_end_twist_free, iterations, wall_time). With return_system, the
+        pair.
+
+    Raises
+    ------
+    StaticSolveError
+        When Exudyn's static solver fails in a stage, or the twist gauge carries a torque.
+    ValueError
+        return_system with several balance ropes (one static system per rope).
     """
     from ..rope_set import is_rope_set, solve_set_static
     if is_rope_set(scenario):
