@@ -91,6 +91,51 @@ def test_energy_parts_match_the_numpy_reference():
     assert E2 == E
 
 
+def test_whole_rope_object_has_the_cables_energy():
+    """The whole-rope object (element="kernel") on a fixed mesh is the same discretisation as
+    the cable elements plus the torsion object: every energy part of the same state agrees to
+    round-off."""
+    X, V = _arc_state(LE)
+    SC, mbs, items = _rope(LE, X, V)
+    SCk, mbsk, itemsk = _rope(LE, X, V, element="kernel")
+    E_c, E_k = balance_rope_energy(mbs, items).as_dict(), balance_rope_energy(mbsk, itemsk).as_dict()
+    for k, v in E_c.items():
+        assert E_k[k] == pytest.approx(v, rel=1e-11, abs=1e-12 * abs(E_c["total"])), k
+
+
+def test_moving_mesh_energy_is_the_material_motions():
+    """A straight, stretched rope translating at V while the moving mesh slides along it at
+    c_dot: the nodal rates are V + c_dot r' (mesh rates), the material velocity is V, so the
+    translational kinetic energy is 1/2 rho L |V|^2 (L the material length), the axial energy
+    1/2 EA eps^2 L, no bending, gravity -rho g . int r ds (closed forms)."""
+    from exuhoist.mesh import BalanceRopeMesh
+    from exuhoist.moving_mesh import MeshMotion
+    n_el, L0, eps, cd = 8, 4.0, 2e-3, 0.7
+    le = np.full(n_el, L0 / n_el)
+    s = np.concatenate([[0.0], np.cumsum(le)])
+    d = np.array([0.6, -0.8, 0.0])
+    Vel = np.array([0.3, 0.1, -0.2])
+    X = np.zeros((n_el + 1, 8))
+    X[:, 0:3] = (1 + eps) * s[:, None] * d
+    X[:, 4:7] = (1 + eps) * d
+    V = np.zeros_like(X)
+    V[:, 0:3] = Vel + cd * (1 + eps) * d
+    mesh = BalanceRopeMesh(le, s, np.zeros(n_el, int), (L0,) + (0.0,) * 8, (n_el,) + (0,) * 8)
+    motion = MeshMotion(mesh, np.ones(n_el + 1), lambda t: (cd * t, cd, 0.0), 0.0, coarse=1.0)
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    items = add_balance_rope(mbs, le, P["Q_a"], P["Q_b"], P["Q_c"], P["Q_d"], P["EI"], P["rho"],
+                             J_M, 0.0, G, X, initial_velocities=V, show=False,
+                             element="kernel", motion=motion)
+    mbs.Assemble()
+    E = balance_rope_energy(mbs, items)
+    assert E.kinetic_translational == pytest.approx(0.5 * P["rho"] * L0 * Vel @ Vel, rel=1e-12)
+    assert E.axial == pytest.approx(0.5 * P["Q_a"] * eps ** 2 * L0, rel=1e-10)
+    assert abs(E.bending) < 1e-12 * E.axial
+    y_mean = (1 + eps) * d[1] * L0 / 2
+    assert E.gravity == pytest.approx(P["rho"] * G * y_mean * L0, rel=1e-12)
+
+
 def test_potential_is_the_potential_of_exudyns_forces():
     """At rest (no damping, no velocity terms) Exudyn's ODE2 right-hand side of the rope is
     minus the gradient of gravity + axial + bending + coupling/torsion: directional

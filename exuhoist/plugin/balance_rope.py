@@ -37,8 +37,8 @@ Items created by ``add_balance_rope``:
     returned as scipy CSR on a precomputed pattern. The derivative of
     M_rot(q) q_ddot w.r.t. q is left out (Exudyn gives the callback no q_ddot; it is
     O(J_m |q_ddot|), ~1e-4 of the translational inertia terms; modified Newton anyway).
-    Rotary mass (split remainder or callback): mass_update 'iteration' (default, exact: M_rot
-    of every Newton iterate; with the split mass the remainder (M_rot(q) - M0) q_tt of the
+    Rotary mass (split remainder or callback): mass_update 'iteration' (the default on the
+    cable path; the whole-rope object's is 'step'; exact: M_rot of every Newton iterate; with the split mass the remainder (M_rot(q) - M0) q_tt of the
     residual is evaluated matrix-free, torsion_kernel.rotary_inertia_elements, so it costs
     about what 'step' costs; the Jacobian's fM (M_rot - M0) once per Jacobian; with
     mass='callback' each call costs Exudyn a re-assembly of the system mass matrix), 'step'
@@ -48,8 +48,8 @@ Items created by ``add_balance_rope``:
     q_n+1 - q_pred = beta h^2 q_tt; for the stiff torsion modes, whose inertia is J_m alone and
     which no practical h resolves, beta h^2 q_tt does not shrink with h while q_tt grows like
     1/h^2, so the error grows as h shrinks; without numerical dissipation (rho_inf = 1) it
-    adds energy (docs/design.md "Energy at rho_inf = 1"), with rho_inf < 1 and the rope damping it is far
-    below the Newton tolerance), 'constant' (M_rot(q0) as a constant sparse massMatrix, no
+    adds energy (docs/design.md "Energy at rho_inf = 1"), with rho_inf < 1 and the rope
+    damping it is far below the Newton tolerance), 'constant' (M_rot(q0) as a constant sparse massMatrix, no
     remainder: only for small motions about the initial state: NOT for a trip, where the
     material runs through the loop and M_rot(r') turns with the tangent). f_qv is always the
     exact Lagrange term of M_rot(q).
@@ -819,6 +819,16 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
     if mass_update is None:
         mass_update = "step" if element == "kernel" else "iteration"
     if element == "kernel":
+        # the whole-rope object has one form of these: refuse others instead of ignoring them
+        fixed = dict(mass=(mass, "split"), n_gauss=(n_gauss, 5),
+                     jacobian_format=(jacobian_format, "csr"),
+                     strain_relative_to_reference=(strain_relative_to_reference, 0.0))
+        other = [f"{k}={v!r}" for k, (v, default) in fixed.items() if v != default]
+        if other:
+            raise ValueError(f"add_balance_rope(element='kernel') takes no {', '.join(other)}: "
+                             "the whole-rope object has the split mass, 5 Gauss points, CSR "
+                             "Jacobians and strains from the unstretched state; use "
+                             "element='cable' (with a moving mesh off: moving_mesh=False)")
         return _add_rope_object(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zeta_B,
                                 g, initial_coordinates, reference_coordinates,
                                 initial_velocities, mass_update, motion)

@@ -72,6 +72,9 @@ def add_rope_contact(mbs, balance_rope, params=None, **kw):
     """
     if params is None:
         params = ContactParameters(**kw)
+    elif kw:
+        raise TypeError(f"add_rope_contact: give params or keywords, not both (got params and "
+                        f"{', '.join(sorted(kw))})")
     ropes = list(balance_rope) if isinstance(balance_rope, (list, tuple)) else [balance_rope]
     nn = sum(b.n_nodes for b in ropes)
     if len(ropes) == 1:

@@ -18,7 +18,12 @@ element, CObjectANCFCable.cpp; eps_ref, kappa_ref from referenceAxialStrain and
 strainIsRelativeToReference), coupling and torsion as the torsion object
 (TorsionCoupling.strain_energy), the rotary mass as TorsionCoupling's M_rot(q) (the physical
 M_rot of the current state, whatever mass variant the object integrates with). Translational
-mass and gravity are integrated exactly (Hermite cubics). The energy of the rope alone: work
+mass and gravity are integrated exactly (Hermite cubics). The whole-rope object
+(add_balance_rope(element="kernel")) evaluates the same measures with its own section, on the
+material element lengths at the configuration's time; on the axially moving mesh the nodal
+rates are mesh rates, and the translational kinetic energy is that of the material velocity
+field (RopeElement.kinetic_energy), the rotary part 1/2 q_dot^T M_rot(q) q_dot as the object
+integrates it. The energy of the rope alone: work
 done on it by constraints that move (attachments during a trip) or by dampers and friction
 changes it; with fixed ends, zeta_B = 0 and no RBRSD friction the total is a constant of the
 motion.
@@ -116,17 +121,24 @@ def balance_rope_energy(mbs, items, q=None, q_t=None, configuration=None) -> Bal
     vo = np.asarray(q_t, float)[ltg]
     X = (qo + tc.ref)[tc.perm].reshape(-1, 8)          # absolute, exuhoist order
     V = vo[tc.perm].reshape(-1, 8)
-    le = np.asarray(br.element_lengths, float)
     objs = br.cable.objects
-    o0 = objs[0]
-    rho = _uniform_parameter(mbs, objs, "massPerLength")
-    EA = _uniform_parameter(mbs, objs, "axialStiffness")
-    EI = _uniform_parameter(mbs, objs, "bendingStiffness")
-    eps0 = _uniform_parameter(mbs, objs, "referenceAxialStrain")
-    f_ref = _uniform_parameter(mbs, objs, "strainIsRelativeToReference")
-    if int(mbs.GetObjectParameter(o0, "useReducedOrderIntegration")) != 0:
-        raise ValueError("balance_rope_energy: the cable elements use reduced integration; "
-                         "only useReducedOrderIntegration = 0 (5/3 Gauss points) is implemented")
+    whole = not objs                     # the whole-rope object (add_balance_rope(element="kernel"))
+    if whole:
+        # its own section and the material lengths at the configuration's time (moving mesh)
+        t = float(sd.GetTime(cfg))
+        le = np.asarray(tc.rates(t).L, float)
+        rho, EA, EI, eps0, f_ref = tc.rho, tc.Q_a, tc.EI, 0.0, 0.0
+    else:
+        le = np.asarray(br.element_lengths, float)
+        rho = _uniform_parameter(mbs, objs, "massPerLength")
+        EA = _uniform_parameter(mbs, objs, "axialStiffness")
+        EI = _uniform_parameter(mbs, objs, "bendingStiffness")
+        eps0 = _uniform_parameter(mbs, objs, "referenceAxialStrain")
+        f_ref = _uniform_parameter(mbs, objs, "strainIsRelativeToReference")
+        if int(mbs.GetObjectParameter(objs[0], "useReducedOrderIntegration")) != 0:
+            raise ValueError("balance_rope_energy: the cable elements use reduced integration; "
+                             "only useReducedOrderIntegration = 0 (5/3 Gauss points) is "
+                             "implemented")
 
     def nodal(A):                                       # element nodal r-parts (ne, 4, 3)
         return np.stack([A[:-1, 0:3], A[:-1, 4:7], A[1:, 0:3], A[1:, 4:7]], axis=1)
@@ -137,6 +149,9 @@ def balance_rope_energy(mbs, items, q=None, q_t=None, configuration=None) -> Bal
     N = kin.hermite(le, xi)[0]                          # (ne, ng, 4)
     rd = N @ Vr                                         # (ne, ng, 3)
     T_tr = 0.5 * rho * float(np.sum(le[:, None] * wg[None, :] * np.sum(rd * rd, axis=-1)))
+    if whole and tc.motion is not None:
+        # on the moving mesh the nodal rates are mesh rates: the material velocity field's
+        T_tr = tc.kinetic_energy(qo, vo, t)
     # rotary kinetic energy 1/2 v^T M_rot(q) v (Eq. 12, 22)
     T_rot = 0.0
     if tc.J_m != 0.0:
@@ -144,8 +159,11 @@ def balance_rope_energy(mbs, items, q=None, q_t=None, configuration=None) -> Bal
         T_rot = 0.5 * float(vo @ (M @ vo))
     # gravity: potential of the cables' LoadMassProportional (consistent: int N rho g dx)
     loads = br.cable.loads
-    gvec = (np.asarray(mbs.GetLoadParameter(loads[0], "loadVector"), float) if loads
-            else np.zeros(3))
+    if whole:
+        gvec = np.array([0.0, -tc.g, 0.0])
+    else:
+        gvec = (np.asarray(mbs.GetLoadParameter(loads[0], "loadVector"), float) if loads
+                else np.zeros(3))
     intN = np.stack([0.5 * le, le * le / 12.0, 0.5 * le, -le * le / 12.0], axis=1)   # int N dx
     V_g = -rho * float(np.einsum("ek,ekc,c->", intN, Xr, gvec))
     # axial and bending as ObjectANCFCable (CObjectANCFCable.cpp, ComputeODE2LHS)

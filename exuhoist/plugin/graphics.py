@@ -406,7 +406,19 @@ def add_hoist_graphics(mbs, items, **options):
     -------
     int
         The ground object's number.
+
+    Raises
+    ------
+    TypeError
+        For an option hoist_graphics_data does not take.
     """
+    import inspect
+    allowed = set(inspect.signature(hoist_graphics_data).parameters) - {"mbs", "items"}
+    unknown = sorted(set(options) - allowed)
+    if unknown:          # checked now: the renderer would call the drawing function much later
+        raise TypeError(f"add_hoist_graphics: unknown option(s) {', '.join(unknown)}; allowed: "
+                        f"{', '.join(sorted(allowed))}")
+
     def uf(mbs, itemNumber):
         return hoist_graphics_data(mbs, items, **options)
 

@@ -286,13 +286,13 @@ def add_rbrsd(mbs, coordinate, torque_limit, internal_torque, breakaway_torque=N
     T_b = T_F if breakaway_torque is None else abs(float(breakaway_torque))
     if T_b < T_F:
         raise ValueError("breakaway_torque must be >= torque_limit")
+    if stick_level not in ("velocity", "position"):       # checked before any item is added
+        raise ValueError("stick_level must be 'velocity' or 'position'")
+    vel = stick_level == "velocity"
+    q0 = float(np.atleast_1d(mbs.GetNodeParameter(node, "initialCoordinates"))[idx])
     m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=idx))
     gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))
     gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))
-    q0 = float(np.atleast_1d(mbs.GetNodeParameter(node, "initialCoordinates"))[idx])
-    vel = stick_level == "velocity"
-    if stick_level not in ("velocity", "position"):
-        raise ValueError("stick_level must be 'velocity' or 'position'")
     c = mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[gm, m], offset=0.0 if vel else q0,
                                                velocityLevel=vel,
                                                activeConnector=bool(stick), name=name,

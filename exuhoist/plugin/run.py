@@ -823,13 +823,17 @@ def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
     ------
     ValueError
         For a run of several balance ropes, of separate hoisting ropes (tension_balancing =
-        false) or of another backend, a damaged checkpoint, or a t_end the run already
-        reached.
+        false) or of another backend, a damaged checkpoint, a t_end the run already reached,
+        or one of the run's own out_dir, output_interval, h, state among the options.
     FileNotFoundError
         When run_dir holds no resumable run.
     SimulationError
         When the time integration stops before t_end (as simulate).
     """
+    fixed = sorted(set(options) & {"out_dir", "output_interval", "h", "state"})
+    if fixed:
+        raise ValueError(f"resume: {', '.join(fixed)} are the stored run's (its folder, output "
+                         f"interval and step) and cannot be changed on resume")
     snap, meta, part = read_checkpoint(run_dir)
     if part.scenario.balance_rope.count > 1 or part.scenario.balance_rope.ropes:
         raise ValueError(f"{run_dir}: resuming a run with several balance ropes "

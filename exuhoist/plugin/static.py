@@ -65,7 +65,8 @@ class StaticSystem:
     ss: object
     iterations: int = 0
 
-    def solve(self, label, load_steps=1, use_load_factor=False):
+    def solve(self, label, load_steps=1, use_load_factor=False, remedy=None):
+        """One static solve of the current stage; ``remedy``: what to try when it fails."""
         st = self.ss.staticSolver
         st.numberOfLoadSteps = int(load_steps)
         st.useLoadFactor = bool(use_load_factor)
@@ -73,8 +74,8 @@ class StaticSystem:
         ok = solver.SolveSystem(self.mbs, self.ss)
         self.iterations += int(solver.it.newtonStepsCount)
         if not ok:
-            raise StaticSolveError(f"Exudyn static solver failed in stage '{label}'; try more "
-                                   f"load steps (solver.static_load_steps)")
+            raise StaticSolveError(f"Exudyn static solver failed in stage '{label}'"
+                                   + (f"; {remedy}" if remedy else ""))
         sd = self.mbs.systemData
         sd.SetODE2Coordinates(sd.GetODE2Coordinates(), exu.ConfigurationType.Initial)
         return ok
@@ -103,7 +104,9 @@ class StaticSystem:
             q_prev = self.state()
             apply(target)
             try:
-                self.solve(f"{label} {target:.6g} (of {lam1:.6g})")
+                self.solve(f"{label} {target:.6g} (of {lam1:.6g})",
+                           remedy="try more steps (torque_steps=, or the scenario's "
+                                  "solver.static_load_steps)")
             except StaticSolveError:
                 cuts += 1
                 if cuts > max_cuts:
@@ -233,13 +236,15 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
     # 1. stress-free U reference, gravity in load steps, coupling off; 2. release the reference
     # strain; 3. coupling Q_bc switched on by continuation (homotopy factor 0 -> 1)
     tc.coupling_factor = 0.0
-    sys_.solve("gravity on the stress-free U", load_steps, use_load_factor=True)
+    sys_.solve("gravity on the stress-free U", load_steps, use_load_factor=True,
+               remedy=f"try more load steps (solve_static(load_steps=...), now {load_steps})")
     for o in items.cable.objects:
         mbs.SetObjectParameter(o, "strainIsRelativeToReference", 0.0)
     sys_.solve("release of the reference strain")
     for c in coupling_steps:
         tc.coupling_factor = float(c)
-        sys_.solve(f"coupling continuation {c:g}")
+        sys_.solve(f"coupling continuation {c:g}",
+                   remedy="try finer coupling steps (solve_static(coupling_steps=...))")
     X = sys_.coordinates()
     iL, iR = items.coupling.perm[3], items.coupling.perm[8 * (nn - 1) + 3]   # object-local phi
     f = sys_.internal_force()
