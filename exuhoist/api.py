@@ -154,15 +154,18 @@ def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = Tru
 def resume(run_dir, t_end=None, progress: bool = True, **options):
     """Continue the interrupted run stored in ``run_dir`` (``simulate(..., out_dir=run_dir)``),
     or extend a finished one to a later ``t_end``; returns the whole Solution from t = 0.
-    Exudyn backend (the run folder records which backend wrote it)."""
+    The backend is the one that wrote the run (the checkpoint's meta, else the stored
+    solution's ``backend``): plugin.run.resume or reference.run.resume."""
     from pathlib import Path
     from . import runfolder
+    from .run_loop import checkpoint_backend
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise FileNotFoundError(f"{run_dir}: no such run folder")
     if not (run_dir / "checkpoint.npz").exists():
         raise FileNotFoundError(_no_checkpoint(run_dir))
-    module = _backend_module("exudyn", "run")
+    backend = checkpoint_backend(run_dir)
+    module = _backend_module(backend if backend in BACKENDS else "exudyn", "run")
     runfolder.prepare(run_dir)
     with runfolder.run_lock(run_dir):
         return module.resume(run_dir, t_end=t_end, progress=progress, **options)
@@ -180,8 +183,11 @@ def _no_checkpoint(run_dir) -> str:
             except Exception:          # noqa: BLE001 - only for the message
                 backend = "?"
             if backend == "numpy":
-                return (f"{run_dir} holds a run of the numpy backend ({name}), which writes no "
-                        f"checkpoint: only exudyn-backend runs can be resumed; run it again")
+                return (f"{run_dir} holds a run of the numpy backend ({name}) but no "
+                        f"checkpoint.npz: runs of several balance ropes, of separate hoisting "
+                        f"ropes or with a given system, initial state, trip or static solution "
+                        f"write none, or the checkpoint was "
+                        f"removed; run it again")
             return (f"{run_dir} has {name} but no checkpoint.npz: the checkpoint was removed or "
                     f"the run was written by an older exuhoist; run it again")
     return (f"{run_dir} holds no checkpoint.npz: no run was made here, or it was stopped (killed) "

@@ -199,7 +199,7 @@ def cmd_run(args) -> int:
                  if v is not None]
         if given:
             raise ScenarioError(f"--resume continues the run stored in {args.resume} with its own "
-                                f"scenario, output interval, backend (exudyn) and folder: leave out "
+                                f"scenario, output interval, backend and folder: leave out "
                                 f"{', '.join(given)}")
         if args.t_end is not None:
             _positive_time(args.t_end)
@@ -539,12 +539,11 @@ def main(argv=None) -> int:
     a.add_argument("--force", action="store_true",
                    help="replace another scenario's results in the output folder")
     a.add_argument("--checkpoint-every", type=_seconds, default=SAVE_EVERY, metavar="SECONDS",
-                   help="simulated seconds between checkpoints (solution.partial.npz and, "
-                        "exudyn backend, checkpoint.npz; 0: at every output; default "
-                        "%(default)g)")
+                   help="simulated seconds between checkpoints (solution.partial.npz and "
+                        "checkpoint.npz; 0: at every output; default %(default)g)")
     a.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the interrupted (or extend the finished) run stored in DIR "
-                        "(exudyn backend); --t-end sets the new end time")
+                        "(with the backend that wrote it); --t-end sets the new end time")
     a.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="change one scenario field (dotted key, value as TOML, e.g. "
                         "rbrsd.mu=0.05); repeatable")

@@ -33,12 +33,13 @@ import numpy as np
 
 from .clearance import clearance_info
 from .hoisting_rope_set import rope_tension_channels
-from .progress import PARTIAL_NAME, SimulationError
+from .progress import CHECKPOINT_NAME, PARTIAL_NAME, SimulationError
 from .records import ChartSwitch, RemeshRecord
 from .solution import BalanceRopeHistory, Solution, chart_info, contact_info, node_s_history
 
 __all__ = ["RunState", "Recorder", "Stepper", "StepFailure", "StopRequest", "drive",
-           "CHANNELS"]
+           "CHANNELS", "write_checkpoint", "read_checkpoint", "checkpoint_backend",
+           "first_outputs"]
 
 
 # ------------------------------------------------------------------------------ run state
@@ -123,6 +124,115 @@ class RunState:
                    resumed_from=t,
                    settings={k: v for k, v in meta.items() if k not in _STATE_KEYS},
                    snapshot=snapshot, records=records)
+
+
+# ------------------------------------------------------------------------------ checkpoint file
+def write_checkpoint(out_dir, snap, meta):
+    """checkpoint.npz in out_dir: the backend's state arrays ``snap`` and a JSON string of the
+    run's bookkeeping ``meta`` (RunState.to_meta; written atomically, like the solution
+    files)."""
+    import json
+    from .runfolder import atomic_write
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    arrays = {k: np.asarray(v) for k, v in snap.items()}
+    meta_json = np.array(json.dumps(meta, default=_json_default))
+    atomic_write(out_dir / CHECKPOINT_NAME,
+                 lambda f: np.savez_compressed(f, meta_json=meta_json, **arrays))
+
+
+def _json_default(x):
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(f"not JSON serialisable: {type(x)}")
+
+
+def read_checkpoint(run_dir, arrays=(), meta_keys=()):
+    """(snapshot dict, meta dict, partial Solution) of a run folder (an interrupted run:
+    solution.partial.npz; a finished one: solution.npz); ``arrays`` / ``meta_keys``: the
+    snapshot arrays and meta entries the backend needs (their absence: a damaged checkpoint).
+    Raises FileNotFoundError / ValueError with the reason when the folder cannot be resumed."""
+    import json
+    from .solution import SolutionFileError, _read_npz, load
+    run_dir = Path(run_dir)
+    path = run_dir / CHECKPOINT_NAME
+    if not path.exists():
+        raise FileNotFoundError(f"{path} not found: {run_dir} holds no resumable run (a run "
+                                f"writes its checkpoint every save_every simulated seconds, 5 by "
+                                f"default)")
+    try:
+        z = _read_npz(path)
+        snap = {k: z[k] for k in z if k != "meta_json"}
+        meta = json.loads(str(z["meta_json"]))
+        snap["t"], snap["k_out"] = float(snap["t"]), int(snap["k_out"])
+        missing = [k for k in arrays if k not in snap] + [k for k in meta_keys if k not in meta]
+        if missing:
+            raise KeyError(", ".join(missing))
+    except (SolutionFileError, KeyError, ValueError, TypeError) as exc:
+        why = f"missing {exc.args[0]}" if isinstance(exc, KeyError) else str(exc).replace(f"{path}: ", "")
+        kept = [n for n in (PARTIAL_NAME, "solution.npz") if (run_dir / n).exists()]
+        raise ValueError(f"{path} is damaged ({why}): this run cannot be resumed; start it "
+                         f"again" + (f" (its outputs so far are in {kept[0]})" if kept else "")) \
+            from None
+    k = snap["k_out"]
+    for name in (PARTIAL_NAME, "solution.npz"):
+        f = run_dir / name
+        if f.exists():
+            sol = load(f)
+            # the partial file is written just before the checkpoint: after a kill between the
+            # two it may already hold outputs past the checkpoint; they are recomputed
+            if sol.t.size > k and abs(float(sol.t[k]) - snap["t"]) <= 1e-9 * max(1.0, snap["t"]):
+                return snap, meta, first_outputs(sol, k + 1)
+    raise ValueError(f"{run_dir}: no solution file holds the outputs up to the checkpoint time "
+                     f"t = {snap['t']:g} s (expected {PARTIAL_NAME} or solution.npz)")
+
+
+def checkpoint_backend(run_dir):
+    """The backend ("exudyn" / "numpy") that wrote the run in run_dir: the checkpoint meta's
+    ``backend`` (a checkpoint without it is Exudyn's), else the stored solution's; None when
+    neither can be read."""
+    import json
+    run_dir = Path(run_dir)
+    try:
+        with np.load(run_dir / CHECKPOINT_NAME, allow_pickle=False) as z:
+            return str(json.loads(str(z["meta_json"])).get("backend", "exudyn"))
+    except Exception:              # noqa: BLE001 - a damaged checkpoint: ask the solution files
+        pass
+    for name in (PARTIAL_NAME, "solution.npz"):
+        try:
+            with np.load(run_dir / name, allow_pickle=False) as z:
+                return str(z["backend"])
+        except Exception:          # noqa: BLE001
+            continue
+    return None
+
+
+def first_outputs(sol, n):
+    """The Solution with its first n outputs (itself when it has n)."""
+    if sol.t.size == n:
+        return sol
+    import dataclasses
+    s = np.asarray(sol.balance_rope.s)
+    br = BalanceRopeHistory(s[:n] if s.ndim == 2 else s, sol.balance_rope.r[:n],
+                            sol.balance_rope.phi[:n])
+    info = dict(sol.info)
+    for key in ("contact_count", "contact_overlap", "contact_force"):
+        if key in info:
+            info[key] = info[key][:n]
+    cut = lambda x: None if x is None else x[:n]
+    return dataclasses.replace(
+        sol, t=sol.t[:n], conveyance=sol.conveyance[:n], balance_rope=br,
+        end_twist_rate=sol.end_twist_rate[:n], rbrsd_slip=sol.rbrsd_slip[:n],
+        rbrsd_torque=sol.rbrsd_torque[:n], info=info,
+        hoisting_left=cut(sol.hoisting_left), hoisting_right=cut(sol.hoisting_right),
+        **{name: cut(getattr(sol, name, None)) for name in _TENSION_CHANNELS})
+
+
+#: the per-output channels of a Solution beside the balance rope's (first_outputs cuts them too)
+_TENSION_CHANNELS = ("sheave_tension", "conveyance_tension", "conveyance_acceleration",
+                     "attachment_force", "rope_sheave_tension", "rope_conveyance_tension")
 
 
 # ------------------------------------------------------------------------------ recorder

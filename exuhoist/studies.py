@@ -11,11 +11,12 @@ Each case runs through :func:`exuhoist.simulate` (or :func:`exuhoist.resume` fro
 checkpoint) on a Dask worker and is summarised by :func:`exuhoist.analysis.summary`: a sweep is
 many runs of the one solver, never a second one. Every case keeps its folder
 ``DIR/cases/<id>/``: ``scenario.toml``, ``solution.npz`` (``solution.partial.npz`` and
-``checkpoint.npz`` while it runs, Exudyn backend), ``summary.json``, ``log.txt`` and
+``checkpoint.npz`` while it runs), ``summary.json``, ``log.txt`` and
 ``case.json`` (status, message, wall time, metrics; written last). ``DIR/sweep.json`` holds the
 sweep's definition and its hash: a folder that holds another sweep is refused, the same sweep
 started again skips the finished cases (``ok``, ``invalid``, ``failed``) and continues the
-partial ones from their checkpoint (the NumPy backend has none: its partial cases start again).
+partial ones from their checkpoint (either backend; a case that wrote none, e.g. a NumPy run of
+several balance ropes, starts again).
 
 Status of a case: ``ok``; ``invalid``: the scenario rejects its updates (ScenarioError) or its
 time grid (end time, step, output interval), found before anything runs; ``failed``: the
@@ -63,7 +64,7 @@ __all__ = ["sweep", "SweepSpec", "read_sweep", "expand_cases", "run_case", "case
 STATUSES = ("ok", "invalid", "failed")
 MANIFEST = "sweep.json"
 CASE_RECORD = "case.json"
-#: simulated seconds between checkpoints of a case (Exudyn backend): a killed sweep loses at
+#: simulated seconds between checkpoints of a case: a killed sweep loses at
 #: most this much of each running case
 CHECKPOINT_EVERY = 1.0
 
@@ -374,7 +375,7 @@ def run_case(case_dir, case_id, updates, t_end, backend,
     """Run one case in its folder (on a Dask worker) and return its results row.
 
     The scenario is ``case_dir/scenario.toml``. A stored solution that reaches t_end is only
-    summarised; a checkpoint (Exudyn backend) is continued with :func:`exuhoist.resume`;
+    summarised; a checkpoint (either backend) is continued with :func:`exuhoist.resume`;
     otherwise :func:`exuhoist.simulate` runs from t = 0 with ``out_dir=case_dir``. Its
     progress, warnings and messages go to ``log.txt`` (appended: a continued case keeps the
     story of each attempt). Solver failures (and a failing summary) give status ``failed``
@@ -401,7 +402,7 @@ def run_case(case_dir, case_id, updates, t_end, backend,
                 sol = _finished_solution(case_dir, t_end)
                 if sol is not None:
                     log("solution.npz already reaches t_end: summarising it")
-                elif backend == "exudyn" and (case_dir / "checkpoint.npz").exists():
+                elif (case_dir / "checkpoint.npz").exists():
                     log("continuing from checkpoint.npz")
                     sol = exuhoist.resume(case_dir, t_end=t_end, progress=True,
                                           save_every=checkpoint_every)

@@ -411,7 +411,7 @@ def test_resume_says_why_a_folder_cannot_be_resumed(tmp_path, capsys):
     numpy_run.mkdir()
     _fake_solution(PAPER, backend="numpy").save(numpy_run / "solution.partial.npz")
     assert main(["run", "--resume", str(numpy_run)]) == 2
-    _one_line_error(capsys, "numpy backend", "only exudyn-backend runs can be resumed")
+    _one_line_error(capsys, "numpy backend", "no checkpoint.npz")
 
 
 def test_truncated_solution_files_and_render_on_garbage(tmp_path, capsys):

@@ -26,7 +26,7 @@ def test_option_classes_name_every_keyword_of_each_backend():
     from exuhoist.plugin.run import simulate as exudyn_simulate
     from exuhoist.reference.run import simulate as numpy_simulate
     for func, cls, internal in ((exudyn_simulate, ExudynOptions, {"state"}),
-                                (numpy_simulate, NumpyOptions, set())):
+                                (numpy_simulate, NumpyOptions, {"state"})):
         own = set(cls.__dataclass_fields__) - {"system_options"}
         assert not own & SHARED
         assert _keywords(func) - internal == own | SHARED, cls.__name__

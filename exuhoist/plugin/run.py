@@ -32,7 +32,7 @@ from ..kinematics import (chain_energy, chart_schedule, choose_chart, remap_char
                           singular_distance, twist_in_chart)
 from ..mesh import (loop_coordinate, loop_following_available, shift_and_remap, shift_plan,
                     shifted_mesh)
-from ..solution import BalanceRopeHistory, BalanceRopeState, Solution, remesh_info
+from ..solution import BalanceRopeState, Solution, remesh_info
 from .cable import dynamic_settings
 from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
@@ -41,8 +41,10 @@ from ..timegrid import time_grid
 from ..progress import (CHECKPOINT_NAME, PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy,
                         SimulationError)
 from ..records import ChartSwitch, RemeshRecord
-from ..run_loop import Recorder, RunState, StepFailure, Stepper, drive
-from ..runfolder import atomic_write, locked
+from ..run_loop import Recorder, RunState, StepFailure, Stepper, drive, first_outputs, \
+    write_checkpoint
+from ..run_loop import read_checkpoint as _read_checkpoint
+from ..runfolder import locked
 from .rbrsd import attach_solver, configure_settings
 from ..tension import rope_end_tensions
 from ..trip import stored_trip
@@ -676,84 +678,22 @@ def _restore_motion(items, snap):
 
 def _write_checkpoint(out_dir, snap, meta):
     """checkpoint.npz: the state arrays of _snapshot and a JSON string of run bookkeeping
-    (written atomically, like the solution files)."""
-    import json
-    out_dir.mkdir(parents=True, exist_ok=True)
-    arrays = {k: np.asarray(v) for k, v in snap.items()}
-    meta_json = np.array(json.dumps(meta, default=_json_default))
-    atomic_write(out_dir / CHECKPOINT_NAME,
-                 lambda f: np.savez_compressed(f, meta_json=meta_json, **arrays))
-
-
-def _json_default(x):
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    raise TypeError(f"not JSON serialisable: {type(x)}")
+    (run_loop.write_checkpoint: written atomically, like the solution files)."""
+    write_checkpoint(out_dir, snap, meta)
 
 
 def read_checkpoint(run_dir):
     """(snapshot dict, meta dict, partial Solution) of a run folder written by simulate(out_dir=)
     (an interrupted run: solution.partial.npz; a finished one: solution.npz). Raises
     FileNotFoundError / ValueError with the reason when the folder cannot be resumed."""
-    import json
-    from ..solution import SolutionFileError, _read_npz, load
-    run_dir = Path(run_dir)
-    path = run_dir / CHECKPOINT_NAME
-    if not path.exists():
-        raise FileNotFoundError(f"{path} not found: {run_dir} holds no resumable run (a run "
-                                f"writes its checkpoint every save_every simulated seconds, 5 by "
-                                f"default)")
-    try:
-        z = _read_npz(path)
-        snap = {k: z[k] for k in z if k != "meta_json"}
-        meta = json.loads(str(z["meta_json"]))
-        snap["t"], snap["k_out"] = float(snap["t"]), int(snap["k_out"])
-        missing = [k for k in ("q", "q_t", "data", "element_lengths", "stick", "direction")
-                   if k not in snap] + \
-                  [k for k in ("t_end", "h", "output_interval", "remeshes", "counts", "next_check",
-                               "next_save", "wall_integration", "rbrsd_switches",
-                               "loop_following", "remesh_interval") if k not in meta]
-        if missing:
-            raise KeyError(", ".join(missing))
-    except (SolutionFileError, KeyError, ValueError, TypeError) as exc:
-        why = f"missing {exc.args[0]}" if isinstance(exc, KeyError) else str(exc).replace(f"{path}: ", "")
-        kept = [n for n in (PARTIAL_NAME, "solution.npz") if (run_dir / n).exists()]
-        raise ValueError(f"{path} is damaged ({why}): this run cannot be resumed; start it "
-                         f"again" + (f" (its outputs so far are in {kept[0]})" if kept else "")) \
-            from None
-    k = snap["k_out"]
-    for name in (PARTIAL_NAME, "solution.npz"):
-        f = run_dir / name
-        if f.exists():
-            sol = load(f)
-            # the partial file is written just before the checkpoint: after a kill between the
-            # two it may already hold outputs past the checkpoint; they are recomputed
-            if sol.t.size > k and abs(float(sol.t[k]) - snap["t"]) <= 1e-9 * max(1.0, snap["t"]):
-                return snap, meta, _first_outputs(sol, k + 1)
-    raise ValueError(f"{run_dir}: no solution file holds the outputs up to the checkpoint time "
-                     f"t = {snap['t']:g} s (expected {PARTIAL_NAME} or solution.npz)")
+    return _read_checkpoint(
+        run_dir, arrays=("q", "q_t", "data", "element_lengths", "stick", "direction"),
+        meta_keys=("t_end", "h", "output_interval", "remeshes", "counts", "next_check",
+                   "next_save", "wall_integration", "rbrsd_switches", "loop_following",
+                   "remesh_interval"))
 
 
-def _first_outputs(sol, n):
-    """The Solution with its first n outputs (itself when it has n)."""
-    if sol.t.size == n:
-        return sol
-    import dataclasses
-    s = np.asarray(sol.balance_rope.s)
-    br = BalanceRopeHistory(s[:n] if s.ndim == 2 else s, sol.balance_rope.r[:n],
-                            sol.balance_rope.phi[:n])
-    info = dict(sol.info)
-    for key in ("contact_count", "contact_overlap", "contact_force"):
-        if key in info:
-            info[key] = info[key][:n]
-    return dataclasses.replace(
-        sol, t=sol.t[:n], conveyance=sol.conveyance[:n], balance_rope=br,
-        end_twist_rate=sol.end_twist_rate[:n], rbrsd_slip=sol.rbrsd_slip[:n],
-        rbrsd_torque=sol.rbrsd_torque[:n], info=info,
-        hoisting_left=None if sol.hoisting_left is None else sol.hoisting_left[:n],
-        hoisting_right=None if sol.hoisting_right is None else sol.hoisting_right[:n])
+_first_outputs = first_outputs
 
 
 def _restore(mbs, items, snap, state):

@@ -10,8 +10,10 @@ moved onto the U-loop (remesh_loop_following); q, v and the integrator's acc / a
 are remapped with the same linear Hermite map, so the integration continues without a restart.
 Several balance ropes (reference/rope_set.py): the set's system, each rope remeshed and its
 chart switched on its own (its RopeView), ropes 1..N-1 and the clearance recorded per output.
-The output loop (progress, partial saves, failures) is run_loop.drive with this backend's
-stepper (_ReferenceStepper).
+The output loop (progress, partial saves and checkpoints, failures, Ctrl-C) is run_loop.drive
+with this backend's stepper (_ReferenceStepper). A checkpoint (checkpoint.npz, _snapshot) holds
+the whole state the next step depends on, so that resume() continues an interrupted run as the
+uninterrupted one would have gone on (bit for bit with the default full Newton).
 """
 from __future__ import annotations
 
@@ -21,21 +23,23 @@ from pathlib import Path
 import numpy as np
 
 from ..kinematics import chart_schedule, choose_chart, remap_chart, singular_distance, twist_in_chart
-from ..mesh import (fine_part_centre, loop_coordinate, loop_following_available,
-                    shift_and_remap, shift_plan)
+from ..mesh import (BalanceRopeMesh, fine_part_centre, loop_coordinate,
+                    loop_following_available, shift_and_remap, shift_plan, shifted_mesh)
 from ..solution import Solution, chart_info, remesh_info
 from ..tension import rope_end_tensions
 from ..timegrid import time_grid
 from ..trip import stored_trip
-from ..progress import PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy
+from ..progress import CHECKPOINT_NAME, PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy
 from ..records import ChartSwitch, RemeshRecord
 from ..rope_set import is_rope_set
-from ..run_loop import Recorder, RunState, StepFailure, Stepper, drive
+from ..run_loop import (Recorder, RunState, StepFailure, Stepper, drive, read_checkpoint as
+                        _read_checkpoint, write_checkpoint)
 from ..runfolder import locked
 from .genalpha import GeneralizedAlpha, NewtonFailure, NewtonOptions
 from .system import HoistSystem
 
-__all__ = ["simulate", "make_integrator", "remesh_loop_following", "switch_chart"]
+__all__ = ["simulate", "resume", "read_checkpoint", "make_integrator", "remesh_loop_following",
+           "switch_chart"]
 
 
 def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None,
@@ -280,13 +284,14 @@ class _ReferenceStepper(Stepper):
     of a set on its own (views: the set's RopeViews, else [S])."""
 
     label = "numpy"
-    resumable = False
 
     def __init__(self, S, ga, events, *, views, chart_following, forced_chart, loop_following,
-                 remesh_acceleration):
+                 remesh_acceleration, resumable=False, crossed=()):
         self.S, self.ga, self.ev, self.views = S, ga, list(events), list(views)
         self.chart_following, self.forced_chart = chart_following, forced_chart
         self.loop_following, self.remesh_acceleration = loop_following, remesh_acceleration
+        self.resumable = bool(resumable)       # checkpoints: one balance rope, built here
+        self.crossed = list(crossed)
 
     @property
     def t(self):
@@ -314,6 +319,7 @@ class _ReferenceStepper(Stepper):
                 if on_event:
                     ga.t = ev[0]
                     _restart(system, ga, ev[0])   # right-limit forcing from here on
+                    self.crossed.append(float(ev[0]))
         except NewtonFailure as exc:
             raise StepFailure(exc.t, dict(failed=True, t_failed=float(ga.t),
                                           error=str(exc).split("\n")[0]), str(exc), cause=exc)
@@ -359,10 +365,125 @@ class _ReferenceStepper(Stepper):
                     out.append(r)
         return out
 
+    def statistics(self):
+        st = self.ga.stats
+        return dict(counts=[int(st["newton_iterations"]), int(st["factorizations"])],
+                    crossed=list(self.crossed))
+
+    def snapshot(self, state):
+        if not self.resumable:
+            return None
+        eps = 1e-9 * self.ga.h
+        return _snapshot(self.S, self.ga, state.t, state.k_out,
+                         [e for e in self.ev if e > state.t + eps])
+
+    def checkpoint(self, out_dir, state):
+        if self.resumable and state.snapshot is not None:
+            write_checkpoint(out_dir, state.snapshot, state.to_meta())
+
     def failure_message(self, failure, t_target, t_kept, out_dir):
         kept = f"results up to t = {t_kept:g} s are kept" + (
-            "" if out_dir is None else f" in {Path(out_dir) / PARTIAL_NAME}")
+            "" if out_dir is None else f" in {Path(out_dir) / PARTIAL_NAME}"
+            + (f" (with {CHECKPOINT_NAME})" if self.resumable else ""))
         return f"the reference time integration failed: {failure.reason}; {kept}"
+
+
+# ---------------------------------------------------------------------- checkpoints (resume)
+#: GeneralizedAlpha.stats entries a checkpoint carries (the resumed run's totals go on)
+_GA_STATS = ("steps", "newton_iterations", "factorizations", "halvings",
+             "max_iterations_in_step")
+#: the arrays of a checkpoint of this backend (read_checkpoint: without one it is damaged)
+_SNAP_ARRAYS = ("q", "v", "acc", "a", "lam", "lam_T", "friction_state", "friction_r", "mscale",
+                "ga_stats", "node_s", "element_lengths", "element_part", "part_lengths",
+                "part_elements", "psi", "q_C0", "P", "events")
+_META_KEYS = ("backend", "t_end", "h", "output_interval", "rho_inf", "reuse_jacobian",
+              "loop_following", "remesh_interval", "remesh_acceleration", "chart_following",
+              "system_options", "finished", "remeshes", "counts", "next_check", "next_save",
+              "wall_integration", "rbrsd_switches")
+
+
+def _snapshot(S, ga, t, k_out, events):
+    """What the next step depends on, at the output k_out (time t; after that output's chart
+    switch and remesh), as arrays: the generalized-alpha state (q, v, the true acceleration acc,
+    the algorithmic acceleration a, the multipliers lam, the RBRSD torques lam_T and stick/slip
+    codes friction_state, the friction parameter r of the semismooth stick test (friction_r,
+    empty before the first step) and the mass scale of the convergence test (mscale), the step
+    statistics); the balance-rope mesh (after the loop-following remeshes: node_s,
+    element_lengths, element_part, part_lengths, part_elements) and its chart psi; the
+    attachment offsets q_C0 and loads P of the static state; the acceleration jumps of the
+    trip still ahead (events); the contact's broad-phase cache. The factorised iteration
+    matrix is not kept: a resumed run assembles a new one, which changes nothing with
+    reuse_jacobian=False (Newton assembles at every iteration), and with reuse_jacobian=True
+    the iterates only within the Newton tolerance."""
+    m = S.mesh
+    snap = dict(t=float(t), k_out=int(k_out), q=ga.q.copy(), v=ga.v.copy(), acc=ga.acc.copy(),
+                a=ga.a.copy(), lam=np.asarray(ga.lam, float).copy(),
+                lam_T=np.asarray(ga.lam_T, float).copy(),
+                friction_state=np.asarray(ga.friction_state, int).copy(),
+                friction_r=np.zeros(0) if ga._r is None else np.asarray(ga._r, float).copy(),
+                mscale=float(ga._mscale),
+                ga_stats=np.array([ga.stats[k] for k in _GA_STATS], float),
+                node_s=np.asarray(m.node_s, float).copy(),
+                element_lengths=np.asarray(m.element_lengths, float).copy(),
+                element_part=np.asarray(m.element_part, int).copy(),
+                part_lengths=np.asarray(m.part_lengths, float),
+                part_elements=np.asarray(m.part_elements, int),
+                psi=float(S.el.psi), q_C0=np.asarray(S.q_C0, float).copy(),
+                P=np.asarray(S.P, float).copy(), events=np.asarray(events, float))
+    if S.contact is not None:
+        snap.update(S.contact.broad_phase_state())
+    return snap
+
+
+def _restore(S, ga, snap, state):
+    """Put a freshly built system S and its integrator ga (make_integrator) into the state of a
+    checkpoint (its arrays ``snap`` and its run_loop.RunState): the mesh (checked against the
+    scenario's mesh shifted by the recorded remeshes), the chart, the static offsets, the
+    contact's broad-phase cache and the integrator's state."""
+    if snap["q"].size != S.n:
+        raise ValueError(f"resume: checkpoint has {snap['q'].size} coordinates, the hoist built "
+                         f"from its scenario {S.n}")
+    mesh = BalanceRopeMesh(element_lengths=np.asarray(snap["element_lengths"], float),
+                           node_s=np.asarray(snap["node_s"], float),
+                           element_part=np.asarray(snap["element_part"], int),
+                           part_lengths=tuple(float(x) for x in snap["part_lengths"]),
+                           part_elements=tuple(int(k) for k in snap["part_elements"]))
+    replay = S.mesh
+    for r in state.remeshes:                 # the shifts of the run, one element at a time
+        for _ in range(abs(int(r.k))):
+            replay = shifted_mesh(replay, int(np.sign(r.k)))
+    if (replay.element_lengths.shape != mesh.element_lengths.shape
+            or np.max(np.abs(replay.node_s - mesh.node_s)) > 1e-9):
+        raise ValueError("resume: the checkpoint's mesh is not the scenario's mesh shifted by "
+                         "the recorded remeshes; was the scenario changed?")
+    if not (np.array_equal(mesh.node_s, S.mesh.node_s)
+            and np.array_equal(mesh.element_lengths, S.mesh.element_lengths)):
+        S.set_balance_rope_mesh(mesh)
+    S.set_chart(float(snap["psi"]))
+    if np.max(np.abs(np.asarray(snap["q_C0"]) - S.q_C0)) > 1e-9 * max(1.0, np.abs(S.q_C0).max()):
+        raise ValueError("resume: the static state of the rebuilt hoist is not the run's "
+                         "(conveyance offsets q_C0 differ); was the scenario changed?")
+    S.q_C0, S.P = np.array(snap["q_C0"], float), np.array(snap["P"], float)
+    if S.contact is not None and "contact_pairs" in snap:
+        S.contact.set_broad_phase_state(snap)
+    ga.set_state(snap["t"], snap["q"], snap["v"], snap["acc"], a=snap["a"], lam=snap["lam"])
+    ga.lam_T = np.array(snap["lam_T"], float)
+    ga.friction_state = np.array(snap["friction_state"], int)
+    ga._r = np.array(snap["friction_r"], float) if np.size(snap["friction_r"]) else None
+    ga._mscale = float(snap["mscale"])
+    for k, x in zip(_GA_STATS, np.asarray(snap["ga_stats"], float)):
+        ga.stats[k] = int(x)
+    ga.reset_factorisation()
+
+
+def read_checkpoint(run_dir):
+    """(snapshot dict, meta dict, partial Solution) of a run folder this backend wrote with
+    simulate(out_dir=) (run_loop.read_checkpoint); FileNotFoundError / ValueError with the
+    reason when it cannot be resumed."""
+    snap, meta, part = _read_checkpoint(run_dir, _SNAP_ARRAYS, _META_KEYS)
+    if meta.get("backend") != "numpy" or part.backend != "numpy":
+        raise ValueError(f"{run_dir} holds a {part.backend!r} run; resume it with that backend")
+    return snap, meta, part
 
 
 @locked("out_dir")
@@ -371,7 +492,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
              save_every_wall=None, system=None,
              initial=None, initial_friction="static", start="consistent",
              loop_following=None, remesh_interval=None, remesh_acceleration="remap",
-             chart_following=True, **system_options) -> Solution:
+             chart_following=True, state=None, **system_options) -> Solution:
     """Integrate the hoist from the static state at t = 0 to t_end; returns a Solution.
 
     output_interval defaults to scenario.output.interval; h / rho_inf override scenario.solver;
@@ -380,8 +501,13 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     after every ``save_every`` simulated seconds (default 5; 0: at every output; and after
     ``save_every_wall`` wall seconds without a save, if given: progress.SavePolicy, as in the
     Exudyn backend) and when the integration stops with an exception (a KeyboardInterrupt, a
-    failed step: info ``interrupted`` / ``failed``; the run is not resumable, it keeps what it
-    computed), ``solution.npz`` at the end (the folder is locked for the run, runfolder.py);
+    failed step: info ``interrupted`` / ``failed``), ``solution.npz`` at the end (the folder
+    is locked for the run, runfolder.py); with each partial file and at the end
+    ``checkpoint.npz`` (_snapshot: the state at the last output), from which resume() continues
+    the run as it would have gone on (not written for several balance ropes, separate hoisting
+    ropes or a given ``system``, ``initial``, ``trip`` or ``static``, which resume cannot
+    rebuild from the stored scenario); Ctrl-C / SIGTERM
+    stop after the current output interval (run_loop.StopRequest);
     a Newton failure raises progress.SimulationError with the outputs so far (``partial``);
     system_options go to HoistSystem (e.g. quadratic_velocity=False).
     Solution.conveyance is the total q_C (= w[2n]: static + dynamic, positive down, relative to
@@ -400,7 +526,13 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     (t, psi) forces switches instead, see plugin.run.simulate); stored phi
     and end twist rates are in the paper's chart (kinematics.twist_in_chart); info
     chart_switches lists the switches.
+    state: the run_loop.RunState of a checkpoint to continue from (resume() builds it); None:
+    a run from t = 0.
     """
+    resumable = (system is None and initial is None and not is_rope_set(scenario)
+                 and scenario.hoisting_ropes.tension_balancing
+                 and all(isinstance(v, (bool, int, float, str, type(None)))
+                         for v in system_options.values()))   # a given trip / static: not
     grid = time_grid(t_end, scenario.solver.h if h is None else h,
                      scenario.output.interval if output_interval is None else output_interval)
     wall0 = time.perf_counter()
@@ -418,22 +550,65 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
     loop_following = bool(loop_following)
     remesh_dt = dt_out if remesh_interval is None else float(remesh_interval)
     out_dir = Path(out_dir) if out_dir is not None else None
-    saves = SavePolicy(save_every, save_every_wall)
+    resumed = state is not None
+    saves = SavePolicy(save_every, save_every_wall,
+                       next_save=state.next_save if resumed else None)
     meshes0 = [V.mesh for V in views]
     recorder = Recorder(scenario, "numpy", meshes0[0].node_s,
                         trip=lambda: stored_trip(S.trip, scenario, t_end, ga.h),
                         other_ropes=[(m.node_s, V.el.n_nodes)
                                      for V, m in zip(views[1:], meshes0[1:])])
-    stepper = _ReferenceStepper(S, ga, _events(S.trip, t_end), views=views,
+    times = _output_times(t_end, dt_out, ga.h)
+    events = _events(S.trip, t_end)
+    if resumed:
+        if not resumable:
+            raise ValueError("resume: only a run of one balance rope with tension-balanced "
+                             "hoisting ropes, built by simulate itself, can be continued")
+        set0 = state.settings
+        if abs(set0["output_interval"] - dt_out) > 1e-12 or abs(set0["h"] - ga.h) > 1e-15:
+            raise ValueError(f"resume: the run used h = {set0['h']:g} s and output interval "
+                             f"{set0['output_interval']:g} s; got {ga.h:g} s and {dt_out:g} s")
+        if not t_end > state.t + 0.5 * ga.h:
+            raise ValueError(f"resume: the run already reached t = {state.t:g} s >= t_end = "
+                             f"{t_end:g} s (pass a later t_end to extend it)")
+        if state.k_out and abs(times[state.k_out - 1] - state.t) > 1e-9 * ga.h:
+            raise ValueError(f"resume: the run ended at t = {state.t:g} s, off its output grid "
+                             f"(every {dt_out:g} s); it cannot be extended")
+        _restore(S, ga, state.snapshot, state)
+        recorder.restore(state.records, S.contact is not None)
+        if abs(t_end - set0["t_end"]) <= 1e-12 * max(1.0, t_end):
+            events = [float(e) for e in np.atleast_1d(state.snapshot["events"])]
+    else:
+        state = RunState(next_check=remesh_dt)
+    stepper = _ReferenceStepper(S, ga, events, views=views,
                                 chart_following=chart_following,
                                 forced_chart=chart_schedule(chart_following),
                                 loop_following=loop_following,
-                                remesh_acceleration=remesh_acceleration)
-    state = RunState(next_check=remesh_dt)
+                                remesh_acceleration=remesh_acceleration,
+                                resumable=resumable, crossed=state.crossed)
+    if resumed and state.settings.get("finished"):
+        # a finished run's checkpoint holds its last output before the adaptation that an
+        # output before the last makes (drive): make it now, as the longer run would have
+        due = loop_following and state.t >= state.next_check - 1e-9 * max(1.0, state.t)
+        if due:
+            state.next_check += remesh_dt
+        for r in stepper.adapt(state.t, due):
+            (state.charts if isinstance(r, ChartSwitch) else state.remeshes).append(r)
+    state.settings = dict(backend="numpy", t_end=float(t_end), h=float(ga.h),
+                          output_interval=float(dt_out), rho_inf=float(ga.rho_inf),
+                          reuse_jacobian=bool(reuse_jacobian), loop_following=loop_following,
+                          remesh_interval=float(remesh_dt),
+                          remesh_acceleration=str(remesh_acceleration),
+                          chart_following=(chart_following if isinstance(chart_following, bool)
+                                           else [[float(t), float(p)]
+                                                 for t, p in chart_following]),
+                          system_options=dict(system_options), finished=False,
+                          n_coordinates=int(S.n))
     try:
-        drive(stepper, recorder, _output_times(t_end, dt_out, ga.h), state, saves=saves,
-              progress=Progress(progress, "numpy"), out_dir=out_dir,
-              remesh_every=remesh_dt if loop_following else None)
+        drive(stepper, recorder, times, state, saves=saves,
+              progress=Progress(progress, "numpy", state.t), out_dir=out_dir,
+              remesh_every=remesh_dt if loop_following else None, signals=True,
+              base_info=dict(resumed_from=float(state.resumed_from)) if resumed else None)
     finally:
         for V, m0 in zip(views, meshes0):  # the system (maybe the caller's) back to its mesh
             if V.mesh is not m0:
@@ -458,10 +633,62 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                 t_end_requested=grid.t_end_requested)
     info.update(remesh_info(loop_following, state.remeshes))
     info.update(chart_info(state.charts))
+    info["acceleration_jumps_crossed"] = list(state.crossed)
+    if resumed:
+        info.update(resumed_from=float(state.resumed_from))
     sol = recorder.solution(info, charts=state.charts)
     if out_dir is not None:
         sol.save(out_dir / "solution.npz")            # before the partial file goes
+        state.settings["finished"] = True
+        stepper.checkpoint(out_dir, state)            # a finished run can be extended
         partial = out_dir / PARTIAL_NAME
         if partial.exists():
             partial.unlink()
     return sol
+
+
+def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
+    """Continue an interrupted run of this backend (or extend a finished one) stored by
+    simulate(out_dir=run_dir); returns the whole Solution from t = 0.
+
+    The hoist is rebuilt from the stored scenario (the partial solution's; static solve
+    again), put into the checkpoint's state (_snapshot: mesh, chart, integrator state, RBRSD
+    states, contact cache, the trip's acceleration jumps still ahead) with the outputs so far
+    (run_loop.Recorder.restore) and integrated on to t_end (None: the run's) through
+    run_loop.drive with the checkpoint's RunState, so that the resumed run repeats the
+    uninterrupted one. The run's settings (rho_inf, reuse_jacobian, loop_following,
+    remesh_interval, remesh_acceleration, chart_following, the HoistSystem options) are the
+    defaults of ``options`` (further simulate keywords, e.g. save_every); its folder, output
+    interval and step (out_dir, output_interval, h) and the start (system, initial,
+    initial_friction, start, state) cannot be given. Not kept: the factorised iteration matrix
+    (with reuse_jacobian=True the resumed run refactorises at once, so it repeats the run only
+    to the Newton tolerance); and a finished run whose t_end is not the float k * dt_out of its
+    last output (0.3 != 6 * 0.05) ended its last step an ulp away from the longer run's output
+    time, so its extension repeats the longer run only to the Newton tolerance too.
+
+    Raises FileNotFoundError when run_dir holds no checkpoint, ValueError for a damaged one, a
+    run of the other backend, several balance ropes or separate hoisting ropes (their runs
+    write no checkpoint), a t_end the run already reached, a changed scenario, or one of the
+    fixed options; progress.SimulationError as simulate."""
+    fixed = sorted(set(options) & {"out_dir", "output_interval", "h", "state", "system",
+                                   "initial", "initial_friction", "start"})
+    if fixed:
+        raise ValueError(f"resume: {', '.join(fixed)} are the stored run's (its folder, output "
+                         f"interval, step and start) and cannot be changed on resume")
+    snap, meta, part = read_checkpoint(run_dir)
+    sc = part.scenario
+    if is_rope_set(sc):
+        raise ValueError(f"{run_dir}: resuming a run with several balance ropes "
+                         f"(balance_rope.count > 1) is not built; run it again")
+    if not sc.hoisting_ropes.tension_balancing:
+        raise ValueError(f"{run_dir}: resuming a run with separate hoisting ropes "
+                         f"(hoisting_ropes.tension_balancing = false) is not built; run it again")
+    state = RunState.from_meta(meta, snap, records=part)
+    t_end = float(meta["t_end"] if t_end is None else t_end)
+    for key in ("rho_inf", "reuse_jacobian", "loop_following", "remesh_interval",
+                "remesh_acceleration", "chart_following"):
+        options.setdefault(key, meta[key])
+    for key, value in meta["system_options"].items():
+        options.setdefault(key, value)
+    return simulate(sc, t_end, progress=progress, out_dir=run_dir,
+                    output_interval=meta["output_interval"], h=meta["h"], state=state, **options)
