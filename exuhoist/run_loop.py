@@ -91,6 +91,20 @@ class RunState:
     settings: dict = field(default_factory=dict)
     snapshot: dict | None = field(default=None, repr=False)
     records: object = field(default=None, repr=False)
+    snapshot_meta: dict | None = field(default=None, repr=False)
+
+    def take_snapshot(self, stepper):
+        """The backend's state arrays (``stepper.snapshot``) and the meta that describes
+        them, taken together: a checkpoint written later, even from an interrupt in the middle
+        of the next output's bookkeeping (its remesh records, say), pairs the two of one
+        output."""
+        snapshot = stepper.snapshot(self)
+        self.snapshot, self.snapshot_meta = snapshot, self.to_meta()
+
+    def checkpoint_meta(self) -> dict:
+        """The meta of the last snapshot (``take_snapshot``; without one, or after drive
+        ended at its last snapshot, of now)."""
+        return self.snapshot_meta if self.snapshot_meta is not None else self.to_meta()
 
     def to_meta(self) -> dict:
         """The JSON-able meta dict of a checkpoint: the settings plus counts, next_check,
@@ -369,7 +383,7 @@ class Stepper:
     is due), returning the records.RemeshRecord / ChartSwitch made (the integrator restarted);
     statistics(): RunState fields of the run so far (counts, rbrsd_switches, crossed);
     snapshot(state): the state arrays at the output state.k_out (None: not resumable);
-    checkpoint(out_dir, state): write them with state.to_meta(); observe(state): called at
+    checkpoint(out_dir, state): write them with state.checkpoint_meta(); observe(state): called at
     every output after the state is updated; failure_message(failure, t_target, t_kept,
     out_dir): the SimulationError's message."""
 
@@ -466,15 +480,18 @@ def drive(stepper, recorder, times, state, *, saves, progress, out_dir=None, bas
         return recorder.solution(dict(base_info, partial=True, t_reached=state.t, **extra),
                                  state.k_out + 1, charts=state.charts)
 
-    def save_partial(**extra):
-        """solution.partial.npz + the checkpoint, both ending at the last snapshot."""
+    def save_partial(current=False, **extra):
+        """solution.partial.npz (outputs 0..k_out) + the checkpoint of the last snapshot;
+        current: the snapshot was just taken, its meta takes the save times too."""
         account()
+        if current and state.snapshot is not None:
+            state.snapshot_meta = state.to_meta()
         out_dir.mkdir(parents=True, exist_ok=True)
         partial(extra).save(out_dir / PARTIAL_NAME)
         stepper.checkpoint(out_dir, state)
 
     account()
-    state.snapshot = stepper.snapshot(state)
+    state.take_snapshot(stepper)
     stop = StopRequest(stepper.label) if signals else None
     try:
         for k in range(state.k_out + 1, n + 1):
@@ -501,10 +518,10 @@ def drive(stepper, recorder, times, state, *, saves, progress, out_dir=None, bas
             account()
             stepper.observe(state)
             progress(t, t_end, time.perf_counter() - wall0)
-            state.snapshot = stepper.snapshot(state)
+            state.take_snapshot(stepper)
             if out_dir is not None and k < n and saves.due(t):
                 saves.saved(t)
-                save_partial()
+                save_partial(current=True)
     except KeyboardInterrupt:
         if stop is not None:
             stop.restore()
@@ -526,4 +543,5 @@ def drive(stepper, recorder, times, state, *, saves, progress, out_dir=None, bas
         if stop is not None:
             stop.restore()
     account()
+    state.snapshot_meta = None      # the run ended at its last snapshot: its meta is the state's
     return state

@@ -70,7 +70,7 @@ class Oscillator(Stepper):
     def checkpoint(self, out_dir, state):
         self.checkpoints.append(state.t)
         (out_dir / CHECKPOINT_NAME).write_text(json.dumps(dict(snap=state.snapshot,
-                                                               meta=state.to_meta())))
+                                                               meta=state.checkpoint_meta())))
 
 
 def recorder():
@@ -167,6 +167,36 @@ def test_interrupt_writes_checkpoint_and_resume_repeats_the_run(tmp_path, capsys
     assert [r.t for r in state.remeshes] == [r.t for r in whole_state.remeshes] \
         == pytest.approx([0.2, 0.5, 0.8])
     assert cont.checkpoints == pytest.approx([0.5, 0.8])
+
+
+def test_interrupt_between_an_outputs_remesh_and_its_snapshot(tmp_path):
+    """An interrupt after output 0.5's remesh record is in the state but before its snapshot
+    (here raised in observe): the checkpoint pairs the snapshot of 0.4 with the meta of 0.4
+    (one remesh record, the check due at 0.5), and its resume repeats the run done in one
+    go, remeshes included."""
+    whole_state, whole = run(Oscillator(remesh=True), remesh_every=0.3)
+
+    class Interrupted(Oscillator):
+        def observe(self, state):
+            if state.t > 0.45:
+                raise KeyboardInterrupt("between remesh and snapshot")
+    st = Interrupted(remesh=True)
+    with pytest.raises(KeyboardInterrupt):
+        run(st, out_dir=tmp_path, remesh_every=0.3)
+    ck = json.loads((tmp_path / CHECKPOINT_NAME).read_text())
+    assert ck["snap"]["k_out"] == 4
+    assert [r["t"] for r in ck["meta"]["remeshes"]] == pytest.approx([0.2])
+    assert ck["meta"]["next_check"] == pytest.approx(0.5)
+    part = load(tmp_path / PARTIAL_NAME)
+    state = RunState.from_meta(ck["meta"], ck["snap"], records=part)
+    rec = recorder()
+    rec.restore(part, with_contact=False)
+    rec.rows = {k: v[:state.k_out + 1] for k, v in rec.rows.items()}   # as first_outputs
+    cont = Oscillator(snapshot=state.snapshot, remesh=True)
+    state, rec = run(cont, state=state, rec=rec, out_dir=tmp_path, remesh_every=0.3)
+    a, b = rec.solution({}), whole.solution({})
+    assert np.array_equal(a.t, b.t) and np.array_equal(a.conveyance, b.conveyance)
+    assert [r.t for r in state.remeshes] == pytest.approx([r.t for r in whole_state.remeshes])
 
 
 def test_adapt_records_go_to_the_state_and_not_at_the_last_output():

@@ -1028,7 +1028,7 @@ class _ExudynStepper(Stepper):
                          self.newton_policy)
 
     def checkpoint(self, out_dir, state):
-        _write_checkpoint(out_dir, state.snapshot, state.to_meta())
+        _write_checkpoint(out_dir, state.snapshot, state.checkpoint_meta())
 
     def failure_message(self, failure, t_target, t_kept, out_dir):
         return _failure_message(failure.t_failed, t_target, failure.reason, t_kept, out_dir)

@@ -379,7 +379,7 @@ class _ReferenceStepper(Stepper):
 
     def checkpoint(self, out_dir, state):
         if self.resumable and state.snapshot is not None:
-            write_checkpoint(out_dir, state.snapshot, state.to_meta())
+            write_checkpoint(out_dir, state.snapshot, state.checkpoint_meta())
 
     def failure_message(self, failure, t_target, t_kept, out_dir):
         kept = f"results up to t = {t_kept:g} s are kept" + (
