@@ -45,7 +45,7 @@ __all__ = ["RunState", "Recorder", "Stepper", "StepFailure", "StopRequest", "dri
 # ------------------------------------------------------------------------------ run state
 #: meta keys of a checkpoint that RunState itself writes (the rest are the run's settings)
 _STATE_KEYS = ("counts", "next_check", "next_save", "remeshes", "chart_switches",
-               "wall_integration", "rbrsd_switches", "acceleration_jumps_crossed")
+               "wall_integration", "rbrsd_switches", "acceleration_jumps_crossed", "adapted")
 
 
 def _plain(x):
@@ -72,7 +72,9 @@ class RunState:
     (all solvers, also those closed by a restart); wall_integration [s]: wall time of the
     integration so far; rbrsd_switches: stick/slip switches of the friction swivels so far;
     crossed: the times of the trip's acceleration jumps crossed so far; resumed_from [s]: the
-    checkpoint time this run continues from (None: a run from t = 0).
+    checkpoint time this run continues from (None: a run from t = 0); adapted: the adaptation
+    of output k_out is made (False after the last output of a run, which makes none: a run
+    extended from there makes it first, as the longer run did at that output).
     settings: the run's settings written into the checkpoint beside the state (t_end, h,
     output_interval, ...: the backend's, read back by its resume); snapshot: the backend's
     state arrays at t (the checkpoint's arrays); records: the Solution of outputs 0..k_out a
@@ -88,6 +90,7 @@ class RunState:
     rbrsd_switches: int = 0
     crossed: list = field(default_factory=list)
     resumed_from: float | None = None
+    adapted: bool = True
     settings: dict = field(default_factory=dict)
     snapshot: dict | None = field(default=None, repr=False)
     records: object = field(default=None, repr=False)
@@ -117,7 +120,8 @@ class RunState:
                     chart_switches=[_plain(c.to_dict()) for c in self.charts],
                     wall_integration=float(self.wall_integration),
                     rbrsd_switches=int(self.rbrsd_switches),
-                    acceleration_jumps_crossed=[float(t) for t in self.crossed])
+                    acceleration_jumps_crossed=[float(t) for t in self.crossed],
+                    adapted=bool(self.adapted))
         return meta
 
     @classmethod
@@ -135,7 +139,7 @@ class RunState:
                    wall_integration=float(meta["wall_integration"]),
                    rbrsd_switches=int(meta["rbrsd_switches"]),
                    crossed=[float(x) for x in meta.get("acceleration_jumps_crossed", [])],
-                   resumed_from=t,
+                   resumed_from=t, adapted=bool(meta.get("adapted", True)),
                    settings={k: v for k, v in meta.items() if k not in _STATE_KEYS},
                    snapshot=snapshot, records=records)
 
@@ -490,6 +494,17 @@ def drive(stepper, recorder, times, state, *, saves, progress, out_dir=None, bas
         partial(extra).save(out_dir / PARTIAL_NAME)
         stepper.checkpoint(out_dir, state)
 
+    def adapt(t):
+        """The discretisation changes at output time t, with the remesh check when due."""
+        due = remesh_every is not None and t >= state.next_check - 1e-9 * max(1.0, t)
+        if due:
+            state.next_check += remesh_every
+        for r in stepper.adapt(t, due):
+            (state.charts if isinstance(r, ChartSwitch) else state.remeshes).append(r)
+
+    if not state.adapted and state.k_out < n:
+        adapt(state.t)                  # a finished run extended: what its last output skipped
+        state.adapted = True
     account()
     state.take_snapshot(stepper)
     stop = StopRequest(stepper.label) if signals else None
@@ -508,13 +523,8 @@ def drive(stepper, recorder, times, state, *, saves, progress, out_dir=None, bas
                                       partial=partial(fail.info)) from fail.cause
             stepper.record(t, recorder)
             if k < n:
-                due = (remesh_every is not None
-                       and t >= state.next_check - 1e-9 * max(1.0, t))
-                if due:
-                    state.next_check += remesh_every
-                for r in stepper.adapt(t, due):
-                    (state.charts if isinstance(r, ChartSwitch) else state.remeshes).append(r)
-            state.t, state.k_out = t, k
+                adapt(t)
+            state.t, state.k_out, state.adapted = t, k, k < n
             account()
             stepper.observe(state)
             progress(t, t_end, time.perf_counter() - wall0)

@@ -68,6 +68,22 @@ def test_moving_mesh_resume_continues_the_run(tmp_path, paper_static):
     assert cont.info["steps"] == ref.info["steps"] == 60
 
 
+def test_finished_run_extended_makes_the_adaptation_its_end_skipped(tmp_path, paper_static):
+    """A run's last output makes no adaptation (no chart switch, re-split or remesh: nothing
+    follows it). Extended, the run makes it first, as the longer run did at that output: a
+    chart switch forced at 0.2 s, run 0 -> 0.4 s in one go, versus 0 -> 0.2 s finished and
+    extended to 0.4 s (the same run to the moving mesh's round-off, as above)."""
+    from exuhoist.plugin.run import resume, simulate
+    sc = Scenario.paper()
+    kw = dict(progress=False, static=paper_static, chart_following=[(0.2, 0.6)])
+    ref = simulate(sc, 0.4, **kw)
+    first = simulate(sc, 0.2, out_dir=tmp_path, **kw)
+    assert ref.info["chart_switch_count"] == 1 and first.info["chart_switch_count"] == 0
+    cont = resume(tmp_path, t_end=0.4, progress=False, static=paper_static)
+    assert cont.info["chart_switch_count"] == 1
+    assert_same_run(cont, ref, rtol=1e-8)
+
+
 def test_resume_continues_the_same_run(tmp_path, paper_static, uninterrupted):
     """The loop-following mesh (Exudyn's cable elements; moving_mesh=False):
     0 -> T_END in one go versus 0 -> T_END/2, then resume: the same run (1e-12 of every

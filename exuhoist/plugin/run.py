@@ -751,8 +751,8 @@ def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
         Show a progress line on stderr.
     **options
         Further keywords for simulate (not out_dir, output_interval, h or state, which are
-        the run's); loop_following, remesh_interval and moving_mesh default to the original
-        run's.
+        the run's); loop_following, remesh_interval, moving_mesh and chart_following (a
+        forced chart schedule too) default to the original run's.
 
     Returns
     -------
@@ -788,6 +788,7 @@ def resume(run_dir, t_end=None, progress=True, **options) -> Solution:
     options.setdefault("loop_following", meta["loop_following"])
     options.setdefault("remesh_interval", meta["remesh_interval"])
     options.setdefault("moving_mesh", meta.get("moving_mesh", False))
+    options.setdefault("chart_following", meta.get("chart_following", True))
     return simulate(part.scenario, t_end, progress=progress, out_dir=run_dir,
                     output_interval=meta["output_interval"], h=meta["h"], state=state,
                     **options)
@@ -1237,7 +1238,11 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         ss.timeIntegration.numberOfSteps = max(1, int(round((t_end - t_now) / hh)))
     state.settings = dict(t_end=float(t_end), h=hh, output_interval=dt_out,
                           loop_following=loop_following, remesh_interval=remesh_dt,
-                          moving_mesh=moving_mesh, n_coordinates=int(mbs.systemData.ODE2Size()))
+                          moving_mesh=moving_mesh,
+                          chart_following=(chart_following if isinstance(chart_following, bool)
+                                           else [[float(t), float(p)]
+                                                 for t, p in chart_following]),
+                          n_coordinates=int(mbs.systemData.ODE2Size()))
     solver = _start_solver(mbs, items, ss, state.t, state=state.snapshot if resumed else None,
                            h=hh)
     newton_policy.restarted(solver)

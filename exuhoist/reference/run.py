@@ -586,14 +586,6 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
                                 loop_following=loop_following,
                                 remesh_acceleration=remesh_acceleration,
                                 resumable=resumable, crossed=state.crossed)
-    if resumed and state.settings.get("finished"):
-        # a finished run's checkpoint holds its last output before the adaptation that an
-        # output before the last makes (drive): make it now, as the longer run would have
-        due = loop_following and state.t >= state.next_check - 1e-9 * max(1.0, state.t)
-        if due:
-            state.next_check += remesh_dt
-        for r in stepper.adapt(state.t, due):
-            (state.charts if isinstance(r, ChartSwitch) else state.remeshes).append(r)
     state.settings = dict(backend="numpy", t_end=float(t_end), h=float(ga.h),
                           output_interval=float(dt_out), rho_inf=float(ga.rho_inf),
                           reuse_jacobian=bool(reuse_jacobian), loop_following=loop_following,
