@@ -98,7 +98,8 @@ def test_whole_rope_object_has_the_cables_energy():
     X, V = _arc_state(LE)
     SC, mbs, items = _rope(LE, X, V)
     SCk, mbsk, itemsk = _rope(LE, X, V, element="kernel")
-    E_c, E_k = balance_rope_energy(mbs, items).as_dict(), balance_rope_energy(mbsk, itemsk).as_dict()
+    E_c = balance_rope_energy(mbs, items).as_dict()
+    E_k = balance_rope_energy(mbsk, itemsk).as_dict()
     for k, v in E_c.items():
         assert E_k[k] == pytest.approx(v, rel=1e-11, abs=1e-12 * abs(E_c["total"])), k
 

@@ -26,13 +26,30 @@ def small_static():
     return sc, solve_static(sc, backend="numpy")
 
 
-def _n_fold(base, N):
+def n_fold(base, N):
     """The single rope with N times the section coefficients, mass, rotary inertia, RBRSD
     torque and contact law."""
     br, rb, ct = base.balance_rope, base.rbrsd, base.contact
     return base.with_updates({f"balance_rope.{k}": N * getattr(br, k) for k in SCALED}
                              | {"rbrsd.T_m": N * rb.T_m, "contact.stiffness": N * ct.stiffness,
                                 "contact.damping": N * ct.damping})
+
+
+def assert_copies_of_one_rope(many, one, sc, N, rtol=1e-9):
+    """The N ropes of the set run ``many`` are the rope of N-fold section of run ``one``,
+    moved to their Z offsets: positions (rtol of their size), twist, conveyances and
+    attachment forces; and the run moved (not a rest state)."""
+    from exuhoist.rope_set import rope_offsets
+    assert len(many.balance_ropes) == N and many.balance_ropes[0] is many.balance_rope
+    r1 = one.balance_rope.r
+    size = np.abs(r1).max()
+    assert np.abs(r1[-1] - r1[0]).max() > 1e-3             # the run is not a rest state
+    for z, rope in zip(rope_offsets(sc), many.balance_ropes):
+        assert np.abs(rope.r - r1 - [0.0, 0.0, z]).max() <= rtol * size
+        assert np.abs(rope.phi - one.balance_rope.phi).max() <= rtol
+    assert np.abs(many.conveyance - one.conveyance).max() <= rtol * np.abs(one.conveyance).max()
+    F = one.attachment_force
+    assert np.abs(many.attachment_force - F).max() <= rtol * np.abs(F).max()
 
 
 @pytest.mark.parametrize("N", [2, 3])
@@ -44,21 +61,11 @@ def test_ropes_far_apart_are_copies_of_one_rope_of_N_fold_section(small_static, 
     of the twist; the two systems differ only in round-off and in the Newton iterates'
     stopping tests (rtol = atol = 1e-12 here)."""
     from exuhoist import simulate
-    from exuhoist.rope_set import rope_offsets
     base, st = small_static
     sc = base.with_updates({"balance_rope.count": N, "balance_rope.spacing": 5.0} | TIGHT)
     kw = dict(t_end=0.2, backend="numpy", progress=False, static=st)
-    one, many = simulate(_n_fold(base, N).with_updates(TIGHT), **kw), simulate(sc, **kw)
-    assert len(many.balance_ropes) == N and many.balance_ropes[0] is many.balance_rope
-    r1 = one.balance_rope.r
-    size = np.abs(r1).max()
-    assert np.abs(r1[-1] - r1[0]).max() > 1e-3             # the run is not a rest state
-    for z, rope in zip(rope_offsets(sc), many.balance_ropes):
-        assert np.abs(rope.r - r1 - [0.0, 0.0, z]).max() <= 1e-9 * size
-        assert np.abs(rope.phi - one.balance_rope.phi).max() <= 1e-9
-    assert np.abs(many.conveyance - one.conveyance).max() <= 1e-9 * np.abs(one.conveyance).max()
-    F = one.attachment_force
-    assert np.abs(many.attachment_force - F).max() <= 1e-9 * np.abs(F).max()
+    one, many = simulate(n_fold(base, N).with_updates(TIGHT), **kw), simulate(sc, **kw)
+    assert_copies_of_one_rope(many, one, sc, N)
     # clearance of neighbours 5 m apart, in the info keys of the Exudyn backend
     assert np.shape(many.info["rope_clearance"]) == (many.t.size, N * (N - 1) // 2)
     summ = many.summary()
@@ -216,7 +223,7 @@ def test_remesh_and_chart_switch_act_on_each_rope_of_a_set():
         SMALL | TIGHT | {"mesh.element_lengths": (1.0, 1.0, 1.0, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0)})
     sc = base.with_updates({"balance_rope.count": 2, "balance_rope.spacing": 5.0})
     runs = []
-    for s_ in (_n_fold(base, 2), sc):
+    for s_ in (n_fold(base, 2), sc):
         S, ga, _ = make_integrator(s_)
         for _ in range(2):
             ga.step(ga.h)

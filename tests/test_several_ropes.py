@@ -47,6 +47,7 @@ exu = pytest.importorskip("exudyn")
 #: attachments, 27 balance-rope elements); the Exudyn runs start from the NumPy static state
 from test_reference_system import SMALL  # noqa: E402  (the small hoist of the reference's tests)
 from exuhoist.equivalent_set import SCALED_ROPE as SCALED  # noqa: E402
+from test_reference_rope_set import assert_copies_of_one_rope, n_fold  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -75,27 +76,12 @@ def test_ropes_far_apart_are_copies_of_one_rope_of_N_fold_section(small_static, 
     same load. 0.2 s of the trip start. Tolerance: 1e-9 of the positions' size; the two systems
     differ only in round-off and in the Newton iterates' stopping tests (rtol 1e-10 here)."""
     from exuhoist import simulate
-    from exuhoist.rope_set import rope_offsets
     base, st = small_static
     sc = base.with_updates({"balance_rope.count": N, "balance_rope.spacing": 5.0})
-    br, rb, ct = base.balance_rope, base.rbrsd, base.contact
-    big = base.with_updates({f"balance_rope.{k}": N * getattr(br, k) for k in SCALED}
-                            | {"rbrsd.T_m": N * rb.T_m, "contact.stiffness": N * ct.stiffness,
-                               "contact.damping": N * ct.damping})
     kw = dict(t_end=0.2, backend="exudyn", progress=False, static=st, newton_rtol=1e-10,
               newton_atol=1e-10)
-    one, many = simulate(big, **kw), simulate(sc, **kw)
-    assert len(many.balance_ropes) == N and many.balance_ropes[0] is many.balance_rope
-    r1 = one.balance_rope.r
-    size = np.abs(r1).max()
-    moved = np.abs(r1[-1] - r1[0]).max()
-    assert moved > 1e-3                       # the run is not a rest state
-    for z, rope in zip(rope_offsets(sc), many.balance_ropes):
-        assert np.abs(rope.r - r1 - [0.0, 0.0, z]).max() <= 1e-9 * size
-        assert np.abs(rope.phi - one.balance_rope.phi).max() <= 1e-9
-    assert np.abs(many.conveyance - one.conveyance).max() <= 1e-9 * np.abs(one.conveyance).max()
-    F = one.attachment_force
-    assert np.abs(many.attachment_force - F).max() <= 1e-9 * np.abs(F).max()
+    one, many = simulate(n_fold(base, N), **kw), simulate(sc, **kw)
+    assert_copies_of_one_rope(many, one, sc, N)
 
 
 # ------------------------------------------------------------------------------ contact across ropes

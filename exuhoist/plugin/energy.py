@@ -144,14 +144,14 @@ def balance_rope_energy(mbs, items, q=None, q_t=None, configuration=None) -> Bal
         return np.stack([A[:-1, 0:3], A[:-1, 4:7], A[1:, 0:3], A[1:, 4:7]], axis=1)
 
     Xr, Vr = nodal(X), nodal(V)
-    # translational kinetic energy: exact (degree 6) with 4 Gauss points
-    xi, wg = kin.gauss_legendre(4)
-    N = kin.hermite(le, xi)[0]                          # (ne, ng, 4)
-    rd = N @ Vr                                         # (ne, ng, 3)
-    T_tr = 0.5 * rho * float(np.sum(le[:, None] * wg[None, :] * np.sum(rd * rd, axis=-1)))
     if whole and tc.motion is not None:
         # on the moving mesh the nodal rates are mesh rates: the material velocity field's
         T_tr = tc.kinetic_energy(qo, vo, t)
+    else:
+        # translational kinetic energy: exact (degree 6) with 4 Gauss points
+        xi, wg = kin.gauss_legendre(4)
+        rd = kin.hermite(le, xi)[0] @ Vr                # (ne, ng, 3)
+        T_tr = 0.5 * rho * float(np.sum(le[:, None] * wg[None, :] * np.sum(rd * rd, axis=-1)))
     # rotary kinetic energy 1/2 v^T M_rot(q) v (Eq. 12, 22)
     T_rot = 0.0
     if tc.J_m != 0.0:
