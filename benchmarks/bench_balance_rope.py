@@ -24,12 +24,12 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
-from exuhoist.mesh import balance_rope_mesh
+from exuhoist.model.mesh import balance_rope_mesh
 from exuhoist.plugin.balance_rope import add_balance_rope
 from exuhoist.plugin.cable import (add_cable, attach_cable_end, dynamic_settings, pin_end,
                                    solve_static_u_loop)
 from exuhoist.plugin.static import solve_static
-from exuhoist.scenario import Scenario
+from exuhoist.model.scenario import Scenario
 
 
 def lateral_force(mbs, node, F):

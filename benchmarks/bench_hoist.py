@@ -35,7 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_balance_rope as bbr  # noqa: E402
 
 import exuhoist  # noqa: E402
-from exuhoist.trip import Trip  # noqa: E402
+from exuhoist.model.trip import Trip  # noqa: E402
 
 
 def travel_state(sc, t0, work):
@@ -64,7 +64,7 @@ def plain_cable_travel(sc, t0, X, V, le, window):
     """Wall s / simulated s of the plain cable from the balance-rope state (X, V) at t0, ends
     moving rigidly with the trip (left up, right down), for ``window`` s."""
     from exuhoist.plugin.cable import add_cable, attach_cable_end, dynamic_settings
-    from exuhoist.trip import Trip
+    from exuhoist.model.trip import Trip
     br, tr = sc.balance_rope, Trip(sc)
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()

@@ -17,7 +17,7 @@ import pstats
 import time
 
 from exuhoist.reference.run import make_integrator
-from exuhoist.scenario import Scenario
+from exuhoist.model.scenario import Scenario
 
 
 def main(argv=None):

@@ -4,7 +4,7 @@ per simulated s over the trip start, h = 0.01 s, Exudyn backend, integration onl
     python benchmarks/bench_rope_set.py [--t-end 1] [--counts 1 2 3]
 
 The static state is solved once (the single rope) and shifted to each rope's Z offset
-(exuhoist/rope_set.py); each run builds its hoist and integrates from it. Also reported: the
+(exuhoist/model/rope_set.py); each run builds its hoist and integrates from it. Also reported: the
 coordinates, Newton iterations per step and the smallest clearance of neighbouring ropes.
 The cost should grow about linearly with the number of ropes (the system is N ropes coupled
 only through the conveyances and the contact).

@@ -32,7 +32,7 @@ sys.path.insert(0, ROOT)            # the working tree, not an installed copy
 from exuhoist.plugin import torsion_kernel as tk  # noqa: E402
 from exuhoist.plugin import torsion_oracles as oracles  # noqa: E402
 from exuhoist.plugin.run import build_hoist  # noqa: E402
-from exuhoist.scenario import Scenario  # noqa: E402
+from exuhoist.model.scenario import Scenario  # noqa: E402
 
 COLD = r"""
 import time, numpy as np

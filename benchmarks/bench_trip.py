@@ -138,7 +138,7 @@ def run_windows(sol):
 
 
 def from_run(a):
-    from exuhoist.compare import load_run
+    from exuhoist.results.compare import load_run
     sol = load_run(a.from_run)
     sc = sol.scenario
     rows = run_windows(sol)

@@ -50,7 +50,7 @@ from exuhoist.plugin.balance_rope import add_balance_rope
 from exuhoist.plugin.cable import dynamic_settings
 from exuhoist.plugin.hoisting_rope import prescribe_coordinate
 from exuhoist.plugin.initial_conditions import check_consistent_start
-from exuhoist.scenario import Scenario
+from exuhoist.model.scenario import Scenario
 
 STARTS = ("sheave", "rest")
 

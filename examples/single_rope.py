@@ -21,7 +21,7 @@ import exudyn.itemInterface as eii
 from exuhoist.plugin.cable import dynamic_settings
 from exuhoist.plugin.conveyance import add_conveyance
 from exuhoist.plugin.hoisting_rope import add_hoisting_rope, static_stretch
-from exuhoist.scenario import Scenario
+from exuhoist.model.scenario import Scenario
 
 
 def closed_form_frequencies(l, EA, rho, M, n_modes=2):

@@ -1,28 +1,9 @@
 """solve_static / simulate: choose a backend, return a Solution."""
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
-
-BACKENDS = ("numpy", "exudyn")
-
-
-class NotBuiltError(NotImplementedError):
-    """A backend (or a part of one) that does not exist yet."""
-
-
-def _backend_module(backend: str, name: str):
-    if backend not in BACKENDS:
-        raise ValueError(f"backend = {backend!r}: allowed values are {', '.join(map(repr, BACKENDS))}")
-    package = "reference" if backend == "numpy" else "plugin"
-    try:
-        return importlib.import_module(f"exuhoist.{package}.{name}")
-    except ModuleNotFoundError as exc:
-        if exc.name == f"exuhoist.{package}.{name}":
-            raise NotBuiltError(f"the {backend} backend's {name.replace('_', ' ')} is not built yet "
-                                f"(module exuhoist.{package}.{name} is missing)") from None
-        raise
-
+from .backends import BACKENDS, backend_module as _backend_module
+from .errors import NotBuiltError
 
 def _backend_options(backend):
     """The keywords ``simulate(backend=...)`` passes on: the backend's own, and for the
@@ -57,7 +38,7 @@ def _check_rope_set(scenario, backend):
     dynamic solves are built (reference/rope_set.py); with separate hoisting ropes
     (hoisting_ropes.tension_balancing = false) they are not (the linearisation of a set is
     refused in both backends: linearise)."""
-    from .rope_set import is_rope_set
+    from .model.rope_set import is_rope_set
     if backend != "numpy" or not is_rope_set(scenario):
         return
     if not scenario.hoisting_ropes.tension_balancing:
@@ -68,46 +49,20 @@ def _check_rope_set(scenario, backend):
 
 
 def solve_static(scenario, backend: str = "exudyn", **options):
-    """Static equilibrium of the hoist at t = 0; returns a :class:`~exuhoist.solution.StaticSolution`.
+    """Static equilibrium of the hoist at t = 0; returns a :class:`~exuhoist.results.solution.StaticSolution`.
     backend: "exudyn" (default, the plugin) or "numpy" (the reference).
     Refused (resources.ResourceError) when the mesh would not fit in memory."""
-    from .resources import check_run
+    from .run.resources import check_run
     _check_rope_set(scenario, backend)
     if backend in BACKENDS:
         check_run(scenario, dynamic=False)
     return _backend_module(backend, "static").solve_static(scenario, **options)
 
 
-def linearise(scenario, static=None, backend: str = "exudyn"):
-    """K0, M0 and the constraint matrix G of the hoist about its static state (modal analysis,
-    exuhoist.modes.linear; ``scenario`` is usually one frozen at a trip state,
-    modes.frozen_scenario); returns a :class:`~exuhoist.modes.linear.LinearSystem`. static: a
-    StaticSolution of ``scenario`` from the same backend (None: solved here). backend:
-    "exudyn" (default, the plugin) or "numpy" (the reference)."""
-    from .modes.linear import LinearSystem
-    from .rope_set import is_rope_set
-    if is_rope_set(scenario):
-        raise NotBuiltError(
-            "the linearisation of several balance ropes (balance_rope.count > 1 or "
-            "balance_rope.ropes) is not built (modal analysis of a set): the modes of N "
-            "identical ropes in phase are those of one rope of N-fold section "
-            "(equivalent_set.SCALED_ROPE times N, the set's equivalent rope); analyse that "
-            "scenario")
-    module = _backend_module(backend, "linearise")
-    if static is None:
-        static = solve_static(scenario, backend=backend)
-    elif getattr(static, "backend", backend) != backend:
-        # the two backends' static states differ in their strain measure and coordinates
-        raise ValueError(f"linearise(backend={backend!r}): the static solution comes from the "
-                         f"{static.backend!r} backend; pass one of the same backend or none")
-    return LinearSystem(**module.linear_system(scenario, static), scenario=scenario,
-                        static=static, backend=backend)
-
-
 def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = True, *,
              force: bool = False, solver=None, output=None, backend_options=None, **options):
     """Integrate the hoist over a trip from its static equilibrium; returns a
-    :class:`~exuhoist.solution.Solution`. ``t_end`` defaults to ``scenario.t_end``; backend:
+    :class:`~exuhoist.results.solution.Solution`. ``t_end`` defaults to ``scenario.t_end``; backend:
     "exudyn" (default, the plugin) or "numpy" (the reference).
 
     Checked before any work: the time grid (timegrid.py), the memory the run needs
@@ -116,18 +71,19 @@ def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = Tru
     solution of an earlier run there are removed, as this one starts again from t = 0). With
     ``out_dir`` the Solution is written there as ``solution.npz`` at the end.
 
-    The options may also be given as objects (exuhoist/options.py): ``solver``
+    The options may also be given as objects (exuhoist/run/options.py): ``solver``
     (SolverOptions: h, rho_inf), ``output`` (OutputOptions: output_interval, out_dir,
     save_every, save_every_wall) and ``backend_options`` (ExudynOptions or NumpyOptions, the
     backend's own); an option given twice is an error, as is one the backend does not take."""
-    from . import runfolder
-    from .resources import check_run
-    from .timegrid import time_grid
+    from . import files
+    from .run import runfolder
+    from .run.resources import check_run
+    from .run.timegrid import time_grid
     if t_end is None:
         t_end = scenario.t_end
     if backend not in BACKENDS:
         raise ValueError(f"backend = {backend!r}: allowed values are {', '.join(map(repr, BACKENDS))}")
-    from .options import merge_options
+    from .run.options import merge_options
     options = merge_options(backend, options, solver, output, backend_options)
     _check_rope_set(scenario, backend)
     sv = scenario.solver
@@ -138,11 +94,11 @@ def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = Tru
     if out_dir is None:
         _check_options(backend, options)
         return _backend_module(backend, "run").simulate(scenario, t_end=t_end, progress=progress, **options)
-    from .resources import output_bytes
+    from .run.resources import output_bytes
     runfolder.prepare(out_dir, need_bytes=2 * output_bytes(scenario, grid.t_end,
                                                             grid.output_interval))
     _check_options(backend, options)
-    with runfolder.run_lock(out_dir):
+    with files.run_lock(out_dir):
         runfolder.claim(out_dir, scenario, force=force)
         for name in ("checkpoint.npz", "solution.partial.npz"):   # of an earlier run: this
             stale = Path(out_dir) / name                           # one starts again from t = 0
@@ -157,8 +113,9 @@ def resume(run_dir, t_end=None, progress: bool = True, **options):
     The backend is the one that wrote the run (the checkpoint's meta, else the stored
     solution's ``backend``): plugin.run.resume or reference.run.resume."""
     from pathlib import Path
-    from . import runfolder
-    from .run_loop import checkpoint_backend
+    from . import files
+    from .run import runfolder
+    from .run.driver import checkpoint_backend
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise FileNotFoundError(f"{run_dir}: no such run folder")
@@ -167,7 +124,7 @@ def resume(run_dir, t_end=None, progress: bool = True, **options):
     backend = checkpoint_backend(run_dir)
     module = _backend_module(backend if backend in BACKENDS else "exudyn", "run")
     runfolder.prepare(run_dir)
-    with runfolder.run_lock(run_dir):
+    with files.run_lock(run_dir):
         return module.resume(run_dir, t_end=t_end, progress=progress, **options)
 
 

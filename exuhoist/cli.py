@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from .api import BACKENDS, NotBuiltError
-from .progress import SAVE_EVERY
-from .scenario import Scenario, ScenarioError, derived_sources, iter_fields
-from .timegrid import time_grid
+from .run.progress import SAVE_EVERY
+from .model.scenario import Scenario, ScenarioError, derived_sources, iter_fields
+from .run.timegrid import time_grid
 
 
 def _scenario(path) -> Scenario:
@@ -26,9 +26,10 @@ def _output_folder(out, scenario, force=False, need_bytes=0):
     """The checked, claimed and locked output folder of a command (runfolder.py): writable
     (probe file), not holding another scenario's results unless ``force``, locked until the
     command ends. Raises RunFolderError before any work."""
-    from . import runfolder
+    from . import files
+    from .run import runfolder
     out = runfolder.prepare(out, need_bytes=need_bytes)
-    with runfolder.run_lock(out):
+    with files.run_lock(out):
         removed = runfolder.claim(out, scenario, force=force)
         if removed:
             print(f"exuhoist: --force: removed the other scenario's {', '.join(removed)} from "
@@ -48,8 +49,8 @@ def _seconds(text):
 
 
 def cmd_info(args) -> int:
-    from .mesh import balance_rope_mesh, loop_position_estimate
-    from .trip import Trip
+    from .model.mesh import balance_rope_mesh, loop_position_estimate
+    from .model.trip import Trip
     sc = _scenario(args.scenario)
     mesh = balance_rope_mesh(sc)
     trip = Trip(sc)
@@ -78,7 +79,7 @@ def cmd_info(args) -> int:
           f"omega = k v / R = {sc.sheave.k * ph.v_peak / sc.sheave.R:g} rad/s at cruise")
     print(f"  end time: {sc.t_end:g} s")
     if sc.balance_rope.construction:
-        from .ropes import costello
+        from .model.ropes import costello
         rs = costello(sc.balance_rope.construction)
         print(f"\nbalance rope from its construction {sc.balance_rope.construction!r} "
               f"(`exuhoist rope` for the details)")
@@ -100,7 +101,7 @@ def cmd_info(args) -> int:
         changed = "" if value == defaults.get(path) else "   [changed from the paper case]"
         shown = list(value) if isinstance(value, tuple) else value
         if path in ("balance_rope.ropes", "hoisting_ropes.ropes") and value:
-            from .scenario import _plain
+            from .model.scenario import _plain
             shown = _plain(value)
         source = derived.get(path, md.get("source", ""))
         print(f"  {path:34s} {shown!s:>24} {md.get('unit', ''):7s} {source}{changed}")
@@ -136,14 +137,14 @@ def format_profile(trip) -> str:
 
 
 def cmd_export(args) -> int:
-    from .channels import export
+    from .results.export import export
     path = export(args.run_dir, fmt=args.format, out=args.out)
     print(f"wrote {path}")
     return 0
 
 
 def cmd_compare(args) -> int:
-    from .compare import compare, compare_table, load_run
+    from .results.compare import compare, compare_table, load_run
     run = load_run(args.run_dir)
     csv = str(args.other).lower().endswith(".csv")
     if csv and args.plot:
@@ -153,7 +154,7 @@ def cmd_compare(args) -> int:
            compare(run, ref, t_max=args.t_max))
     print(cmp.table())
     if args.plot:
-        from .compare import plot
+        from .results.compare import plot
         plot(run, ref, args.plot, t_max=args.t_max,
              labels=(Path(args.run_dir).name, Path(args.other).name))
         print(f"wrote {args.plot}")
@@ -170,8 +171,8 @@ def cmd_validate(args) -> int:
 
 def cmd_static(args) -> int:
     from .api import solve_static
-    from .resources import check_run
-    from .runfolder import atomic_write_text
+    from .run.resources import check_run
+    from .files import atomic_write_text
     sc = _scenario(args.scenario)
     check_run(sc, dynamic=False)
     with _output_folder(args.out, sc, force=args.force) as out:
@@ -211,14 +212,14 @@ def cmd_run(args) -> int:
                                                save_every=args.checkpoint_every))
     sc = _scenario(args.scenario)
     if args.set:
-        from .studies import parse_set
+        from .studies.sweeps import parse_set
         sc = sc.with_updates(parse_set(args.set))
     if args.output_interval is not None:
         sc = sc.with_updates({"output.interval": args.output_interval})
     backend = args.backend or "exudyn"
     grid = time_grid(sc.t_end if args.t_end is None else args.t_end, sc.solver.h,
                      sc.output.interval, warn=False)    # refused before any work
-    from .resources import check_run, output_bytes
+    from .run.resources import check_run, output_bytes
     check_run(sc, grid.t_end, grid.output_interval)
     every = dict(save_every=args.checkpoint_every)
     if getattr(args, "moving_mesh", False) and getattr(args, "loop_following", False):
@@ -247,19 +248,20 @@ def _positive_time(t):
 
 @contextlib.contextmanager
 def _resume_folder(path):
-    from . import runfolder
+    from . import files
+    from .run import runfolder
     p = Path(path)
     if not p.is_dir():
         raise FileNotFoundError(f"{p}: no such run folder")
     runfolder.prepare(p)
-    with runfolder.run_lock(p):
+    with files.run_lock(p):
         yield p
 
 
 def _finish(out, run) -> int:
     """Run (simulate or resume, which write solution.npz), then the report; a failed run
     reports what it computed (exit 4)."""
-    from .progress import SimulationError
+    from .errors import SimulationError
     try:
         sol = run()
     except SimulationError as exc:
@@ -278,8 +280,8 @@ def _finish(out, run) -> int:
 
 def cmd_sweep(args) -> int:
     import signal
-    from .studies import read_sweep, run_spec
-    from .studies import parse_set
+    from .studies.sweeps import read_sweep, run_spec
+    from .studies.sweeps import parse_set
     spec = read_sweep(args.sweep, set=parse_set(args.set), grid=parse_set(args.grid),
                       t_end=args.t_end)
 
@@ -308,12 +310,12 @@ def cmd_sweep(args) -> int:
 
 def report(sol, out: Path, solution_name="solution.npz"):
     """Summary (JSON + printed table) and the paper's figures of a solution, into ``out``."""
-    from .analysis import format_summary, summary
-    from .plots import plot_all
+    from .results.analysis import format_summary, summary
+    from .results.plots import plot_all
     summ = summary(sol)
     if sol.info.get("failed"):
         summ.update(failed=True, t_failed=sol.info.get("t_failed"), error=sol.info.get("error"))
-    from .runfolder import atomic_write_text
+    from .files import atomic_write_text
     atomic_write_text(out / "summary.json", json.dumps(summ, indent=2, default=float))
     print(format_summary(summ))
     paths = plot_all(sol, out)
@@ -461,7 +463,7 @@ def cmd_render(args) -> int:
         print(f"exuhoist render: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else path.parent / "render"
-    from .solution import load
+    from .results.solution import load
     sol = load(path)
     try:
         res = render_solution(sol, out, view=args.view, times=args.times, t_start=args.t_start,
@@ -499,7 +501,7 @@ def rope_arguments(parser):
 
 def cmd_rope(args) -> int:
     """``exuhoist rope NAME|FILE``: the coefficients and the intermediate quantities."""
-    from .ropes import ConstructionError, catalogue, catalogue_path, costello
+    from .model.ropes import ConstructionError, catalogue, catalogue_path, costello
     if args.construction is None:
         print(f"catalogue ({catalogue_path()}):")
         for name, con in catalogue().items():
@@ -549,7 +551,7 @@ def main(argv=None) -> int:
                         "rbrsd.mu=0.05); repeatable")
     a.add_argument("--moving-mesh", action="store_true",
                    help="exudyn backend: the axially moving mesh (the loop's fine part stays "
-                        "put while the rope flows through it, exuhoist/moving_mesh.py; the "
+                        "put while the rope flows through it, exuhoist/model/moving_mesh.py; the "
                         "default for one balance rope whose parts I and IX have equal elements)")
     a.add_argument("--loop-following", action="store_true",
                    help="exudyn backend: Exudyn's cable elements on a mesh re-meshed with the "
@@ -577,7 +579,7 @@ def main(argv=None) -> int:
     a.add_argument("--plot", default=None, metavar="FILE.png", help="two runs: also draw the "
                    "compared channels of both over the window")
     a.add_argument("--check", action="store_true", help="exit 1 when a measure is outside "
-                   "its tolerance (exuhoist/compare.py)")
+                   "its tolerance (exuhoist/results/compare.py)")
     a.set_defaults(func=cmd_compare)
     a = sub.add_parser("sweep", help="a parameter study on Dask: one run per case, results.csv "
                        "and maps (backend exudyn unless the sweep file says otherwise)")

@@ -31,7 +31,7 @@ displacement x F". Two refinements keep vertical motion from reading as lateral:
 
 From Python::
 
-    from exuhoist.render import render_solution, Replay
+    from .render import render_solution, Replay
     res = render_solution("trip_run/solution.npz", "trip_run/render", view="loop",
                           exaggerate=20, every=0.5)
     rp = Replay(exuhoist.load(path), view="bend");  img = rp.image(0)   # (H, W, 3) uint8
@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import conveyance_reference
+from .results.analysis import conveyance_reference
 
 __all__ = ["Replay", "render_solution", "lateral_exaggeration",
            "lateral_displacement", "bend_top", "frame_indices", "write_gif", "live",
@@ -165,7 +165,7 @@ def resolve_solution_path(path):
 def _one_scenario(folder):
     """Refuse (ValueError) a folder whose solution files hold different scenarios: which of them
     is meant is not clear (runfolder.claim keeps runs from making such folders)."""
-    from .runfolder import stored_scenario
+    from .run.runfolder import stored_scenario
     found = {}
     for name in ("solution.npz", "solution.partial.npz"):
         if (folder / name).is_file():
@@ -267,9 +267,9 @@ class Replay:
         import exudyn as exu
         import exudyn.itemInterface as eii
         from .plugin import graphics as g
-        from .trip import Trip
+        from .model.trip import Trip
         if isinstance(solution, (str, Path)):
-            from .solution import load
+            from .results.solution import load
             solution = load(resolve_solution_path(solution))
         self.h = _history(solution)
         self.view = view

@@ -1,10 +1,10 @@
-"""Post-processing (exuhoist.analysis) against closed forms and hand-built synthetic runs."""
+"""Post-processing (exuhoist.results.analysis) against closed forms and hand-built synthetic runs."""
 import numpy as np
 import pytest
 
 import exuhoist
-from exuhoist import analysis as A
-from exuhoist.solution import BalanceRopeHistory, Solution
+from exuhoist.results import analysis as A
+from exuhoist.results.solution import BalanceRopeHistory, Solution
 
 QA, RHO, M = 1.097e8, 6.42, 1.0e4
 C = np.sqrt(QA / RHO)
@@ -215,7 +215,7 @@ def test_observation_height_depth_and_explicit_static():
     # a run that does not start at the static state uses the stored static shape
     late, truth2 = synthetic(t_end=30.0, t0=20.0)
     ref, _ = synthetic(t_end=0.0)
-    from exuhoist.solution import BalanceRopeState
+    from exuhoist.results.solution import BalanceRopeState
     late.static = BalanceRopeState(s=ref.balance_rope.s, r=ref.balance_rope.r[0],
                                    phi=ref.balance_rope.phi[0])
     obs = A.observation_points(late)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from exuhoist import kinematics as kin
+from exuhoist.model import kinematics as kin
 from exuhoist.reference.ancf16lc import BalanceRopeElements
 
 PAPER = dict(Q_a=1.097e8, Q_b=2.371e5, Q_c=2.301e5, Q_d=2.751e3, EI=52.12, rho=6.42)

@@ -24,9 +24,9 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from exuhoist import Scenario, ScenarioError
 from exuhoist.cli import main
-from exuhoist.scenario import (MAX_BALANCE_ROPE_ELEMENTS, MIN_ELEMENT_LENGTH, UPPER_BOUNDS,
+from exuhoist.model.scenario import (MAX_BALANCE_ROPE_ELEMENTS, MIN_ELEMENT_LENGTH, UPPER_BOUNDS,
                                EmergencyStop, RopeOverride, iter_fields)
-from exuhoist.solution import BalanceRopeHistory, Solution, SolutionFileError, load
+from exuhoist.results.solution import BalanceRopeHistory, Solution, SolutionFileError, load
 
 PAPER = Scenario.paper()
 DEFAULTS = {path: value for path, value, _, _ in iter_fields(PAPER)}
@@ -106,7 +106,7 @@ def assert_sound(sc: Scenario):
     """An accepted scenario: plain finite values within the documented bounds, a positive
     definite section stiffness, a buildable mesh within the limits, and a TOML file that reads
     back to the same scenario."""
-    from exuhoist.mesh import balance_rope_mesh
+    from exuhoist.model.mesh import balance_rope_mesh
     for path, v, _, _ in iter_fields(sc):
         assert _plain(v), (path, v, type(v))
         for x in (v if isinstance(v, tuple) else (v,)):
@@ -131,7 +131,7 @@ def assert_sound(sc: Scenario):
     assert len(ropes) in (0, sc.balance_rope.count)
     if sc.balance_rope.count > 1:
         assert sc.balance_rope.spacing > sc.contact.diameter
-    from exuhoist.rope_set import rope_scenario
+    from exuhoist.model.rope_set import rope_scenario
     for k in range(len(ropes)):
         one = rope_scenario(sc, k)                  # each rope on its own is a sound scenario
         assert one.balance_rope.count == 1 and balance_rope_mesh(one).n_elements >= 1
@@ -202,7 +202,7 @@ def test_any_name_is_refused_or_round_trips_through_toml(name):
 
 
 def test_toml_string_escapes():
-    from exuhoist.scenario import _toml_string
+    from exuhoist.model.scenario import _toml_string
     for s in ['q"uote', "back\\slash", "\x00\x01\x1f\x7f", "tab\tnl\ncr\r", "é \U0001F600"]:
         assert tomllib.loads(f"x = {_toml_string(s)}")["x"] == s
 
@@ -219,7 +219,7 @@ def test_api_misuse_raises_scenario_error():
             Scenario.from_toml(bad)
     with pytest.raises(ScenarioError, match="g = 'x': expected a number"):
         Scenario(g="x")
-    from exuhoist.scenario import BalanceRope
+    from exuhoist.model.scenario import BalanceRope
     with pytest.raises(ScenarioError, match="balance_rope.EI"):
         Scenario(balance_rope=BalanceRope(EI=None))
     with pytest.raises(ScenarioError, match="BalanceRope section"):
@@ -281,7 +281,7 @@ def test_memory_is_estimated_before_allocating(tmp_path, capsys, monkeypatch):
     """A mesh and an output count that cannot fit: refused with the estimate, before the folder
     is made and before any backend is imported."""
     import exuhoist.api
-    from exuhoist.resources import ResourceError, check_run, run_memory
+    from exuhoist.run.resources import ResourceError, check_run, run_memory
     sc = PAPER.with_updates({"mesh.element_lengths": [0.01] * 9, "solver.t_end": 5000.0,
                              "output.interval": 0.01})
     assert run_memory(sc) > 1e12
@@ -443,10 +443,10 @@ def test_out_that_is_a_file_or_under_one(tmp_path, capsys):
 def _fake_backend(monkeypatch, written):
     """The backends replaced by one that writes solution.npz as they do (plots and the
     summary replaced too): for the folder and file-count rules only."""
-    import exuhoist.analysis
+    import exuhoist.results.analysis
     import exuhoist.api
-    import exuhoist.plots
-    import exuhoist.runfolder
+    import exuhoist.results.plots
+    import exuhoist.run.runfolder
 
     class Backend:
         @staticmethod
@@ -455,17 +455,17 @@ def _fake_backend(monkeypatch, written):
             sol.save(Path(out_dir) / "solution.npz")
             return sol
 
-    orig = exuhoist.runfolder.atomic_write
+    orig = exuhoist.files.atomic_write
 
     def spy(path, write):
         written.append(Path(path).name)
         orig(path, write)
 
-    monkeypatch.setattr(exuhoist.runfolder, "atomic_write", spy)
+    monkeypatch.setattr(exuhoist.files, "atomic_write", spy)
     monkeypatch.setattr(exuhoist.api, "_backend_module", lambda *a: Backend)
-    monkeypatch.setattr(exuhoist.analysis, "summary", lambda sol: {"t_end": float(sol.t[-1])})
-    monkeypatch.setattr(exuhoist.analysis, "format_summary", lambda s: str(s))
-    monkeypatch.setattr(exuhoist.plots, "plot_all", lambda sol, out: [])
+    monkeypatch.setattr(exuhoist.results.analysis, "summary", lambda sol: {"t_end": float(sol.t[-1])})
+    monkeypatch.setattr(exuhoist.results.analysis, "format_summary", lambda s: str(s))
+    monkeypatch.setattr(exuhoist.results.plots, "plot_all", lambda sol, out: [])
 
 
 def test_each_file_written_once(tmp_path, monkeypatch):
@@ -507,7 +507,7 @@ def test_render_refuses_a_folder_with_two_scenarios(tmp_path, capsys):
 
 
 def test_not_enough_disk_is_refused(tmp_path):
-    from exuhoist.runfolder import RunFolderError, prepare
+    from exuhoist.run.runfolder import RunFolderError, prepare
     with pytest.raises(RunFolderError, match="MB free"):
         prepare(tmp_path / "x", need_bytes=10 ** 18)
 

@@ -156,7 +156,7 @@ def test_rigid_hoist_emergency_stop_against_m_a(small):
 def test_to_xarray_netcdf_round_trip_bit_identical(runs, tmp_path):
     import tomllib
     import xarray as xr
-    from exuhoist.channels import VARIABLES, write_netcdf
+    from exuhoist.results.channels import VARIABLES, write_netcdf
     sol = runs["numpy"]
     ds = sol.to_xarray()
     assert {"time", "node", "side", "rope", "component"} <= set(ds.dims)
@@ -179,7 +179,7 @@ def test_to_xarray_netcdf_round_trip_bit_identical(runs, tmp_path):
 
 def test_csv_columns_named_with_units(runs, tmp_path):
     import csv
-    from exuhoist.channels import write_csv
+    from exuhoist.results.channels import write_csv
     sol = runs["exudyn"]
     path = write_csv(sol, tmp_path / "channels.csv")
     with open(path) as f:
@@ -202,7 +202,7 @@ def test_csv_columns_named_with_units(runs, tmp_path):
 
 
 def test_npz_version_key_old_and_new_files(runs, tmp_path):
-    from exuhoist.solution import FORMAT_VERSION
+    from exuhoist.results.format import FORMAT_VERSION
     sol = runs["exudyn"]
     p = tmp_path / "solution.npz"
     sol.save(p)

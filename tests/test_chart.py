@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exuhoist import kinematics as kin
+from exuhoist.model import kinematics as kin
 
 
 def relerr(a, b):
@@ -117,7 +117,7 @@ def test_remap_chart_keeps_tau_and_converges():
 # ---------------------------------------------------------------- the Exudyn torsion object
 exu = pytest.importorskip("exudyn")
 from exuhoist.plugin import torsion_oracles as oracles  # noqa: E402
-from exuhoist.plugin.balance_rope import TorsionCoupling  # noqa: E402
+from exuhoist.plugin.torsion_coupling import TorsionCoupling  # noqa: E402
 from rope_states import bent_twisted_chain  # noqa: E402
 from exuhoist.plugin.cable import ancf16_permutation  # noqa: E402
 
@@ -254,7 +254,7 @@ def _compare_switch(a, b, t_switch):
 def test_chart_switch_during_an_exudyn_run():
     from exuhoist.plugin.run import simulate
     from exuhoist.plugin.static import solve_static
-    from exuhoist.scenario import Scenario
+    from exuhoist.model.scenario import Scenario
     sc = Scenario.paper()
     st = solve_static(sc)
     a = simulate(sc, 0.6, progress=False, static=st, chart_following=False)
@@ -268,7 +268,7 @@ def test_chart_switch_during_an_exudyn_run():
 @pytest.mark.slow
 def test_chart_switch_during_a_reference_run():
     from exuhoist.reference.run import simulate
-    from exuhoist.scenario import Scenario
+    from exuhoist.model.scenario import Scenario
     sc = Scenario.paper()
     kw = dict(progress=False, loop_following=False)
     a = simulate(sc, 0.2, chart_following=False, **kw)

@@ -54,7 +54,7 @@ def test_run_short_trip_end_to_end(tmp_path):
     import numpy as np
     import pytest
     pytest.importorskip("exudyn")
-    from exuhoist.solution import load
+    from exuhoist.results.solution import load
     out = tmp_path / "run"
     r = run("run", "--t-end", "0.5", "--out", str(out))
     assert r.returncode == 0, r.stderr

@@ -1,11 +1,11 @@
-"""exuhoist.compare and ``exuhoist compare``: the measures against runs built with known
+"""exuhoist.results.compare and ``exuhoist compare``: the measures against runs built with known
 differences (a shifted resonance, a scaled amplitude, a larger swing)."""
 import numpy as np
 import pandas as pd
 import pytest
 
-from exuhoist import compare as C
-from exuhoist.channels import write_csv
+from exuhoist.results import compare as C
+from exuhoist.results.channels import write_csv
 
 from test_analysis import synthetic
 

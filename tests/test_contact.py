@@ -1,4 +1,4 @@
-"""Rope-rope contact (exuhoist/contact.py, plugin/contact.py, reference HoistSystem).
+"""Rope-rope contact (exuhoist/model/contact.py, plugin/contact.py, reference HoistSystem).
 
 Truths: the closed-form geometry of two crossing chords, Newton's third law and the moment
 balance of the contact pair, an independent re-implementation of the force law with its
@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exuhoist.contact import (ContactParameters, RopeContact, assemble_blocks,
+from exuhoist.model.contact import (ContactParameters, RopeContact, assemble_blocks,
                               near_segment_pairs, segment_distances, segment_pairs)
 
 

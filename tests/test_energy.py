@@ -109,8 +109,8 @@ def test_moving_mesh_energy_is_the_material_motions():
     c_dot: the nodal rates are V + c_dot r' (mesh rates), the material velocity is V, so the
     translational kinetic energy is 1/2 rho L |V|^2 (L the material length), the axial energy
     1/2 EA eps^2 L, no bending, gravity -rho g . int r ds (closed forms)."""
-    from exuhoist.mesh import BalanceRopeMesh
-    from exuhoist.moving_mesh import MeshMotion
+    from exuhoist.model.mesh import BalanceRopeMesh
+    from exuhoist.model.moving_mesh import MeshMotion
     n_el, L0, eps, cd = 8, 4.0, 2e-3, 0.7
     le = np.full(n_el, L0 / n_el)
     s = np.concatenate([[0.0], np.cumsum(le)])
@@ -195,7 +195,7 @@ def small_u_loop():
     """A 30 m balance rope (paper section) hanging in a U between attachments 2.5 m apart and
     8 m in height, 0.5 m elements: its mu = 0 static state (plugin.static.solve_static)."""
     from exuhoist.plugin.static import solve_static
-    from exuhoist.scenario import Scenario
+    from exuhoist.model.scenario import Scenario
     sc = Scenario.paper().with_updates({
         "balance_rope.length": 30.0, "geometry.H": 8.0, "trip.travel": 0.0,
         "trip.l_left_0": 18.0, "trip.l_right_0": 10.0,
@@ -213,7 +213,7 @@ def released_energy(sc, X_start, X_static, t_end, h=0.01, V_start=None, rtol=1e-
     generalized-alpha at rho_inf = 1. Returns (t, E(t) - E(0) over the energy above the
     static state X_static, energies). Newton: relative tolerance rtol (relative to the
     predictor's residual), absolute 1e-4 N."""
-    from exuhoist.mesh import balance_rope_mesh
+    from exuhoist.model.mesh import balance_rope_mesh
     from exuhoist.plugin.cable import dynamic_settings, pin_end
     br = sc.balance_rope
     opts = {} if mass_update is None else dict(mass_update=mass_update)
@@ -268,7 +268,7 @@ def swing_and_twist(items_s, X, L, v=0.3, w=5.0):
 
 
 def _undamped_drift(t_end, **kw):
-    from exuhoist.mesh import balance_rope_mesh
+    from exuhoist.model.mesh import balance_rope_mesh
     sc, X = small_u_loop()
     s = balance_rope_mesh(sc).node_s
     V = swing_and_twist(s, X, s[-1], w=1.0)

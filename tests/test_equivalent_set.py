@@ -1,4 +1,4 @@
-"""The set of balance ropes a single-rope run stands for (exuhoist/equivalent_set.py).
+"""The set of balance ropes a single-rope run stands for (exuhoist/results/equivalent_set.py).
 
 Truths: a run of the set itself (N ropes of 1/N section, mixed lay directions) on the Exudyn
 backend; the distance of straight ropes in closed form.
@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from exuhoist import Scenario
-from exuhoist.clearance import clearance_summary
-from exuhoist.equivalent_set import (equivalent_set, equivalent_set_scenario,
+from exuhoist.model.clearance import clearance_summary
+from exuhoist.results.equivalent_set import (equivalent_set, equivalent_set_scenario,
                                      equivalent_set_static, lay_layouts)
-from exuhoist.solution import BalanceRopeHistory, Solution
+from exuhoist.results.solution import BalanceRopeHistory, Solution
 
 PAPER = Scenario.paper()
 

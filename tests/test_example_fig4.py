@@ -19,7 +19,7 @@ exu = pytest.importorskip("exudyn")
 
 from exuhoist.plugin.initial_conditions import (InconsistentStartWarning,  # noqa: E402
                                                  check_consistent_start)
-from exuhoist.scenario import Scenario  # noqa: E402
+from exuhoist.model.scenario import Scenario  # noqa: E402
 from exuhoist.validation.references.coupled_rod_modal import CoupledRodModal  # noqa: E402
 from exuhoist.validation.references.femlc import RopeParams  # noqa: E402
 

@@ -22,7 +22,8 @@ import numpy as np
 import pytest
 
 from exuhoist.cli import main
-from exuhoist.runfolder import LOCK_NAME, RunFolderError, run_lock
+from exuhoist.errors import RunFolderError
+from exuhoist.files import LOCK_NAME, run_lock
 
 ROOT = Path(__file__).resolve().parents[1]
 COARSE = """name = "coarse"
@@ -100,7 +101,7 @@ def test_ctrl_c_during_the_static_solve(tmp_path, coarse):
     drops the KeyboardInterrupt (a second Ctrl-C is needed then), and on a fresh install
     the first static solve is where they compile."""
     from exuhoist.api import solve_static
-    from exuhoist.scenario import Scenario
+    from exuhoist.model.scenario import Scenario
     solve_static(Scenario.from_toml(coarse), backend="exudyn")
     out = tmp_path / "run"
     cli = Cli("run", coarse, "--t-end", "0.3", "--out", out, cwd=tmp_path)
@@ -122,7 +123,7 @@ def test_sigint_then_resume_then_sigkill(tmp_path, coarse):
     the next resume, and the outputs written before each fault come back bit for bit.
     (Resuming to the end: test_resume.py.)"""
     from exuhoist.plugin.run import read_checkpoint
-    from exuhoist.solution import load
+    from exuhoist.results.solution import load
     out = tmp_path / "run"
     cli = Cli("run", coarse, "--t-end", "1.0", "--out", out, "--checkpoint-every", "0",
               cwd=tmp_path)
@@ -187,7 +188,7 @@ def test_read_only_folder_refused_before_any_work(tmp_path, monkeypatch, capsys)
 
 HOLD = """
 import sys, time
-from exuhoist.runfolder import run_lock
+from exuhoist.files import run_lock
 with run_lock(sys.argv[1]):
     print("locked", flush=True)
     time.sleep(60)
@@ -229,8 +230,8 @@ def test_second_writer_is_refused(tmp_path, capsys):
 SAVER = """
 import sys
 import numpy as np
-from exuhoist.scenario import Scenario
-from exuhoist.solution import BalanceRopeHistory, Solution
+from exuhoist.model.scenario import Scenario
+from exuhoist.results.solution import BalanceRopeHistory, Solution
 nt, nn = 20, 60
 rng = np.random.default_rng(int(sys.argv[2]))
 sol = Solution(Scenario.paper(), np.arange(nt) * 0.05, rng.random((nt, 2)),
@@ -245,7 +246,7 @@ for _ in range(40):
 def test_two_writers_never_collide(tmp_path):
     """Two processes saving the same solution file 40 times each at once: every save succeeds
     (unique temporary names, os.replace), the file is whole, no temporary file is left."""
-    from exuhoist.solution import load
+    from exuhoist.results.solution import load
     target = tmp_path / "solution.npz"
     ps = [subprocess.Popen([sys.executable, "-c", SAVER, str(target), str(i)], env=ENV,
                            stderr=subprocess.PIPE, text=True) for i in range(2)]

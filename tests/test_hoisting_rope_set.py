@@ -1,4 +1,4 @@
-"""Several hoisting ropes per side (exuhoist/hoisting_rope_set.py, plugin/hoist.py): the
+"""Several hoisting ropes per side (exuhoist/model/hoisting_rope_set.py, plugin/hoist.py): the
 scenario fields and their errors, and the Exudyn backend's separate ropes against independent
 truth:
 

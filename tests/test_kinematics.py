@@ -1,8 +1,8 @@
-"""Tests of exuhoist.kinematics against independent truths (finite differences, closed forms)."""
+"""Tests of exuhoist.model.kinematics against independent truths (finite differences, closed forms)."""
 import numpy as np
 import pytest
 
-from exuhoist import kinematics as kin
+from exuhoist.model import kinematics as kin
 
 PAPER = dict(Q_a=1.097e8, Q_bc=0.5 * (2.371e5 + 2.301e5), Q_d=2.751e3, EI=52.12)
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import exuhoist
-from exuhoist.mesh import shifted_mesh
-from exuhoist.solution import BalanceRopeHistory, Solution, load
+from exuhoist.model.mesh import shifted_mesh
+from exuhoist.results.solution import BalanceRopeHistory, Solution, load
 
 
 @pytest.fixture(scope="module")

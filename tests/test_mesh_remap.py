@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import exuhoist
-from exuhoist.mesh import fine_part_centre, loop_following_shift, remap, shifted_mesh
+from exuhoist.model.mesh import fine_part_centre, loop_following_shift, remap, shifted_mesh
 from exuhoist.reference.static import balance_rope_elements
 
 

@@ -8,7 +8,7 @@ import scipy.sparse as sp
 
 import exuhoist
 from exuhoist import modes
-from exuhoist.scenario import ScenarioError
+from exuhoist.model.scenario import ScenarioError
 from exuhoist.validation.references.closed_forms import rope_end_mass
 
 PAPER = exuhoist.Scenario.paper()

@@ -175,7 +175,7 @@ def test_damping_and_layout():
 
 
 def test_hoist_linearisation_is_dispatched_by_backend():
-    """Each backend has its own module (api.linearise, as solve_static); an unknown backend is
+    """Each backend has its own module (modes.linear_system picks it, as solve_static); an unknown backend is
     refused before any work."""
     import importlib
     import exuhoist
@@ -185,15 +185,16 @@ def test_hoist_linearisation_is_dispatched_by_backend():
     with pytest.raises(ValueError, match="backend = 'fortran': allowed values"):
         modes.linear_system(exuhoist.Scenario.paper(), backend="fortran")
     with pytest.raises(ValueError, match="backend = 'fortran': allowed values"):
-        exuhoist.api.linearise(exuhoist.Scenario.paper(), backend="fortran")
+        exuhoist.solve_static(exuhoist.Scenario.paper(), backend="fortran")
 
 
 def test_modes_of_a_rope_set_are_refused_naming_the_equivalent_rope():
     """The modal analysis takes the hoist with one balance rope; a set is refused before any
     work, with the scenario that gives its in-phase modes."""
     from exuhoist import Scenario
-    from exuhoist.api import NotBuiltError, linearise
+    from exuhoist.errors import NotBuiltError
+    from exuhoist.modes import linear_system
     sc = Scenario.paper().with_updates({"balance_rope.count": 2})
     for backend in ("exudyn", "numpy"):
         with pytest.raises(NotBuiltError, match="N-fold section"):
-            linearise(sc, backend=backend)
+            linear_system(sc, backend=backend)

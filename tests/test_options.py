@@ -1,4 +1,4 @@
-"""simulate's options as objects (exuhoist/options.py): the classes name exactly the keywords
+"""simulate's options as objects (exuhoist/run/options.py): the classes name exactly the keywords
 the backends take, and an object sets the same run as the plain keywords."""
 import inspect
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from exuhoist import Scenario
-from exuhoist.options import (ExudynOptions, NumpyOptions, OutputOptions, SolverOptions,
+from exuhoist.run.options import (ExudynOptions, NumpyOptions, OutputOptions, SolverOptions,
                               merge_options)
 
 SHARED = {f for cls in (SolverOptions, OutputOptions)

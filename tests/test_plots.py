@@ -1,4 +1,4 @@
-"""Figures from Solutions (exuhoist.plots): every figure renders, shows the right data, and a
+"""Figures from Solutions (exuhoist.results.plots): every figure renders, shows the right data, and a
 stored run re-plots after save/load."""
 import matplotlib
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import exuhoist
-from exuhoist import analysis as A
-from exuhoist import plots
-from exuhoist.solution import BalanceRopeState, StaticSolution, load
+from exuhoist.results import analysis as A
+from exuhoist.results import plots
+from exuhoist.results.solution import BalanceRopeState, StaticSolution, load
 
 from test_analysis import synthetic
 
@@ -123,7 +123,7 @@ def test_rope_set_figure_shows_the_clearance_and_the_closest_approach(tmp_path, 
     set's figure (the single-rope figures, drawn by test_plot_all, are stubbed here), whose
     distance curves are the recorded clearance and whose snapshot is at the neighbours'
     closest approach; a single rope is refused."""
-    from exuhoist.equivalent_set import equivalent_set
+    from exuhoist.results.equivalent_set import equivalent_set
     mod = lambda t: 0.1 + np.exp(-0.5 * ((t - 20.0) / 4.0) ** 2)  # noqa: E731
     coarse, _ = synthetic(t_end=30.0, dt=1.0, ds=2.0, modulation=mod)
     coarse.static = BalanceRopeState(s=coarse.balance_rope.s.copy(), r=coarse.balance_rope.r[0],

@@ -13,12 +13,13 @@ import pytest
 exu = pytest.importorskip("exudyn")
 import exudyn.itemInterface as eii  # noqa: E402
 
-from exuhoist import kinematics as kin  # noqa: E402
+from exuhoist.model import kinematics as kin  # noqa: E402
 from exuhoist.plugin import torsion_oracles as oracles  # noqa: E402
-from exuhoist.plugin.balance_rope import TorsionCoupling, add_balance_rope  # noqa: E402
+from exuhoist.plugin.balance_rope import add_balance_rope
+from exuhoist.plugin.torsion_coupling import TorsionCoupling  # noqa: E402
 from rope_states import bent_twisted_chain  # noqa: E402
 from exuhoist.plugin.cable import dynamic_settings  # noqa: E402
-from exuhoist.scenario import Scenario  # noqa: E402
+from exuhoist.model.scenario import Scenario  # noqa: E402
 
 P = dict(Q_a=1.097e8, Q_b=2.371e5, Q_c=2.301e5, Q_d=2.751e3, EI=52.12, rho=6.42)
 Q_BC = 0.5 * (P["Q_b"] + P["Q_c"])

@@ -11,7 +11,7 @@ import pytest
 
 exu = pytest.importorskip("exudyn")
 
-from exuhoist.scenario import Scenario  # noqa: E402
+from exuhoist.model.scenario import Scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -97,7 +97,7 @@ def test_paper_case_2s_via_api(tmp_path):
     default mesh is the axially moving one: the nodes' material coordinates are stored per
     output."""
     import exuhoist
-    from exuhoist.solution import load
+    from exuhoist.results.solution import load
     sc = Scenario.paper()
     sol = exuhoist.simulate(sc, t_end=2, backend="exudyn", progress=False, out_dir=tmp_path)
     nt, nn = 41, 422
@@ -117,7 +117,7 @@ def test_paper_case_2s_via_api(tmp_path):
     # the hoisting start (a = 0.75 m/s^2) loads the left conveyance: rises above q_C0
     assert sol.conveyance[:, 0].max() > sol.info["q_CL0"] + 0.05
     # attachments follow (0, s - (q_CL - q_CL0), 0) and (S_c, H - s - (q_CR - q_CR0), 0)
-    from exuhoist.trip import Trip
+    from exuhoist.model.trip import Trip
     s = Trip(sc).s(sol.t)
     yL = s - (sol.conveyance[:, 0] - sol.info["q_CL0"])
     yR = sc.geometry.H - s - (sol.conveyance[:, 1] - sol.info["q_CR0"])
@@ -141,7 +141,7 @@ def test_partial_save(tmp_path, paper_static, monkeypatch):
     """out_dir gets the partial Solution every save_every simulated seconds (checked by
     intercepting the last partial write)."""
     from exuhoist.plugin import run
-    from exuhoist.solution import Solution
+    from exuhoist.results.solution import Solution
     written = []
     orig = Solution.save
 

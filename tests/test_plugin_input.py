@@ -43,7 +43,7 @@ def test_rbrsd_bad_stick_level_adds_nothing():
 
 
 def test_contact_params_and_keywords_together_are_refused():
-    from exuhoist.contact import ContactParameters
+    from exuhoist.model.contact import ContactParameters
     mbs = exu.SystemContainer().AddSystem()
     rope = _straight_rope(mbs)
     with pytest.raises(TypeError, match="params or keywords, not both"):

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import exuhoist
-from exuhoist.scenario import Scenario
-from exuhoist.trip import Trip
+from exuhoist.model.scenario import Scenario
+from exuhoist.model.trip import Trip
 
 from test_reference_system import SMALL as REFERENCE_SMALL
 

@@ -11,10 +11,10 @@ import pytest
 exu = pytest.importorskip("exudyn")
 import exudyn.itemInterface as eii  # noqa: E402
 
-from exuhoist.mesh import balance_rope_mesh  # noqa: E402
+from exuhoist.model.mesh import balance_rope_mesh  # noqa: E402
 from exuhoist.plugin.cable import (add_cable, attach_cable_end, dynamic_settings,  # noqa: E402
                                    paper_element_lengths, solve_static_u_loop, u_loop_curve)
-from exuhoist.scenario import Scenario  # noqa: E402
+from exuhoist.model.scenario import Scenario  # noqa: E402
 from exuhoist.plugin.conveyance import add_conveyance  # noqa: E402
 from exuhoist.plugin.hoisting_rope import prescribe_coordinate  # noqa: E402
 

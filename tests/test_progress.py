@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from exuhoist.progress import Progress, SavePolicy
+from exuhoist.run.progress import Progress, SavePolicy
 
 
 def _saves(policy, times):
@@ -39,7 +39,7 @@ def test_next_save_is_the_checkpoint_state():
 
 def test_wall_clock_adds_saves(monkeypatch):
     clock = [0.0]
-    monkeypatch.setattr("exuhoist.progress.time.perf_counter", lambda: clock[0])
+    monkeypatch.setattr("exuhoist.run.progress.time.perf_counter", lambda: clock[0])
     p = SavePolicy(10.0, wall_every=60.0)
     clock[0] = 59.0
     assert not p.due(1.0)
@@ -57,7 +57,7 @@ def test_bad_periods_are_refused(every, wall):
 
 def test_progress_line_is_throttled_and_ends(capsys, monkeypatch):
     clock = [0.0]
-    monkeypatch.setattr("exuhoist.progress.time.perf_counter", lambda: clock[0])
+    monkeypatch.setattr("exuhoist.run.progress.time.perf_counter", lambda: clock[0])
     p = Progress(True, "numpy", interval=1.0)
     p(0.1, 1.0, 0.5)
     clock[0] = 0.5
@@ -75,7 +75,7 @@ def test_reference_saves_on_simulated_time(tmp_path, monkeypatch):
     """The NumPy reference writes solution.partial.npz at the first outputs after 0.15 and
     0.3 simulated s (output interval 0.05 s), then solution.npz."""
     from exuhoist.reference.run import simulate
-    from exuhoist.solution import Solution
+    from exuhoist.results.solution import Solution
     from test_reference_system import small
     written = []
     orig = Solution.save
@@ -99,7 +99,7 @@ def test_reference_newton_failure_keeps_the_outputs(tmp_path):
     import exuhoist
     from exuhoist.reference.run import simulate
     from exuhoist.reference.system import HoistSystem
-    from exuhoist.solution import load
+    from exuhoist.results.solution import load
     from test_reference_system import small
     sc = small()
     S = HoistSystem(sc)

@@ -1,13 +1,13 @@
 """records.RemeshRecord / ChartSwitch: the dict form written into checkpoints reads back to the
 same record, a dict without the optional keys (an older checkpoint) still loads, and the
-Solution.info summaries (solution.remesh_info / chart_info) read the records' fields."""
+Solution.info summaries (records.remesh_info / chart_info) read the records' fields."""
 import json
 
 import numpy as np
 import pytest
 
-from exuhoist.records import ChartSwitch, RemeshRecord, force_jump, relative_jump
-from exuhoist.solution import chart_info, remesh_info
+from exuhoist.results.records import ChartSwitch, RemeshRecord, force_jump, relative_jump
+from exuhoist.results.records import chart_info, remesh_info
 
 
 def _json_default(x):

@@ -18,8 +18,8 @@ import pytest
 from exuhoist import api
 from exuhoist.reference import run as rr
 from exuhoist.reference.genalpha import GeneralizedAlpha
-from exuhoist.run_loop import first_outputs
-from exuhoist.scenario import Scenario
+from exuhoist.run.driver import first_outputs
+from exuhoist.model.scenario import Scenario
 from test_reference_system import SMALL
 
 LF = {**SMALL, "rbrsd.mu": 0.002,

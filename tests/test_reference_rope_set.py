@@ -15,7 +15,7 @@ from exuhoist import Scenario
 #: the small hoist of test_reference_system.py / test_several_ropes.py (40 m between the
 #: attachments, 27 balance-rope elements)
 from test_reference_system import SMALL  # noqa: E402  (the small hoist of the reference's tests)
-from exuhoist.equivalent_set import SCALED_ROPE as SCALED  # noqa: E402
+from exuhoist.results.equivalent_set import SCALED_ROPE as SCALED  # noqa: E402
 TIGHT = {"solver.newton_rtol": 1e-12, "solver.newton_atol": 1e-12}
 
 
@@ -39,7 +39,7 @@ def assert_copies_of_one_rope(many, one, sc, N, rtol=1e-9):
     """The N ropes of the set run ``many`` are the rope of N-fold section of run ``one``,
     moved to their Z offsets: positions (rtol of their size), twist, conveyances and
     attachment forces; and the run moved (not a rest state)."""
-    from exuhoist.rope_set import rope_offsets
+    from exuhoist.model.rope_set import rope_offsets
     assert len(many.balance_ropes) == N and many.balance_ropes[0] is many.balance_rope
     r1 = one.balance_rope.r
     size = np.abs(r1).max()
@@ -84,7 +84,7 @@ def test_forces_and_jacobians_with_contact_across_ropes(small_static):
     force (tolerance 1e-6 of the largest entry: difference step 1e-6 on stiffnesses up to
     1e9 N/m, truncation and round-off well below). The contact Jacobian holds the closest-point
     parameters (contact.py), so it is checked by its place, not by differences."""
-    from exuhoist.contact import ContactParameters, RopeContact, assemble_blocks
+    from exuhoist.model.contact import ContactParameters, RopeContact, assemble_blocks
     from exuhoist.reference.rope_set import BalanceRopeSetSystem
     base, st = small_static
     sc = base.with_updates({"balance_rope.count": 2, "balance_rope.spacing": 0.05})
@@ -194,13 +194,15 @@ def test_cross_check_against_the_exudyn_backend(small_static):
 def test_what_is_not_built_for_a_set_is_refused_by_name():
     """Separate hoisting ropes with a set of balance ropes, and the linearisation of a set, in
     the numpy backend: NotBuiltError naming them."""
-    from exuhoist.api import NotBuiltError, linearise, simulate
+    from exuhoist.api import simulate
+    from exuhoist.errors import NotBuiltError
+    from exuhoist.modes import linear_system
     sc = Scenario.paper().with_updates({"balance_rope.count": 2})
     with pytest.raises(NotBuiltError, match="tension_balancing"):
         simulate(sc.with_updates({"hoisting_ropes.tension_balancing": False}), 0.1,
                  backend="numpy", progress=False)
     with pytest.raises(NotBuiltError, match="linearisation of several balance ropes"):
-        linearise(sc, backend="numpy")
+        linear_system(sc, backend="numpy")
 
 
 def test_remesh_and_chart_switch_act_on_each_rope_of_a_set():
@@ -215,10 +217,10 @@ def test_remesh_and_chart_switch_act_on_each_rope_of_a_set():
     the Newton iterates stop at rtol 1e-12, and generalized-alpha turns a position iterate's
     error into a velocity error about gamma / (beta h) ~ 3000 times larger, an acceleration
     error 1 / (beta h^2) times larger)."""
-    from exuhoist.kinematics import twist_in_chart
-    from exuhoist.mesh import balance_rope_mesh
+    from exuhoist.model.kinematics import twist_in_chart
+    from exuhoist.model.mesh import balance_rope_mesh
     from exuhoist.reference.run import make_integrator, remesh_loop_following, switch_chart
-    from exuhoist.rope_set import rope_offsets
+    from exuhoist.model.rope_set import rope_offsets
     base = Scenario.paper().with_updates(
         SMALL | TIGHT | {"mesh.element_lengths": (1.0, 1.0, 1.0, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0)})
     sc = base.with_updates({"balance_rope.count": 2, "balance_rope.spacing": 5.0})

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from exuhoist.scenario import Scenario
-from exuhoist.solution import load
+from exuhoist.model.scenario import Scenario
+from exuhoist.results.solution import load
 from exuhoist.reference.genalpha import GeneralizedAlpha
 from exuhoist.reference.run import simulate, make_integrator
 from exuhoist.reference.system import HoistSystem, first_frequency, resonance_crossings
@@ -189,7 +189,7 @@ def test_second_order_in_h_across_the_acceleration_jump():
     assert err[0.02][1] / err[0.01][1] > 3.5, err
     # a step ends on the jump (t_acc = sqrt(2 travel / a_max)), outputs stay on the grid
     from exuhoist.reference.run import _events
-    from exuhoist.trip import Trip
+    from exuhoist.model.trip import Trip
     ev = _events(Trip(sc), 3.0)
     assert len(ev) == 1 and ev[0] == pytest.approx(np.sqrt(2.0 / 0.75))
     np.testing.assert_allclose(sols[0.01].t, np.arange(101) * 0.02, atol=1e-12)
@@ -239,7 +239,7 @@ def test_small_trip_output_partial_file_and_round_trip(tmp_path):
     np.testing.assert_allclose(sol.conveyance[:, 0], sol.hoisting_left[:, -1])
     assert sol.conveyance[0, 0] == pytest.approx(sol.info["q_CL0"])
     # left attachment moves with the trip: r_Y(0) = s(t) - (q_CL - q_CL0)
-    from exuhoist.trip import Trip
+    from exuhoist.model.trip import Trip
     s = Trip(sc).s(sol.t)
     np.testing.assert_allclose(sol.balance_rope.r[:, 0, 1],
                                s - (sol.conveyance[:, 0] - sol.info["q_CL0"]), atol=1e-9)

@@ -13,7 +13,7 @@ PIL = pytest.importorskip("PIL.Image")
 from exuhoist import Scenario  # noqa: E402
 from exuhoist.render import (Replay, frame_indices, lateral_displacement,  # noqa: E402
                              lateral_exaggeration, render_solution)
-from exuhoist.solution import (BalanceRopeHistory, BalanceRopeState, Solution,  # noqa: E402
+from exuhoist.results.solution import (BalanceRopeHistory, BalanceRopeState, Solution,  # noqa: E402
                                load)
 
 SWAY = 0.10      # [m] sideways shift of the lower rope (frame 1)
@@ -210,7 +210,7 @@ def test_cli_writes_frames_and_gif(stored, tmp_path):
 
 
 def test_static_solution_renders(tmp_path):
-    from exuhoist.solution import StaticSolution
+    from exuhoist.results.solution import StaticSolution
     sc = Scenario.paper()
     r0 = u_shape(sc)
     st = StaticSolution(sc, BalanceRopeState(s=np.arange(len(r0)), r=r0, phi=0 * r0[:, 0]),
@@ -278,10 +278,10 @@ def test_live_renderer_presets(stored):
 def test_live_hoist_draws_the_balance_rope_tube():
     """add_hoist_graphics(balance_rope_radius=...) on a real hoist mbs (the live path),
     rendered headless with the loop preset: the rope is where its cable nodes are."""
-    from exuhoist.mesh import balance_rope_mesh
+    from exuhoist.model.mesh import balance_rope_mesh
     from exuhoist.plugin import graphics as g
     from exuhoist.plugin.hoist import add_hoist
-    from exuhoist.solution import StaticSolution
+    from exuhoist.results.solution import StaticSolution
     sc = Scenario.paper()
     mesh = balance_rope_mesh(sc)
     r, t = u_curve(sc, mesh.node_s)
@@ -316,7 +316,7 @@ def test_a_set_of_ropes_is_drawn_each_where_the_model_says(stored):
     """Two ropes 0.6 m apart in Z (the second a copy of the first: equivalent_set) seen from
     the side (loop_side: Z to the right): the second rope's pixels (graphics.SET_COLORS[0],
     blue) lie on the projection of its own nodes, 0.6 m to the right of the first rope's."""
-    from exuhoist.equivalent_set import equivalent_set
+    from exuhoist.results.equivalent_set import equivalent_set
     from exuhoist.plugin.graphics import SET_COLORS
     two = equivalent_set(load(stored), 2, spacing=0.6, until_contact=False)
     rp = Replay(two, view="loop_side", threads=2)

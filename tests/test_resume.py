@@ -13,7 +13,7 @@ import pytest
 
 exu = pytest.importorskip("exudyn")
 
-from exuhoist.scenario import Scenario  # noqa: E402
+from exuhoist.model.scenario import Scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -109,7 +109,7 @@ def test_resume_continues_the_same_run(tmp_path, paper_static, uninterrupted):
 
 RUNNER = """
 import pickle, sys
-from exuhoist.scenario import Scenario
+from exuhoist.model.scenario import Scenario
 from exuhoist.plugin.run import simulate
 static = pickle.load(open(sys.argv[1], "rb"))
 simulate(Scenario.paper(), float(sys.argv[3]), progress=True, out_dir=sys.argv[2], static=static,
@@ -164,7 +164,7 @@ def test_interrupted_run_resumes_to_the_same_run(tmp_path, paper_static, uninter
 def test_cli_kill_and_resume(tmp_path):
     """A SIGTERM to ``exuhoist run`` keeps the outputs so far (exit 130, partial solution +
     checkpoint); ``exuhoist run --resume DIR`` finishes the run and writes the report."""
-    from exuhoist.solution import load
+    from exuhoist.results.solution import load
     out = tmp_path / "run"
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     cmd = [sys.executable, "-m", "exuhoist.cli", "run", "--t-end", "1.5", "--out", str(out)]

@@ -138,7 +138,7 @@ def test_convective_jacobian_is_the_derivative_of_the_moving_force():
     fD = 1 against differences in q_dot."""
     X, x, ref, qt = bent_twisted_chain(LE, seed=2)
     from exuhoist.plugin.cable import ancf16_permutation  # noqa: F401
-    from exuhoist.plugin.balance_rope import TorsionCoupling
+    from exuhoist.plugin.torsion_coupling import TorsionCoupling
     tc = TorsionCoupling(LE, ref, 1.0, 1.0, 1.0, 1.0)
     p = PAR
     params = (p["Qa"], 0.5 * (p["Qb"] + p["Qc"]), p["Qd"], p["EI"], p["zeta"], p["Jm"])
@@ -215,8 +215,8 @@ def _moving_string(V, span=10.0, n_el=20, T=642.0, rho=6.42, EA=1e7, A=1e-4, h=0
     in space at both ends: every node on the moving mesh (s_i(t) = s_i0 - V t/(1 + eps)),
     plucked into sin(pi x/span) at rest; returns (t, midspan y)."""
     import exudyn.itemInterface as eii
-    from exuhoist.mesh import BalanceRopeMesh
-    from exuhoist.moving_mesh import MeshMotion
+    from exuhoist.model.mesh import BalanceRopeMesh
+    from exuhoist.model.moving_mesh import MeshMotion
     eps = T / EA
     L0 = span / (1 + eps)
     le = np.full(n_el, L0 / n_el)
@@ -278,7 +278,7 @@ def test_rope_object_equals_cable_and_torsion_objects():
     (ObjectANCFCable per element + the torsion object + LoadMassProportional gravity): Exudyn's
     ODE2 right-hand side of the two systems in the same bent, twisted, moving state agree to
     round-off, and so do the RBRSD end torques (end_phi_lhs from the two end elements)."""
-    from exuhoist.plugin.balance_rope import TorsionCoupling
+    from exuhoist.plugin.torsion_coupling import TorsionCoupling
     X, _, _, _ = bent_twisted_chain(LE, seed=4)
     V = 0.3 * np.random.default_rng(6).standard_normal(X.shape)
     p = PAR

@@ -1,4 +1,4 @@
-"""Ropes from their construction (exuhoist.ropes): Costello's theory against closed forms,
+"""Ropes from their construction (exuhoist.model.ropes): Costello's theory against closed forms,
 published strand tests and computations, reciprocity, and the scenario / CLI plumbing."""
 import math
 import tomllib
@@ -11,7 +11,7 @@ from scipy.optimize import brentq
 
 from exuhoist import Scenario, ScenarioError
 from exuhoist.cli import main as cli_main
-from exuhoist.ropes import (Construction, ConstructionError, Core, Layer, Material, Strand,
+from exuhoist.model.ropes import (Construction, ConstructionError, Core, Layer, Material, Strand,
                             _helical_layer, _wire_rod, catalogue, catalogue_path, costello,
                             load_construction)
 
@@ -278,9 +278,9 @@ def test_catalogue_entries_round_trip_and_cite_a_source(tmp_path):
 
 
 def test_catalogue_is_package_data():
-    """pyproject ships exuhoist/data/*.toml, and the module reads it as package data."""
+    """pyproject ships exuhoist/model/data/*.toml, and the module reads it as package data."""
     py = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
-    assert "data/*.toml" in py["tool"]["setuptools"]["package-data"]["exuhoist"]
+    assert "data/*.toml" in py["tool"]["setuptools"]["package-data"]["exuhoist.model"]
 
 
 def _write(tmp_path, text):

@@ -11,11 +11,11 @@ import json
 import numpy as np
 import pytest
 
-from exuhoist.progress import CHECKPOINT_NAME, PARTIAL_NAME, SavePolicy, SimulationError
-from exuhoist.records import ChartSwitch, RemeshRecord
-from exuhoist.run_loop import Recorder, RunState, StepFailure, Stepper, drive
-from exuhoist.scenario import Scenario
-from exuhoist.solution import load
+from exuhoist.run.progress import CHECKPOINT_NAME, PARTIAL_NAME, SavePolicy, SimulationError
+from exuhoist.results.records import ChartSwitch, RemeshRecord
+from exuhoist.run.driver import Recorder, RunState, StepFailure, Stepper, drive
+from exuhoist.model.scenario import Scenario
+from exuhoist.results.solution import load
 
 NODE_S = np.array([0.0, 1.0, 2.0])
 TIMES = [round(0.1 * k, 12) for k in range(1, 11)]        # outputs 0.1 .. 1.0 s

@@ -4,7 +4,7 @@ import math
 import pytest
 
 from exuhoist import Scenario, ScenarioError
-from exuhoist.scenario import field_source, iter_fields
+from exuhoist.model.scenario import field_source, iter_fields
 
 
 def test_paper_values_table1():
@@ -124,8 +124,8 @@ def test_every_example_scenario_loads():
     """Every examples/*.toml is a valid scenario (the checks of Scenario run on it); the sweep
     files (sweep_*.toml) are valid sweeps, every case of them a valid scenario."""
     from pathlib import Path
-    from exuhoist.mesh import balance_rope_mesh
-    from exuhoist.studies import expand_cases, read_sweep
+    from exuhoist.model.mesh import balance_rope_mesh
+    from exuhoist.studies.sweeps import expand_cases, read_sweep
     files = sorted((Path(__file__).parents[1] / "examples").glob("*.toml"))
     assert len(files) >= 2
     for f in files:

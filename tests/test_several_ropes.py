@@ -46,7 +46,7 @@ exu = pytest.importorskip("exudyn")
 #: the small hoist of test_channels.py / test_reference_system.py (40 m between the
 #: attachments, 27 balance-rope elements); the Exudyn runs start from the NumPy static state
 from test_reference_system import SMALL  # noqa: E402  (the small hoist of the reference's tests)
-from exuhoist.equivalent_set import SCALED_ROPE as SCALED  # noqa: E402
+from exuhoist.results.equivalent_set import SCALED_ROPE as SCALED  # noqa: E402
 from test_reference_rope_set import assert_copies_of_one_rope, n_fold  # noqa: E402
 
 
@@ -58,7 +58,7 @@ def small_static():
 
 
 def test_offsets_are_centred():
-    from exuhoist.rope_set import rope_offsets
+    from exuhoist.model.rope_set import rope_offsets
     assert np.allclose(rope_offsets(PAPER), [0.0])
     sc = PAPER.with_updates({"balance_rope.count": 3, "balance_rope.spacing": 0.6})
     assert np.allclose(rope_offsets(sc), [-0.6, 0.0, 0.6])
@@ -106,7 +106,7 @@ def test_cross_rope_force_is_the_penalty_spring_by_hand():
     half on each node of the two segments (chord weights 1/2), pushing A down and B up (the
     two ropes at the same arc length: pairs of different ropes count whatever the arc); the
     forces sum to zero and have no moment (momentum and angular momentum kept)."""
-    from exuhoist.contact import ContactParameters, RopeContact
+    from exuhoist.model.contact import ContactParameters, RopeContact
     XA, XB = _crossing(0.03)
     c = RopeContact.of_ropes([XA[:, 0], XB[:, 1] + 0.5], ContactParameters(stiffness=K, damping=0.0))
     R = np.concatenate([XA[:, :3], XB[:, :3]])
@@ -203,8 +203,8 @@ def test_two_free_ropes_hit_and_keep_their_momentum():
 def test_polyline_distance_is_the_brute_force_minimum():
     """Against all segment pairs (contact.segment_distances over the full product) on random
     wiggly polylines, some far apart, some crossing closely."""
-    from exuhoist.clearance import polyline_distance
-    from exuhoist.contact import segment_distances
+    from exuhoist.model.clearance import polyline_distance
+    from exuhoist.model.contact import segment_distances
     rng = np.random.default_rng(7)
     for trial in range(30):
         PA = np.cumsum(rng.normal(size=(40, 3)), axis=0)
@@ -220,7 +220,7 @@ def test_set_clearance_of_parallel_hanging_ropes_by_hand():
     """Three U-shaped polylines (vertical branches and a flat bottom at y = -10) shifted by
     0.6 m along Z: neighbours 0.6 apart, the outer pair 1.2; the closest points lie on the
     whole rope, so only the distance is fixed, the height is between 0 and the top."""
-    from exuhoist.clearance import rope_pairs, set_clearance
+    from exuhoist.model.clearance import rope_pairs, set_clearance
     y = np.linspace(0.0, -10.0, 21)
     x = np.linspace(0.0, 2.5, 11)
     U = np.concatenate([np.stack([0 * y, y, 0 * y], 1),
@@ -252,7 +252,7 @@ def test_clearance_outputs_of_two_identical_ropes(pair_run, tmp_path):
     and, where the twisted loop leans in Z, a little less; it is the minimum over all segment
     pairs (brute force), they never touch, and the clearance survives the solution file and
     equals the one computed again from the stored positions."""
-    from exuhoist.contact import segment_distances
+    from exuhoist.model.contact import segment_distances
     sol = pair_run
     A, B = sol.balance_ropes[0].r, sol.balance_ropes[1].r
     n = A.shape[1] - 1
@@ -260,7 +260,7 @@ def test_clearance_outputs_of_two_identical_ropes(pair_run, tmp_path):
     brute = np.array([segment_distances(a[i], a[i + 1], b[j], b[j + 1])[0].min()
                       for a, b in zip(A, B)])
     from exuhoist import load
-    from exuhoist.clearance import clearance_history
+    from exuhoist.model.clearance import clearance_history
     sol = pair_run
     d = np.asarray(sol.info["rope_clearance"], float)
     assert d.shape == (sol.t.size, 1)
@@ -288,7 +288,7 @@ def test_clearance_outputs_of_two_identical_ropes(pair_run, tmp_path):
 
 
 def test_static_states_of_a_set_are_the_single_rope_shifted(small_static):
-    from exuhoist.rope_set import rope_set_states
+    from exuhoist.model.rope_set import rope_set_states
     base, st = small_static
     sc = base.with_updates({"balance_rope.count": 3, "balance_rope.spacing": 0.7})
     ropes = rope_set_states(st, sc)
@@ -296,7 +296,7 @@ def test_static_states_of_a_set_are_the_single_rope_shifted(small_static):
         assert np.allclose(rope.r - st.balance_rope.r, [0.0, 0.0, z], rtol=0, atol=1e-15)
         X = rope.q.reshape(-1, 8)
         assert np.array_equal(X[:, 0:3], rope.r) and np.array_equal(X[:, 3], rope.phi)
-    from exuhoist.solution import StaticSolution
+    from exuhoist.results.solution import StaticSolution
     set_ = StaticSolution(sc, ropes[0], "numpy", {}, ropes[1:])
     assert set_.balance_ropes[0] is set_.balance_rope and len(set_.balance_ropes) == 3
     assert rope_set_states(set_, sc)[2] is ropes[2]
@@ -323,7 +323,7 @@ def test_bad_overrides_are_refused_naming_the_rope(ropes, words):
 
 def test_overrides_round_trip_through_toml(tmp_path):
     import tomllib
-    from exuhoist.rope_set import rope_scenario
+    from exuhoist.model.rope_set import rope_scenario
     text = ("[balance_rope]\ncount = 2\n[[balance_rope.ropes]]\nlay = -1\n"
             "[[balance_rope.ropes]]\nlength_offset = 1.5\nmu = 0.0\n")
     (tmp_path / "set.toml").write_text(text)
@@ -358,7 +358,7 @@ def test_opposite_lay_is_the_mirror_image():
     loop, mu = 0.1) and over 0.2 s. Tolerance 1e-9 of the positions; rtol 1e-10."""
     from exuhoist.plugin.run import simulate
     from exuhoist.reference.static import solve_static as numpy_static
-    from exuhoist.rope_set import solve_set_static
+    from exuhoist.run.static_set import solve_set_static
     sc = PAPER.with_updates(dict(SMALL, **{"balance_rope.count": 2, "balance_rope.spacing": 5.0,
                                            "balance_rope.ropes": [{}, {"lay": -1}]}))
     st = solve_set_static(sc, numpy_static, "numpy")
@@ -381,7 +381,7 @@ def test_length_and_friction_overrides_reach_the_hoist():
     (the support forces of the two ropes, summed, against rho g (2 L + 0.5 m))."""
     from exuhoist.plugin.run import build_hoist
     from exuhoist.reference.static import solve_static as numpy_static
-    from exuhoist.rope_set import solve_set_static
+    from exuhoist.run.static_set import solve_set_static
     sc = PAPER.with_updates(dict(SMALL, **{"balance_rope.count": 2, "balance_rope.spacing": 1.0,
                                            "balance_rope.ropes": [{},
                                                                   {"length_offset": 0.5,
@@ -412,7 +412,7 @@ def test_remesh_moves_every_rope_of_a_set():
     contact's arcs are those of the new meshes."""
     import exuhoist.plugin.run as run
     from exuhoist import solve_static
-    from exuhoist.rope_set import rope_offsets
+    from exuhoist.model.rope_set import rope_offsets
     base = PAPER.with_updates(LOOP_FOLLOWING)
     st = solve_static(base, backend="numpy")
     N = 2
@@ -441,7 +441,7 @@ def test_remesh_moves_every_rope_of_a_set():
 
 def RopeContactArcs(items):
     """The contact arcs a set's contact should hold after its ropes' remeshes."""
-    from exuhoist.contact import RopeContact
+    from exuhoist.model.contact import RopeContact
     return RopeContact.of_ropes([v.balance_rope.node_s for v in items.views],
                                 items.contact.contact.p).s
 
@@ -455,10 +455,10 @@ def test_loop_following_moves_every_rope_of_a_set(small_static, monkeypatch):
     step on this small loop (so does a single rope)."""
     import exuhoist.plugin.run as run
     from exuhoist import solve_static
-    from exuhoist.rope_set import rope_offsets
+    from exuhoist.model.rope_set import rope_offsets
     base = PAPER.with_updates(LOOP_FOLLOWING)
     st = solve_static(base, backend="numpy")
-    from exuhoist.mesh import balance_rope_mesh
+    from exuhoist.model.mesh import balance_rope_mesh
     first = tuple(np.asarray(balance_rope_mesh(base).element_lengths))
     monkeypatch.setattr(run, "shift_plan", lambda mesh, s_loop: int(
         tuple(np.asarray(mesh.element_lengths)) == first))
@@ -487,7 +487,7 @@ def test_first_contact_time_and_height_by_hand():
     t = 6.09 s, first output after it 6.1 s (outputs every 0.05 s, to 6.4 s), at the loop
     bottom (height 0), pair 0-1; one touching pair from then on; the neighbours' smallest
     distances by hand."""
-    from exuhoist.solution import BalanceRopeHistory, Solution
+    from exuhoist.results.solution import BalanceRopeHistory, Solution
     sc = PAPER.with_updates({"balance_rope.count": 3, "balance_rope.spacing": 0.6})
     t = np.round(np.arange(0.0, 6.4 + 1e-9, 0.05), 10)
     y = np.linspace(0.0, -10.0, 21)
@@ -507,7 +507,7 @@ def test_first_contact_time_and_height_by_hand():
     z2 = np.zeros((t.size, 2))
     sol = Solution(scenario=sc, t=t, conveyance=z2, balance_rope=ropes[0], end_twist_rate=z2,
                    rbrsd_slip=z2, rbrsd_torque=z2, other_balance_ropes=ropes[1:])
-    from exuhoist.clearance import clearance_summary
+    from exuhoist.model.clearance import clearance_summary
     s = clearance_summary(sol)
     assert s["t_first_rope_contact"] == pytest.approx(6.1)
     assert s["y_first_rope_contact"] == pytest.approx(0.0, abs=1e-12)
@@ -522,8 +522,8 @@ def test_first_contact_time_and_height_by_hand():
 def test_overlapping_static_states_are_reported():
     """Static states closer than the diameter (each rope is solved without the others) give a
     message naming the pair, the distance and the overlap; 0.6 m apart none."""
-    from exuhoist.rope_set import shifted_state, static_overlap_message
-    from exuhoist.solution import BalanceRopeState
+    from exuhoist.model.rope_set import shifted_state, static_overlap_message
+    from exuhoist.results.solution import BalanceRopeState
     y = np.linspace(0.0, -10.0, 11)
     r = np.stack([0 * y, y, 0 * y], 1)
     one = BalanceRopeState(s=-y, r=r, phi=0 * y)
@@ -556,7 +556,7 @@ def test_linking_integral_of_closed_and_side_by_side_curves():
     direction), two separate rings 0, a (2, 4) torus link (two rings wound twice round each
     other) +-2 (to 1e-6: 400-gons); a U-loop and its copy moved sideways: 0 (the integrand is
     odd under exchanging the two curve parameters for planar translates)."""
-    from exuhoist.clearance import linking_integral, set_linking
+    from exuhoist.model.clearance import linking_integral, set_linking
     t = np.linspace(0.0, 2 * np.pi, 401)
     A = np.stack([np.cos(t), np.sin(t), 0 * t], 1)
     B = np.stack([1 + np.cos(t), 0 * t, np.sin(t)], 1)
@@ -583,7 +583,7 @@ def test_a_forced_chart_reaches_every_rope_of_a_set(small_static):
     """simulate(chart_following=[(t, psi)]) switches every rope of a set at that output (the
     schedule is read once per output), and two ropes far apart stay copies across it."""
     from exuhoist import simulate
-    from exuhoist.rope_set import solve_set_static
+    from exuhoist.run.static_set import solve_set_static
     from exuhoist.reference.static import solve_static as numpy_static
     base, _ = small_static
     sc = base.with_updates({"balance_rope.count": 2, "balance_rope.spacing": 5.0})

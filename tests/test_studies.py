@@ -1,4 +1,4 @@
-"""Parameter studies on Dask (exuhoist/studies.py, ``exuhoist sweep``, ``exuhoist run --set``).
+"""Parameter studies on Dask (exuhoist/studies/sweeps.py, ``exuhoist sweep``, ``exuhoist run --set``).
 
 The truths: a case of a sweep is the run ``exuhoist.simulate`` makes of the same scenario
 (same outputs, bit for bit, on the same machine); a case continued from its checkpoint
@@ -25,9 +25,9 @@ pytest.importorskip("pandas")
 pytest.importorskip("exudyn")
 
 import exuhoist  # noqa: E402
-from exuhoist.scenario import Scenario, ScenarioError  # noqa: E402
-from exuhoist.solution import load  # noqa: E402
-from exuhoist.studies import (METRICS, _axes, expand_cases, make_spec, parse_set,  # noqa: E402
+from exuhoist.model.scenario import Scenario, ScenarioError  # noqa: E402
+from exuhoist.results.solution import load  # noqa: E402
+from exuhoist.studies.sweeps import (METRICS, _axes, expand_cases, make_spec, parse_set,  # noqa: E402
                               plot_maps, read_sweep)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -92,7 +92,7 @@ def test_grid_sweep_gives_one_ok_row_per_case(study):
         assert (sc.sheave.A0, sc.rbrsd.mu, sc.geometry.H) == (row["sheave.A0"],
                                                               row["rbrsd.mu"], 90.0)
         assert json.loads((d / "case.json").read_text())["status"] == "ok"
-    csv = exuhoist.studies.load_results(out)
+    csv = exuhoist.studies.sweeps.load_results(out)
     assert csv.shape == df.shape and np.allclose(csv[list(METRICS)].to_numpy(float), m,
                                                  equal_nan=True)
     manifest = json.loads((out / "sweep.json").read_text())
@@ -177,7 +177,7 @@ def test_rejected_value_is_invalid_and_the_rest_runs(client, tmp_path):
 def test_solver_failure_is_failed_with_its_message(tmp_path, monkeypatch):
     """run_case (what each worker runs) when the solver raises: status failed, the message,
     the traceback in log.txt and case.json written; nothing is raised to the sweep."""
-    from exuhoist.studies import run_case
+    from exuhoist.studies.sweeps import run_case
 
     def failing(*args, **kwargs):
         raise RuntimeError("injected failure in the time integration")
@@ -205,7 +205,7 @@ def test_folder_of_another_sweep_is_refused(study, tmp_path):
                        out_dir=tmp_path, progress=False, force=True)
     assert (tmp_path / "notes.txt").read_text() == "mine"
     # --force replaces another sweep's folder: its cases, results and maps go
-    from exuhoist.studies import _prepare_folder
+    from exuhoist.studies.sweeps import _prepare_folder
     other = tmp_path / "other"
     (other / "cases" / "c001").mkdir(parents=True)
     (other / "cases" / "c001" / "case.json").write_text('{"status": "ok"}')
@@ -346,7 +346,7 @@ def test_cli_sweep_killed_and_started_again(tmp_path):
     r = subprocess.run(cmd, capture_output=True, env=env, cwd=tmp_path, timeout=900)
     assert r.returncode == 0, r.stderr.decode(errors="replace")
     assert b"dashboard: http" in r.stderr and b"2/2 cases" in r.stderr
-    df = exuhoist.studies.load_results(out)
+    df = exuhoist.studies.sweeps.load_results(out)
     assert df["status"].tolist() == ["ok", "ok"] and np.allclose(df["t_reached_s"], 4.0)
     for c in ("c001", "c002"):
         assert "continuing from checkpoint.npz" in (out / "cases" / c / "log.txt").read_text()

@@ -1,5 +1,5 @@
 """The run's time grid: whole steps of h, outputs on steps, an off-grid end time moved up to
-the next step (exuhoist.timegrid), in both backends."""
+the next step (exuhoist.run.timegrid), in both backends."""
 import math
 import warnings
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from exuhoist import Scenario
-from exuhoist.timegrid import TimeGridWarning, time_grid
+from exuhoist.run.timegrid import TimeGridWarning, time_grid
 
 
 def test_off_grid_end_time_moves_up_with_a_warning():

@@ -17,7 +17,7 @@ pytest.importorskip("numba")
 pytest.importorskip("exudyn")
 
 from exuhoist.plugin import torsion_kernel as tk  # noqa: E402
-from exuhoist.plugin.balance_rope import TorsionCoupling  # noqa: E402
+from exuhoist.plugin.torsion_coupling import TorsionCoupling  # noqa: E402
 from rope_states import bent_twisted_chain  # noqa: E402
 
 Q_BC, Q_D, J_M, ZETA = 2.336e5, 2.751e3, 1e-3, 0.01

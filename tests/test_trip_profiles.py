@@ -1,4 +1,4 @@
-"""Trip profiles (exuhoist/trip.py): s-curve, creep, emergency stop, tables, the stored Trip.
+"""Trip profiles (exuhoist/model/trip.py): s-curve, creep, emergency stop, tables, the stored Trip.
 
 Truths: closed forms of the jerk-limited and creep profiles and of constant-deceleration
 braking, exact integrals of the tabulated test profile, and the shape properties the
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from exuhoist import Scenario, ScenarioError, Trip
-from exuhoist.trip import stored_trip
+from exuhoist.model.trip import stored_trip
 
 
 def paper(**upd):

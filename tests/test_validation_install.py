@@ -174,17 +174,15 @@ def test_nbclient_engine_from_another_folder(tmp_path):
 
 
 def test_pyproject_installs_every_package_and_the_notebooks():
-    """The explicit package list (validation/ is mapped to exuhoist.validation) against the
-    folders that hold Python files."""
-    tomllib = pytest.importorskip("tomllib")
+    """The explicit package list (docs/ is mapped to exuhoist.docs) against the folders that
+    hold Python files."""
+    import tomllib
     conf = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
-    assert conf["package-dir"] == {"exuhoist.validation": "validation", "exuhoist.docs": "docs"}
+    assert conf["package-dir"] == {"exuhoist.docs": "docs"}
     expected = {"exuhoist.docs"}
-    for top, name in (("exuhoist", "exuhoist"), ("validation", "exuhoist.validation")):
-        for folder in [ROOT / top, *(ROOT / top).rglob("*")]:
-            if folder.is_dir() and folder.name != "__pycache__" and any(folder.glob("*.py")):
-                rel = folder.relative_to(ROOT / top).parts
-                expected.add(".".join((name, *rel)))
+    for folder in [ROOT / "exuhoist", *(ROOT / "exuhoist").rglob("*")]:
+        if folder.is_dir() and folder.name != "__pycache__" and any(folder.glob("*.py")):
+            expected.add(".".join(("exuhoist", *folder.relative_to(ROOT / "exuhoist").parts)))
     assert set(conf["packages"]) == expected
     assert "*.ipynb" in conf["package-data"]["exuhoist.validation"]
     assert "*.md" in conf["package-data"]["exuhoist.docs"]
@@ -196,7 +194,7 @@ def test_cited_documents_exist():
     import re
     cited = {}
     for path in [ROOT / "README.md", *ROOT.glob("exuhoist/**/*.py"), *ROOT.glob("tests/*.py"),
-                 *ROOT.glob("examples/*.py"), *ROOT.glob("validation/**/*.py"),
+                 *ROOT.glob("examples/*.py"),
                  *ROOT.glob("benchmarks/*.py")]:
         for name in re.findall(r"docs/([A-Za-z0-9_./-]+?\.md)", path.read_text()):
             cited.setdefault(name, path.relative_to(ROOT))
@@ -208,5 +206,5 @@ def test_cited_documents_exist():
 def test_kernel_imports_the_running_checkout():
     """The tests run this checkout's runner, which puts the checkout first on the kernel's
     PYTHONPATH (else the kernel could import another installed exuhoist)."""
-    assert Path(vrun.__file__).resolve().parent == ROOT / "validation"
+    assert Path(vrun.__file__).resolve().parent == ROOT / "exuhoist" / "validation"
     assert vrun._kernel_env()["PYTHONPATH"].split(os.pathsep)[0] == str(ROOT)

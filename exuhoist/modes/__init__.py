@@ -16,8 +16,6 @@ static state; default) | "free" (twist free: a zero-frequency spin mode) | "stuc
 fixed); ``conveyances`` "free" | "fixed". The paper's Fig. 3 is for mu = 0 (free).
 The command line is ``exuhoist modes`` (cli.py).
 """
-from importlib import import_module
-
 from .classify import (CLASSES, FAMILY_GAP, FAMILY_GAP_DEFAULT, FAMILY_MIN, FAMILY_SHARE, SHORT,
                        EnergySplit, classify, families)
 from .eigen import ReducedPencil, constrained_modes, null_space_basis
@@ -30,15 +28,6 @@ from .table import FrequencyTable, frequency_table
 __all__ = ["CLASSES", "TripState", "LinearSystem", "Modes", "FrequencyTable", "trip_state",
            "families", "frozen_scenario", "linear_system", "constraint_matrix",
            "null_space_basis", "constrained_modes", "natural_frequencies", "frequency_table",
-           "rope_end_mass_roots", "add_arguments", "main",
+           "rope_end_mass_roots",
            "SHORT", "ENDS", "FAMILY_MIN", "FAMILY_SHARE", "FAMILY_GAP", "FAMILY_GAP_DEFAULT",
            "EnergySplit", "classify", "ReducedPencil"]
-
-#: the ``exuhoist modes`` command (cli.py), under the names it has here
-_COMMAND = {"add_arguments": "modes_arguments", "main": "cmd_modes"}
-
-
-def __getattr__(name):
-    if name in _COMMAND:
-        return getattr(import_module("exuhoist.cli"), _COMMAND[name])
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

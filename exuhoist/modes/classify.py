@@ -51,7 +51,7 @@ class EnergySplit:
 
     def __init__(self, system, n_gauss=5):
         import scipy.linalg as sla
-        from .. import kinematics as kin
+        from ..model import kinematics as kin
         br = system.scenario.balance_rope
         le = np.asarray(system.element_lengths, float)
         ne = le.size

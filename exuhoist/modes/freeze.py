@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..scenario import ScenarioError
+from ..errors import ScenarioError
 
 __all__ = ["TripState", "trip_state", "frozen_scenario"]
 
@@ -42,7 +42,7 @@ def trip_state(scenario, t=None, H=None) -> TripState:
     is mapped to the travel s = (H0 - H)/2, which must lie on the trip (0 <= s <= travel), and t
     to the first time the trip reaches that travel. Raises ScenarioError otherwise.
     """
-    from ..trip import Trip
+    from ..model.trip import Trip
     if (t is None) == (H is None):
         raise ScenarioError("give exactly one of t (trip time) and H (attachment height "
                             "difference)")

@@ -17,7 +17,7 @@ Each backend builds the system in its own module, ``linear_system(frozen, static
 exuhoist/reference/linearise.py ("numpy": rod3.HoistingRope, ancf16lc.BalanceRopeElements,
 Green strain) and exuhoist/plugin/linearise.py ("exudyn": the plugin's add_hoist system, M, K
 and G from Exudyn's solver, engineering strain), chosen as ``solve_static`` is
-(api.linearise, which wraps the parts into a ``LinearSystem``).
+(linear_system, which wraps the parts into a ``LinearSystem``).
 
 RBRSD (s.5), option ``ends`` of ``constraint_matrix``:
   "free"   both end twists free (zero end torque; a slipping RBRSD is a constant torque, which
@@ -85,13 +85,33 @@ def rows_to_csr(rows, n):
 
 
 def linear_system(frozen, static=None, backend="exudyn") -> LinearSystem:
-    """K0, M0, G of the frozen scenario about its static state (module docstring), built by the
-    backend's own linearisation (api.linearise)."""
-    from ..api import BACKENDS, linearise
-    if backend not in BACKENDS:
-        raise ValueError(f"backend = {backend!r}: allowed values are "
-                         f"{', '.join(map(repr, BACKENDS))}")
-    return linearise(frozen, static=static, backend=backend)
+    """K0, M0 and the constraint matrix G of the hoist about its static state (module
+    docstring), built by the backend's own linearisation (its module ``linearise``).
+
+    ``frozen`` is usually a scenario frozen at a trip state (modes.frozen_scenario); static: a
+    StaticSolution of it from the same backend (None: solved here); backend: "exudyn"
+    (default, the plugin) or "numpy" (the reference). NotBuiltError for several balance ropes.
+    """
+    from ..api import solve_static
+    from ..backends import backend_module
+    from ..errors import NotBuiltError
+    from ..model.rope_set import is_rope_set
+    module = backend_module(backend, "linearise")
+    if is_rope_set(frozen):
+        raise NotBuiltError(
+            "the linearisation of several balance ropes (balance_rope.count > 1 or "
+            "balance_rope.ropes) is not built (modal analysis of a set): the modes of N "
+            "identical ropes in phase are those of one rope of N-fold section "
+            "(equivalent_set.SCALED_ROPE times N, the set's equivalent rope); analyse that "
+            "scenario")
+    if static is None:
+        static = solve_static(frozen, backend=backend)
+    elif getattr(static, "backend", backend) != backend:
+        # the two backends' static states differ in their strain measure and coordinates
+        raise ValueError(f"linear_system(backend={backend!r}): the static solution comes from "
+                         f"the {static.backend!r} backend; pass one of the same backend or none")
+    return LinearSystem(**module.linear_system(frozen, static), scenario=frozen,
+                        static=static, backend=backend)
 
 
 def constraint_matrix(system: LinearSystem, ends="auto", conveyances="free"):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..scenario import ScenarioError
+from ..errors import ScenarioError
 from .classify import (CLASSES, FAMILY_GAP, FAMILY_GAP_DEFAULT, FAMILY_SHARE, EnergySplit,
                        classify, families)
 from .eigen import ReducedPencil, null_space_basis
@@ -27,7 +27,7 @@ def rope_end_mass_roots(mass_ratio, n):
     mass M: EA u'(l) = M omega^2 u(l); omega = beta c / l, c = sqrt(EA / rho), ratio rho l / M.
     Used to place search windows (module docstring), not as a result;
     analysis.end_mass_rope_roots."""
-    from ..analysis import end_mass_rope_roots
+    from ..results.analysis import end_mass_rope_roots
     return end_mass_rope_roots(float(mass_ratio), int(n))
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..scenario import ScenarioError
+from ..errors import ScenarioError
 from .freeze import trip_state
 from .search import natural_frequencies
 

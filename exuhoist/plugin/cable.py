@@ -23,8 +23,8 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
-from ..mesh import balance_rope_mesh
-from ..scenario import Scenario
+from ..model.mesh import balance_rope_mesh
+from ..model.scenario import Scenario
 
 
 def paper_element_lengths():

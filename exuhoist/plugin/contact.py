@@ -1,4 +1,4 @@
-"""Rope-rope contact of the balance rope as a native Exudyn item (exuhoist/contact.py physics):
+"""Rope-rope contact of the balance rope as a native Exudyn item (exuhoist/model/contact.py physics):
 ONE ObjectGenericODE2 over the rope's cable nodes with a vectorised force user function (the
 applied contact forces on the node positions) and its exact Jacobian user function
 (fODE2 dLHS/dq + fODE2_t dLHS/dq_t, LHS = minus the applied force, as TorsionCoupling)."""
@@ -10,7 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 import exudyn.itemInterface as eii
 
-from ..contact import ContactParameters, RopeContact, assemble_blocks
+from ..model.contact import ContactParameters, RopeContact, assemble_blocks
 
 __all__ = ["RopeContactItems", "add_rope_contact"]
 

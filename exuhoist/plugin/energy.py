@@ -35,7 +35,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import exudyn as exu
 
-from .. import kinematics as kin
+from ..model import kinematics as kin
 
 __all__ = ["BalanceRopeEnergy", "balance_rope_energy"]
 

@@ -17,16 +17,16 @@ Components (items in ``HoistItems``):
   * RBRSD (plugin/rbrsd.py) on phi at both ends: Coulomb limit mu |T_m|, internal torque
     T_int = minus the end-phi row of the torsion object's internal force at the current state
     (the cable has no phi, so that row is the rope's whole twisting torque on the end);
-  * rope-rope contact of the balance rope with itself (plugin/contact.py, exuhoist/contact.py)
+  * rope-rope contact of the balance rope with itself (plugin/contact.py, exuhoist/model/contact.py)
     when scenario.contact.enabled;
-  * several balance ropes (balance_rope.count = N, exuhoist/rope_set.py): N such ropes, each
+  * several balance ropes (balance_rope.count = N, exuhoist/model/rope_set.py): N such ropes, each
     with its own attachments and RBRSDs, at the Z offsets z_k of their attachment points (the
     attachment displacements above are the same for all: each end is held at its own static
     position plus the conveyance's motion); the conveyances carry the sum of the ropes' loads
     (P = sum of each rope's P_k); one contact object over all ropes (each with itself and with
     the others); HoistItems.rope_views holds one HoistItems per rope;
   * several hoisting ropes per side without tension balancing (hoisting_ropes.count = N,
-    tension_balancing = false, exuhoist/hoisting_rope_set.py): N rods per side, each with
+    tension_balancing = false, exuhoist/model/hoisting_rope_set.py): N rods per side, each with
     Q_a/N and rho/N, its own length l(t) + d_k(t) and its last node at q_C - d_k(t) on the
     one conveyance; rope_left / rope_right are rope 0 of each side, HoistItems.hoisting_rope_set
     holds all of them (with tension balancing: the one equivalent rope per side, as the paper);
@@ -43,9 +43,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import exudyn as exu
 
-from ..contact import ContactParameters
-from ..mesh import balance_rope_mesh
-from ..trip import Trip
+from ..model.contact import ContactParameters
+from ..model.mesh import balance_rope_mesh
+from ..model.trip import Trip
 from .balance_rope import BalanceRopeItems, add_balance_rope, rebase_rotary_mass
 from .cable import attach_cable_end, ode2_rhs
 from .contact import add_rope_contact
@@ -53,7 +53,7 @@ from .conveyance import ConveyanceItems, add_conveyance
 from .hoisting_rope import (HoistingRopeItems, VariableLengthRod, add_hoisting_rope,
                             rebase_rope_mass)
 from .rbrsd import RBRSDItems, add_rbrsd
-from ..rope_set import rope_scenario, rope_set_states, rope_static_info, static_overlap_message
+from ..model.rope_set import rope_scenario, rope_set_states, rope_static_info, static_overlap_message
 
 __all__ = ["HoistItems", "add_hoist", "balance_rope_support", "static_rope_displacement",
            "static_rope_set_displacement"]
@@ -106,7 +106,7 @@ class HoistItems:
     cache: dict = field(default_factory=dict)     # index maps (valid after Assemble)
     #: balance_rope.count > 1: one HoistItems per rope of the set (rope_views[0] is this one),
     #: each with its rope, RBRSDs, attachments, static state and own P; they share the
-    #: hoisting ropes and conveyances (exuhoist/rope_set.py)
+    #: hoisting ropes and conveyances (exuhoist/model/rope_set.py)
     rope_views: list = field(default_factory=list)
     #: the single-rope scenario of this view's balance rope (rope_set.rope_scenario: its
     #: coefficients, length and RBRSD friction); None: ``scenario``
@@ -117,7 +117,7 @@ class HoistItems:
     #: selects the left limits of the accelerations at a jump)
     clock: object = None
     #: hoisting_ropes.tension_balancing = false: [left ropes, right ropes], each a list of
-    #: the HoistingRopeItems of ropes 0..N-1 (exuhoist/hoisting_rope_set.py); None: one
+    #: the HoistingRopeItems of ropes 0..N-1 (exuhoist/model/hoisting_rope_set.py); None: one
     #: equivalent rope per side (rope_left, rope_right)
     hoisting_rope_set: list | None = None
 
@@ -128,9 +128,9 @@ class HoistItems:
 
     def rope_tensions(self, mbs, t):
         """(T at the sheave (2, N), T at the conveyance (2, N)) [N] of every hoisting rope at
-        time t (exuhoist/tension.py on each rope's own nodal w, HoistingRopeItems.nodal_w);
+        time t (exuhoist/model/tension.py on each rope's own nodal w, HoistingRopeItems.nodal_w);
         rows left, right."""
-        from ..tension import rope_end_tensions
+        from ..model.tension import rope_end_tensions
         zeta = self.scenario.hoisting_ropes.zeta_v
         sets = self.hoisting_ropes
         Ts, Tc = np.zeros((2, len(sets[0]))), np.zeros((2, len(sets[0])))
@@ -258,15 +258,15 @@ def static_rope_set_displacement(rods, lengths, e0, offsets, end_load):
     """Static object coordinates of hoisting ropes (VariableLengthRod) hanging side by side on
     one conveyance, v = a = 0 (hoisting_rope_set.static_set_displacement on each rod's static
     K, F); returns (list of (2n+1,) object coordinates [.., last = q_C], q_C)."""
-    from ..hoisting_rope_set import static_set_displacement
+    from ..model.hoisting_rope_set import static_set_displacement
     KF = [rod.matrices(l, 0.0, 0.0)[2:] for rod, l in zip(rods, lengths)]
     return static_set_displacement(KF, e0, offsets, end_load)
 
 
 def _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin, exc, e0, end_load, mass):
-    """Conveyance and N separate hoisting ropes of one side (exuhoist/hoisting_rope_set.py);
+    """Conveyance and N separate hoisting ropes of one side (exuhoist/model/hoisting_rope_set.py);
     returns (ropes, conveyance, static q_C)."""
-    from ..hoisting_rope_set import length_offset_function, rope_count
+    from ..model.hoisting_rope_set import length_offset_function, rope_count
     hr = sc.hoisting_ropes
     N = rope_count(sc)
     offs = [length_offset_function(sc, side, k, kin) for k in range(N)]
@@ -304,7 +304,7 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
         The balance rope's static solution at t = 0 (None: plugin.static.solve_static).
     trip : object, default None
         The trip: an object with s, v, a, excitation(_rate/_acceleration) (None:
-        exuhoist.trip.Trip of the scenario).
+        exuhoist.model.trip.Trip of the scenario).
     balance_rope_options : dict, default None
         Extra keywords for add_balance_rope (e.g. mass_update).
     show : bool, default True
@@ -318,7 +318,7 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
         solver start at t != 0 needs ``items.rebase_mass(mbs, t)`` first (plugin.run and
         plugin.solve_dynamic do it), and a start without it raises split_mass.MassBaseError.
     moving_mesh : bool, default False
-        True: the balance rope on the axially moving mesh of exuhoist/moving_mesh.py (the
+        True: the balance rope on the axially moving mesh of exuhoist/model/moving_mesh.py (the
         pattern's nodes move with the travel s(t) of ``trip``; the whole rope in one object,
         add_balance_rope(element="kernel")); items.balance_rope.coupling.motion is the
         MeshMotion.
@@ -355,7 +355,7 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
     if static is None:
         from .static import solve_static
         static = solve_static(sc)
-    # several balance ropes (exuhoist/rope_set.py): each from its own static state (the
+    # several balance ropes (exuhoist/model/rope_set.py): each from its own static state (the
     # single rope's, shifted to the rope's Z offset, unless the static solution holds them
     # all), with its own single-rope scenario (coefficients, length, mesh, RBRSD friction)
     states = rope_set_states(static, sc)
@@ -420,7 +420,7 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
         limit = sc_j.rbrsd.mu * abs(sc_j.rbrsd.T_m)
         opts = dict(dict(mass=mass), **(balance_rope_options or {}))
         if moving_mesh:
-            from ..moving_mesh import MeshMotion, pattern_weights
+            from ..model.moving_mesh import MeshMotion, pattern_weights
             opts.update(element="kernel", motion=MeshMotion(
                 mesh_j, pattern_weights(mesh_j), lambda t: (s_(t), v_(t), a_(t)), 0.0))
         bro = add_balance_rope(mbs, mesh_j.element_lengths, br.Q_a, br.Q_b, br.Q_c, br.Q_d,

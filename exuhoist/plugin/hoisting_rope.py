@@ -193,7 +193,7 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
     end_offset : callable, default None
         None, or t -> (d, d_dot, d_ddot) [m, m/s, m/s^2]: the rope's last node is held at
         w_2n = q_C - d(t) (a rope of a set whose unstretched length differs by d from the
-        length the conveyance coordinate is measured from, exuhoist/hoisting_rope_set.py);
+        length the conveyance coordinate is measured from, exuhoist/model/hoisting_rope_set.py);
         the rod's force gains K[:, 2n] d + C[:, 2n] d_dot + M[:, 2n] d_ddot (its equation
         M w'' + C w' + K w = F with w = q - d e_2n, q the object coordinates).
 

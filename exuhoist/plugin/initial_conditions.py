@@ -18,12 +18,9 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+from ..errors import InconsistentStartWarning
 
 __all__ = ["InconsistentStartWarning", "constraint_residuals", "check_consistent_start"]
-
-
-class InconsistentStartWarning(UserWarning):
-    """A run with rho_inf = 1 starts from coordinates or velocities that violate a constraint."""
 
 
 def constraint_residuals(mbs, solver):

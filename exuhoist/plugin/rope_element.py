@@ -1,5 +1,5 @@
 """The whole ANCF16LC balance rope as ONE Exudyn user-function object, on a fixed or an axially
-moving mesh (exuhoist/moving_mesh.py).
+moving mesh (exuhoist/model/moving_mesh.py).
 
 Why not Exudyn's ObjectANCFCable: its element length is a constant parameter and its mass
 matrix is precomputed, while a mesh whose loop nodes stay with the loop needs element lengths
@@ -28,9 +28,9 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from .. import kinematics as kin
+from ..model import kinematics as kin
 from . import rope_kernel as rk
-from .balance_rope import TorsionCoupling
+from .torsion_coupling import TorsionCoupling
 from .split_mass import (check_solver_start, current_accelerations, mass_container,
                          newton_mass_factor)
 
@@ -76,7 +76,7 @@ class RopeElement(TorsionCoupling):
             return self._rates
         if self.motion is None:
             z = np.zeros(self.ne)
-            from ..moving_mesh import MeshRates
+            from ..model.moving_mesh import MeshRates
             self._rates, self._rates_t, self._moving = MeshRates(self.le, z, z, z, z), t, None
             if self._gravity is None:
                 self._gravity = self._gravity_lhs(self.le)

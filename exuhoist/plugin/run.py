@@ -27,27 +27,28 @@ from pathlib import Path
 import numpy as np
 import exudyn as exu
 
-from ..kinematics import (chain_energy, chart_schedule, choose_chart, remap_chart,
+from ..model.kinematics import (chain_energy, chart_schedule, choose_chart, remap_chart,
                           remap_chart_accelerations,
                           singular_distance, twist_in_chart)
-from ..mesh import (loop_coordinate, loop_following_available, shift_and_remap, shift_plan,
+from ..model.mesh import (loop_coordinate, loop_following_available, shift_and_remap, shift_plan,
                     shifted_mesh)
-from ..solution import BalanceRopeState, Solution, remesh_info
+from ..results.records import remesh_info
+from ..results.solution import BalanceRopeState, Solution
 from .cable import dynamic_settings
 from .hoist import add_hoist
 from .hoisting_rope import rope_coordinates
-from ..clearance import set_clearance, set_linking
-from ..timegrid import time_grid
-from ..progress import (CHECKPOINT_NAME, PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy,
+from ..model.clearance import set_clearance, set_linking
+from ..run.timegrid import time_grid
+from ..run.progress import (CHECKPOINT_NAME, PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy,
                         SimulationError)
-from ..records import ChartSwitch, RemeshRecord
-from ..run_loop import Recorder, RunState, StepFailure, Stepper, drive, first_outputs, \
+from ..results.records import ChartSwitch, RemeshRecord
+from ..run.driver import Recorder, RunState, StepFailure, Stepper, drive, first_outputs, \
     write_checkpoint
-from ..run_loop import read_checkpoint as _read_checkpoint
-from ..runfolder import locked
+from ..run.driver import read_checkpoint as _read_checkpoint
+from ..files import locked
 from .rbrsd import attach_solver, configure_settings
-from ..tension import rope_end_tensions
-from ..trip import stored_trip
+from ..model.tension import rope_end_tensions
+from ..model.trip import stored_trip
 
 __all__ = ["simulate", "resume", "read_checkpoint", "SimulationError", "build_hoist", "hoist_settings",
            "remesh_loop_following", "switch_chart", "PARTIAL_NAME", "CHECKPOINT_NAME"]
@@ -176,7 +177,7 @@ def _rope_attachment_force_vectors(mbs, items):
 
 def _rope_channels(mbs, items, t, wl, wr):
     """(sheave tensions (2,), conveyance tensions (2,), conveyance accelerations (2,)) at time t
-    from the hoisting ropes' nodal w (given) and rates (exuhoist/tension.py), and the
+    from the hoisting ropes' nodal w (given) and rates (exuhoist/model/tension.py), and the
     conveyances' absolute vertical accelerations, positive up: -(l_ddot + q_C_tt) (the
     conveyance hangs l(t) + q_C below the sheave)."""
     hr = items.scenario.hoisting_ropes
@@ -231,7 +232,7 @@ def resplit_moving_mesh(mbs, items, t):
     """Re-split the axially moving mesh (moving_mesh.resplit) at time t when its transition
     elements have changed by half a coarse element; None or a records.RemeshRecord
     (k = +1 / -1, s_loop NaN; energy on the mesh at t before and after)."""
-    from ..moving_mesh import resplit, resplit_due
+    from ..model.moving_mesh import resplit, resplit_due
     br = items.balance_rope
     motion = br.coupling.motion
     k = resplit_due(motion, t)
@@ -654,8 +655,8 @@ def _motion_snapshot(items):
 
 def _restore_motion(items, snap):
     """The moving mesh of a checkpoint (the hoist built with moving_mesh=True)."""
-    from ..mesh import BalanceRopeMesh
-    from ..moving_mesh import MeshMotion, pattern_weights
+    from ..model.mesh import BalanceRopeMesh
+    from ..model.moving_mesh import MeshMotion, pattern_weights
     br = items.balance_rope
     motion = br.coupling.motion
     if motion is None or "motion_node_s" not in snap:
@@ -825,7 +826,7 @@ def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bo
     loop-following or fixed mesh is asked for (loop_following not None), the rope's element
     is chosen (hoist_options balance_rope_options element) or its rotary mass is frozen
     (mass_update="constant") or given by a callback (mass="callback")."""
-    from ..mesh import balance_rope_mesh, loop_following_available
+    from ..model.mesh import balance_rope_mesh, loop_following_available
     ho = dict(hoist_options or {})
     bro = dict(ho.get("balance_rope_options") or {})
     br = scenario.balance_rope
@@ -833,7 +834,7 @@ def moving_mesh_default(scenario, loop_following=None, hoist_options=None) -> bo
             or bro.get("mass_update") == "constant" or ho.get("mass", "split") != "split"
             or bro.get("mass", "split") != "split"):
         return False
-    from ..rope_set import rope_scenario
+    from ..model.rope_set import rope_scenario
     return all(loop_following_available(balance_rope_mesh(rope_scenario(scenario, k)))
                for k in range(br.count))
 
@@ -1108,7 +1109,7 @@ def simulate(scenario, t_end, progress=True, out_dir=None, output_interval=None,
         switches (at the first output at or after each t; for tests and studies) and no
         others.
     moving_mesh : bool or None, default None
-        True: the balance rope on the axially moving mesh (exuhoist/moving_mesh.py: the
+        True: the balance rope on the axially moving mesh (exuhoist/model/moving_mesh.py: the
         loop's fine part stays put while the rope's material flows through it; the whole
         rope in one Exudyn object, plugin/rope_element.py; no Jacobian update forced per
         step). None: the moving mesh wherever :func:`moving_mesh_default` allows it (each

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 import exudyn as exu
+from ..errors import MassBaseError
 
 __all__ = ["newton_mass_factor", "current_accelerations", "mass_container", "MassBaseError",
            "check_solver_start"]
@@ -70,10 +71,6 @@ def mass_container(M):
 START_TOLERANCE = 1e-9
 """[s] per second of |t|: two start times this close are the same solver start (the plugin's
 own clock and Exudyn's sum of steps differ in the last bits)."""
-
-
-class MassBaseError(RuntimeError):
-    """A solver started at a time other than the one a split mass's M0 was based for."""
 
 
 def check_solver_start(mbs, t, base_time, what, rebase):

@@ -32,16 +32,13 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
-from ..mesh import balance_rope_mesh
-from ..solution import BalanceRopeState, StaticSolution
+from ..model.mesh import balance_rope_mesh
+from ..results.solution import BalanceRopeState, StaticSolution
 from .balance_rope import BalanceRopeItems, add_balance_rope
 from .cable import pin_end, u_loop_curve
+from ..errors import StaticSolveError
 
 __all__ = ["solve_static", "static_system", "StaticSystem", "StaticSolveError", "u_loop_coordinates"]
-
-
-class StaticSolveError(RuntimeError):
-    """Exudyn's static solver did not converge (message: which stage, what to try)."""
 
 
 def u_loop_coordinates(node_s, S_c, H):
@@ -176,7 +173,7 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
 
     Several balance ropes (balance_rope.count = N > 1, or per-rope overrides): each rope's own
     single-rope scenario is solved (identical ones once) and ``balance_ropes`` holds the states
-    shifted to the attachments' Z offsets (exuhoist/rope_set.py solve_set_static: gravity along
+    shifted to the attachments' Z offsets (exuhoist/model/rope_set.py solve_set_static: gravity along
     -Y, so a Z shift maps an equilibrium onto each rope); ``balance_rope`` is the first.
 
     Parameters
@@ -218,7 +215,8 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
     ValueError
         return_system with several balance ropes (one static system per rope).
     """
-    from ..rope_set import is_rope_set, solve_set_static
+    from ..model.rope_set import is_rope_set
+    from ..run.static_set import solve_set_static
     if is_rope_set(scenario):
         if return_system:
             raise ValueError("return_system: a set of balance ropes has one static system per "

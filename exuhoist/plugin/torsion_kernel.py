@@ -60,7 +60,7 @@ Physics (docs/MODEL.md s.4; the module docstring of balance_rope.py):
     Kelvin-Voigt damping zeta_B (c Q_bc eps_dot tau_dot + 1/2 Q_d tau_dot^2) (Eq. 13);
   * rotary inertia T_rot = 1/2 J_m (|n_dot|^2 + |b_dot|^2) (Eq. 12; mass M_rot(q), Eq. 22):
     the Lagrange quadratic-velocity force f_qv = dM/dt q_dot - d/dq (1/2 q_dot^T M q_dot)
-    (the term Eq. 20 omits) in the closed form of ``balance_rope.quadratic_velocity_local``;
+    (the term Eq. 20 omits) in the closed form of ``torsion_coupling.quadratic_velocity_local``;
     its q and q_dot Jacobians are written out analytically (the tangents of every
     intermediate) and agree with the complex-step oracle to round-off.
 Sign convention: LHS (the force Exudyn gets is minus these).
@@ -69,7 +69,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kinematics import Z_TOL
+from ..model.kinematics import Z_TOL
 
 try:
     from numba import njit as _njit
@@ -494,7 +494,7 @@ def _rotary_inertia_kernel(a, add, phdd, Jm, N, dN, wl, fr, fpe):
 @_jit
 def _force_kernel(a, c, p, ad, cd, pd, phd, moving, Cbc, Qd, zB, Jm, N, dN, ddN, wl, z_tol,
                   fr, fpe):
-    """fr (ne, 4, 3), fpe (ne, 4): the LHS force before gather (``balance_rope.local_forces``
+    """fr (ne, 4, 3), fpe (ne, 4): the LHS force before gather (``torsion_coupling.local_forces``
     mapped)."""
     ne, ng = wl.shape
     for e in range(ne):
@@ -535,7 +535,7 @@ def _force_kernel(a, c, p, ad, cd, pd, phd, moving, Cbc, Qd, zB, Jm, N, dN, ddN,
                 sig_e = sig_e + zB * Cbc * td
                 sig_t = sig_t + zB * (Cbc * ed + Qd * td)
                 if Jm != 0.0:
-                    # f_qv (balance_rope.quadratic_velocity_local), Eq. 12/22
+                    # f_qv (torsion_coupling.quadratic_velocity_local), Eq. 12/22
                     phdv = phd[e, g]
                     sd = ax * adx + ay * ady + az * adz
                     mx, my = -ay * k, ax * k
@@ -763,7 +763,7 @@ def force_elements(z, moving, Cbc, Q_d, zeta_B, J_m, N, dN, ddN, wl, z_tol=Z_TOL
     """(fr (ne, 4, 3), fpe (ne, 4)): the LHS force before ``gather`` -- element
     r-forces and phi-forces per Hermite function (LHS sign: dU/dq + dD/dq_t + f_qv).
 
-    Pointwise ``balance_rope.local_forces``: conjugate forces of the Eq. 13/25 coupling + torsion
+    Pointwise ``torsion_coupling.local_forces``: conjugate forces of the Eq. 13/25 coupling + torsion
     energy with engineering strain and its zeta_B damping, plus (moving, J_m != 0) the
     rotary-inertia quadratic-velocity force of Eq. 12/22; integrated with wl and the Hermite
     values. Raises ValueError when r' is (nearly) along Z (rho2 <= z_tol |r'|^2), as lhs."""

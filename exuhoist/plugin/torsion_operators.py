@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .. import kinematics as kin
+from ..model import kinematics as kin
 from .cable import ancf16_permutation
 
 __all__ = ["TorsionOperators"]

@@ -1,7 +1,7 @@
 """Independent evaluators of the torsion object's force and Jacobian: TEST ORACLES.
 
 The torsion object (plugin/balance_rope.py) runs one path: the closed forms of
-``balance_rope.local_forces`` / ``TorsionCoupling.lhs_jacobians``, compiled
+``torsion_coupling.local_forces`` / ``TorsionCoupling.lhs_jacobians``, compiled
 (plugin/torsion_kernel.py) or in NumPy. The functions here compute the same quantities in
 other ways, so the tests can check that path against them; no simulation calls them.
 
@@ -28,8 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import kinematics as kin
-from .balance_rope import local_forces
+from ..model import kinematics as kin
+from .torsion_coupling import local_forces
 
 __all__ = ["force", "jacobians_hessian", "jacobians_complex_step"]
 

@@ -22,7 +22,7 @@ to kappa_dot when kappa >> kappa0 (U-loop) and vanishing like kappa^2/kappa0^2 o
 import numpy as np
 import scipy.sparse as sp
 
-from .. import kinematics as kin
+from ..model import kinematics as kin
 
 
 class BalanceRopeElements:

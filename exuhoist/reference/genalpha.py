@@ -91,6 +91,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .friction import CoulombFriction, STICK, SLIP_POS, SLIP_NEG, classify, active_set_changed
+from ..errors import NewtonFailure
 
 __all__ = ["DAEModel", "FunctionModel", "NewtonOptions", "NewtonFailure", "GenAlphaResult",
            "GeneralizedAlpha", "integrate", "genalpha_parameters"]
@@ -160,16 +161,6 @@ class NewtonOptions:
     max_jacobian_age: int = 20        # refresh after this many solves with one LU
     contraction: float = 0.25         # refresh a reused LU when err_k > contraction * err_{k-1}
     max_halvings: int = 4             # step-halving retries after a Newton failure
-
-
-class NewtonFailure(RuntimeError):
-    """Newton did not converge (after all step halvings)."""
-
-    def __init__(self, t, h, iteration, residual, reason=""):
-        self.t, self.h, self.iteration, self.residual = t, h, iteration, residual
-        super().__init__(f"generalized-alpha Newton failed at t = {t:.9g} (step h = {h:.3g}): "
-                         f"iteration {iteration}, scaled residual {residual:.3e}"
-                         + (f" ({reason})" if reason else ""))
 
 
 @dataclass

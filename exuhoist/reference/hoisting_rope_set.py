@@ -1,4 +1,4 @@
-"""Separate hoisting ropes in the NumPy reference (exuhoist/hoisting_rope_set.py): the hoist of
+"""Separate hoisting ropes in the NumPy reference (exuhoist/model/hoisting_rope_set.py): the hoist of
 reference/system.py with N rods per side on each conveyance.
 
 Coordinates x = [w_L0 (2n+1), w_R0 (2n+1), q_B, X_L1 .. X_L(N-1), X_R1 .. X_R(N-1)]: rope 0 of
@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ..hoisting_rope_set import length_offset_function, rope_count, static_set_displacement
+from ..model.hoisting_rope_set import length_offset_function, rope_count, static_set_displacement
 from .rod3 import HoistingRope
 from .system import HoistSystem, InitialState, block_diag as _block_diag
 
@@ -175,8 +175,8 @@ class HoistRopeSetSystem(HoistSystem):
 
     def rope_tensions(self, q, v, t):
         """(2 ends, 2 sides, N) tensions [N] of every rope at the sheave and at the conveyance
-        (exuhoist/tension.py on each rope's own nodal w = x_k - d e, at its own length)."""
-        from ..tension import rope_end_tensions
+        (exuhoist/model/tension.py on each rope's own nodal w = x_k - d e, at its own length)."""
+        from ..model.tension import rope_end_tensions
         hr = self.scenario.hoisting_ropes
         l, ld, _ = self.lengths(t)
         out = np.zeros((2, 2, self.n_ropes))

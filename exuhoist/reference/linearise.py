@@ -35,7 +35,7 @@ def linear_system(frozen, static):
     StaticSolution of the reference backend) and what the modal energy split needs: a dict of
     the keywords of exuhoist.modes.LinearSystem that the backend knows (K, M, G, nw, n_nodes,
     element_lengths, q_static, axial, ends_static)."""
-    from ..mesh import balance_rope_mesh
+    from ..model.mesh import balance_rope_mesh
     from .rod3 import HoistingRope
     from .static import balance_rope_elements
     from .system import block_diag

@@ -1,4 +1,4 @@
-"""Several balance ropes side by side in the NumPy reference (exuhoist/rope_set.py): the hoist
+"""Several balance ropes side by side in the NumPy reference (exuhoist/model/rope_set.py): the hoist
 of reference/system.py with N ANCF16LC ropes (MODEL.md s.4) on the same two conveyances.
 
 Coordinates x = [w_L (2n+1), w_R (2n+1), q_B0, q_B1, .., q_B(N-1)]: rope k is the element
@@ -30,12 +30,12 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ..clearance import set_clearance, set_linking
-from ..contact import ContactParameters, RopeContact, assemble_blocks
-from ..kinematics import twist_in_chart
-from ..mesh import balance_rope_mesh
-from ..rope_set import rope_offsets, rope_scenario, rope_set_states, static_overlap_message
-from ..trip import Trip
+from ..model.clearance import set_clearance, set_linking
+from ..model.contact import ContactParameters, RopeContact, assemble_blocks
+from ..model.kinematics import twist_in_chart
+from ..model.mesh import balance_rope_mesh
+from ..model.rope_set import rope_offsets, rope_scenario, rope_set_states, static_overlap_message
+from ..model.trip import Trip
 from .friction import CoulombFriction
 from .static import balance_rope_elements
 from .system import HoistSystem, InitialState, block_diag
@@ -316,7 +316,8 @@ class BalanceRopeSetSystem(HoistSystem):
 
     def other_rope_histories(self, rows, meshes0):
         """BalanceRopeHistory of ropes 1..N-1 from the per-output rows of rope_set_row."""
-        from ..solution import BalanceRopeHistory, node_s_history
+        from ..results.records import node_s_history
+        from ..results.solution import BalanceRopeHistory
         out = []
         for j in range(self.n_ropes - 1):
             nn = self.els[j + 1].n_nodes

@@ -1,4 +1,4 @@
-"""simulate(): the NumPy reference trip dynamics (MODEL.md s.6) -> exuhoist.solution.Solution.
+"""simulate(): the NumPy reference trip dynamics (MODEL.md s.6) -> exuhoist.results.solution.Solution.
 
 The coupled hoist (system.HoistSystem) is started from its static equilibrium at t = 0 (zero
 velocities, the static RBRSD state) and integrated by the reference generalized-alpha
@@ -22,19 +22,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ..kinematics import chart_schedule, choose_chart, remap_chart, singular_distance, twist_in_chart
-from ..mesh import (BalanceRopeMesh, fine_part_centre, loop_coordinate,
+from ..model.kinematics import chart_schedule, choose_chart, remap_chart, singular_distance, twist_in_chart
+from ..model.mesh import (BalanceRopeMesh, fine_part_centre, loop_coordinate,
                     loop_following_available, shift_and_remap, shift_plan, shifted_mesh)
-from ..solution import Solution, chart_info, remesh_info
-from ..tension import rope_end_tensions
-from ..timegrid import time_grid
-from ..trip import stored_trip
-from ..progress import CHECKPOINT_NAME, PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy
-from ..records import ChartSwitch, RemeshRecord
-from ..rope_set import is_rope_set
-from ..run_loop import (Recorder, RunState, StepFailure, Stepper, drive, read_checkpoint as
+from ..results.records import chart_info, remesh_info
+from ..results.solution import Solution
+from ..model.tension import rope_end_tensions
+from ..run.timegrid import time_grid
+from ..model.trip import stored_trip
+from ..run.progress import CHECKPOINT_NAME, PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy
+from ..results.records import ChartSwitch, RemeshRecord
+from ..model.rope_set import is_rope_set
+from ..run.driver import (Recorder, RunState, StepFailure, Stepper, drive, read_checkpoint as
                         _read_checkpoint, write_checkpoint)
-from ..runfolder import locked
+from ..files import locked
 from .genalpha import GeneralizedAlpha, NewtonFailure, NewtonOptions
 from .system import HoistSystem
 
@@ -231,7 +232,7 @@ def _restart(S, ga, t):
 
 def _channels(S, ga):
     """(sheave tensions (2,), conveyance tensions (2,), conveyance accelerations (2,) positive
-    up, attachment forces (2, 3)) of the integrator's current state. Tensions: exuhoist/tension.py
+    up, attachment forces (2, 3)) of the integrator's current state. Tensions: exuhoist/model/tension.py
     on each rope's w and w_t; accelerations -(l_ddot + q_C_tt) (the conveyance hangs l(t) + q_C
     below the sheave); attachment force of the balance rope on each conveyance, global X, Y, Z:
     the multipliers of g5-g7 / g8-g10 (M acc + f + G^T lam = ..., G = +1 on the rope end's

@@ -26,19 +26,16 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..mesh import balance_rope_mesh
-from ..solution import BalanceRopeState, StaticSolution
+from ..model.mesh import balance_rope_mesh
+from ..results.solution import BalanceRopeState, StaticSolution
 from .ancf16lc import BalanceRopeElements
 
 __all__ = ["solve_static", "equilibrium", "u_loop_guess", "balance_rope_elements", "StaticSolveError"]
 
 
 import os
+from ..errors import StaticSolveError
 _DEBUG = bool(os.environ.get("EXUHOIST_DEBUG"))
-
-
-class StaticSolveError(RuntimeError):
-    """The static iteration did not converge (message: iterations, residual, what to try)."""
 
 
 def balance_rope_elements(scenario, mesh=None, axial="green") -> BalanceRopeElements:
@@ -186,9 +183,10 @@ def solve_static(scenario, axial="green", tol=1e-7, max_iterations=None, progres
     nodes; ``info`` holds iterations, wall time, end torques and the RBRSD states.
     Several balance ropes (balance_rope.count > 1, or per-rope overrides): each rope's
     single-rope scenario is solved (identical ones once) and ``balance_ropes`` holds the states
-    moved to the attachments' Z offsets (exuhoist/rope_set.py solve_set_static).
+    moved to the attachments' Z offsets (exuhoist/model/rope_set.py solve_set_static).
     """
-    from ..rope_set import is_rope_set, solve_set_static
+    from ..model.rope_set import is_rope_set
+    from ..run.static_set import solve_set_static
     if is_rope_set(scenario):
         return solve_set_static(scenario, lambda sc: solve_static(
             sc, axial, tol, max_iterations, progress), "numpy")

@@ -33,9 +33,9 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ..contact import ContactParameters, RopeContact, assemble_blocks
-from ..mesh import balance_rope_mesh
-from ..trip import Trip
+from ..model.contact import ContactParameters, RopeContact, assemble_blocks
+from ..model.mesh import balance_rope_mesh
+from ..model.trip import Trip
 from .friction import CoulombFriction
 from .rod3 import HoistingRope, natural_frequencies
 from .static import balance_rope_elements, solve_static
@@ -76,7 +76,7 @@ class HoistSystem:
     HoistSystem(scenario, trip=None, static=None, couple_balance_rope=True,
                 quadratic_velocity=True, mass_jacobian=True)
       trip     object with s, v, a, excitation, excitation_rate, excitation_acceleration
-               (default exuhoist.trip.Trip(scenario)); l(t) = l_0 -/+ s(t);
+               (default exuhoist.model.trip.Trip(scenario)); l(t) = l_0 -/+ s(t);
       static   a StaticSolution of the balance rope (default: reference.static.solve_static);
       quadratic_velocity=False drops f_qv (Eq. 22's dM/dt terms), mass_jacobian=False drops
       d(M acc)/dq from the iteration matrix (both to measure whether they matter: for the

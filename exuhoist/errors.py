@@ -1,0 +1,89 @@
+"""Every exception and warning exuhoist raises, in one place.
+
+Errors of input derive from ValueError, failures of a solve from RuntimeError, so that callers
+that catch the built-in classes keep working; the CLI maps each class to its exit code.
+Imports nothing of exuhoist."""
+from __future__ import annotations
+
+__all__ = ["ScenarioError", "ConstructionError", "ResourceError", "RunFolderError",
+           "SolutionFileError", "NotBuiltError", "StaticSolveError", "SimulationError",
+           "MassBaseError", "NewtonFailure", "StepFailure", "TimeGridWarning",
+           "InconsistentStartWarning"]
+
+
+# ------------------------------------------------------------------------------ input
+class ScenarioError(ValueError):
+    """An invalid scenario; the message lists every problem found."""
+
+
+class ConstructionError(ValueError):
+    """Invalid rope construction; the message names the key and what is allowed."""
+
+
+class ResourceError(ValueError):
+    """A run that would not fit in the machine's memory (or disk)."""
+
+
+class RunFolderError(ValueError):
+    """A run folder that cannot be used: not writable, in use by another run, or holding
+    another scenario's results."""
+
+
+class SolutionFileError(ValueError):
+    """A solution or checkpoint file that cannot be read (damaged, truncated, of another
+    format version)."""
+
+
+class NotBuiltError(NotImplementedError):
+    """A backend (or a part of one) that does not exist yet."""
+
+
+# ------------------------------------------------------------------------------ solves
+class StaticSolveError(RuntimeError):
+    """The static solve did not converge (message: which stage, what to try)."""
+
+
+class SimulationError(RuntimeError):
+    """The time integration stopped before t_end (t_failed [s]). ``partial`` is the Solution
+    up to the last output before the failure (t_kept [s]); with an out_dir it is also written
+    there as ``solution.partial.npz`` (with the checkpoint, so that ``exuhoist run --resume
+    DIR`` can continue after a change of settings)."""
+
+    def __init__(self, message, t_failed, t_kept, partial):
+        super().__init__(message)
+        self.t_failed, self.t_kept, self.partial = t_failed, t_kept, partial
+
+
+class MassBaseError(RuntimeError):
+    """A solver started at a time other than the one a split mass's M0 was based for."""
+
+
+class NewtonFailure(RuntimeError):
+    """The NumPy reference's Newton iteration did not converge (after all step halvings)."""
+
+    def __init__(self, t, h, iteration, residual, reason=""):
+        self.t, self.h, self.iteration, self.residual = t, h, iteration, residual
+        super().__init__(f"generalized-alpha Newton failed at t = {t:.9g} (step h = {h:.3g}): "
+                         f"iteration {iteration}, scaled residual {residual:.3e}"
+                         + (f" ({reason})" if reason else ""))
+
+
+class StepFailure(Exception):
+    """A backend's integrator could not reach the output time (inside the run driver, which
+    turns it into a SimulationError): t_failed [s] where it stopped, info: the partial
+    Solution's info entries (failed, t_failed, error), reason: the integrator's message,
+    cause: the exception behind it (or None)."""
+
+    def __init__(self, t_failed, info, reason, cause=None):
+        super().__init__(reason)
+        self.t_failed, self.info, self.reason, self.cause = float(t_failed), dict(info), \
+            str(reason), cause
+
+
+# ------------------------------------------------------------------------------ warnings
+class TimeGridWarning(UserWarning):
+    """The end time was moved to the step grid."""
+
+
+class InconsistentStartWarning(UserWarning):
+    """A run with rho_inf = 1 starts from coordinates or velocities that violate a constraint."""

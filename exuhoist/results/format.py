@@ -1,0 +1,132 @@
+"""The solution file: the ``.npz`` layout written by Solution.save and read by solution.load
+(the table of keys: results/solution.py), its format version and the package versions it
+records. Knows the Solution only by its attributes."""
+from __future__ import annotations
+
+import zipfile
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SolutionFileError
+
+__all__ = ["FORMAT_VERSION", "versions", "write", "read_npz", "run_solution_file", "CHANNELS",
+           "REQUIRED"]
+
+FORMAT_VERSION = 2
+"""Version of the ``.npz`` layout written by ``save`` (1: before the version key)."""
+
+
+def versions() -> dict:
+    """{"exuhoist", "exudyn", "numpy"}: the installed versions (without importing exudyn)."""
+    from importlib.metadata import PackageNotFoundError, version
+    from .. import __version__      # the package's own, set before its subpackages load
+    out = {"exuhoist": __version__, "numpy": np.__version__}
+    try:
+        out["exudyn"] = version("exudyn")
+    except PackageNotFoundError:                    # pragma: no cover
+        out["exudyn"] = "not installed"
+    return out
+
+
+def write(path, sol):
+    """Write the Solution or StaticSolution ``sol`` to ``path`` atomically (files.atomic_write)."""
+    path = Path(path)
+    data = {"kind": np.array(sol.kind), "backend": np.array(sol.backend),
+            "scenario_toml": np.array(sol.scenario.to_toml())}
+    br = sol.balance_rope
+    for name in ("s", "r", "phi", "q", "axial_force", "twisting_moment"):
+        v = getattr(br, name, None)
+        if v is not None:
+            data[f"balance_rope/{name}"] = np.asarray(v)
+    for k, rope in enumerate(getattr(sol, "other_balance_ropes", None) or [], start=1):
+        for name in ("s", "r", "phi", "q", "axial_force", "twisting_moment"):
+            v = getattr(rope, name, None)
+            if v is not None:
+                data[f"balance_ropes/{k}/{name}"] = np.asarray(v)
+    if sol.kind == "dynamic":
+        for name in ("t", "conveyance", "end_twist_rate", "rbrsd_slip", "rbrsd_torque",
+                     "hoisting_left", "hoisting_right"):
+            v = getattr(sol, name)
+            if v is not None:
+                data[name] = np.asarray(v)
+        st = getattr(sol, "static", None)
+        if st is not None:
+            for name in ("s", "r", "phi", "q", "axial_force", "twisting_moment"):
+                v = getattr(st, name, None)
+                if v is not None:
+                    data[f"static/{name}"] = np.asarray(v)
+    for k, v in sol.info.items():
+        if isinstance(v, (int, float, str, bool)):
+            data[f"info/{k}"] = np.array(v)
+        elif isinstance(v, (list, tuple, np.ndarray)):
+            a = np.asarray(v)
+            if a.dtype.kind in "biuf":             # numeric lists (e.g. remesh times)
+                data[f"info/{k}"] = a
+    data.update(_format_data(sol))
+    from ..files import atomic_write
+    # a uniquely named temporary file, then os.replace: a crash never leaves half a file and
+    # two writers never share a temporary file
+    atomic_write(path, lambda f: np.savez_compressed(f, **data))
+
+
+REQUIRED = {"static": ("balance_rope/s", "balance_rope/r", "balance_rope/phi"),
+             "dynamic": ("t", "conveyance", "end_twist_rate", "rbrsd_slip", "rbrsd_torque",
+                         "balance_rope/s", "balance_rope/r", "balance_rope/phi")}
+
+
+def read_npz(path) -> dict:
+    """All arrays of an .npz written by exuhoist; SolutionFileError when it cannot be read."""
+    path = Path(path)
+    if path.is_dir():
+        raise SolutionFileError(f"{path} is a folder, not a solution file")
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such file")
+    try:
+        z = np.load(path, allow_pickle=False)
+        if not hasattr(z, "files"):
+            raise ValueError("a single .npy array, not an .npz archive")
+        with z:
+            return {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        if isinstance(exc, OSError) and exc.errno is not None:
+            raise SolutionFileError(f"{path}: cannot read it ({exc.strerror})") from None
+        if path.stat().st_size == 0:
+            raise SolutionFileError(f"{path}: an empty file, not an exuhoist result") from None
+        why = str(exc).split(". ")[0].strip() or type(exc).__name__
+        raise SolutionFileError(f"{path}: not a readable exuhoist file (truncated, or not written "
+                                f"by exuhoist: {why})") from None
+
+
+def run_solution_file(path) -> Path:
+    """The solution file of a run folder (solution.npz, else solution.partial.npz), or
+    ``path`` itself when it is a file; FileNotFoundError naming what is missing."""
+    p = Path(path)
+    if p.is_dir():
+        for name in ("solution.npz", "solution.partial.npz"):
+            if (p / name).exists():
+                return p / name
+        raise FileNotFoundError(f"{path}: no solution.npz or solution.partial.npz")
+    if not p.exists():
+        raise FileNotFoundError(f"{path}: no such run folder or solution file")
+    return p
+
+
+CHANNELS = ("sheave_tension", "conveyance_tension", "conveyance_acceleration", "attachment_force",
+             "rope_sheave_tension", "rope_conveyance_tension")
+
+
+def _format_data(sol) -> dict:
+    """The npz entries of format 2: version keys, the engineer's channels, the trip."""
+    data = {"format_version": np.array(FORMAT_VERSION)}
+    for k, v in (getattr(sol, "versions", None) or versions()).items():
+        data[f"versions/{k}"] = np.array(str(v))
+    if sol.kind == "dynamic":
+        for name in CHANNELS:
+            v = getattr(sol, name, None)
+            if v is not None:
+                data[name] = np.asarray(v, float)
+        if getattr(sol, "trip", None) is not None and hasattr(sol.trip, "to_arrays"):
+            data.update({f"trip/{k}": v for k, v in sol.trip.to_arrays().items()})
+    return data

@@ -1,0 +1,849 @@
+"""Parameter studies on Dask: many runs of the public API, one folder and one table row each.
+
+A *sweep* is a base scenario, a run window and a list of cases, each case a set of dotted
+scenario updates (``{"trip.v_max": 5.0, "sheave.k": 3.0}``, as ``Scenario.with_updates``):
+
+- ``grid``: dotted keys with lists of values; the cases are their Cartesian product;
+- ``cases``: explicit cases, for combinations a grid cannot say (Q_b and Q_c scaled together);
+- both: every explicit case is combined with every grid point.
+
+Each case runs through :func:`exuhoist.simulate` (or :func:`exuhoist.resume` from its own
+checkpoint) on a Dask worker and is summarised by :func:`exuhoist.results.analysis.summary`: a sweep is
+many runs of the one solver, never a second one. Every case keeps its folder
+``DIR/cases/<id>/``: ``scenario.toml``, ``solution.npz`` (``solution.partial.npz`` and
+``checkpoint.npz`` while it runs), ``summary.json``, ``log.txt`` and
+``case.json`` (status, message, wall time, metrics; written last). ``DIR/sweep.json`` holds the
+sweep's definition and its hash: a folder that holds another sweep is refused, the same sweep
+started again skips the finished cases (``ok``, ``invalid``, ``failed``) and continues the
+partial ones from their checkpoint (either backend; a case that wrote none, e.g. a NumPy run of
+several balance ropes, starts again).
+
+Status of a case: ``ok``; ``invalid``: the scenario rejects its updates (ScenarioError) or its
+time grid (end time, step, output interval), found before anything runs; ``failed``: the
+solver (static solve or time integration) or the summary raised; the message says why, the
+other cases go on. A worker that is lost (killed, out of memory) leaves the case unrecorded, so
+the next start runs it again.
+
+``DIR/results.csv`` (and ``results.parquet`` when pyarrow is installed) has one row per case:
+``case``, one column per swept key, ``status``, ``wall_s`` (wall time of the attempt that
+finished the case, static solve and summary included; a continued case counts from its
+restart), the metrics of :data:`METRICS` (units in the names; a name without a unit is
+dimensionless), ``message``. ``DIR/maps/`` holds
+one PNG per metric: a heat map over two swept keys, lines over one, small multiples (one heat
+map per value of the further keys) over more. Keys that change together one-to-one (Q_b and
+Q_c of a coupling scale) count as one axis.
+
+Engine: Dask distributed. By default a ``LocalCluster`` of processes with one thread each
+(``workers``, default the core count); ``client=`` (or ``exuhoist sweep --scheduler``) uses an
+existing cluster, whose workers need exuhoist installed and ``out_dir`` on a shared file system.
+"""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import itertools
+import json
+import math
+import os
+import sys
+import time
+import tomllib
+import traceback
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..model.scenario import Scenario, ScenarioError
+
+__all__ = ["sweep", "SweepSpec", "read_sweep", "expand_cases", "run_case", "case_metrics",
+           "load_results", "plot_maps", "parse_set", "METRICS", "STATUSES"]
+
+#: case statuses; "pending" (in case.json and results.csv) only while a case has not finished
+STATUSES = ("ok", "invalid", "failed")
+MANIFEST = "sweep.json"
+CASE_RECORD = "case.json"
+#: simulated seconds between checkpoints of a case: a killed sweep loses at
+#: most this much of each running case
+CHECKPOINT_EVERY = 1.0
+
+#: results.csv metric columns (after case, swept keys, status, wall_s), with their meaning
+METRICS = {
+    "t_reached_s": "last output time of the run",
+    "resonance_time_left_s": "peak of the conveyance envelope in the searched cruise window "
+                             "(analysis.summary: resonance_time_left)",
+    "resonance_peak_left_m": "that envelope peak (resonance_amplitude_left)",
+    "predicted_resonance_time_left_s": "first-mode crossing of k v / R in the cruise phase, "
+                                       "conveyance plus the hanging branch mass",
+    "resonance_time_right_s": "as left",
+    "resonance_peak_right_m": "as left",
+    "predicted_resonance_time_right_s": "as left",
+    "peak_conveyance_left_m": "largest |dynamic (8 s high-passed) conveyance displacement|",
+    "t_peak_conveyance_left_s": "when",
+    "peak_conveyance_right_m": "as left",
+    "t_peak_conveyance_right_s": "when",
+    "max_swing_in_plane_m": "largest |X displacement| of the loop region from the static shape",
+    "t_max_swing_in_plane_s": "when",
+    "max_swing_out_of_plane_m": "largest |Z displacement| of the loop region",
+    "t_max_swing_out_of_plane_s": "when",
+    "min_clearance_m": "smallest distance of the loop to itself (analysis.branch_clearance)",
+    "t_min_clearance_s": "when",
+    "t_first_contact_s": "first output with a rope-rope contact (contact on), else the first "
+                         "clearance below the rope diameter; NaN: none",
+    "max_twist_rate_left_rad_per_s": "largest |end twist rate| at the left end",
+    "t_max_twist_rate_left_s": "when",
+    "max_twist_rate_right_rad_per_s": "as left",
+    "t_max_twist_rate_right_s": "when",
+    "rbrsd_slip_fraction_left": "share of the outputs (after t = 0) at which the left RBRSD slips "
+                                "(1 for a frictionless one: the end turns freely)",
+    "rbrsd_slip_fraction_right": "as left",
+}
+
+
+@dataclass
+class SweepSpec:
+    """A sweep's definition: base scenario, run window, grid and explicit cases."""
+    scenario: Scenario
+    grid: dict = field(default_factory=dict)
+    cases: list = field(default_factory=list)
+    t_end: float | None = None
+    backend: str = "exudyn"
+    output_interval: float | None = None
+    checkpoint_every: float = CHECKPOINT_EVERY
+
+    def keys(self):
+        """The swept keys in order: grid keys, then the keys of the explicit cases."""
+        out = list(self.grid)
+        for c in self.cases:
+            out += [k for k in c if k not in out]
+        return out
+
+    def definition(self):
+        """Plain data that identifies the sweep (hashed into sweep.json)."""
+        return {"scenario": self.scenario.to_toml(),
+                "t_end": "each case's trip" if self.t_end is None else self.t_end,
+                "backend": self.backend, "output_interval": self.output_interval,
+                "cases": [[cid, _jsonable(u)] for cid, u in _case_updates(self)]}
+
+    def digest(self):
+        text = json.dumps(self.definition(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+@dataclass
+class Case:
+    """One case: its id, its updates and the scenario (None when invalid, with the message)."""
+    id: str
+    updates: dict
+    scenario: Scenario | None
+    message: str = ""
+    t_end: float = math.nan
+
+
+# -- reading a sweep file ---------------------------------------------------------------------
+def _flatten(table, prefix=""):
+    """{"trip": {"v_max": [4]}} and {"trip.v_max": [4]} -> {"trip.v_max": [4]} (TOML's bare
+    dotted keys make nested tables)."""
+    out = {}
+    for k, v in table.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def _scenario_arg(scenario, base_dir=None):
+    if isinstance(scenario, Scenario):
+        return scenario
+    if scenario is None or scenario == "paper":
+        return Scenario.paper()
+    p = Path(scenario)
+    if not p.is_absolute() and base_dir is not None:
+        p = Path(base_dir) / p
+    return Scenario.from_toml(p)
+
+
+def read_sweep(path, set=None, grid=None, **run) -> SweepSpec:
+    """A sweep file (TOML): ``scenario = "paper"`` or a scenario file (relative to the sweep
+    file), ``[run]`` (t_end [s], backend, output_interval [s], checkpoint_every [simulated s]),
+    ``[grid]`` (dotted keys -> lists of values) and ``[[case]]`` tables (dotted keys ->
+    values). Keywords override ``[run]`` entries (e.g. ``t_end=30.0``; None: the file's);
+    ``set``: {dotted key: value} applied to the base scenario (every case), before the grid;
+    ``grid``: {dotted key: [values]} replacing or adding grid entries.
+    Bad input raises ScenarioError naming the entry."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"sweep file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    allowed = ("scenario", "run", "grid", "case")
+    bad = [k for k in data if k not in allowed]
+    if bad:
+        raise ScenarioError(f"{path}: unknown entries {', '.join(map(repr, bad))} (a sweep file "
+                            f"has {', '.join(allowed)})")
+    overrides = {k: v for k, v in run.items() if v is not None}
+    run = data.get("run", {})
+    if not isinstance(run, dict):
+        raise ScenarioError(f"{path}: [run] must be a table")
+    run = {**run, **overrides}
+    run_keys = ("t_end", "backend", "output_interval", "checkpoint_every")
+    bad = [k for k in run if k not in run_keys]
+    if bad:
+        raise ScenarioError(f"{path}: [run] has unknown entries {', '.join(map(repr, bad))} "
+                            f"(allowed: {', '.join(run_keys)})")
+    cases = data.get("case", [])
+    if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
+        raise ScenarioError(f"{path}: explicit cases are [[case]] tables")
+    try:
+        base = _scenario_arg(data.get("scenario", "paper"), path.parent)
+        if set:
+            base = base.with_updates(set)
+        return make_spec(base,
+                         grid={**_flatten(data.get("grid", {})), **(grid or {})},
+                         cases=[_flatten(c) for c in cases],
+                         **run)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{path}: {exc}") from None
+
+
+def make_spec(scenario, grid=None, cases=None, t_end=None, backend="exudyn",
+              output_interval=None, checkpoint_every=CHECKPOINT_EVERY) -> SweepSpec:
+    """A checked SweepSpec (ScenarioError names what is wrong with the sweep itself; a case the
+    scenario rejects is not an error here: it becomes an ``invalid`` case)."""
+    from ..api import BACKENDS
+    sc = _scenario_arg(scenario)
+    grid = dict(grid or {})
+    cases = [dict(c) for c in (cases or [])]
+    for k, v in grid.items():
+        if not isinstance(v, (list, tuple)) or len(v) == 0:
+            raise ScenarioError(f"grid {k!r} = {v!r}: expected a non-empty list of values")
+    for i, c in enumerate(cases):
+        if not c:
+            raise ScenarioError(f"case {i + 1}: an empty case table")
+        both = [k for k in c if k in grid]
+        if both:
+            raise ScenarioError(f"case {i + 1}: {', '.join(both)} also in the grid (each case "
+                                f"is combined with every grid point: give a key in one place)")
+    if backend not in BACKENDS:
+        raise ScenarioError(f"run.backend = {backend!r}: allowed values are "
+                            f"{', '.join(map(repr, BACKENDS))}")
+    for name, v in (("t_end", t_end), ("output_interval", output_interval),
+                    ("checkpoint_every", checkpoint_every)):
+        if v is None:
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                or not v > 0:
+            raise ScenarioError(f"run.{name} = {v!r}: expected a positive number of seconds")
+    return SweepSpec(sc, {k: list(v) for k, v in grid.items()}, cases,
+                     None if t_end is None else float(t_end), backend,
+                     None if output_interval is None else float(output_interval),
+                     float(checkpoint_every))
+
+
+def _case_updates(spec):
+    """[(id, updates)] in order: grid points (itertools.product over the keys in order), each
+    combined with every explicit case."""
+    keys = list(spec.grid)
+    points = [dict(zip(keys, vals)) for vals in itertools.product(*spec.grid.values())]
+    extra = spec.cases or [{}]
+    combos = [{**p, **c} for p in points for c in extra]
+    width = max(3, len(str(len(combos))))
+    return [(f"c{i + 1:0{width}d}", u) for i, u in enumerate(combos)]
+
+
+def expand_cases(spec) -> list[Case]:
+    """The cases of a sweep with their scenarios; an update the scenario rejects, or a time grid
+    it cannot run on (time_grid), makes the case ``invalid`` with the message."""
+    from ..run.timegrid import time_grid
+    out = []
+    base = spec.scenario
+    if spec.output_interval is not None:
+        base = base.with_updates({"output.interval": spec.output_interval})
+    for cid, upd in _case_updates(spec):
+        try:
+            sc = base.with_updates(upd)
+            t_end = sc.t_end if spec.t_end is None else spec.t_end
+            grid = time_grid(t_end, sc.solver.h, sc.output.interval, warn=False)
+            out.append(Case(cid, upd, sc, t_end=grid.t_end))
+        except (ScenarioError, ValueError) as exc:
+            out.append(Case(cid, upd, None, str(exc)))
+    return out
+
+
+def _jsonable(u):
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in u.items()}
+
+
+def parse_set(items):
+    """``["rbrsd.mu=0", "mesh.mode=auto"]`` -> ``{"rbrsd.mu": 0, "mesh.mode": "auto"}``: each
+    value is read as a TOML value (``0.1``, ``true``, ``[1, 2]``, ``"text"``); a bare word that
+    is not one is taken as a string. ScenarioError for an item without ``=``."""
+    out = {}
+    for item in items or ():
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ScenarioError(f"--set {item!r}: expected key=value (a dotted scenario key, "
+                                f"e.g. rbrsd.mu=0.05)")
+        text = text.strip()
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        out[key] = value
+    return out
+
+
+# -- one case, on a worker --------------------------------------------------------------------
+def _write_json(path, data):
+    """Atomic JSON write (a kill never leaves half a record)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, default=_json_default, allow_nan=True))
+    tmp.replace(path)
+
+
+def _json_default(x):
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, tuple):
+        return list(x)
+    raise TypeError(f"not JSON serialisable: {type(x)}")
+
+
+def _num(x):
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return float("nan")
+    return v
+
+
+def case_metrics(solution, summ=None) -> dict:
+    """The study metrics of one run (:data:`METRICS`), from ``analysis.summary`` and the
+    Solution: magnitudes of the largest swings, conveyance peaks and end twist rates with their
+    times, resonance envelope peaks, the smallest clearance, the first contact and the RBRSD
+    slip fractions."""
+    from ..results.analysis import rbrsd_slip_fraction, summary
+    s = summary(solution) if summ is None else summ
+    t = np.asarray(solution.t, float)
+    m = {"t_reached_s": float(t[-1])}
+    for side in ("left", "right"):
+        m[f"resonance_time_{side}_s"] = _num(s.get(f"resonance_time_{side}"))
+        m[f"resonance_peak_{side}_m"] = _num(s.get(f"resonance_amplitude_{side}"))
+        m[f"predicted_resonance_time_{side}_s"] = _num(s.get(f"predicted_resonance_{side}_branch"))
+    for side in ("left", "right"):
+        m[f"peak_conveyance_{side}_m"] = abs(_num(s.get(f"peak_conveyance_{side}")))
+        m[f"t_peak_conveyance_{side}_s"] = _num(s.get(f"t_peak_conveyance_{side}"))
+    for name, key in (("in_plane", "inplane"), ("out_of_plane", "outofplane")):
+        m[f"max_swing_{name}_m"] = abs(_num(s.get(f"max_{key}_swing")))
+        m[f"t_max_swing_{name}_s"] = _num(s.get(f"t_max_{key}_swing"))
+    m["min_clearance_m"] = _num(s.get("min_branch_clearance"))
+    m["t_min_clearance_s"] = _num(s.get("t_min_branch_clearance"))
+    m["t_first_contact_s"] = _num(s.get("t_first_contact", s.get("t_first_branch_contact")))
+    for side in ("left", "right"):
+        m[f"max_twist_rate_{side}_rad_per_s"] = abs(_num(s.get(f"peak_twist_rate_{side}")))
+        m[f"t_max_twist_rate_{side}_s"] = _num(s.get(f"t_peak_twist_rate_{side}"))
+    left, right = rbrsd_slip_fraction(solution)
+    m["rbrsd_slip_fraction_left"], m["rbrsd_slip_fraction_right"] = left, right
+    assert list(m) == list(METRICS)
+    return m
+
+
+def _finished_solution(case_dir, t_end):
+    """The stored solution.npz if it reaches t_end (a run that ended before its record)."""
+    from ..results.solution import load
+    p = Path(case_dir) / "solution.npz"
+    if not p.exists():
+        return None
+    try:
+        sol = load(p)
+    except Exception:      # noqa: BLE001 - a damaged file: run again
+        return None
+    return sol if sol.t.size and sol.t[-1] >= t_end - 1e-9 * max(1.0, t_end) else None
+
+
+def run_case(case_dir, case_id, updates, t_end, backend,
+             checkpoint_every=CHECKPOINT_EVERY) -> dict:
+    """Run one case in its folder (on a Dask worker) and return its results row.
+
+    The scenario is ``case_dir/scenario.toml``. A stored solution that reaches t_end is only
+    summarised; a checkpoint (either backend) is continued with :func:`exuhoist.resume`;
+    otherwise :func:`exuhoist.simulate` runs from t = 0 with ``out_dir=case_dir``. Its
+    progress, warnings and messages go to ``log.txt`` (appended: a continued case keeps the
+    story of each attempt). Solver failures (and a failing summary) give status ``failed``
+    with the message; the record ``case.json`` is written last."""
+    import exuhoist
+    from ..results.analysis import summary
+    case_dir = Path(case_dir)
+    wall0 = time.perf_counter()
+    row = {"case": case_id, **updates, "status": "failed", "wall_s": math.nan,
+           **{k: math.nan for k in METRICS}, "message": ""}
+    record = {"case": case_id, "updates": _jsonable(updates), "status": "failed",
+              "message": "", "wall_s": math.nan, "metrics": {}}
+    with open(case_dir / "log.txt", "a", buffering=1) as stream:
+        def log(text):
+            stream.write(f"\n[{time.strftime('%Y-%m-%d %H:%M:%S')}] {text}\n")
+
+        try:
+            log(f"case {case_id} on {os.uname().nodename}, pid {os.getpid()}: "
+                f"{json.dumps(_jsonable(updates))}; backend {backend}, t_end {t_end:g} s")
+            with contextlib.redirect_stdout(stream), contextlib.redirect_stderr(stream), \
+                    warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                sc = Scenario.from_toml(case_dir / "scenario.toml")
+                sol = _finished_solution(case_dir, t_end)
+                if sol is not None:
+                    log("solution.npz already reaches t_end: summarising it")
+                elif (case_dir / "checkpoint.npz").exists():
+                    log("continuing from checkpoint.npz")
+                    sol = exuhoist.resume(case_dir, t_end=t_end, progress=True,
+                                          save_every=checkpoint_every)
+                else:
+                    sol = exuhoist.simulate(sc, t_end=t_end, backend=backend, progress=True,
+                                            out_dir=case_dir, save_every=checkpoint_every)
+                    if not (case_dir / "solution.npz").exists():
+                        sol.save(case_dir / "solution.npz")
+                for w in caught:
+                    log(f"warning: {w.category.__name__}: {w.message}")
+                info = sol.info
+                log("run: " + ", ".join(f"{k} = {info[k]}" for k in (
+                    "loop_following", "remesh_count", "chart_switch_count", "steps",
+                    "newton_iterations_per_step", "wall_time") if k in info))
+                summ = summary(sol)
+                metrics = case_metrics(sol, summ)
+            _write_json(case_dir / "summary.json", summ)
+            row.update(metrics, status="ok")
+            record.update(status="ok", metrics=metrics,
+                          resumed_from=sol.info.get("resumed_from"))
+        except ScenarioError as exc:
+            row.update(status="invalid", message=str(exc))
+            record.update(status="invalid", message=str(exc))
+        except Exception as exc:      # noqa: BLE001 - the case fails, the sweep goes on
+            msg = f"{type(exc).__name__}: {exc}"
+            row["message"] = record["message"] = msg
+            log(traceback.format_exc())
+        finally:
+            wall = time.perf_counter() - wall0
+            row["wall_s"] = record["wall_s"] = wall
+            _write_json(case_dir / CASE_RECORD, record)
+            log(f"{row['status']} after {wall:.1f} s wall" +
+                (f": {row['message']}" if row["message"] else ""))
+    return row
+
+
+# -- the sweep folder -------------------------------------------------------------------------
+def _prepare_folder(out, spec, force):
+    """Create or check DIR: refuse a folder of another sweep (or a non-empty folder that is no
+    sweep's); --force replaces an old sweep's cases, results and maps."""
+    import shutil
+    out = Path(out)
+    digest = spec.digest()
+    manifest = out / MANIFEST
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(f"--out {out}: not a folder")
+    if out.is_dir() and any(out.iterdir()):
+        if not manifest.exists():
+            raise ScenarioError(f"--out {out}: the folder is not empty and holds no sweep "
+                                f"({MANIFEST} is missing): choose a new or empty folder")
+        try:
+            old = json.loads(manifest.read_text()).get("hash")
+        except (OSError, json.JSONDecodeError):
+            old = None
+        if old != digest and not force:
+            raise ScenarioError(f"--out {out}: the folder holds another sweep (definition hash "
+                                f"{str(old)[:12]}, this one {digest[:12]}): choose another "
+                                f"folder, or --force to replace it")
+        if force:
+            for name in ("cases", "maps"):
+                if (out / name).is_dir():
+                    shutil.rmtree(out / name)
+            for name in ("results.csv", "results.parquet", MANIFEST):
+                (out / name).unlink(missing_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "cases").mkdir(exist_ok=True)
+    _write_json(manifest, {"hash": digest, "keys": spec.keys(),
+                           "definition": spec.definition()})
+    return out
+
+
+def _setup_case(out, case):
+    """The case folder with scenario.toml (or, for an invalid case, its record)."""
+    d = Path(out) / "cases" / case.id
+    d.mkdir(parents=True, exist_ok=True)
+    rec_path = d / CASE_RECORD
+    if rec_path.exists():
+        try:
+            rec = json.loads(rec_path.read_text())
+        except json.JSONDecodeError:
+            rec = {}
+        if rec.get("status") in STATUSES:
+            return d, rec, True
+    if case.scenario is None:
+        rec = {"case": case.id, "updates": _jsonable(case.updates), "status": "invalid",
+               "message": case.message, "wall_s": 0.0, "metrics": {}}
+        _write_json(rec_path, rec)
+        return d, rec, False
+    toml = case.scenario.to_toml()
+    p = d / "scenario.toml"
+    if not p.exists() or p.read_text() != toml:
+        p.write_text(toml)
+    _write_json(rec_path, {"case": case.id, "updates": _jsonable(case.updates),
+                           "status": "pending"})
+    return d, None, False
+
+
+def _row_from_record(case, rec):
+    return {"case": case.id, **case.updates, "status": rec["status"],
+            "wall_s": _num(rec.get("wall_s")),
+            **{k: _num(rec.get("metrics", {}).get(k)) for k in METRICS},
+            "message": rec.get("message", "")}
+
+
+def _table(rows, keys):
+    """The results DataFrame: case, swept keys, status, wall_s, metrics, message (in case order)."""
+    import pandas as pd
+    cols = ["case", *keys, "status", "wall_s", *METRICS, "message"]
+    df = pd.DataFrame([{c: r.get(c) for c in cols} for r in rows], columns=cols)
+    for k in keys:       # list values (tuple fields) as text, so every cell is a scalar
+        if df[k].map(lambda v: isinstance(v, (list, tuple))).any():
+            df[k] = df[k].map(lambda v: json.dumps(v) if isinstance(v, (list, tuple)) else v)
+    return df.sort_values("case", kind="stable").reset_index(drop=True)
+
+
+def _write_results(out, df):
+    """results.csv (atomic) and, when pyarrow is installed, results.parquet."""
+    out = Path(out)
+    tmp = out / "results.csv.tmp"
+    df.to_csv(tmp, index=False)
+    tmp.replace(out / "results.csv")
+    import importlib.util
+    if importlib.util.find_spec("pyarrow") is None:
+        return
+    tmp = out / "results.parquet.tmp"
+    df.to_parquet(tmp, index=False)
+    tmp.replace(out / "results.parquet")
+
+
+def load_results(out_dir):
+    """The results table of a sweep folder (results.csv) as a DataFrame."""
+    import pandas as pd
+    return pd.read_csv(Path(out_dir) / "results.csv")
+
+
+# -- progress ---------------------------------------------------------------------------------
+class _Progress:
+    """A progress bar over the cases on stderr: done / total, status counts, wall time, ETA."""
+
+    def __init__(self, total, skipped, enabled, width=30):
+        self.total, self.skipped, self.enabled, self.width = total, skipped, enabled, width
+        self.counts = {s: 0 for s in STATUSES}
+        self.done, self.t0 = 0, time.perf_counter()
+        self.walls, self.workers = [], 1
+
+    def add(self, status, wall_s=math.nan):
+        self.counts[status] = self.counts.get(status, 0) + 1
+        self.done += 1
+        if math.isfinite(wall_s):
+            self.walls.append(wall_s)
+        self.show()
+
+    def show(self):
+        if not self.enabled:
+            return
+        frac = self.done / self.total if self.total else 1.0
+        n = int(round(self.width * frac))
+        wall = time.perf_counter() - self.t0
+        left = self.total - self.done
+        # ETA: the mean wall time of the cases finished so far, spread over the workers
+        eta = (f"{np.mean(self.walls) * math.ceil(left / self.workers):7.0f} s"
+               if self.walls and left else ("      0 s" if not left else "      ? s"))
+        counts = ", ".join(f"{k} {v}" for k, v in self.counts.items() if v)
+        skipped = f", {self.skipped} from an earlier start" if self.skipped else ""
+        sys.stderr.write(f"\r[sweep] |{'#' * n}{'.' * (self.width - n)}| {self.done}/{self.total} "
+                         f"cases ({counts or 'none yet'}{skipped}) | wall {wall:7.0f} s | "
+                         f"ETA {eta} ")
+        if self.done >= self.total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _default_workers():
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:       # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+@contextlib.contextmanager
+def _client(client, scheduler, workers):
+    """A Dask client: the given one, one connected to ``scheduler``, or a new LocalCluster of
+    ``workers`` processes with one thread each (closed at the end)."""
+    from distributed import Client, LocalCluster
+    if client is not None:
+        yield client
+        return
+    if scheduler is not None:
+        with Client(scheduler) as c:
+            yield c
+        return
+    n = _default_workers() if workers is None else int(workers)
+    if n < 1:
+        raise ValueError(f"workers = {workers!r}: need at least one")
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True) as cluster, \
+            Client(cluster) as c:
+        yield c
+
+
+def sweep(scenario, grid=None, cases=None, t_end=None, out_dir=None, client=None, *,
+          backend="exudyn", output_interval=None, checkpoint_every=CHECKPOINT_EVERY,
+          workers=None, scheduler=None, force=False, progress=True, maps=True):
+    """Run a parameter study on Dask; returns the results as a pandas DataFrame (one row per
+    case, as ``out_dir/results.csv``).
+
+    scenario: a Scenario, ``"paper"`` or a scenario file; grid: {dotted key: [values]} (the
+    Cartesian product); cases: [{dotted key: value}] (explicit cases; with a grid, each is
+    combined with every grid point); t_end [s]: the window 0..t_end of every case (default:
+    each case's own whole trip); backend: "exudyn" (default, as ``exuhoist run``; it can
+    continue a killed case from its checkpoint) or "numpy"; output_interval [s];
+    checkpoint_every: simulated seconds between a case's checkpoints; out_dir: the sweep
+    folder (required; see the module docstring); client: a ``distributed.Client`` (not closed
+    here), else ``scheduler`` (an address, e.g. ``tcp://host:8786``), else a LocalCluster of
+    ``workers`` processes (default: the core count) with one thread each; force: replace a
+    folder that holds another sweep (and run every case again); maps: write ``out_dir/maps``.
+
+    A script that starts a LocalCluster this way must guard its entry point with
+    ``if __name__ == "__main__":`` (the workers are new processes that import it).
+    """
+    if out_dir is None:
+        raise ValueError("out_dir: a sweep keeps every case in a folder under it; give one")
+    spec = make_spec(scenario, grid, cases, t_end=t_end, backend=backend,
+                     output_interval=output_interval, checkpoint_every=checkpoint_every)
+    return run_spec(spec, out_dir, client=client, workers=workers, scheduler=scheduler,
+                    force=force, progress=progress, maps=maps)
+
+
+def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=False,
+             progress=True, maps=True):
+    """Run a :class:`SweepSpec` into ``out_dir`` (see :func:`sweep`); returns the DataFrame."""
+    all_cases = expand_cases(spec)      # a bad [run] or base scenario raises before any file
+    out = _prepare_folder(Path(out_dir).resolve(), spec, force)
+    keys = spec.keys()
+    rows, todo, before = {}, [], 0
+    for case in all_cases:
+        d, rec, done_before = _setup_case(out, case)
+        before += done_before
+        if rec is not None:
+            rows[case.id] = _row_from_record(case, rec)
+        else:
+            todo.append((case, d))
+    bar = _Progress(len(all_cases), before, progress)
+    for r in rows.values():
+        bar.counts[r["status"]] += 1
+    bar.done = len(rows)
+    _write_results(out, _table(list(rows.values()) + [
+        _row_from_record(c, {"status": "pending"}) for c, _ in todo], keys))
+    if todo:
+        from distributed import as_completed
+        with _client(client, scheduler, workers) as c:
+            n_workers = len(c.scheduler_info().get("workers", {}))
+            if progress:
+                bar.workers = max(1, n_workers)
+                sys.stderr.write(f"[sweep] {len(all_cases)} cases, {len(todo)} to run on "
+                                 f"{n_workers} Dask workers; dashboard: {c.dashboard_link}\n")
+            bar.t0 = time.perf_counter()
+            bar.show()
+            tag = f"{spec.digest()[:8]}-{time.time_ns()}"
+            futures = {c.submit(run_case, str(d), case.id, case.updates, case.t_end,
+                                spec.backend, spec.checkpoint_every, pure=False,
+                                key=f"exuhoist-case-{case.id}-{tag}"): case
+                       for case, d in todo}
+            try:
+                for f in as_completed(list(futures)):
+                    case = futures[f]
+                    try:
+                        row = f.result()
+                    except Exception as exc:   # noqa: BLE001 - a lost worker, a cancel
+                        row = {"case": case.id, **case.updates, "status": "failed",
+                               "wall_s": math.nan, **{k: math.nan for k in METRICS},
+                               "message": f"{type(exc).__name__}: {exc} (not recorded in "
+                                          f"the case folder: it runs again on the next start)"}
+                    rows[case.id] = row
+                    bar.add(row["status"], _num(row["wall_s"]))
+                    _write_results(out, _table(list(rows.values()) + [
+                        _row_from_record(c2, {"status": "pending"}) for c2, _ in todo
+                        if c2.id not in rows], keys))
+            except BaseException:
+                for f in futures:
+                    f.cancel()
+                raise
+    else:
+        bar.show()
+    df = _table(list(rows.values()), keys)
+    _write_results(out, df)
+    if maps:
+        plot_maps(df, keys, out / "maps",
+                  title=f"{spec.backend}, 0..{'trip' if spec.t_end is None else f'{spec.t_end:g} s'}")
+    return df
+
+
+# -- maps -------------------------------------------------------------------------------------
+def _label(v):
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def _axes(df, keys):
+    """Map axes: groups of swept keys whose values change together one-to-one over the cases
+    (one group = one axis), keeping those with more than one value. Returns [(keys, values)],
+    values in order of first appearance."""
+    groups = []
+    for k in keys:
+        col = [json.dumps(v, default=str) for v in df[k]]
+        for g in groups:
+            ref = g["cols"][0]
+            pairs = set(zip(ref, col))
+            if len(pairs) == len(set(ref)) == len(set(col)):
+                g["keys"].append(k)
+                g["cols"].append(col)
+                break
+        else:
+            groups.append({"keys": [k], "cols": [col]})
+    out = []
+    for g in groups:
+        tup = list(zip(*[df[k].tolist() for k in g["keys"]]))
+        values = list(dict.fromkeys(tup))
+        if all(isinstance(x, (int, float)) and not isinstance(x, bool) for v in values
+               for x in v):
+            values.sort()
+        if len(values) > 1:
+            out.append((g["keys"], values, tup))
+    return out
+
+
+def _axis_name(keys):
+    """The keys of an axis ("name", a case label, stands for the keys it labels)."""
+    keys = [k for k in keys if k != "name" or len(keys) == 1]
+    if len(keys) == 1:
+        return keys[0]
+    return " / ".join(k.rsplit(".", 1)[-1] for k in keys)
+
+
+def _tick(keys, value):
+    if "name" in keys:
+        return str(value[keys.index("name")])
+    return " / ".join(_label(v) for v in value)
+
+
+def plot_maps(df, keys, out_dir, metrics=None, title=""):
+    """One PNG per metric in ``out_dir``: a heat map over two swept axes, lines over one, small
+    multiples over more (a heat map of the first two axes per combination of the others).
+    Cases that are not ``ok`` show as grey cells with their status. Returns the paths."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.figure import Figure
+    grey = ListedColormap(["0.88"])
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    axes = _axes(df, keys)
+    if not axes:
+        return []
+    metrics = [m for m in (metrics or [k for k in METRICS if k != "t_reached_s"])
+               if m in df.columns]
+    ok = (df["status"] == "ok").to_numpy()
+    paths = []
+    index = [[vals.index(t) for t in tup] for _, vals, tup in axes]
+    coords = list(zip(*index))
+    if len(set(coords)) != len(coords):      # the axes do not identify the cases: by case
+        axes = [(["case"], [(c,) for c in df["case"]], [(c,) for c in df["case"]])]
+        index = [list(range(len(df)))]
+        coords = [(i,) for i in index[0]]
+    for metric in metrics:
+        y = df[metric].to_numpy(float)
+        if len(axes) == 1:
+            keys0, vals0, _ = axes[0]
+            fig = Figure(figsize=(6.4, 4.2))
+            ax = fig.add_subplot()
+            x = np.array(index[0], float)
+            numeric = len(keys0) == 1 and all(isinstance(v[0], (int, float)) and
+                                              not isinstance(v[0], bool) for v in vals0)
+            xs = np.array([vals0[i][0] for i in index[0]], float) if numeric else x
+            order = np.argsort(xs, kind="stable")
+            sel = order[ok[order]]
+            ax.plot(xs[sel], y[sel], "o-", color="C0")
+            for i in np.flatnonzero(~ok):
+                ax.axvline(xs[i], color="0.7", ls=":")
+                ax.annotate(df["status"].iloc[i], (xs[i], ax.get_ylim()[0]), rotation=90,
+                            va="bottom", ha="right", fontsize=8, color="0.4")
+            if not numeric:
+                ax.set_xticks(range(len(vals0)), [_tick(keys0, v) for v in vals0],
+                              rotation=30, ha="right")
+            ax.set_xlabel(_axis_name(keys0))
+            ax.set_ylabel(metric)
+            ax.grid(alpha=0.3)
+            fig.subplots_adjust(left=0.16, right=0.96, bottom=0.2, top=0.9)
+        else:
+            (k0, v0, _), (k1, v1, _) = axes[0], axes[1]
+            rest = axes[2:]
+            rest_vals = list(itertools.product(*[range(len(v)) for _, v, _ in rest])) or [()]
+            n = len(rest_vals)
+            ncol = min(n, 3)
+            nrow = int(math.ceil(n / ncol))
+            fig = Figure(figsize=(1.6 + (1.0 + 0.9 * len(v0)) * ncol + 1.2,
+                                  max(3.4, 0.9 + (0.9 + 0.5 * len(v1)) * nrow)))
+            vmin, vmax = (np.nanmin(y[ok]), np.nanmax(y[ok])) if np.isfinite(y[ok]).any() \
+                else (0.0, 1.0)
+            panels = fig.subplots(nrow, ncol, squeeze=False)
+            im = None
+            for p, rv in enumerate(rest_vals):
+                ax = panels.flat[p]
+                Z = np.full((len(v1), len(v0)), np.nan)
+                status = np.full((len(v1), len(v0)), "", dtype=object)
+                for i, cidx in enumerate(coords):
+                    if tuple(cidx[2:]) != tuple(rv):
+                        continue
+                    status[cidx[1], cidx[0]] = df["status"].iloc[i]
+                    if ok[i]:
+                        Z[cidx[1], cidx[0]] = y[i]
+                ax.imshow(np.where(status == "", np.nan, 0.0), cmap=grey, vmin=0, vmax=1,
+                          origin="lower", aspect="auto")
+                im = ax.imshow(Z, cmap="viridis", vmin=vmin, vmax=vmax, origin="lower",
+                               aspect="auto")
+                for (r, c), s in np.ndenumerate(status):
+                    if s == "":
+                        continue
+                    if s == "ok" and np.isfinite(Z[r, c]):
+                        text = f"{Z[r, c]:.3g}"
+                        light = (Z[r, c] - vmin) < 0.5 * (vmax - vmin)
+                        ax.text(c, r, text, ha="center", va="center", fontsize=8,
+                                color="w" if light else "k")
+                    else:
+                        ax.text(c, r, s if s != "ok" else "nan", ha="center", va="center",
+                                fontsize=8, color="0.2")
+                ax.set_xticks(range(len(v0)), [_tick(k0, v) for v in v0])
+                ax.set_yticks(range(len(v1)), [_tick(k1, v) for v in v1])
+                ax.set_xlabel(_axis_name(k0))
+                if p % ncol == 0:
+                    ax.set_ylabel(_axis_name(k1))
+                if rest:
+                    ax.set_title(", ".join(f"{_axis_name(k)} = {_tick(k, v[j])}"
+                                           for (k, v, _), j in zip(rest, rv)), fontsize=9)
+            for ax in list(panels.flat)[n:]:
+                ax.set_visible(False)
+            ticks = max(len(_tick(k1, v)) for v in v1)
+            fig.subplots_adjust(left=min(0.4, (0.5 + 0.09 * ticks) / fig.get_figwidth()),
+                                right=0.82, bottom=0.16, top=0.88,
+                                wspace=min(0.9, 0.15 + 0.06 * ticks), hspace=0.55)
+            fig.colorbar(im, cax=fig.add_axes([0.86, 0.16, 0.025, 0.72]), label=metric)
+        fig.suptitle(f"{metric}" + (f" ({title})" if title else ""), fontsize=10)
+        path = out_dir / f"{metric}.png"
+        fig.savefig(path, dpi=100)
+        paths.append(path)
+    return paths
