@@ -12,7 +12,7 @@ At travel speed (6 m/s; --travel-t0 0 skips this part), from the state of one pa
 at t0 (simulated once and kept in --work, default a folder in the temp dir):
 5. the plain cable started in the balance rope's state at t0 (same mesh, positions, slopes,
    velocities), its ends moving rigidly with the trip;
-6. the full hoist resumed from that run's checkpoint at t0 (plugin.run.resume: a solver
+6. the full hoist resumed from that run's checkpoint at t0 (exuhoist.resume: a solver
    restart, loop-following remesh and charts as in the run);
 each over --travel-window simulated seconds.
 And the ratios full-hoist / plain-cable (both windows) and reference / plugin. Speed targets
@@ -41,7 +41,8 @@ from exuhoist.model.trip import Trip  # noqa: E402
 def travel_state(sc, t0, work):
     """(t0, X, V, element lengths) of the balance rope at t0 of the paper trip, from the
     checkpoint of a run kept in work (made once: exuhoist.simulate(out_dir=work))."""
-    from exuhoist.plugin.run import _restore, build_hoist, read_checkpoint
+    from exuhoist.plugin.checkpoint import read_checkpoint, restore_state as _restore
+    from exuhoist.plugin.run import build_hoist
     work = Path(work)
     try:
         snap, meta, _ = read_checkpoint(work)
@@ -93,7 +94,8 @@ def plain_cable_travel(sc, t0, X, V, le, window):
 def hoist_travel(work, t0, window):
     """Wall s / simulated s (integration only), Newton it/step, Jacobians/step of the full
     hoist resumed at t0 from a copy of the run in work."""
-    from exuhoist.plugin.run import read_checkpoint, resume
+    from exuhoist import resume
+    from exuhoist.plugin.checkpoint import read_checkpoint
     snap, meta, _ = read_checkpoint(work)
     with tempfile.TemporaryDirectory() as tmp:
         run = Path(tmp) / "run"

@@ -37,7 +37,10 @@ from pathlib import Path
 import numpy as np
 
 import exuhoist
-from exuhoist.plugin.run import TIMER_FIELDS, read_checkpoint, resume
+from exuhoist import resume
+from exuhoist.plugin.checkpoint import read_checkpoint
+from exuhoist.plugin.solver import TIMER_FIELDS
+from exuhoist import ExudynBackend
 
 PHASES = {"start": 0.0, "travel": 12.0, "swing": 110.0}
 
@@ -61,8 +64,7 @@ def trip_run(sc, t0, work, moving_mesh):
             return work
         except (FileNotFoundError, ValueError):
             shutil.rmtree(work)
-    exuhoist.simulate(sc, t_end=t0, backend="exudyn", out_dir=work, progress=True,
-                      moving_mesh=moving_mesh, save_every=5.0)
+    exuhoist.simulate(sc, t_end=t0, out_dir=work, progress=True, save_every=5.0, backend=ExudynBackend(moving_mesh=moving_mesh))
     return work
 
 
@@ -79,8 +81,7 @@ def hoist_window(sc, t0, window, work, moving_mesh):
     """(wall/sim, it/step, jac/step, timers dict) of the hoist over [t0, t0 + window]."""
     h = sc.solver.h
     if t0 <= 0:
-        sol = exuhoist.simulate(sc, t_end=window, backend="exudyn", progress=False,
-                                moving_mesh=moving_mesh)
+        sol = exuhoist.simulate(sc, t_end=window, progress=False, backend=ExudynBackend(moving_mesh=moving_mesh))
         d = _window(sol, -1.0)
     else:
         src = trip_run(sc, t0, work, moving_mesh)

@@ -62,7 +62,7 @@ def build(scenario=None, mass=2000.0, frequency=4.0, damping_ratio=0.3, static=N
 
 
 def run(t_end=1.0, continue_at=None, continue_with=None, **kw):
-    """Build, solve with mbs.SolveDynamic (the hoist's settings, plugin.run.hoist_settings:
+    """Build, solve with mbs.SolveDynamic (the hoist's settings, plugin.hoist_settings:
     modified Newton; a switch of the RBRSDs to stick asks the solver that SolveDynamic keeps in
     mbs.sys for a new Jacobian) and return a dict: t, q_load, q_conveyance (the left
     conveyance's q_C), stretch = q_load - q_C, its quasi-static value m (g + a) / k, q_C0 and

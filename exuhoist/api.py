@@ -1,118 +1,165 @@
-"""solve_static / simulate: choose a backend, return a Solution."""
+"""The public entry points of a hoist computation: solve_static, simulate and resume.
+
+Each takes its backend by name ("exudyn": the Exudyn plugin, the default; "numpy": the NumPy
+reference) or as a backend object carrying its own options (``ExudynBackend(moving_mesh=False)``,
+``NumpyBackend(reuse_jacobian=True)``); backends.py resolves either.
+"""
 from __future__ import annotations
 
 from pathlib import Path
-from .backends import BACKENDS, backend_module as _backend_module
-from .errors import NotBuiltError
 
-def _backend_options(backend):
-    """The keywords ``simulate(backend=...)`` passes on: the backend's own, and for the
-    reference those of its HoistSystem."""
-    import inspect
-    params = inspect.signature(_backend_module(backend, "run").simulate).parameters
-    names = {n for n, p in params.items() if p.kind is not p.VAR_KEYWORD and not n.startswith("_")}
-    var = [n for n, p in params.items() if p.kind is p.VAR_KEYWORD]
-    if var == ["system_options"]:       # the reference passes them to its HoistSystem
-        from .reference.system import HoistSystem
-        names |= set(inspect.signature(HoistSystem.__init__).parameters) - {"self"}
-    elif var:
-        return None                     # a backend that takes any keyword
-    return names - {"scenario", "t_end", "progress", "state"}   # state: resume's run state
+from .backends import backend_class, backend_module, backend_name, get_backend
+from .run.progress import SAVE_EVERY
+
+__all__ = ["solve_static", "simulate", "resume"]
 
 
-def _check_options(backend, options):
-    """Every keyword of ``simulate`` is one the chosen backend takes: a keyword of the other
-    backend, or a misspelt one, is refused before any work instead of being ignored."""
-    names = _backend_options(backend)
-    unknown = [] if names is None else sorted(set(options) - names)
-    if unknown:
-        other = "exudyn" if backend == "numpy" else "numpy"
-        theirs = [n for n in unknown if n in (_backend_options(other) or ())]
-        hint = f" ({', '.join(theirs)}: an option of the {other} backend)" if theirs else ""
-        raise ValueError(f"simulate(backend={backend!r}) takes no option "
-                         f"{', '.join(unknown)}{hint}; its options: {', '.join(sorted(names))}")
+def solve_static(scenario, backend="exudyn", **options):
+    """Static equilibrium of the hoist at t = 0.
 
+    Parameters
+    ----------
+    scenario : Scenario
+        The hoist.
+    backend : str or Backend, default "exudyn"
+        "exudyn" (the plugin), "numpy" (the reference), or a backend object (its name is used).
+    **options
+        Keywords of the backend's static solve (plugin.static.solve_static:
+        ``load_steps``, ...; reference.static.solve_static: ``max_iterations``, ...).
 
-def _check_rope_set(scenario, backend):
-    """Several balance ropes (or per-rope overrides) in the NumPy reference: static and
-    dynamic solves are built (reference/rope_set.py); with separate hoisting ropes
-    (hoisting_ropes.tension_balancing = false) they are not (the linearisation of a set is
-    refused in both backends: linearise)."""
-    from .model.rope_set import is_rope_set
-    if backend != "numpy" or not is_rope_set(scenario):
-        return
-    if not scenario.hoisting_ropes.tension_balancing:
-        raise NotBuiltError("several balance ropes (balance_rope.count > 1 or "
-                            "balance_rope.ropes) together with separate hoisting ropes "
-                            "(hoisting_ropes.tension_balancing = false) are not built in the "
-                            "numpy backend: use backend=\"exudyn\"")
+    Returns
+    -------
+    StaticSolution
+        The balance rope's static state with the solve's info.
 
-
-def solve_static(scenario, backend: str = "exudyn", **options):
-    """Static equilibrium of the hoist at t = 0; returns a :class:`~exuhoist.results.solution.StaticSolution`.
-    backend: "exudyn" (default, the plugin) or "numpy" (the reference).
-    Refused (resources.ResourceError) when the mesh would not fit in memory."""
+    Raises
+    ------
+    ValueError
+        An unknown backend.
+    ResourceError
+        When the mesh would not fit in memory.
+    NotBuiltError
+        A scenario the backend cannot solve (several balance ropes with separate hoisting
+        ropes on the numpy backend).
+    StaticSolveError
+        When the static iteration does not converge (the message says what to try).
+    """
     from .run.resources import check_run
-    _check_rope_set(scenario, backend)
-    if backend in BACKENDS:
-        check_run(scenario, dynamic=False)
-    return _backend_module(backend, "static").solve_static(scenario, **options)
+    name = backend_name(backend)
+    backend_class(name)().check(scenario)
+    check_run(scenario, dynamic=False)
+    return backend_module(name, "static").solve_static(scenario, **options)
 
 
-def simulate(scenario, t_end=None, backend: str = "exudyn", progress: bool = True, *,
-             force: bool = False, solver=None, output=None, backend_options=None, **options):
-    """Integrate the hoist over a trip from its static equilibrium; returns a
-    :class:`~exuhoist.results.solution.Solution`. ``t_end`` defaults to ``scenario.t_end``; backend:
-    "exudyn" (default, the plugin) or "numpy" (the reference).
+def simulate(scenario, t_end=None, backend="exudyn", progress=True, *, out_dir=None,
+             force=False, h=None, rho_inf=None, output_interval=None, save_every=SAVE_EVERY,
+             save_every_wall=None, static=None):
+    """Integrate the hoist over a trip from its static equilibrium at t = 0.
 
-    Checked before any work: the time grid (timegrid.py), the memory the run needs
-    (resources.py), and with ``out_dir`` the output folder (runfolder.py: writable, not holding
-    another scenario's results unless ``force``, locked for the run; the checkpoint and partial
-    solution of an earlier run there are removed, as this one starts again from t = 0). With
-    ``out_dir`` the Solution is written there as ``solution.npz`` at the end.
+    Checked before any work: the time grid (run/timegrid.py), the memory the run needs
+    (run/resources.py), and with ``out_dir`` the run folder (run/runfolder.py: writable, not
+    holding another scenario's results unless ``force``, locked for the run; the checkpoint and
+    partial solution of an earlier run there are removed, as this one starts again from t = 0).
 
-    The options may also be given as objects (exuhoist/run/options.py): ``solver``
-    (SolverOptions: h, rho_inf), ``output`` (OutputOptions: output_interval, out_dir,
-    save_every, save_every_wall) and ``backend_options`` (ExudynOptions or NumpyOptions, the
-    backend's own); an option given twice is an error, as is one the backend does not take."""
-    from . import files
-    from .run import runfolder
-    from .run.resources import check_run
-    from .run.timegrid import time_grid
-    if t_end is None:
-        t_end = scenario.t_end
-    if backend not in BACKENDS:
-        raise ValueError(f"backend = {backend!r}: allowed values are {', '.join(map(repr, BACKENDS))}")
-    from .run.options import merge_options
-    options = merge_options(backend, options, solver, output, backend_options)
-    _check_rope_set(scenario, backend)
-    sv = scenario.solver
-    grid = time_grid(t_end, options.get("h") or sv.h,
-                     options.get("output_interval") or scenario.output.interval, warn=False)
-    check_run(scenario, grid.t_end, grid.output_interval)
-    out_dir = options.get("out_dir")
-    if out_dir is None:
-        _check_options(backend, options)
-        return _backend_module(backend, "run").simulate(scenario, t_end=t_end, progress=progress, **options)
-    from .run.resources import output_bytes
-    runfolder.prepare(out_dir, need_bytes=2 * output_bytes(scenario, grid.t_end,
-                                                            grid.output_interval))
-    _check_options(backend, options)
-    with files.run_lock(out_dir):
-        runfolder.claim(out_dir, scenario, force=force)
-        for name in ("checkpoint.npz", "solution.partial.npz"):   # of an earlier run: this
-            stale = Path(out_dir) / name                           # one starts again from t = 0
-            if stale.is_file():
-                stale.unlink()
-        return _backend_module(backend, "run").simulate(scenario, t_end=t_end, progress=progress, **options)
+    Parameters
+    ----------
+    scenario : Scenario
+        The hoist, its trip, solver and output settings.
+    t_end : float, default None
+        End time [s] (None: scenario.t_end), moved up to a whole number of steps.
+    backend : str or Backend, default "exudyn"
+        "exudyn" or "numpy" with their default options, or a backend object carrying its
+        options: ``ExudynBackend(...)`` (plugin/run.py), ``NumpyBackend(...)``
+        (reference/run.py).
+    progress : bool, default True
+        A progress line on stderr.
+    out_dir : str or pathlib.Path, default None
+        Run folder: ``solution.partial.npz`` and ``checkpoint.npz`` at the first output after
+        every ``save_every`` simulated seconds (and after ``save_every_wall`` wall seconds
+        without a save, if given), on Ctrl-C / SIGTERM and on a failure; ``solution.npz`` at
+        the end. None: nothing is written.
+    force : bool, default False
+        Replace the results of another scenario in ``out_dir``.
+    h : float, default None
+        Time step [s] (None: scenario.solver.h).
+    rho_inf : float, default None
+        Generalized-alpha spectral radius at infinity (None: scenario.solver.rho_inf).
+    output_interval : float, default None
+        Output interval [s] (None: scenario.output.interval); a whole number of steps.
+    save_every : float, default 5
+        Simulated seconds between saves to out_dir (0: at every output).
+    save_every_wall : float, default None
+        Wall seconds without a save after which out_dir is saved too (None: no such saves).
+    static : StaticSolution, default None
+        The static state to start from (None: solved here); a run from a given static state
+        is resumed with a static solve of its own.
+
+    Returns
+    -------
+    Solution
+        The outputs at every output time; ``info`` holds the static offsets and loads, the
+        solver statistics (steps, Newton iterations, Jacobians, wall times) and the records
+        of remeshes and chart switches.
+
+    Raises
+    ------
+    ValueError
+        Bad settings (the time grid, a backend option), or a run folder in use or holding
+        another scenario (RunFolderError).
+    ResourceError
+        When the run would not fit in memory.
+    NotBuiltError
+        A scenario the backend cannot run.
+    SimulationError
+        When the integration stops before t_end; its ``partial`` holds the Solution up to the
+        last output kept (also in out_dir).
+    """
+    return get_backend(backend).simulate(
+        scenario, t_end, progress=progress, out_dir=out_dir, force=force, h=h, rho_inf=rho_inf,
+        output_interval=output_interval, save_every=save_every, save_every_wall=save_every_wall,
+        static=static)
 
 
-def resume(run_dir, t_end=None, progress: bool = True, **options):
-    """Continue the interrupted run stored in ``run_dir`` (``simulate(..., out_dir=run_dir)``),
-    or extend a finished one to a later ``t_end``; returns the whole Solution from t = 0.
+def resume(run_dir, t_end=None, progress=True, *, backend=None, save_every=SAVE_EVERY,
+           save_every_wall=None, static=None):
+    """Continue the interrupted run stored in ``run_dir``, or extend a finished one.
+
     The backend is the one that wrote the run (the checkpoint's meta, else the stored
-    solution's ``backend``): plugin.run.resume or reference.run.resume."""
-    from pathlib import Path
+    solution's); the hoist is rebuilt from the stored scenario, put into the checkpoint's
+    state and integrated on with the run's step and output interval.
+
+    Parameters
+    ----------
+    run_dir : str or pathlib.Path
+        The folder ``simulate(..., out_dir=run_dir)`` wrote.
+    t_end : float, default None
+        End time [s] (None: the run's own).
+    progress : bool, default True
+        A progress line on stderr.
+    backend : Backend, default None
+        The backend object to continue with (of the run's backend; None: the options the run
+        stored).
+    save_every, save_every_wall : float
+        As in simulate.
+    static : StaticSolution, default None
+        The run's static state, if the caller has it (None: solved again from the stored
+        scenario).
+
+    Returns
+    -------
+    Solution
+        The whole Solution from t = 0.
+
+    Raises
+    ------
+    FileNotFoundError
+        When run_dir holds no resumable run.
+    ValueError
+        A damaged checkpoint, a run of another backend than ``backend``, a t_end the run
+        already reached, or a scenario whose rebuilt hoist does not fit the checkpoint.
+    SimulationError
+        As simulate.
+    """
     from . import files
     from .run import runfolder
     from .run.driver import checkpoint_backend
@@ -121,11 +168,12 @@ def resume(run_dir, t_end=None, progress: bool = True, **options):
         raise FileNotFoundError(f"{run_dir}: no such run folder")
     if not (run_dir / "checkpoint.npz").exists():
         raise FileNotFoundError(_no_checkpoint(run_dir))
-    backend = checkpoint_backend(run_dir)
-    module = _backend_module(backend if backend in BACKENDS else "exudyn", "run")
+    name = checkpoint_backend(run_dir)
+    cls = backend_class(name if name in ("exudyn", "numpy") else "exudyn")
     runfolder.prepare(run_dir)
     with files.run_lock(run_dir):
-        return module.resume(run_dir, t_end=t_end, progress=progress, **options)
+        return cls.resume(run_dir, t_end, backend=backend, progress=progress,
+                          save_every=save_every, save_every_wall=save_every_wall, static=static)
 
 
 def _no_checkpoint(run_dir) -> str:

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .api import BACKENDS, NotBuiltError
+from .backends import BACKENDS
+from .errors import NotBuiltError, StaticSolveError
 from .run.progress import SAVE_EVERY
 from .model.scenario import Scenario, ScenarioError, derived_sources, iter_fields
 from .run.timegrid import time_grid
@@ -224,19 +225,23 @@ def cmd_run(args) -> int:
     every = dict(save_every=args.checkpoint_every)
     if getattr(args, "moving_mesh", False) and getattr(args, "loop_following", False):
         raise ScenarioError("--moving-mesh and --loop-following exclude each other")
+    mesh = {}
     if getattr(args, "moving_mesh", False):
         if backend != "exudyn":
             raise ScenarioError("--moving-mesh needs the exudyn backend")
-        every["moving_mesh"] = True
+        mesh["moving_mesh"] = True
     if getattr(args, "loop_following", False):
         if backend != "exudyn":
             raise ScenarioError("--loop-following needs the exudyn backend (the reference "
                                 "follows the loop wherever the mesh allows it)")
-        every["loop_following"] = True
+        mesh["loop_following"] = True
+    if mesh:
+        from .backends import backend_class
+        backend = backend_class(backend)(**mesh)
     with _output_folder(args.out or "exuhoist-run", sc, force=args.force,
                         need_bytes=2 * output_bytes(sc, grid.t_end, grid.output_interval)) as out:
         print(f"exuhoist: {sc.name}: static equilibrium, then the trip to t = {grid.t_end:g} s "
-              f"({backend} backend) into {out}", file=sys.stderr)
+              f"({args.backend or 'exudyn'} backend) into {out}", file=sys.stderr)
         return _finish(out, lambda: simulate(sc, t_end=args.t_end, backend=backend, progress=True,
                                              out_dir=out, **every))
 
@@ -639,10 +644,10 @@ def main(argv=None) -> int:
         except (OSError, ValueError, RecursionError, RuntimeError) as exc:
             if interrupted():      # Ctrl-C inside a user function: Exudyn re-raises it as its own
                 return _interrupted(as_command)
-            if isinstance(exc, RuntimeError) and type(exc).__name__ != "StaticSolveError":
+            if isinstance(exc, RuntimeError) and not isinstance(exc, StaticSolveError):
                 raise                                      # a bug: keep the traceback
             print(f"exuhoist: {_what(args)}: {_one_line(exc)}", file=sys.stderr)
-            return 4 if type(exc).__name__ == "StaticSolveError" else 2
+            return 4 if isinstance(exc, StaticSolveError) else 2
         except Exception:
             if interrupted():
                 return _interrupted(as_command)
@@ -681,7 +686,7 @@ def _one_line(exc) -> str:
         text = "input nested too deeply"
     else:
         text = str(exc) or type(exc).__name__
-    if type(exc).__name__ == "StaticSolveError":
+    if isinstance(exc, StaticSolveError):
         text = f"the static equilibrium was not found: {text}"
         if "try" not in text:
             text += ("; try more solver.static_load_steps, and check that the balance rope "

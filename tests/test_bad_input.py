@@ -279,16 +279,16 @@ def test_coupling_condition_is_the_symmetrised_one():
 
 def test_memory_is_estimated_before_allocating(tmp_path, capsys, monkeypatch):
     """A mesh and an output count that cannot fit: refused with the estimate, before the folder
-    is made and before any backend is imported."""
+    is made and before any static solve."""
     import exuhoist.api
     from exuhoist.run.resources import ResourceError, check_run, run_memory
+    from exuhoist.run.trip_run import Backend
     sc = PAPER.with_updates({"mesh.element_lengths": [0.01] * 9, "solver.t_end": 5000.0,
                              "output.interval": 0.01})
     assert run_memory(sc) > 1e12
     with pytest.raises(ResourceError, match="GB of memory"):
         check_run(sc)
-    monkeypatch.setattr(exuhoist.api, "_backend_module",
-                        lambda *a: (_ for _ in ()).throw(AssertionError("started")))
+    monkeypatch.setattr(Backend, "_run", _never)
     with pytest.raises(ResourceError):
         exuhoist.api.simulate(sc, backend="exudyn", out_dir=tmp_path / "x")
     p = tmp_path / "big.toml"
@@ -356,9 +356,8 @@ def test_info_on_unbuildable_meshes_is_one_line(tmp_path, capsys):
 
 @pytest.mark.parametrize("t_end", ["-1", "0", "nan", "inf", "0.001"])
 def test_bad_end_times_refused_before_any_work(tmp_path, capsys, monkeypatch, t_end):
-    import exuhoist.api
-    monkeypatch.setattr(exuhoist.api, "_backend_module",
-                        lambda *a: (_ for _ in ()).throw(AssertionError("started")))
+    from exuhoist.run.trip_run import Backend
+    monkeypatch.setattr(Backend, "_run", _never)
     out = tmp_path / "out"
     assert main(["run", f"--t-end={t_end}", "--out", str(out)]) == 2
     _one_line_error(capsys, "t_end")
@@ -440,21 +439,23 @@ def test_out_that_is_a_file_or_under_one(tmp_path, capsys):
             _one_line_error(capsys, words)
 
 
-def _fake_backend(monkeypatch, written):
-    """The backends replaced by one that writes solution.npz as they do (plots and the
-    summary replaced too): for the folder and file-count rules only."""
-    import exuhoist.results.analysis
-    import exuhoist.api
-    import exuhoist.results.plots
-    import exuhoist.run.runfolder
+def _never(*args, **kwargs):
+    raise AssertionError("the computation started")
 
-    class Backend:
-        @staticmethod
-        def simulate(scenario, t_end, progress=True, out_dir=None, **kw):
-            sol = _fake_solution(scenario)
-            sol.save(Path(out_dir) / "solution.npz")
-            return sol
 
+def _small_run_file(tmp_path, **updates):
+    """The reference tests' small hoist as a scenario file: a real run of 0.2 s takes seconds
+    on the numpy backend."""
+    from test_reference_system import SMALL
+    p = tmp_path / "small.toml"
+    sc = PAPER.with_updates({**SMALL, **updates})
+    sc.to_toml(p)
+    return p, sc
+
+
+def _spy_writes(monkeypatch, written):
+    """Record the names of the files written atomically."""
+    import exuhoist.files
     orig = exuhoist.files.atomic_write
 
     def spy(path, write):
@@ -462,17 +463,18 @@ def _fake_backend(monkeypatch, written):
         orig(path, write)
 
     monkeypatch.setattr(exuhoist.files, "atomic_write", spy)
-    monkeypatch.setattr(exuhoist.api, "_backend_module", lambda *a: Backend)
-    monkeypatch.setattr(exuhoist.results.analysis, "summary", lambda sol: {"t_end": float(sol.t[-1])})
-    monkeypatch.setattr(exuhoist.results.analysis, "format_summary", lambda s: str(s))
-    monkeypatch.setattr(exuhoist.results.plots, "plot_all", lambda sol, out: [])
 
 
 def test_each_file_written_once(tmp_path, monkeypatch):
+    """A finished run writes each of its files once, atomically, and leaves no temporary file
+    or lock behind."""
     written = []
-    _fake_backend(monkeypatch, written)
-    assert main(["run", "--t-end", "0.2", "--out", str(tmp_path / "run")]) == 0
-    assert sorted(written) == ["solution.npz", "summary.json"]
+    _spy_writes(monkeypatch, written)
+    p, _ = _small_run_file(tmp_path)
+    assert main(["run", str(p), "--backend", "numpy", "--t-end", "0.2",
+                 "--out", str(tmp_path / "run")]) == 0
+    assert {"solution.npz", "summary.json", "checkpoint.npz"} <= set(written)
+    assert len(written) == len(set(written)), written
     assert not list((tmp_path / "run").glob("*.tmp")) and \
         not (tmp_path / "run" / "run.lock").exists()
 
@@ -481,22 +483,23 @@ def test_another_scenarios_folder_refused_unless_force(tmp_path, monkeypatch, ca
     """A folder holding another scenario's results is refused; --force removes them first, so
     render can never serve the other scenario's solution."""
     from exuhoist.render import resolve_solution_path
-    written = []
-    _fake_backend(monkeypatch, written)
     out = tmp_path / "run"
+    p, sc = _small_run_file(tmp_path)
     other = PAPER.with_updates({"name": "other", "rbrsd.mu": 0.0})
     out.mkdir()
     _fake_solution(other).save(out / "solution.npz")
     (out / "fig5.png").write_bytes(b"old figure")
-    assert main(["run", "--t-end", "0.2", "--out", str(out)]) == 2
+    run = ["run", str(p), "--backend", "numpy", "--t-end", "0.1", "--out", str(out)]
+    assert main(run) == 2
     _one_line_error(capsys, "another scenario", "'other'", "--force")
     assert load(out / "solution.npz").scenario == other          # untouched
-    assert main(["run", "--t-end", "0.2", "--out", str(out), "--force"]) == 0
+    assert (out / "fig5.png").read_bytes() == b"old figure"
+    assert main(run + ["--force"]) == 0
     assert "removed the other scenario's solution.npz, fig5.png" in capsys.readouterr().err
-    assert load(resolve_solution_path(out)).scenario == PAPER
-    assert not (out / "fig5.png").exists()
+    assert load(resolve_solution_path(out)).scenario == sc
+    assert (out / "fig5.png").read_bytes() != b"old figure"       # this run's own figure
     # the same scenario again: no --force needed
-    assert main(["run", "--t-end", "0.2", "--out", str(out)]) == 0
+    assert main(run) == 0
 
 
 def test_render_refuses_a_folder_with_two_scenarios(tmp_path, capsys):

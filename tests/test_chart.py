@@ -201,6 +201,7 @@ def test_torsion_object_physics_does_not_depend_on_the_chart(turned):
 
 # ---------------------------------------------------------------- the NumPy reference
 from exuhoist.reference.ancf16lc import BalanceRopeElements  # noqa: E402
+from exuhoist import NumpyBackend
 
 
 def test_reference_elements_in_a_chart_are_consistent(turned):
@@ -257,9 +258,8 @@ def test_chart_switch_during_an_exudyn_run():
     from exuhoist.model.scenario import Scenario
     sc = Scenario.paper()
     st = solve_static(sc)
-    a = simulate(sc, 0.6, progress=False, static=st, chart_following=False)
-    b = simulate(sc, 0.6, progress=False, static=st,
-                 chart_following=[(0.3, np.radians(60.0))])
+    a = simulate(sc, 0.6, progress=False, static=st, backend=NumpyBackend(chart_following=False))
+    b = simulate(sc, 0.6, progress=False, static=st, backend=NumpyBackend(chart_following=[(0.3, np.radians(60.0))]))
     _compare_switch(a, b, 0.3)
     # free choice: the paper's plane U-loop never asks for a switch
     assert simulate(sc, 0.1, progress=False, static=st).info["chart_switch_count"] == 0
@@ -271,8 +271,8 @@ def test_chart_switch_during_a_reference_run():
     from exuhoist.model.scenario import Scenario
     sc = Scenario.paper()
     kw = dict(progress=False, loop_following=False)
-    a = simulate(sc, 0.2, chart_following=False, **kw)
-    b = simulate(sc, 0.2, chart_following=[(0.1, np.radians(60.0))], **kw)
+    a = simulate(sc, 0.2, **kw, backend=NumpyBackend(chart_following=False))
+    b = simulate(sc, 0.2, **kw, backend=NumpyBackend(chart_following=[(0.1, np.radians(60.0))]))
     _compare_switch(a, b, 0.1)
 
 

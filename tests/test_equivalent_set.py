@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from exuhoist import ExudynBackend
 from exuhoist import Scenario
 from exuhoist.model.clearance import clearance_summary
 from exuhoist.results.equivalent_set import (equivalent_set, equivalent_set_scenario,
@@ -105,7 +106,7 @@ def test_set_run_moves_as_the_equivalent_rope_split():
     lays, d = (1, -1, 1), 1.0
     st3 = equivalent_set_static(st, 3, spacing=d, lays=lays)
     assert min(st3.info["rope_static_clearance"]) > sc.contact.diameter
-    kw = dict(t_end=1.5, backend="exudyn", progress=False, newton_rtol=1e-10, newton_atol=1e-10)
+    kw = dict(t_end=1.5, progress=False, backend=ExudynBackend(newton_rtol=1e-10, newton_atol=1e-10))
     one = simulate(sc, static=st, **kw)
     real = simulate(st3.scenario, static=st3, **kw)
     split = equivalent_set(one, 3, spacing=d, lays=lays)

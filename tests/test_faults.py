@@ -111,8 +111,9 @@ def test_ctrl_c_during_the_static_solve(tmp_path, coarse):
     cli.p.send_signal(signal.SIGINT)
     assert cli.finish() == 130, cli.text
     assert "interrupted" in cli.text and "Traceback" not in cli.text, cli.text
-    assert not any((out / n).exists() for n in ("solution.npz", "solution.partial.npz",
-                                                "checkpoint.npz", LOCK_NAME))
+    left = [n for n in ("solution.npz", "solution.partial.npz", "checkpoint.npz", LOCK_NAME)
+            if (out / n).exists()]
+    assert not left, (left, cli.text)
 
 
 def test_sigint_then_resume_then_sigkill(tmp_path, coarse):
@@ -122,7 +123,7 @@ def test_sigint_then_resume_then_sigkill(tmp_path, coarse):
     solution file and checkpoint of the resumed run remain, which read_checkpoint accepts for
     the next resume, and the outputs written before each fault come back bit for bit.
     (Resuming to the end: test_resume.py.)"""
-    from exuhoist.plugin.run import read_checkpoint
+    from exuhoist.plugin.checkpoint import read_checkpoint
     from exuhoist.results.solution import load
     out = tmp_path / "run"
     cli = Cli("run", coarse, "--t-end", "1.0", "--out", out, "--checkpoint-every", "0",
@@ -168,11 +169,13 @@ def test_read_only_folder_refused_before_any_work(tmp_path, monkeypatch, capsys)
     """A read-only --out (and a folder to be made inside it) ends run and static at once with
     one line, before the static solve (the backends are never reached)."""
     import exuhoist.api
+    from exuhoist.run.trip_run import Backend
 
     def never(*a, **k):
         raise AssertionError("the computation started")
 
-    monkeypatch.setattr(exuhoist.api, "_backend_module", never)
+    monkeypatch.setattr(Backend, "_run", never)
+    monkeypatch.setattr(exuhoist.api, "backend_module", never)
     ro = tmp_path / "ro"
     undo = _read_only(ro)
     try:

@@ -13,6 +13,7 @@ import pytest
 import exuhoist
 from exuhoist.model.mesh import shifted_mesh
 from exuhoist.results.solution import BalanceRopeHistory, Solution, load
+from exuhoist import ExudynBackend
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +28,8 @@ def _common(old, new):
 
 @pytest.mark.slow
 def test_reference_remesh_of_dynamic_state(paper):
-    from exuhoist.reference.run import make_integrator, remesh_loop_following
+    from exuhoist.reference.adapt import remesh_loop_following
+    from exuhoist.reference.run import make_integrator
     S, ga, _ = make_integrator(paper)
     for _ in range(20):
         ga.step()
@@ -59,8 +61,10 @@ def test_reference_remesh_of_dynamic_state(paper):
 
 def test_plugin_remesh_of_dynamic_state(paper):
     import exudyn as exu
-    from exuhoist.plugin.run import (_attachment_forces, build_hoist, hoist_settings,
-                                     remesh_loop_following)
+    from exuhoist.plugin.adapt import remesh_loop_following
+    from exuhoist.plugin.measure import attachment_forces as _attachment_forces
+    from exuhoist.plugin.run import build_hoist
+    from exuhoist.plugin.solver import hoist_settings
     SC, mbs, items = build_hoist(paper)
     h, t_end = paper.solver.h, 0.3
     ss = hoist_settings(paper, t_end)
@@ -139,5 +143,5 @@ def test_reference_run_loop_stays_in_fine_part(paper):
 def test_plugin_run_loop_stays_in_fine_part(paper):
     from exuhoist.plugin.run import simulate
     sc = paper.with_updates({"trip.a_max": 3.0})
-    sol = simulate(sc, 3.6, progress=False, output_interval=0.1, loop_following=True)
+    sol = simulate(sc, 3.6, progress=False, output_interval=0.1, backend=ExudynBackend(loop_following=True))
     _check_loop_inside_fine_part(sol)

@@ -1,4 +1,4 @@
-"""The adaptive Newton choice of plugin.run.simulate (_NewtonPolicy): its state machine on a
+"""The adaptive Newton choice of the Exudyn backend (plugin/newton.py NewtonPolicy): its state machine on a
 scripted fallback history, and that a switch acts on a running Exudyn solver at once (full
 Newton: one Jacobian per iteration)."""
 from __future__ import annotations
@@ -11,7 +11,7 @@ import pytest
 exu = pytest.importorskip("exudyn")
 import exudyn.itemInterface as eii  # noqa: E402
 
-from exuhoist.plugin.run import _NewtonPolicy  # noqa: E402
+from exuhoist.plugin.newton import NewtonPolicy as _NewtonPolicy  # noqa: E402
 
 
 def _fake():

@@ -31,7 +31,7 @@ def test_the_exports_are_found():
     names = {n for n, _ in FUNCTIONS}
     assert {"add_hoist", "add_balance_rope", "solve_static", "simulate", "solve_dynamic",
             "balance_rope_energy", "linearise"} <= names
-    assert len(names) >= 20
+    assert len(names) >= 19
 
 
 @pytest.mark.parametrize("name, func", FUNCTIONS, ids=[n for n, _ in FUNCTIONS])

@@ -11,7 +11,9 @@ import pytest
 
 exu = pytest.importorskip("exudyn")
 
+from exuhoist.run.progress import PARTIAL_NAME
 from exuhoist.model.scenario import Scenario  # noqa: E402
+from exuhoist import ExudynBackend
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -152,10 +154,10 @@ def test_partial_save(tmp_path, paper_static, monkeypatch):
     monkeypatch.setattr(Solution, "save", spy)
     sc = Scenario.paper().with_updates({"trip.travel": 0.0, "sheave.A0": 0.0})
     run.simulate(sc, 0.3, progress=False, out_dir=tmp_path, static=paper_static, save_every=0.1)
-    assert [w[0] for w in written] == [run.PARTIAL_NAME] * 2 + ["solution.npz"]
+    assert [w[0] for w in written] == [PARTIAL_NAME] * 2 + ["solution.npz"]
     assert [round(w[1], 6) for w in written] == [0.1, 0.2, 0.3]
     assert written[0][2]["partial"] is True
-    assert not (tmp_path / run.PARTIAL_NAME).exists()
+    assert not (tmp_path / PARTIAL_NAME).exists()
 
 
 def test_graphics_builds(built):
@@ -211,7 +213,7 @@ def test_matches_numpy_reference_2s(paper_static):
     from exuhoist.plugin.run import simulate
     from exuhoist.reference.run import simulate as ref_simulate
     sc = Scenario.paper()
-    e = simulate(sc, 2.0, progress=False, static=paper_static, moving_mesh=False)
+    e = simulate(sc, 2.0, progress=False, static=paper_static, backend=ExudynBackend(moving_mesh=False))
     r = ref_simulate(sc, 2.0, progress=False)
     assert np.allclose(e.t, r.t)
     assert np.abs(e.conveyance - r.conveyance).max() < 1e-5

@@ -7,7 +7,7 @@ exu = pytest.importorskip("exudyn")
 import exudyn.itemInterface as eii  # noqa: E402
 
 from exuhoist.plugin import (add_balance_rope, add_hoist_graphics, add_rbrsd,  # noqa: E402
-                             add_rope_contact, resume)
+                             add_rope_contact)
 
 
 def _items(mbs):
@@ -55,9 +55,3 @@ def test_graphics_option_misspelt_is_refused_at_once():
     with pytest.raises(TypeError, match="unknown option.*conveyance_hight"):
         add_hoist_graphics(mbs, None, conveyance_hight=3.0)
     assert _items(mbs) == (0, 0, 0, 0)
-
-
-@pytest.mark.parametrize("key", ["h", "output_interval", "out_dir"])
-def test_resume_refuses_the_runs_own_settings(tmp_path, key):
-    with pytest.raises(ValueError, match=f"resume: {key} .*stored run's"):
-        resume(tmp_path, **{key: 0.01})

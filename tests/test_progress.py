@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from exuhoist.run.progress import Progress, SavePolicy
+from exuhoist import NumpyBackend
 
 
 def _saves(policy, times):
@@ -110,7 +111,7 @@ def test_reference_newton_failure_keeps_the_outputs(tmp_path):
         return f * np.nan if t > 0.2 + 1e-9 else f
     S.force = force
     with pytest.raises(exuhoist.SimulationError, match="Newton failed") as err:
-        simulate(sc, 0.4, progress=False, out_dir=tmp_path, system=S)
+        simulate(sc, 0.4, progress=False, out_dir=tmp_path, backend=NumpyBackend(system=S))
     e = err.value
     assert e.t_kept == pytest.approx(0.2) and 0.2 < e.t_failed <= 0.25
     assert e.partial.t[-1] == pytest.approx(0.2) and e.partial.info["failed"]

@@ -18,20 +18,23 @@ def test_plugin_exports_the_builders():
 
 def test_simulation_error_is_public():
     import exuhoist
-    from exuhoist.plugin.run import SimulationError
+    from exuhoist.errors import SimulationError
     assert exuhoist.SimulationError is SimulationError
     assert issubclass(SimulationError, RuntimeError)
 
 
-@pytest.mark.parametrize("backend, options, words", [
-    ("numpy", dict(moving_mesh=True), "moving_mesh: an option of the exudyn backend"),
-    ("exudyn", dict(quadratic_velocity=False), "quadratic_velocity: an option of the numpy"),
-    ("exudyn", dict(checkpoint_evry=3.0), "takes no option checkpoint_evry; its options:"),
+@pytest.mark.parametrize("call, words", [
+    (lambda ex: ex.simulate(ex.Scenario.paper(), 0.1, backend="numpy", moving_mesh=True),
+     "moving_mesh"),
+    (lambda ex: ex.simulate(ex.Scenario.paper(), 0.1, checkpoint_evry=3.0), "checkpoint_evry"),
+    (lambda ex: ex.NumpyBackend(moving_mesh=True), "moving_mesh"),
+    (lambda ex: ex.ExudynBackend(quadratic_velocity=False), "quadratic_velocity"),
+    (lambda ex: ex.resume("no-such-run", h=0.01), "'h'"),
 ])
-def test_simulate_refuses_an_option_its_backend_does_not_take(backend, options, words):
-    """A keyword of the other backend, or a misspelt one, is refused before any work (the
-    static solve alone takes seconds) instead of failing deep inside or being ignored."""
+def test_simulate_refuses_an_option_it_does_not_take(call, words):
+    """A backend's option given to the other backend or to simulate itself, a misspelt one, or
+    a run's own step given to resume, is refused before any work (the static solve alone takes
+    seconds) instead of failing deep inside or being ignored."""
     import exuhoist
-    with pytest.raises(ValueError, match=words):
-        exuhoist.simulate(exuhoist.Scenario.paper(), 0.1, backend=backend, progress=False,
-                          **options)
+    with pytest.raises(TypeError, match=words):
+        call(exuhoist)

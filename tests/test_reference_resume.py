@@ -21,12 +21,13 @@ from exuhoist.reference.genalpha import GeneralizedAlpha
 from exuhoist.run.driver import first_outputs
 from exuhoist.model.scenario import Scenario
 from test_reference_system import SMALL
+from exuhoist import NumpyBackend
 
 LF = {**SMALL, "rbrsd.mu": 0.002,
       "mesh.part_lengths": (2.0, 0.5, 0.5, 1.0, 4.0, 2.0, 2.0, 2.0, 36.0),
       "mesh.element_lengths": (1.0, 0.5, 0.5, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0)}
 T = 1.7                     # past the acceleration jump at 1.633 s
-RUN = dict(output_interval=0.05, remesh_interval=0.25)
+RUN = dict(output_interval=0.05, backend=NumpyBackend(remesh_interval=0.25))
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +71,7 @@ def assert_same_run(sol, ref, rtol=1e-12):
     assert np.array_equal(sol.t, ref.t)
     diff = differences(sol, ref)
     assert max(diff.values()) <= rtol, diff
-    for key in ("steps", "newton_iterations", "factorizations", "remesh_times",
+    for key in ("steps", "newton_iterations", "jacobians", "remesh_times",
                 "acceleration_jumps_crossed"):
         assert sol.info[key] == ref.info[key], key
 
@@ -143,17 +144,16 @@ def test_finished_run_is_extended_with_its_last_adaptation(tmp_path, scenario, o
 
 
 def test_what_a_checkpoint_does_not_keep_stays_within_the_newton_tolerance(tmp_path):
-    """Two things a checkpoint does not reproduce bit for bit (resume's docstring), on the fixed
-    mesh of the small hoist, 0.15 s extended to 0.5 s: modified Newton's LU kept across steps
-    (reuse_jacobian=True; the resumed run factorises at its first step) and a finished run's
-    end t_end = 0.15 != 3 * 0.05 (its last step ended an ulp before the longer run's output
-    time). Both move the converged Newton iterates by no more than the Newton tolerance:
-    measured 1.5e-9 of the RBRSD torque's peak, the other channels less."""
+    """What a checkpoint does not reproduce bit for bit, on the fixed mesh of the small hoist,
+    0.15 s extended to 0.5 s: modified Newton's LU kept across steps (reuse_jacobian=True; the
+    resumed run factorises at its first step). It moves the converged Newton iterates by no
+    more than the Newton tolerance: measured 1.5e-9 of the RBRSD torque's peak, the other
+    channels less. The run that ends at t_end = 0.15 has its last output where the longer run
+    has it (3 * 0.05, an ulp above 0.15: one output-time rule for both backends)."""
     sc = Scenario.paper().with_updates({**SMALL, "rbrsd.mu": 0.002})
-    ref = rr.simulate(sc, 0.5, progress=False, output_interval=0.05, reuse_jacobian=True)
-    first = rr.simulate(sc, 0.15, progress=False, output_interval=0.05, reuse_jacobian=True,
-                        out_dir=tmp_path)
-    assert first.t[-1] == 0.15 != ref.t[3]
+    ref = rr.simulate(sc, 0.5, progress=False, output_interval=0.05, backend=NumpyBackend(reuse_jacobian=True))
+    first = rr.simulate(sc, 0.15, progress=False, output_interval=0.05, out_dir=tmp_path, backend=NumpyBackend(reuse_jacobian=True))
+    assert first.t[-1] == ref.t[3] == 3 * 0.05
     cont = api.resume(tmp_path, t_end=0.5, progress=False)
     diff = differences(cont, ref)
     assert max(diff.values()) <= 1e-7, diff
@@ -181,5 +181,3 @@ def test_damaged_or_missing_checkpoint_is_one_line(tmp_path, scenario, capsys):
     (tmp_path / "checkpoint.npz").unlink()
     with pytest.raises(FileNotFoundError, match="numpy backend .* no checkpoint.npz"):
         api.resume(tmp_path, progress=False)
-    with pytest.raises(ValueError, match="h are the stored run's"):
-        rr.resume(tmp_path, h=0.005)

@@ -219,7 +219,8 @@ def test_remesh_and_chart_switch_act_on_each_rope_of_a_set():
     error 1 / (beta h^2) times larger)."""
     from exuhoist.model.kinematics import twist_in_chart
     from exuhoist.model.mesh import balance_rope_mesh
-    from exuhoist.reference.run import make_integrator, remesh_loop_following, switch_chart
+    from exuhoist.reference.adapt import remesh_loop_following, switch_chart
+    from exuhoist.reference.run import make_integrator
     from exuhoist.model.rope_set import rope_offsets
     base = Scenario.paper().with_updates(
         SMALL | TIGHT | {"mesh.element_lengths": (1.0, 1.0, 1.0, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0)})

@@ -14,6 +14,7 @@ from exuhoist.results.solution import load
 from exuhoist.reference.genalpha import GeneralizedAlpha
 from exuhoist.reference.run import simulate, make_integrator
 from exuhoist.reference.system import HoistSystem, first_frequency, resonance_crossings
+from exuhoist import NumpyBackend
 
 SMALL = {"geometry.H": 40.0, "balance_rope.length": 50.0,
          "mesh.part_lengths": (1.0, 1.0, 1.0, 1.0, 4.0, 2.0, 2.0, 2.0, 36.0),
@@ -154,7 +155,7 @@ def test_hoisting_ropes_match_rod3_only_model(moving):
     sc = small(**{"hoisting_ropes.zeta_v": 0.002})
     trip = None if moving else ExcitedFixedTrip(0.01, 2 * np.pi * 1.8)
     S = HoistSystem(sc, trip=trip, couple_balance_rope=False)
-    sol = simulate(sc, 1.0, progress=False, system=S, h=0.005, output_interval=0.01)
+    sol = simulate(sc, 1.0, progress=False, h=0.005, output_interval=0.01, backend=NumpyBackend(system=S))
     e_fun = lambda t: (float(S.trip.excitation(t)), float(S.trip.excitation_rate(t)),
                        float(S.trip.excitation_acceleration(t)))
     for k, rope in enumerate((S.rope_L, S.rope_R)):
@@ -267,7 +268,7 @@ def test_partial_file_written_when_interrupted(tmp_path):
         return orig(q, v, t)
     S.force = force
     with pytest.raises(Stop):
-        simulate(sc, 1.0, progress=False, out_dir=tmp_path, save_every=0.0, system=S)
+        simulate(sc, 1.0, progress=False, out_dir=tmp_path, save_every=0.0, backend=NumpyBackend(system=S))
     part = load(tmp_path / "solution.partial.npz")
     assert part.info["partial"] and 0.25 <= part.t[-1] <= 0.3
 
@@ -286,10 +287,10 @@ def test_paper_case_2s_runs(paper_2s):
     sol = paper_2s
     info = sol.info
     print(f"\npaper case 2 s: wall {info['wall_time']:.1f} s "
-          f"(static {info['wall_time_static']:.1f}),"
+          f"(static {info['wall_time_build']:.1f}),"
           f" {info['wall_per_simulated_second']:.1f} wall s / sim s, "
           f"{info['newton_iterations_per_step']:.2f} Newton its/step, "
-          f"{info['factorizations']} LU for {info['steps']} steps")
+          f"{info['jacobians']} LU for {info['steps']} steps")
     assert sol.t[-1] == pytest.approx(2.0) and info["halvings"] == 0
     assert np.all(np.isfinite(sol.balance_rope.r))
     # conveyance: static stretch of the 910 m rope (~1.07 m) plus a small dynamic part

@@ -14,6 +14,7 @@ import pytest
 exu = pytest.importorskip("exudyn")
 
 from exuhoist.model.scenario import Scenario  # noqa: E402
+from exuhoist import ExudynBackend
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -31,8 +32,7 @@ T_END = 0.6          # paper case: RBRSD switches in the first 0.3 s, both ends 
 def uninterrupted(paper_static):
     """The paper case 0 -> T_END in one go: the truth a resumed run must repeat."""
     from exuhoist.plugin.run import simulate
-    return simulate(Scenario.paper(), T_END, progress=False, static=paper_static,
-                    moving_mesh=False)
+    return simulate(Scenario.paper(), T_END, progress=False, static=paper_static, backend=ExudynBackend(moving_mesh=False))
 
 
 def assert_same_run(sol, ref, rtol=1e-12):
@@ -56,12 +56,12 @@ def test_moving_mesh_resume_continues_the_run(tmp_path, paper_static):
     about 2000) carries into the state as a round-off difference, not a different run
     (measured 2.6e-10 of the twist-rate peak). Tolerance 1e-8 of every field's peak: a
     restart with recomputed consistent accelerations instead differs by 6e-4."""
-    from exuhoist.plugin.run import resume, simulate
+    from exuhoist import resume
+    from exuhoist.plugin.run import simulate
     sc = Scenario.paper()
-    ref = simulate(sc, T_END, progress=False, static=paper_static, moving_mesh=True)
+    ref = simulate(sc, T_END, progress=False, static=paper_static, backend=ExudynBackend(moving_mesh=True))
     assert ref.info["moving_mesh"] is True
-    simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static,
-             moving_mesh=True)
+    simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static, backend=ExudynBackend(moving_mesh=True))
     cont = resume(tmp_path, t_end=T_END, progress=False, static=paper_static)
     assert cont.info["moving_mesh"] is True
     assert_same_run(cont, ref, rtol=1e-8)
@@ -73,9 +73,10 @@ def test_finished_run_extended_makes_the_adaptation_its_end_skipped(tmp_path, pa
     follows it). Extended, the run makes it first, as the longer run did at that output: a
     chart switch forced at 0.2 s, run 0 -> 0.4 s in one go, versus 0 -> 0.2 s finished and
     extended to 0.4 s (the same run to the moving mesh's round-off, as above)."""
-    from exuhoist.plugin.run import resume, simulate
+    from exuhoist import resume
+    from exuhoist.plugin.run import simulate
     sc = Scenario.paper()
-    kw = dict(progress=False, static=paper_static, chart_following=[(0.2, 0.6)])
+    kw = dict(progress=False, static=paper_static, backend=ExudynBackend(chart_following=[(0.2, 0.6)]))
     ref = simulate(sc, 0.4, **kw)
     first = simulate(sc, 0.2, out_dir=tmp_path, **kw)
     assert ref.info["chart_switch_count"] == 1 and first.info["chart_switch_count"] == 0
@@ -91,10 +92,10 @@ def test_resume_continues_the_same_run(tmp_path, paper_static, uninterrupted):
     accelerations, the accelerations, the solver's clock and step, the split-mass bases, the
     Newton policy and the contact cache (a restart with recomputed consistent accelerations
     differed by 6e-4 of the twist-rate peak). The outputs before T_END/2 are the stored ones."""
-    from exuhoist.plugin.run import resume, simulate
+    from exuhoist import resume
+    from exuhoist.plugin.run import simulate
     sc = Scenario.paper()
-    first = simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static,
-                     moving_mesh=False)
+    first = simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static, backend=ExudynBackend(moving_mesh=False))
     cont = resume(tmp_path, t_end=T_END, progress=False, static=paper_static)
     n = first.t.size
     assert np.array_equal(cont.conveyance[:n], first.conveyance)
@@ -110,10 +111,11 @@ def test_resume_continues_the_same_run(tmp_path, paper_static, uninterrupted):
 RUNNER = """
 import pickle, sys
 from exuhoist.model.scenario import Scenario
+from exuhoist import ExudynBackend
 from exuhoist.plugin.run import simulate
 static = pickle.load(open(sys.argv[1], "rb"))
 simulate(Scenario.paper(), float(sys.argv[3]), progress=True, out_dir=sys.argv[2], static=static,
-         save_every=float(sys.argv[4]), moving_mesh=False)
+         save_every=float(sys.argv[4]), backend=ExudynBackend(moving_mesh=False))
 """
 
 
@@ -146,7 +148,8 @@ def test_interrupted_run_resumes_to_the_same_run(tmp_path, paper_static, uninter
     writes the checkpoint there) or killed by SIGKILL (nothing written at the kill: the last
     checkpoint, save_every = 0.1 s, is what is left), then resumed, is the run done in one go
     (1e-12 of every field's peak)."""
-    from exuhoist.plugin.run import read_checkpoint, resume
+    from exuhoist import resume
+    from exuhoist.plugin.checkpoint import read_checkpoint
     p, out = _run_until_checkpoint(tmp_path, paper_static, sig.name, save_every=0.1)
     p.send_signal(sig)
     err = p.communicate(timeout=300)[1].decode(errors="replace")
@@ -207,7 +210,9 @@ def test_failure_keeps_results_and_says_why(tmp_path, paper_static, monkeypatch)
     resumed. (A singular frame in a Newton iterate does not stop the run: it gives a NaN force
     and Exudyn halves the step.)"""
     from exuhoist.plugin import balance_rope as bmod
-    from exuhoist.plugin.run import SimulationError, read_checkpoint, simulate
+    from exuhoist.errors import SimulationError
+    from exuhoist.plugin.checkpoint import read_checkpoint
+    from exuhoist.plugin.run import simulate
     orig = bmod.TorsionCoupling.uf_force
     calls = {"n": 0}
 
@@ -219,8 +224,7 @@ def test_failure_keeps_results_and_says_why(tmp_path, paper_static, monkeypatch)
 
     monkeypatch.setattr(bmod.TorsionCoupling, "uf_force", failing)
     with pytest.raises(SimulationError) as info:
-        simulate(Scenario.paper(), 1.0, progress=False, out_dir=tmp_path, static=paper_static,
-                 moving_mesh=False)       # the patched callback is the cable path's
+        simulate(Scenario.paper(), 1.0, progress=False, out_dir=tmp_path, static=paper_static, backend=ExudynBackend(moving_mesh=False))       # the patched callback is the cable path's
     err = info.value
     assert "injected failure" in str(err)
     assert "kept in" in str(err) and 0 < err.t_kept <= err.t_failed < 1.0
@@ -236,7 +240,7 @@ def test_cli_reports_a_failed_run(tmp_path, monkeypatch, capsys):
     and figures of what was computed (never lost results)."""
     import exuhoist.api
     from exuhoist import cli
-    from exuhoist.plugin.run import SimulationError
+    from exuhoist.errors import SimulationError
 
     def fake(sc, t_end=None, backend="exudyn", progress=True, out_dir=None, **kw):
         from exuhoist.plugin.run import simulate

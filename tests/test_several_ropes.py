@@ -48,6 +48,7 @@ exu = pytest.importorskip("exudyn")
 from test_reference_system import SMALL  # noqa: E402  (the small hoist of the reference's tests)
 from exuhoist.results.equivalent_set import SCALED_ROPE as SCALED  # noqa: E402
 from test_reference_rope_set import assert_copies_of_one_rope, n_fold  # noqa: E402
+from exuhoist import ExudynBackend
 
 
 @pytest.fixture(scope="module")
@@ -78,8 +79,8 @@ def test_ropes_far_apart_are_copies_of_one_rope_of_N_fold_section(small_static, 
     from exuhoist import simulate
     base, st = small_static
     sc = base.with_updates({"balance_rope.count": N, "balance_rope.spacing": 5.0})
-    kw = dict(t_end=0.2, backend="exudyn", progress=False, static=st, newton_rtol=1e-10,
-              newton_atol=1e-10)
+    kw = dict(t_end=0.2, progress=False, static=st,
+              backend=ExudynBackend(newton_rtol=1e-10, newton_atol=1e-10))
     one, many = simulate(n_fold(base, N), **kw), simulate(sc, **kw)
     assert_copies_of_one_rope(many, one, sc, N)
 
@@ -342,7 +343,7 @@ def test_numpy_backend_refuses_a_rope_set_with_separate_hoisting_ropes():
     """The reference builds a set (tests/test_reference_rope_set.py), not with separate
     hoisting ropes."""
     from exuhoist import solve_static
-    from exuhoist.api import NotBuiltError
+    from exuhoist.errors import NotBuiltError
     with pytest.raises(NotBuiltError, match="separate hoisting ropes"):
         solve_static(PAPER.with_updates({"balance_rope.count": 2,
                                          "hoisting_ropes.tension_balancing": False}),
@@ -368,7 +369,7 @@ def test_opposite_lay_is_the_mirror_image():
     assert np.abs(B.r - A.r * mirror).max() <= 1e-9 * np.abs(A.r).max()
     assert np.abs(B.phi + A.phi).max() <= 1e-9
     assert st.info["rope_end_torque_left"][1] == pytest.approx(-st.info["rope_end_torque_left"][0])
-    sol = simulate(sc, 0.2, progress=False, static=st, newton_rtol=1e-10, newton_atol=1e-10)
+    sol = simulate(sc, 0.2, progress=False, static=st, backend=ExudynBackend(newton_rtol=1e-10, newton_atol=1e-10))
     A, B = sol.balance_ropes
     assert np.abs(A.r[-1] - A.r[0]).max() > 1e-3
     assert np.abs(B.r - A.r * mirror).max() <= 1e-9 * np.abs(A.r).max()
@@ -421,11 +422,12 @@ def test_remesh_moves_every_rope_of_a_set():
     big = base.with_updates({f"balance_rope.{k}": N * getattr(br, k) for k in SCALED})
     _, mbs1, one = run.build_hoist(big, static=st)
     _, mbs, many = run.build_hoist(sc, static=st)
-    assert run.remesh_loop_following(mbs1, one, 0.0, k=1) is not None
+    from exuhoist.plugin.adapt import remesh_loop_following
+    assert remesh_loop_following(mbs1, one, 0.0, k=1) is not None
     X1 = one.balance_rope.coordinates(mbs1)
     for j, v in enumerate(many.views):
         before = [w.balance_rope.coordinates(mbs) for w in many.views]
-        r = run.remesh_loop_following(mbs, v, 0.0, k=1)
+        r = remesh_loop_following(mbs, v, 0.0, k=1)
         assert r is not None and r["k"] == 1
         after = [w.balance_rope.coordinates(mbs) for w in many.views]
         for i in range(N):
@@ -469,8 +471,9 @@ def test_loop_following_moves_every_rope_of_a_set(small_static, monkeypatch):
                             | {"rbrsd.T_m": N * rb.T_m, "contact.stiffness": N * ct.stiffness,
                                "contact.damping": N * ct.damping})
     # the run ends two steps after the forced remesh at 0.02 s
-    kw = dict(t_end=0.04, output_interval=0.02, progress=False, static=st, newton_rtol=1e-10,
-              newton_atol=1e-10, loop_following=True, remesh_interval=0.02)
+    kw = dict(t_end=0.04, output_interval=0.02, progress=False, static=st,
+              backend=ExudynBackend(newton_rtol=1e-10, newton_atol=1e-10, loop_following=True,
+                                    remesh_interval=0.02))
     one, many = run.simulate(big, **kw), run.simulate(sc, **kw)
     assert one.info["remesh_count"] == 1 and many.info["remesh_count"] == N
     r1 = one.balance_rope.r
@@ -588,8 +591,7 @@ def test_a_forced_chart_reaches_every_rope_of_a_set(small_static):
     base, _ = small_static
     sc = base.with_updates({"balance_rope.count": 2, "balance_rope.spacing": 5.0})
     st = solve_set_static(sc, numpy_static, "numpy")
-    sol = simulate(sc, 0.1, backend="exudyn", progress=False, static=st,
-                   chart_following=[(0.05, 0.5)])
+    sol = simulate(sc, 0.1, progress=False, static=st, backend=ExudynBackend(chart_following=[(0.05, 0.5)]))
     assert sol.info["chart_switch_count"] == 2
     assert sol.info["chart_switch_times"] == [0.05, 0.05]
     A, B = sol.balance_ropes

@@ -18,6 +18,7 @@ from exuhoist.plugin.solver_start import solve_dynamic  # noqa: E402
 from exuhoist.plugin.split_mass import (MassBaseError, current_accelerations,  # noqa: E402
                                         mass_container,
                                         newton_mass_factor)
+from exuhoist import ExudynBackend
 
 
 def _gen_alpha(rho):
@@ -231,9 +232,7 @@ def test_hoist_split_equals_callback():
     element)."""
     import exuhoist
     sc = exuhoist.Scenario.paper()
-    runs = [exuhoist.simulate(sc, t_end=0.3, backend="exudyn", progress=False,
-                              hoist_options=dict(mass=m), chart_following=[(0.1, 0.6)],
-                              moving_mesh=False)
+    runs = [exuhoist.simulate(sc, t_end=0.3, progress=False, backend=ExudynBackend(hoist_options=dict(mass=m), chart_following=[(0.1, 0.6)], moving_mesh=False))
             for m in ("callback", "split")]
     a, b = runs
     assert a.info["chart_switch_count"] == b.info["chart_switch_count"] == 1

@@ -19,7 +19,7 @@ _LAZY = {
     "add_rope_contact": "contact",
     "add_hoist_graphics": "graphics",
     "solve_static": "static", "StaticSolveError": "static",
-    "simulate": "run", "resume": "run", "SimulationError": "run", "hoist_settings": "run",
+    "simulate": "run", "ExudynBackend": "run", "hoist_settings": "solver",
     "solve_dynamic": "solver_start", "MassBaseError": "split_mass",
 }
 

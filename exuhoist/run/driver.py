@@ -382,10 +382,36 @@ class Stepper:
     snapshot(state): the state arrays at the output state.k_out (None: not resumable);
     checkpoint(out_dir, state): write them with state.checkpoint_meta(); observe(state): called at
     every output after the state is updated; failure_message(failure, t_target, t_kept,
-    out_dir): the SimulationError's message."""
+    out_dir): the SimulationError's message.
+
+    Around the loop (run/trip_run.py, the shared half of simulate): recorder (the run's
+    Recorder), base_info (the Solution info entries known at the start), loop_following (the
+    run's); settings(): the backend's entries of a checkpoint's settings; restore(state): put
+    the freshly built system into a checkpoint's state (with the recorder's outputs so far);
+    begin(state): start the integration at state.t; info(state): the backend's Solution info
+    entries at the end (``steps`` among them); close(): release what the run holds, also after
+    a failure."""
 
     label = "run"
     resumable = False
+    recorder = None
+    base_info: dict = {}
+    loop_following = False
+
+    def settings(self) -> dict:
+        return {}
+
+    def restore(self, state):
+        raise ValueError(f"resume: the {self.label} backend keeps no checkpoints")
+
+    def begin(self, state):
+        return None
+
+    def info(self, state) -> dict:
+        return {}
+
+    def close(self):
+        return None
 
     def statistics(self) -> dict:
         return {}

@@ -34,10 +34,15 @@ class TimeGrid:
         return self.t_end != self.t_end_requested
 
     def output_times(self, t_start: float = 0.0):
-        """Output times after t_start up to t_end (the last may close a shorter interval)."""
-        k0 = int(round(t_start / self.output_interval))
-        n_out = int(math.ceil(self.t_end / self.output_interval - GRID_RTOL))
-        return [min(k * self.output_interval, self.t_end) for k in range(k0 + 1, n_out + 1)]
+        """The output times after t_start up to t_end, both backends': output k at
+        k * output_interval however long the run is (min(k dt, t_end) would end the interval
+        1e-16 s earlier in a run that stops there: not the same steps); the last is t_end
+        where it closes a shorter interval."""
+        dt, t_end = self.output_interval, self.t_end
+        k0 = int(round(t_start / dt))
+        n_out = int(math.ceil(t_end / dt - GRID_RTOL))
+        return [k * dt if k * dt <= t_end * (1 + 1e-12) else t_end
+                for k in range(k0 + 1, n_out + 1)]
 
 
 def _positive_finite(name, value):

@@ -215,7 +215,7 @@ def make_spec(scenario, grid=None, cases=None, t_end=None, backend="exudyn",
               output_interval=None, checkpoint_every=CHECKPOINT_EVERY) -> SweepSpec:
     """A checked SweepSpec (ScenarioError names what is wrong with the sweep itself; a case the
     scenario rejects is not an error here: it becomes an ``invalid`` case)."""
-    from ..api import BACKENDS
+    from ..backends import BACKENDS
     sc = _scenario_arg(scenario)
     grid = dict(grid or {})
     cases = [dict(c) for c in (cases or [])]

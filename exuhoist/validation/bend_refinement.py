@@ -24,6 +24,7 @@ import numpy as np
 
 from exuhoist import Scenario
 from exuhoist.results.analysis import lateral_extremes
+from exuhoist import ExudynBackend
 
 PART_V = {"bend_0.2": 0.2, "bend_0.1": 0.1, "bend_0.05": 0.05}
 CASES = {**{k: {"mesh.element_lengths": (3.2, 1.6, 0.8, 0.4, v, 0.4, 0.8, 1.6, 3.2)}
@@ -52,8 +53,7 @@ def main(argv=None):
             if a.only and name != a.only:
                 continue
             static = static or solve_static(sc, backend="exudyn")
-            sol = simulate(sc, a.t_end, backend="exudyn", static=static, moving_mesh=moving,
-                           progress=True)
+            sol = simulate(sc, a.t_end, static=static, progress=True, backend=ExudynBackend(moving_mesh=moving))
             out.mkdir(parents=True, exist_ok=True)
             sol.save(path)
             sols[name, desc] = sol

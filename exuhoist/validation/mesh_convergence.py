@@ -105,7 +105,8 @@ def main(argv=None):
     ap.add_argument("--out", default="exuhoist-validation/mesh_convergence")
     ap.add_argument("--only", choices=RUNS, default=None)
     a = ap.parse_args(argv)
-    from exuhoist.plugin.run import resume, simulate
+    from exuhoist import resume
+    from exuhoist.plugin.run import simulate
     from exuhoist.results.solution import load
     out = Path(a.out)
     sc = Scenario.paper()
