@@ -446,7 +446,7 @@ def _never(*args, **kwargs):
 def _small_run_file(tmp_path, **updates):
     """The reference tests' small hoist as a scenario file: a real run of 0.2 s takes seconds
     on the numpy backend."""
-    from test_reference_system import SMALL
+    from cases import SMALL
     p = tmp_path / "small.toml"
     sc = PAPER.with_updates({**SMALL, **updates})
     sc.to_toml(p)

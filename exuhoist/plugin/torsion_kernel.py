@@ -5,7 +5,7 @@ The torsion object has one evaluation path: the closed-form force and Jacobian w
 this module as loops over elements and Gauss points, compiled by numba (a runtime dependency).
 Where numba cannot be imported (``AVAILABLE = False``) every public function here raises
 ImportError and ``TorsionCoupling`` evaluates the same closed forms with NumPy
-(``TorsionCoupling.lhs`` / ``lhs_jacobians``; equal to round-off, tests/test_torsion_kernel.py).
+(``TorsionCoupling.lhs`` / ``lhs_jacobians``; equal to round-off, tests/plugin/test_torsion_kernel.py).
 The independent evaluators the tests compare both against are in plugin/torsion_oracles.py.
 
 Compilation: serial (the machine has 2 cores and Exudyn runs beside it), ``cache=True``

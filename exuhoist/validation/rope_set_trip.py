@@ -8,7 +8,7 @@ RUN is a stored single-rope run of the paper trip (a run folder or its solution.
 as one equivalent rope; split into N ropes of 1/N section each, the set moves exactly as that
 rope, each rope moved to its Z offset and, for the opposite lay, mirrored in Z
 (exuhoist/results/equivalent_set.py, checked against a run of the set itself in
-tests/test_equivalent_set.py), until two ropes first touch. So the run answers, at the cost of
+tests/results/test_equivalent_set.py), until two ropes first touch. So the run answers, at the cost of
 the clearance measures only:
   * the first contact between ropes (time, height above the loop bottom, pair): exact;
   * after it, how often and where the equivalent rope's motion would bring the ropes together

@@ -1,7 +1,7 @@
 """Symbolic derivation of the variable-length 3-node rod element (MODEL.md s.3, paper Eqs. 1-6).
 
 Run ``python rod3_sympy.py`` to print the derivation checks and the element matrices. The test
-``tests/test_rod3.py`` imports this file and compares :func:`element_matrices_numeric` with the
+``tests/reference/test_rod3.py`` imports this file and compares :func:`element_matrices_numeric` with the
 Gauss-quadrature matrices of ``exuhoist/reference/rod3.py``.
 
 Setting (x from the sheave contact downward, 0 <= x <= l(t), v = l_dot, a = l_ddot):

@@ -1,0 +1,259 @@
+"""Interrupting and resuming an Exudyn run (plugin/run.py checkpoints, ``exuhoist run
+--resume``): the independent truth is the same run done in one go."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+exu = pytest.importorskip("exudyn")
+
+from exuhoist.model.scenario import Scenario  # noqa: E402
+from exuhoist import ExudynBackend
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def paper_static():
+    from exuhoist.plugin.static import solve_static
+    return solve_static(Scenario.paper())
+
+
+T_END = 0.6          # paper case: RBRSD switches in the first 0.3 s, both ends slipping
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(paper_static):
+    """The paper case 0 -> T_END in one go: the truth a resumed run must repeat."""
+    from exuhoist.plugin.run import simulate
+    return simulate(Scenario.paper(), T_END, progress=False, static=paper_static, backend=ExudynBackend(moving_mesh=False))
+
+
+def assert_same_run(sol, ref, rtol=1e-12):
+    """Every stored output of sol equals ref's to rtol of the field's peak (the goal of a
+    resume: the checkpoint holds the integrator's whole state, docs/design.md "Checkpoints and resume")."""
+    assert sol.t.shape == ref.t.shape and np.array_equal(sol.t, ref.t)
+    for name in ("conveyance", "end_twist_rate", "rbrsd_slip", "rbrsd_torque",
+                 "hoisting_left", "hoisting_right"):
+        a, b = getattr(sol, name), getattr(ref, name)
+        assert np.abs(a - b).max() <= rtol * max(np.abs(b).max(), 1e-300), name
+    for name in ("r", "phi"):
+        a, b = getattr(sol.balance_rope, name), getattr(ref.balance_rope, name)
+        assert np.abs(a - b).max() <= rtol * np.abs(b).max(), name
+
+
+def test_moving_mesh_resume_continues_the_run(tmp_path, paper_static):
+    """The axially moving mesh: 0 -> T_END in one go versus 0 -> T_END/2,
+    then resume. The checkpoint holds the same integrator state as on the fixed mesh plus the
+    mesh motion, whose node coordinates s_i(t) = s_i^ref + w_i (c(t) - c_ref) are rebuilt from
+    it by another sum of the same terms: equal to the last bits, which the stiff rope (EA/T
+    about 2000) carries into the state as a round-off difference, not a different run
+    (measured 2.6e-10 of the twist-rate peak). Tolerance 1e-8 of every field's peak: a
+    restart with recomputed consistent accelerations instead differs by 6e-4."""
+    from exuhoist import resume
+    from exuhoist.plugin.run import simulate
+    sc = Scenario.paper()
+    ref = simulate(sc, T_END, progress=False, static=paper_static, backend=ExudynBackend(moving_mesh=True))
+    assert ref.info["moving_mesh"] is True
+    simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static, backend=ExudynBackend(moving_mesh=True))
+    cont = resume(tmp_path, t_end=T_END, progress=False, static=paper_static)
+    assert cont.info["moving_mesh"] is True
+    assert_same_run(cont, ref, rtol=1e-8)
+    assert cont.info["steps"] == ref.info["steps"] == 60
+
+
+def test_finished_run_extended_makes_the_adaptation_its_end_skipped(tmp_path, paper_static):
+    """A run's last output makes no adaptation (no chart switch, re-split or remesh: nothing
+    follows it). Extended, the run makes it first, as the longer run did at that output: a
+    chart switch forced at 0.2 s, run 0 -> 0.4 s in one go, versus 0 -> 0.2 s finished and
+    extended to 0.4 s (the same run to the moving mesh's round-off, as above)."""
+    from exuhoist import resume
+    from exuhoist.plugin.run import simulate
+    sc = Scenario.paper()
+    kw = dict(progress=False, static=paper_static, backend=ExudynBackend(chart_following=[(0.2, 0.6)]))
+    ref = simulate(sc, 0.4, **kw)
+    first = simulate(sc, 0.2, out_dir=tmp_path, **kw)
+    assert ref.info["chart_switch_count"] == 1 and first.info["chart_switch_count"] == 0
+    cont = resume(tmp_path, t_end=0.4, progress=False, static=paper_static)
+    assert cont.info["chart_switch_count"] == 1
+    assert_same_run(cont, ref, rtol=1e-8)
+
+
+def test_resume_continues_the_same_run(tmp_path, paper_static, uninterrupted):
+    """The loop-following mesh (Exudyn's cable elements; moving_mesh=False):
+    0 -> T_END in one go versus 0 -> T_END/2, then resume: the same run (1e-12 of every
+    field's peak; bit for bit in practice), because the checkpoint holds the algorithmic
+    accelerations, the accelerations, the solver's clock and step, the split-mass bases, the
+    Newton policy and the contact cache (a restart with recomputed consistent accelerations
+    differed by 6e-4 of the twist-rate peak). The outputs before T_END/2 are the stored ones."""
+    from exuhoist import resume
+    from exuhoist.plugin.run import simulate
+    sc = Scenario.paper()
+    first = simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static, backend=ExudynBackend(moving_mesh=False))
+    cont = resume(tmp_path, t_end=T_END, progress=False, static=paper_static)
+    n = first.t.size
+    assert np.array_equal(cont.conveyance[:n], first.conveyance)
+    assert_same_run(cont, uninterrupted)
+    assert cont.info["resumed_from"] == pytest.approx(T_END / 2)
+    assert cont.info["steps"] == uninterrupted.info["steps"] == 60
+    assert cont.info["newton_iterations"] == uninterrupted.info["newton_iterations"]
+    # a finished run cannot be "resumed" to where it already is
+    with pytest.raises(ValueError, match="already reached"):
+        resume(tmp_path, t_end=T_END, progress=False)
+
+
+RUNNER = """
+import pickle, sys
+from exuhoist.model.scenario import Scenario
+from exuhoist import ExudynBackend
+from exuhoist.plugin.run import simulate
+static = pickle.load(open(sys.argv[1], "rb"))
+simulate(Scenario.paper(), float(sys.argv[3]), progress=True, out_dir=sys.argv[2], static=static,
+         save_every=float(sys.argv[4]), backend=ExudynBackend(moving_mesh=False))
+"""
+
+
+def _run_until_checkpoint(tmp_path, paper_static, name, save_every):
+    """Start a run in a child process (the same static state, pickled) and return it as soon
+    as its first checkpoint is on disk."""
+    import pickle
+    import time
+    st = tmp_path / "static.pkl"
+    if not st.exists():
+        st.write_bytes(pickle.dumps(paper_static))
+    script = tmp_path / "runner.py"
+    script.write_text(RUNNER)
+    out = tmp_path / name
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    p = subprocess.Popen([sys.executable, str(script), str(st), str(out), str(T_END),
+                          str(save_every)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                         env=env, cwd=tmp_path)
+    t0 = time.monotonic()
+    while not (out / "checkpoint.npz").exists():
+        assert p.poll() is None, p.stderr.read().decode(errors="replace")
+        assert time.monotonic() - t0 < 600, "no checkpoint after 600 s"
+        time.sleep(0.02)
+    return p, out
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+def test_interrupted_run_resumes_to_the_same_run(tmp_path, paper_static, uninterrupted, sig):
+    """A run interrupted by SIGINT (Ctrl-C: it stops after the current output interval and
+    writes the checkpoint there) or killed by SIGKILL (nothing written at the kill: the last
+    checkpoint, save_every = 0.1 s, is what is left), then resumed, is the run done in one go
+    (1e-12 of every field's peak)."""
+    from exuhoist import resume
+    from exuhoist.plugin.checkpoint import read_checkpoint
+    p, out = _run_until_checkpoint(tmp_path, paper_static, sig.name, save_every=0.1)
+    p.send_signal(sig)
+    err = p.communicate(timeout=300)[1].decode(errors="replace")
+    assert p.returncode != 0, err
+    snap, _, part = read_checkpoint(out)
+    assert 0.0 < snap["t"] < T_END, err
+    if sig == signal.SIGINT:
+        assert part.info["interrupted"] is True and "--resume" in err
+    cont = resume(out, progress=False, static=paper_static)
+    assert cont.info["resumed_from"] == pytest.approx(snap["t"])
+    assert_same_run(cont, uninterrupted)
+
+
+@pytest.mark.slow          # the CLI path; test_faults kills and resumes a run in-suite
+def test_cli_kill_and_resume(tmp_path):
+    """A SIGTERM to ``exuhoist run`` keeps the outputs so far (exit 130, partial solution +
+    checkpoint); ``exuhoist run --resume DIR`` finishes the run and writes the report."""
+    from exuhoist.results.solution import load
+    out = tmp_path / "run"
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    cmd = [sys.executable, "-m", "exuhoist.cli", "run", "--t-end", "1.5", "--out", str(out)]
+    p = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, env=env,
+                         cwd=tmp_path)
+    seen = b""
+    while b"[exudyn] t =" not in seen:           # integration under way
+        ch = p.stderr.read(1)
+        assert ch, seen.decode(errors="replace")
+        seen += ch
+    p.send_signal(signal.SIGTERM)
+    err = seen + p.stderr.read()
+    assert p.wait(timeout=120) == 130, err.decode(errors="replace")
+    assert b"--resume" in err
+    part = load(out / "solution.partial.npz")
+    assert (out / "checkpoint.npz").exists() and part.info["interrupted"] is True
+    t_stop = float(part.t[-1])
+    assert 0.0 < t_stop < 1.5
+    r = subprocess.run([sys.executable, "-m", "exuhoist.cli", "run", "--resume", str(out)],
+                       capture_output=True, env=env, cwd=tmp_path, timeout=600)
+    assert r.returncode == 0, r.stderr.decode(errors="replace")
+    sol = load(out / "solution.npz")
+    assert sol.t[-1] == pytest.approx(1.5) and sol.t.size == 31
+    assert np.array_equal(sol.t[:part.t.size], part.t)
+    assert np.array_equal(sol.conveyance[:part.t.size], part.conveyance)
+    assert not (out / "solution.partial.npz").exists()
+    assert (out / "summary.json").stat().st_size > 0 and (out / "fig5.png").stat().st_size > 0
+
+
+def test_cli_resume_bad_folder(tmp_path):
+    from exuhoist.cli import main
+    assert main(["run", "--resume", str(tmp_path / "nothing")]) == 2
+    assert main(["run", "--resume", str(tmp_path)]) == 2
+
+
+def test_failure_keeps_results_and_says_why(tmp_path, paper_static, monkeypatch):
+    """A failure inside Exudyn's integration (here: an error raised by the torsion object's
+    force callback after a hundred calls) stops the run with a SimulationError that names the
+    cause and the kept time; the partial solution and the checkpoint are on disk and can be
+    resumed. (A singular frame in a Newton iterate does not stop the run: it gives a NaN force
+    and Exudyn halves the step.)"""
+    from exuhoist.plugin import balance_rope as bmod
+    from exuhoist.errors import SimulationError
+    from exuhoist.plugin.checkpoint import read_checkpoint
+    from exuhoist.plugin.run import simulate
+    orig = bmod.TorsionCoupling.uf_force
+    calls = {"n": 0}
+
+    def failing(self, *args):
+        calls["n"] += 1
+        if calls["n"] > 120:
+            raise RuntimeError("injected failure in the torsion force")
+        return orig(self, *args)
+
+    monkeypatch.setattr(bmod.TorsionCoupling, "uf_force", failing)
+    with pytest.raises(SimulationError) as info:
+        simulate(Scenario.paper(), 1.0, progress=False, out_dir=tmp_path, static=paper_static, backend=ExudynBackend(moving_mesh=False))       # the patched callback is the cable path's
+    err = info.value
+    assert "injected failure" in str(err)
+    assert "kept in" in str(err) and 0 < err.t_kept <= err.t_failed < 1.0
+    assert err.partial.t[-1] == pytest.approx(err.t_kept)
+    snap, meta, part = read_checkpoint(tmp_path)
+    assert part.info["failed"] is True and "injected failure" in part.info["error"]
+    assert snap["t"] == pytest.approx(err.t_kept) and part.t.size == err.partial.t.size
+
+
+@pytest.mark.slow
+def test_cli_reports_a_failed_run(tmp_path, monkeypatch, capsys):
+    """exuhoist run on a failing integration: exit 4, the reason on stderr, and the summary
+    and figures of what was computed (never lost results)."""
+    import exuhoist.api
+    from exuhoist import cli
+    from exuhoist.errors import SimulationError
+
+    def fake(sc, t_end=None, backend="exudyn", progress=True, out_dir=None, **kw):
+        from exuhoist.plugin.run import simulate
+        part = simulate(sc, 0.4, progress=False)
+        part.info.update(failed=True, t_failed=0.43, error="ValueError: test")
+        raise SimulationError("integration failed at t = 0.43 s (test)", 0.43, 0.4, part)
+
+    monkeypatch.setattr(exuhoist.api, "simulate", fake)
+    out = tmp_path / "run"
+    assert cli.main(["run", "--out", str(out)]) == 4
+    err = capsys.readouterr().err
+    assert "integration failed at t = 0.43 s" in err
+    import json
+    summ = json.loads((out / "summary.json").read_text())
+    assert summ["failed"] is True and summ["t_failed"] == 0.43
+    assert (out / "fig5.png").stat().st_size > 10000

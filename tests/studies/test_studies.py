@@ -1,0 +1,354 @@
+"""Parameter studies on Dask (exuhoist/studies/sweeps.py, ``exuhoist sweep``, ``exuhoist run --set``).
+
+The truths: a case of a sweep is the run ``exuhoist.simulate`` makes of the same scenario
+(same outputs, bit for bit, on the same machine); a case continued from its checkpoint
+agrees with the uninterrupted run within the restart's accuracy (tests/plugin/test_resume.py: the
+solver restart with consistent accelerations changes the conveyance by < 1e-5 of its range
+and the end twist rates by < 1 % of their peak); an invalid case carries the scenario's own
+message. One LocalCluster of 2 workers serves the module. The hoist is a 90 m shaft (66
+balance-rope elements, Exudyn backend): its static solve and a 0.3 s window cost a few
+seconds, where the paper hoist's static solve alone costs 10-30 s.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("distributed")
+pytest.importorskip("pandas")
+pytest.importorskip("exudyn")
+
+import exuhoist  # noqa: E402
+from exuhoist.model.scenario import Scenario, ScenarioError  # noqa: E402
+from exuhoist.results.solution import load  # noqa: E402
+from exuhoist.studies.sweeps import (METRICS, _axes, expand_cases, make_spec, parse_set,  # noqa: E402
+                              plot_maps, read_sweep)
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# a 90 m shaft: attachments 90 m apart, the loop about 20 m below the left one
+SHORT_SHAFT = {"name": "short shaft", "geometry.H": 90.0, "balance_rope.length": 130.0,
+               "mesh.part_lengths": (9.0, 2.0, 2.0, 2.0, 10.0, 2.0, 2.0, 2.0, 99.0),
+               "mesh.element_lengths": (2.0, 1.0, 1.0, 0.5, 0.5, 0.5, 1.0, 1.0, 4.0),
+               "trip.l_left_0": 120.0, "trip.l_right_0": 10.0, "trip.travel": 2.0,
+               "output.observation_depth": 5.0}
+GRID = {"sheave.A0": [0.01, 0.02], "rbrsd.mu": [0.0, 0.1]}
+T_END = 0.3
+
+
+def short_shaft():
+    return Scenario.paper().with_updates(SHORT_SHAFT)
+
+
+@pytest.fixture(scope="module")
+def client():
+    from distributed import Client, LocalCluster
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=":0") as cluster, Client(cluster) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def study(client, tmp_path_factory):
+    out = tmp_path_factory.mktemp("study")
+    df = exuhoist.sweep(short_shaft(), grid=GRID, t_end=T_END, out_dir=out, client=client,
+                        progress=False, maps=False)
+    return df, out
+
+
+def test_grid_sweep_gives_one_ok_row_per_case(study):
+    df, out = study
+    assert list(df["case"]) == ["c001", "c002", "c003", "c004"]
+    assert list(df.columns[:5]) == ["case", "sheave.A0", "rbrsd.mu", "status", "wall_s"]
+    assert list(df.columns[5:-1]) == list(METRICS) and df.columns[-1] == "message"
+    assert (df["status"] == "ok").all(), df["message"].tolist()
+    # the Cartesian product, in order (grid keys in file order, the last one fastest)
+    assert df[["sheave.A0", "rbrsd.mu"]].values.tolist() == [[0.01, 0.0], [0.01, 0.1],
+                                                              [0.02, 0.0], [0.02, 0.1]]
+    m = df[list(METRICS)].to_numpy(float)
+    assert np.allclose(m[:, 0], T_END)                              # t_reached_s
+    for i in range(4):
+        for j in range(i):
+            assert not np.allclose(m[i], m[j], equal_nan=True), (i, j)   # distinct metrics
+    # the friction acts: with mu = 0 the ends turn freely all the time (fraction 1), with
+    # mu = 0.1 they stick part of the time; twice the excitation amplitude changes the
+    # conveyance response
+    assert (df.loc[df["rbrsd.mu"] == 0.0, "rbrsd_slip_fraction_left"] == 1).all()
+    f = df.loc[df["rbrsd.mu"] == 0.1, "rbrsd_slip_fraction_left"]
+    assert ((f > 0) & (f < 1)).all(), f.tolist()
+    assert df["peak_conveyance_left_m"].nunique() == 4
+    for _, row in df.iterrows():
+        d = out / "cases" / row["case"]
+        for name in ("scenario.toml", "solution.npz", "checkpoint.npz", "summary.json",
+                     "log.txt", "case.json"):
+            assert (d / name).stat().st_size > 0, (d, name)
+        sc = Scenario.from_toml(d / "scenario.toml")
+        assert (sc.sheave.A0, sc.rbrsd.mu, sc.geometry.H) == (row["sheave.A0"],
+                                                              row["rbrsd.mu"], 90.0)
+        assert json.loads((d / "case.json").read_text())["status"] == "ok"
+    csv = exuhoist.studies.sweeps.load_results(out)
+    assert csv.shape == df.shape and np.allclose(csv[list(METRICS)].to_numpy(float), m,
+                                                 equal_nan=True)
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert manifest["keys"] == ["sheave.A0", "rbrsd.mu"] and len(manifest["hash"]) == 64
+
+
+@pytest.fixture(scope="module")
+def partial_run(study, tmp_path_factory):
+    """Case c001's scenario run directly through the public API to 0.2 s, with a checkpoint."""
+    _, out = study
+    d = tmp_path_factory.mktemp("direct")
+    sc = Scenario.from_toml(out / "cases" / "c001" / "scenario.toml")
+    sol = exuhoist.simulate(sc, 0.2, backend="exudyn", progress=False, out_dir=d)
+    return sol, d
+
+
+def test_a_case_is_the_api_run(study, partial_run):
+    """The sweep's c001 (0.3 s) and exuhoist.simulate of its scenario to 0.2 s: the same
+    outputs up to 0.2 s, bit for bit (the same steps of h; nothing in the sweep touches the
+    solver)."""
+    _, out = study
+    direct, _ = partial_run
+    case = load(out / "cases" / "c001" / "solution.npz")
+    n = direct.t.size
+    assert np.array_equal(case.t[:n], direct.t)
+    assert np.array_equal(case.conveyance[:n], direct.conveyance)
+    assert np.array_equal(case.balance_rope.r[:n], direct.balance_rope.r)
+    assert np.array_equal(case.end_twist_rate[:n], direct.end_twist_rate)
+
+
+def test_second_start_skips_finished_and_resumes_partial(study, partial_run, client):
+    df0, out = study
+    cases = out / "cases"
+    logs = {c: (cases / c / "log.txt").read_text() for c in df0["case"]}
+    df1 = exuhoist.sweep(short_shaft(), grid=GRID, t_end=T_END, out_dir=out, client=client,
+                         progress=False, maps=False)
+    assert df1.drop(columns="wall_s").equals(df0.drop(columns="wall_s"))
+    assert {c: (cases / c / "log.txt").read_text() for c in df0["case"]} == logs   # nothing ran
+    # c001 as a killed sweep leaves it: a checkpoint at 0.2 s, no record of a finished case
+    _, d = partial_run
+    c1 = cases / "c001"
+    (c1 / "solution.npz").unlink()
+    (c1 / "case.json").unlink()
+    shutil.copy(d / "checkpoint.npz", c1 / "checkpoint.npz")
+    shutil.copy(d / "solution.npz", c1 / "solution.partial.npz")
+    df2 = exuhoist.sweep(short_shaft(), grid=GRID, t_end=T_END, out_dir=out, client=client,
+                         progress=False, maps=False)
+    assert (df2["status"] == "ok").all(), df2["message"].tolist()
+    for c in ("c002", "c003", "c004"):
+        assert (cases / c / "log.txt").read_text() == logs[c]
+    assert "continuing from checkpoint.npz" in (c1 / "log.txt").read_text()
+    sol = load(c1 / "solution.npz")
+    assert sol.info["resumed_from"] == pytest.approx(0.2)
+    assert sol.t[-1] == pytest.approx(T_END) and not (c1 / "solution.partial.npz").exists()
+    assert json.loads((c1 / "case.json").read_text())["resumed_from"] == pytest.approx(0.2)
+    # the continued case against the uninterrupted one (tolerances: module docstring)
+    a, b = df0.iloc[0], df2.iloc[0]
+    for side in ("left", "right"):
+        rng = np.ptp(partial_run[0].conveyance[:, 0 if side == "left" else 1])
+        assert abs(a[f"peak_conveyance_{side}_m"] - b[f"peak_conveyance_{side}_m"]) < 1e-4 * rng
+        peak = a[f"max_twist_rate_{side}_rad_per_s"]
+        assert abs(peak - b[f"max_twist_rate_{side}_rad_per_s"]) <= 0.01 * peak
+    assert abs(a["max_swing_in_plane_m"] - b["max_swing_in_plane_m"]) < 1e-4
+
+
+def test_rejected_value_is_invalid_and_the_rest_runs(client, tmp_path):
+    grid = {"rbrsd.mu": [-1.0, 0.1]}
+    with pytest.raises(ScenarioError) as want:
+        short_shaft().with_updates({"rbrsd.mu": -1.0})
+    # through the scheduler's address, as exuhoist sweep --scheduler does
+    df = exuhoist.sweep(short_shaft(), grid=grid, t_end=T_END, out_dir=tmp_path,
+                        scheduler=client.scheduler.address, progress=False, maps=False)
+    assert df["status"].tolist() == ["invalid", "ok"]
+    assert df["message"].iloc[0] == str(want.value)
+    assert np.isnan(df[list(METRICS)].iloc[0].to_numpy(float)).all()
+    assert df["t_reached_s"].iloc[1] == pytest.approx(T_END)
+    rec = json.loads((tmp_path / "cases" / "c001" / "case.json").read_text())
+    assert rec["status"] == "invalid" and "rbrsd.mu" in rec["message"]
+    assert not (tmp_path / "cases" / "c001" / "solution.npz").exists()
+
+
+def test_solver_failure_is_failed_with_its_message(tmp_path, monkeypatch):
+    """run_case (what each worker runs) when the solver raises: status failed, the message,
+    the traceback in log.txt and case.json written; nothing is raised to the sweep."""
+    from exuhoist.studies.sweeps import run_case
+
+    def failing(*args, **kwargs):
+        raise RuntimeError("injected failure in the time integration")
+
+    monkeypatch.setattr(exuhoist, "simulate", failing)
+    short_shaft().to_toml(tmp_path / "scenario.toml")
+    row = run_case(tmp_path, "c007", {"rbrsd.mu": 0.1}, T_END, "exudyn")
+    assert row["status"] == "failed" and row["case"] == "c007" and row["rbrsd.mu"] == 0.1
+    assert row["message"] == "RuntimeError: injected failure in the time integration"
+    assert np.isnan([row[k] for k in METRICS]).all() and row["wall_s"] >= 0
+    rec = json.loads((tmp_path / "case.json").read_text())
+    assert rec["status"] == "failed" and "injected" in rec["message"]
+    log = (tmp_path / "log.txt").read_text()
+    assert "Traceback" in log and "failed after" in log
+
+
+def test_folder_of_another_sweep_is_refused(study, tmp_path):
+    _, out = study
+    with pytest.raises(ScenarioError, match="holds another sweep"):
+        exuhoist.sweep(short_shaft(), grid={"sheave.A0": [0.03]}, t_end=T_END, out_dir=out,
+                       progress=False)
+    (tmp_path / "notes.txt").write_text("mine")
+    with pytest.raises(ScenarioError, match="holds no sweep"):
+        exuhoist.sweep(short_shaft(), grid={"sheave.A0": [0.03]}, t_end=T_END,
+                       out_dir=tmp_path, progress=False, force=True)
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+    # --force replaces another sweep's folder: its cases, results and maps go
+    from exuhoist.studies.sweeps import _prepare_folder
+    other = tmp_path / "other"
+    (other / "cases" / "c001").mkdir(parents=True)
+    (other / "cases" / "c001" / "case.json").write_text('{"status": "ok"}')
+    (other / "results.csv").write_text("case\nc001\n")
+    (other / "sweep.json").write_text('{"hash": "0"}')
+    spec = make_spec(short_shaft(), grid={"sheave.A0": [0.03]}, t_end=T_END)
+    with pytest.raises(ScenarioError, match="--force"):
+        _prepare_folder(other, spec, force=False)
+    _prepare_folder(other, spec, force=True)
+    assert not any((other / "cases").iterdir()) and not (other / "results.csv").exists()
+    assert json.loads((other / "sweep.json").read_text())["hash"] == spec.digest()
+
+
+def test_maps_one_per_metric(study, tmp_path):
+    df, _ = study
+    paths = plot_maps(df, ["sheave.A0", "rbrsd.mu"], tmp_path / "two",
+                      metrics=["peak_conveyance_left_m", "rbrsd_slip_fraction_left"])
+    assert [p.name for p in paths] == ["peak_conveyance_left_m.png",
+                                       "rbrsd_slip_fraction_left.png"]
+    assert all(p.stat().st_size > 5000 for p in paths)
+    one = df[df["rbrsd.mu"] == 0.1]
+    assert plot_maps(one, ["sheave.A0", "rbrsd.mu"], tmp_path / "one",
+                     metrics=["max_swing_in_plane_m"])[0].stat().st_size > 5000
+
+
+def test_keys_that_change_together_are_one_axis():
+    import pandas as pd
+    df = pd.DataFrame({"rbrsd.mu": [0.0, 0.0, 0.1, 0.1],
+                       "balance_rope.Q_b": [1.0, 0.5, 1.0, 0.5],
+                       "balance_rope.Q_c": [2.0, 1.0, 2.0, 1.0], "sheave.k": [2.0] * 4})
+    axes = _axes(df, list(df.columns))
+    assert [a[0] for a in axes] == [["rbrsd.mu"], ["balance_rope.Q_b", "balance_rope.Q_c"]]
+    assert axes[1][1] == [(0.5, 1.0), (1.0, 2.0)]          # numeric values sorted
+
+
+def test_sweep_file_grid_times_cases(tmp_path):
+    """Bare and quoted dotted keys, [[case]] tables combined with every grid point, the
+    scenario file relative to the sweep file, and the errors that name the entry."""
+    short_shaft().to_toml(tmp_path / "shaft.toml")
+    f = tmp_path / "s.toml"
+    f.write_text('scenario = "shaft.toml"\n[run]\nt_end = 0.5\n[grid]\nrbrsd.mu = [0.0, 0.1]\n'
+                 '[[case]]\n"balance_rope.Q_b" = 1.0e5\nbalance_rope.Q_c = 1.0e5\n'
+                 '[[case]]\nbalance_rope.Q_b = 2.0e5\nbalance_rope.Q_c = 2.0e5\n')
+    spec = read_sweep(f)
+    assert spec.backend == "exudyn" and spec.t_end == 0.5
+    cases = expand_cases(spec)
+    assert [(c.id, c.updates) for c in cases] == [
+        ("c001", {"rbrsd.mu": 0.0, "balance_rope.Q_b": 1e5, "balance_rope.Q_c": 1e5}),
+        ("c002", {"rbrsd.mu": 0.0, "balance_rope.Q_b": 2e5, "balance_rope.Q_c": 2e5}),
+        ("c003", {"rbrsd.mu": 0.1, "balance_rope.Q_b": 1e5, "balance_rope.Q_c": 1e5}),
+        ("c004", {"rbrsd.mu": 0.1, "balance_rope.Q_b": 2e5, "balance_rope.Q_c": 2e5})]
+    assert all(c.scenario.geometry.H == 90.0 and c.t_end == 0.5 for c in cases)
+    assert cases[3].scenario.balance_rope.Q_c == 2e5 and cases[3].scenario.rbrsd.mu == 0.1
+    assert read_sweep(f, t_end=0.2).t_end == 0.2
+    cut = expand_cases(read_sweep(f, grid={"rbrsd.mu": [0.2]}, set={"sheave.k": 3.0}))
+    assert [c.updates["rbrsd.mu"] for c in cut] == [0.2, 0.2]
+    assert all(c.scenario.sheave.k == 3.0 and c.scenario.geometry.H == 90.0 for c in cut)
+    f.write_text("[grid]\nrbrsd.mu = 0.1\n")
+    with pytest.raises(ScenarioError, match="expected a non-empty list"):
+        read_sweep(f)
+    f.write_text("[run]\nbackend = 'fortran'\n")
+    with pytest.raises(ScenarioError, match="run.backend"):
+        read_sweep(f)
+    with pytest.raises(ScenarioError, match="also in the grid"):
+        make_spec("paper", grid={"rbrsd.mu": [0.1]}, cases=[{"rbrsd.mu": 0.2}])
+    # a window the time grid refuses is an invalid case, found before anything runs
+    bad = expand_cases(make_spec("paper", grid={"solver.h": [0.01, 0.03]}, t_end=0.3))
+    assert bad[0].scenario is not None and bad[1].scenario is None
+    assert "output.interval" in bad[1].message
+
+
+def test_parse_set_reads_toml_values():
+    assert parse_set(["rbrsd.mu=0.05", "contact.enabled=false", "mesh.mode=auto",
+                      "mesh.element_lengths=[1, 2.5]", 'name="a b"']) == {
+        "rbrsd.mu": 0.05, "contact.enabled": False, "mesh.mode": "auto",
+        "mesh.element_lengths": [1, 2.5], "name": "a b"}
+    with pytest.raises(ScenarioError, match="key=value"):
+        parse_set(["rbrsd.mu"])
+
+
+def test_run_set_rejects_what_the_scenario_rejects(tmp_path, capsys):
+    """``exuhoist run --set`` with an unknown key, a value out of range and a value of the
+    wrong type: exit 2 and, as the one line on stderr, the scenario's own message; nothing
+    runs and no output folder is made."""
+    from exuhoist.cli import main
+    for key, value in (("balance_rope.EJ", "3"), ("rbrsd.mu", "-1"), ("sheave.k", "'two'")):
+        with pytest.raises(ScenarioError) as want:
+            Scenario.paper().with_updates(parse_set([f"{key}={value}"]))
+        code = main(["run", "--set", f"{key}={value}", "--t-end", "0.1", "--out",
+                     str(tmp_path / "run")])
+        assert code == 2
+        assert capsys.readouterr().err.strip() == f"exuhoist: {want.value}"
+        assert not (tmp_path / "run").exists()
+    assert "did you mean 'balance_rope.EI'" in str(
+        pytest.raises(ScenarioError, Scenario.paper().with_updates,
+                      {"balance_rope.EJ": 3}).value)
+
+
+def test_cli_sweep_bad_file_is_one_message(tmp_path, capsys):
+    from exuhoist.cli import main
+    f = tmp_path / "s.toml"
+    f.write_text("[grid]\nbalance_rope.EJ = [1.0]\n[runs]\nt_end = 1\n")
+    assert main(["sweep", str(f), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "'runs'" in err and "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_cli_sweep_killed_and_started_again(tmp_path):
+    """``exuhoist sweep`` on its own LocalCluster: a SIGTERM while the cases run keeps their
+    checkpoints (exit 130); the same command started again continues them (log: "continuing
+    from checkpoint.npz") and writes results.csv and the maps."""
+    import os
+    import signal
+    import time
+    short_shaft().to_toml(tmp_path / "shaft.toml")
+    f = tmp_path / "s.toml"
+    # two cases of about the same cost, long enough that neither ends before both have
+    # written a checkpoint (the kill must find both running)
+    f.write_text('scenario = "shaft.toml"\n[run]\nt_end = 4.0\ncheckpoint_every = 0.25\n'
+                 '[grid]\nrbrsd.mu = [0.05, 0.1]\n')
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "exuhoist.cli", "sweep", str(f), "--out", str(out),
+           "--workers", "2"]
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                         cwd=tmp_path)
+    ck = [out / "cases" / c / "checkpoint.npz" for c in ("c001", "c002")]
+    t0 = time.time()
+    while not all(c.exists() for c in ck):
+        assert p.poll() is None, p.stderr.read().decode(errors="replace")
+        assert time.time() - t0 < 600
+        time.sleep(0.5)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err.decode(errors="replace")
+    assert b"started again" in err
+    r = subprocess.run(cmd, capture_output=True, env=env, cwd=tmp_path, timeout=900)
+    assert r.returncode == 0, r.stderr.decode(errors="replace")
+    assert b"dashboard: http" in r.stderr and b"2/2 cases" in r.stderr
+    df = exuhoist.studies.sweeps.load_results(out)
+    assert df["status"].tolist() == ["ok", "ok"] and np.allclose(df["t_reached_s"], 4.0)
+    for c in ("c001", "c002"):
+        assert "continuing from checkpoint.npz" in (out / "cases" / c / "log.txt").read_text()
+        assert load(out / "cases" / c / "solution.npz").info["resumed_from"] > 0
+    assert (out / "maps" / "max_twist_rate_left_rad_per_s.png").stat().st_size > 5000
