@@ -192,10 +192,11 @@ class ExudynStepper(Stepper):
         wl = rope_coordinates(mbs, items.rope_left)
         wr = rope_coordinates(mbs, items.rope_right)
         phi, rate = twist_in_chart(X, V, br.coupling.psi)        # in the paper's chart
-        row = dict(t=float(t), conv=[wl[-1], wr[-1]], wl=wl, wr=wr, r=X[:, 0:3].copy(), phi=phi,
-                   rate=[rate[0], rate[-1]],
-                   slip=[0.0 if (d is None or d.stick) else 1.0 for d in devs],
-                   torque=[0.0 if d is None else d.friction_torque(mbs, t) for d in devs],
+        row = dict(t=float(t), conveyance=[wl[-1], wr[-1]], hoisting_left=wl, hoisting_right=wr,
+                   r=X[:, 0:3].copy(), phi=phi,
+                   end_twist_rate=[rate[0], rate[-1]],
+                   rbrsd_slip=[0.0 if (d is None or d.stick) else 1.0 for d in devs],
+                   rbrsd_torque=[0.0 if d is None else d.friction_torque(mbs, t) for d in devs],
                    s=(br.coupling.motion.mesh_at(t).node_s if self.moving_mesh
                       else np.asarray(br.node_s, float).copy()))
         ropes = []
@@ -211,14 +212,14 @@ class ExudynStepper(Stepper):
             row["contact"] = items.contact.contact.state(Rc, Vc)
         if self.others:
             Rs = [X[:, 0:3]] + [o[0][:, 0:3] for o in ropes]
-            row["clear"] = set_clearance(Rs) + (set_linking(Rs),)
+            row["clearance"] = set_clearance(Rs) + (set_linking(Rs),)
         Ts, Tc, acc = rope_channels(mbs, items, t, wl, wr)
         if items.hoisting_rope_set is not None:    # ropes per side: each, and the side's sum
-            row["rope_T"] = items.rope_tensions(mbs, t)
-            Ts, Tc = (x.sum(axis=1) for x in row["rope_T"])
-        row.update(T_sheave=Ts, T_conv=Tc, acc_conv=acc,
-                   F_att=attachment_force_vectors(mbs, items),
-                   others=[(o[0][:, 0:3].copy(), o[2], o[3]) for o in ropes])
+            row["rope_tensions"] = items.rope_tensions(mbs, t)
+            Ts, Tc = (x.sum(axis=1) for x in row["rope_tensions"])
+        row.update(sheave_tension=Ts, conveyance_tension=Tc, conveyance_acceleration=acc,
+                   attachment_force=attachment_force_vectors(mbs, items),
+                   other_balance_ropes=[(o[0][:, 0:3].copy(), o[2], o[3]) for o in ropes])
         recorder.append(**row)
 
     def adapt(self, t_target, remesh_due):

@@ -111,21 +111,22 @@ class ReferenceStepper(Stepper):
         q, v = g.q, g.v
         qb = q[iB].reshape(nn, 8)
         phi, rate = twist_in_chart(qb, v[iB].reshape(nn, 8), S.el.psi)   # the paper's chart
-        row = dict(t=g.t, conv=q[S.i_conv].copy(), wl=q[S.iL].copy(), wr=q[S.iR].copy(),
-                   r=qb[:, 0:3].copy(), phi=phi, rate=rate[[0, -1]],
-                   slip=(g.friction_state[:2] != 0).astype(float),      # rope 0's RBRSDs
-                   torque=g.lam_T[:2].copy(), s=S.mesh.node_s.copy())
+        row = dict(t=g.t, conveyance=q[S.i_conv].copy(), hoisting_left=q[S.iL].copy(),
+                   hoisting_right=q[S.iR].copy(),
+                   r=qb[:, 0:3].copy(), phi=phi, end_twist_rate=rate[[0, -1]],
+                   rbrsd_slip=(g.friction_state[:2] != 0).astype(float),      # rope 0's RBRSDs
+                   rbrsd_torque=g.lam_T[:2].copy(), s=S.mesh.node_s.copy())
         if len(self.views) > 1:                  # several balance ropes: ropes 1..N-1
-            row["others"], row["clear"] = S.rope_set_row(q, v)
+            row["other_balance_ropes"], row["clearance"] = S.rope_set_row(q, v)
             if S.contact is not None:
                 row["contact"] = S.contact_state(q, v)
         elif S.contact is not None:
             row["contact"] = S.contact.state(qb[:, 0:3], v[iB].reshape(nn, 8)[:, 0:3])
         Ts, Tc, acc, F = rope_channels(S, g)
         if hasattr(S, "rope_tensions"):          # separate ropes: each, and the side's sum
-            row["rope_T"] = S.rope_tensions(g.q, g.v, g.t)
-            Ts, Tc = (x.sum(axis=1) for x in row["rope_T"])
-        row.update(T_sheave=Ts, T_conv=Tc, acc_conv=acc, F_att=F)
+            row["rope_tensions"] = S.rope_tensions(g.q, g.v, g.t)
+            Ts, Tc = (x.sum(axis=1) for x in row["rope_tensions"])
+        row.update(sheave_tension=Ts, conveyance_tension=Tc, conveyance_acceleration=acc, attachment_force=F)
         recorder.append(**row)
 
     def adapt(self, t, remesh_due):

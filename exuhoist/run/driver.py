@@ -264,11 +264,14 @@ _TENSION_CHANNELS = ("sheave_tension", "conveyance_tension", "conveyance_acceler
 #: material coordinates s (n,); contact state; sheave / conveyance tensions (2,), conveyance
 #: accelerations (2,), attachment forces (2, 3); per-rope hoisting-rope tensions (2, 2, N);
 #: the other balance ropes of a set (list of (r, phi, s)); the set's clearance rows
-CHANNELS = ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s", "contact",
-            "T_sheave", "T_conv", "acc_conv", "F_att", "rope_T", "others", "clear")
+CHANNELS = ("t", "conveyance", "hoisting_left", "hoisting_right", "r", "phi", "end_twist_rate",
+            "rbrsd_slip", "rbrsd_torque", "s", "contact", "sheave_tension",
+            "conveyance_tension", "conveyance_acceleration", "attachment_force", "rope_tensions",
+            "other_balance_ropes", "clearance")
 #: the channels every output has (the others only where the model has them)
-_REQUIRED = ("t", "conv", "wl", "wr", "r", "phi", "rate", "slip", "torque", "s", "T_sheave",
-             "T_conv", "acc_conv", "F_att")
+_REQUIRED = ("t", "conveyance", "hoisting_left", "hoisting_right", "r", "phi", "end_twist_rate",
+             "rbrsd_slip", "rbrsd_torque", "s", "sheave_tension", "conveyance_tension",
+             "conveyance_acceleration", "attachment_force")
 
 
 class Recorder:
@@ -278,7 +281,7 @@ class Recorder:
     node material coordinates at the start (balance_rope.s while no remesh changed them);
     static: the static BalanceRopeState (or None); trip: the stored Trip or a function that
     makes it (called once, at the first Solution); other_ropes: (node_s, n_nodes) of the other
-    balance ropes of a set (their rows in the "others" channel)."""
+    balance ropes of a set (their rows in the "other_balance_ropes" channel)."""
 
     def __init__(self, scenario, backend, node_s, *, static=None, trip=None, other_ropes=()):
         self.scenario, self.backend = scenario, backend
@@ -312,29 +315,32 @@ class Recorder:
         chart (``charts``: records.ChartSwitch) and clearance entries of those outputs."""
         R = {key: v[:n] for key, v in self.rows.items()}
         nn = self.n_nodes
-        others = [BalanceRopeHistory(node_s_history([row[j][2] for row in R["others"]], s),
-                                     np.array([row[j][0] for row in R["others"]]
+        rows_o = R["other_balance_ropes"]
+        others = [BalanceRopeHistory(node_s_history([row[j][2] for row in rows_o], s),
+                                     np.array([row[j][0] for row in rows_o]
                                               ).reshape(-1, m, 3),
-                                     np.array([row[j][1] for row in R["others"]]).reshape(-1, m))
+                                     np.array([row[j][1] for row in rows_o]).reshape(-1, m))
                   for j, (s, m) in enumerate(self.other_ropes)]
         return Solution(scenario=self.scenario, t=np.array(R["t"]),
-                        conveyance=np.array(R["conv"]),
+                        conveyance=np.array(R["conveyance"]),
                         balance_rope=BalanceRopeHistory(node_s_history(R["s"], self.node_s),
                                                         np.array(R["r"]).reshape(-1, nn, 3),
                                                         np.array(R["phi"]).reshape(-1, nn)),
-                        end_twist_rate=np.array(R["rate"]).reshape(-1, 2),
-                        rbrsd_slip=np.array(R["slip"]).reshape(-1, 2),
-                        rbrsd_torque=np.array(R["torque"]).reshape(-1, 2),
-                        hoisting_left=np.array(R["wl"]), hoisting_right=np.array(R["wr"]),
+                        end_twist_rate=np.array(R["end_twist_rate"]).reshape(-1, 2),
+                        rbrsd_slip=np.array(R["rbrsd_slip"]).reshape(-1, 2),
+                        rbrsd_torque=np.array(R["rbrsd_torque"]).reshape(-1, 2),
+                        hoisting_left=np.array(R["hoisting_left"]),
+                        hoisting_right=np.array(R["hoisting_right"]),
                         backend=self.backend,
                         info=dict(info, **contact_info(R["contact"]), **chart_info(charts),
-                                  **clearance_info(R["clear"])),
+                                  **clearance_info(R["clearance"])),
                         static=self.static,
-                        sheave_tension=np.array(R["T_sheave"]).reshape(-1, 2),
-                        conveyance_tension=np.array(R["T_conv"]).reshape(-1, 2),
-                        conveyance_acceleration=np.array(R["acc_conv"]).reshape(-1, 2),
-                        attachment_force=np.array(R["F_att"]).reshape(-1, 2, 3),
-                        **rope_tension_channels(R["rope_T"]),
+                        sheave_tension=np.array(R["sheave_tension"]).reshape(-1, 2),
+                        conveyance_tension=np.array(R["conveyance_tension"]).reshape(-1, 2),
+                        conveyance_acceleration=np.array(
+                            R["conveyance_acceleration"]).reshape(-1, 2),
+                        attachment_force=np.array(R["attachment_force"]).reshape(-1, 2, 3),
+                        **rope_tension_channels(R["rope_tensions"]),
                         trip=self.trip, other_balance_ropes=others)
 
     def restore(self, sol, with_contact):
@@ -343,21 +349,20 @@ class Recorder:
         file written without contact records). Tension channels a file lacks get NaN rows."""
         nt = sol.t.size
         s = np.asarray(sol.balance_rope.s, float)
-        rows = {"t": list(map(float, sol.t)), "conv": list(sol.conveyance),
-                "wl": list(sol.hoisting_left), "wr": list(sol.hoisting_right),
+        rows = {"t": list(map(float, sol.t)), "conveyance": list(sol.conveyance),
+                "hoisting_left": list(sol.hoisting_left),
+                "hoisting_right": list(sol.hoisting_right),
                 "r": list(sol.balance_rope.r), "phi": list(sol.balance_rope.phi),
-                "rate": list(sol.end_twist_rate), "slip": list(sol.rbrsd_slip),
-                "torque": list(sol.rbrsd_torque),
+                "end_twist_rate": list(sol.end_twist_rate), "rbrsd_slip": list(sol.rbrsd_slip),
+                "rbrsd_torque": list(sol.rbrsd_torque),
                 "s": list(s) if s.ndim == 2 else [s.copy() for _ in range(nt)]}
-        for key, name, shape in (("T_sheave", "sheave_tension", (2,)),
-                                 ("T_conv", "conveyance_tension", (2,)),
-                                 ("acc_conv", "conveyance_acceleration", (2,)),
-                                 ("F_att", "attachment_force", (2, 3))):
+        for name, shape in (("sheave_tension", (2,)), ("conveyance_tension", (2,)),
+                            ("conveyance_acceleration", (2,)), ("attachment_force", (2, 3))):
             v = getattr(sol, name, None)
-            rows[key] = list(v) if v is not None else [np.full(shape, np.nan) for _ in range(nt)]
-        rows["others"] = [[] for _ in range(nt)]
-        rows["clear"] = []
-        rows["rope_T"] = []
+            rows[name] = list(v) if v is not None else [np.full(shape, np.nan) for _ in range(nt)]
+        rows["other_balance_ropes"] = [[] for _ in range(nt)]
+        rows["clearance"] = []
+        rows["rope_tensions"] = []
         inf = sol.info
         if "contact_count" in inf:
             rows["contact"] = [tuple(r) for r in zip(inf["contact_count"], inf["contact_overlap"],

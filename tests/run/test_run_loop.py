@@ -48,10 +48,12 @@ class Oscillator(Stepper):
 
     def record(self, t, recorder):
         z2 = np.zeros(2)
-        recorder.append(t=t, conv=[self.x, self.v], wl=np.array([self.x]),
-                        wr=np.array([self.v]), r=np.full((3, 3), self.x), phi=np.zeros(3),
-                        rate=z2, slip=z2, torque=z2, s=NODE_S.copy(), T_sheave=z2, T_conv=z2,
-                        acc_conv=np.array([-self.x, -self.x]), F_att=np.zeros((2, 3)))
+        recorder.append(t=t, conveyance=[self.x, self.v], hoisting_left=np.array([self.x]),
+                        hoisting_right=np.array([self.v]), r=np.full((3, 3), self.x),
+                        phi=np.zeros(3), end_twist_rate=z2, rbrsd_slip=z2, rbrsd_torque=z2,
+                        s=NODE_S.copy(), sheave_tension=z2, conveyance_tension=z2,
+                        conveyance_acceleration=np.array([-self.x, -self.x]),
+                        attachment_force=np.zeros((2, 3)))
 
     def adapt(self, t, remesh_due):
         out = []

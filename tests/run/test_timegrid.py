@@ -71,7 +71,7 @@ def test_plugin_off_grid_end_time_runs_the_grid(paper_static):
 def test_reference_off_grid_end_time_runs_the_grid():
     """The NumPy backend: the same grid (a small scenario, 0.1 s)."""
     from exuhoist.reference.run import simulate
-    from tests.test_reference_system import small
+    from cases import small
     sc = small()
     ref = simulate(sc, 0.1, progress=False, output_interval=0.05)
     with pytest.warns(TimeGridWarning):
