@@ -625,7 +625,12 @@ def main(argv=None) -> int:
     validation_run.add_arguments(a)
     a.set_defaults(func=cmd_validate)
     args = p.parse_args(argv)
-    as_command = argv is None
+    return _run_command(args, as_command=argv is None)
+
+
+def _run_command(args, as_command) -> int:
+    """Run the parsed command; map the errors a user can cause to one line and an exit code
+    (2 bad input, 3 not built, 4 no static equilibrium, 130 interrupted, 141 broken pipe)."""
     with _interrupts() as interrupted:
         try:
             return args.func(args)

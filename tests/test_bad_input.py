@@ -384,7 +384,7 @@ def _fake_solution(sc, backend="exudyn", nt=5, nn=4):
 def test_damaged_checkpoints_are_one_line(tmp_path, capsys):
     """--resume on a checkpoint that is empty, truncated or lacks its metadata: one line, exit 2
     (read before any static solve)."""
-    pytest.importorskip("exudyn")
+    import exudyn  # noqa: F401  (a required dependency)
     _fake_solution(PAPER).save(tmp_path / "solution.partial.npz")
     good = tmp_path / "good.npz"
     np.savez_compressed(good, meta_json=np.array(json.dumps({"t_end": 1.0})), t=np.array(0.2),

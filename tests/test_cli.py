@@ -53,7 +53,7 @@ def test_run_short_trip_end_to_end(tmp_path):
     import json
     import numpy as np
     import pytest
-    pytest.importorskip("exudyn")
+    import exudyn  # noqa: F401  (a required dependency)
     from exuhoist.results.solution import load
     out = tmp_path / "run"
     r = run("run", "--t-end", "0.5", "--out", str(out))

@@ -1,7 +1,7 @@
 """The public names a user's Exudyn script imports resolve to the objects that implement them."""
 import pytest
 
-pytest.importorskip("exudyn")
+import exudyn  # noqa: F401  (a required dependency)
 
 
 def test_plugin_exports_the_builders():

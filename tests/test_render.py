@@ -7,8 +7,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
-PIL = pytest.importorskip("PIL.Image")
+import exudyn as exu
+from PIL import Image as PIL  # noqa: N812
 
 from exuhoist import Scenario  # noqa: E402
 from exuhoist.render import (Replay, frame_indices, lateral_displacement,  # noqa: E402

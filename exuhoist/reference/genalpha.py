@@ -421,6 +421,46 @@ class GeneralizedAlpha:
         self.stats["factorizations"] += 1
         return spla.splu(KKT), P
 
+    def _predict(self, h):
+        """The step's predictor (acc_{n+1} = acc_n) from the state at t_n: (a_n, acc_n, acc,
+        q, v). Elements stuck at t_n have zero exact acceleration, so the algorithmic memory
+        in those directions is removed (a_n, acc_n projected on W_h a = 0); otherwise the
+        slip->stick jump rings on in a_n and pollutes lambda_T."""
+        am, af, gam, bet = self.params
+        fr = self.friction
+        a_n, acc_n = self.a, self.acc
+        if fr is not None and np.any(self.friction_state == STICK):
+            Wh0 = fr.W[np.flatnonzero(self.friction_state == STICK)]
+            WW = (Wh0 @ Wh0.T).toarray()
+            proj = lambda x: x - Wh0.T @ np.linalg.solve(WW, Wh0 @ x)
+            a_n, acc_n = proj(a_n), proj(acc_n)
+        acc = acc_n.copy()
+        a1 = ((1 - af) * acc + af * acc_n - am * a_n) / (1 - am)
+        q = self.q + h * self.v + h * h * ((0.5 - bet) * a_n + bet * a1)
+        v = self.v + h * ((1 - gam) * a_n + gam * a1)
+        return a_n, acc_n, acc, q, v
+
+    def _friction_update(self, q, v, lamT, state, bound, anchor):
+        """The stick/slip states of the iterate (semismooth Coulomb, MODEL.md s.5):
+        (changed, lam_T, states, stick and held indices, their rows W_s / W_h, the stick
+        rates w_s and the held drifts w_h). A slipping element whose rate crosses zero within
+        the step sticks first: the reversal (if the holding torque exceeds T_FT) is decided at
+        the next step with the memory-free holding torque, not with the stopping impulse."""
+        fr = self.friction
+        w = fr.rates(v)
+        new_state, lam_slip = classify(lamT, w, self._r, bound)
+        flip = (self.friction_state != STICK) & (new_state == -self.friction_state)
+        new_state[flip & (bound > 0)] = STICK
+        changed = active_set_changed(state, new_state, bound)
+        lamT = np.where(new_state != STICK, lam_slip, lamT)
+        stick = new_state == STICK
+        stick_idx = np.flatnonzero(stick)
+        held_idx = np.flatnonzero(stick & (self.friction_state == STICK))
+        Ws, Wh = fr.W[stick_idx], fr.W[held_idx]
+        ws = w[stick_idx]
+        wh = (fr.W @ q)[held_idx] - anchor[held_idx]
+        return changed, lamT, new_state, stick_idx, held_idx, Ws, Wh, ws, wh
+
     def _attempt(self, h):
         am, af, gam, bet = self.params
         opt = self.newton
@@ -429,20 +469,7 @@ class GeneralizedAlpha:
         t1 = self.t + h
         bp = h * h * bet * (1 - af) / (1 - am)
         cv = gam / (h * bet)
-        a_n, acc_n = self.a, self.acc
-        if fr is not None and np.any(self.friction_state == STICK):
-            # elements stuck at t_n: their exact acceleration is zero, so remove the
-            # algorithmic memory in those directions (a_n, acc_n projected on W_h a = 0);
-            # otherwise the slip->stick jump rings on in a_n and pollutes lambda_T.
-            Wh0 = fr.W[np.flatnonzero(self.friction_state == STICK)]
-            WW = (Wh0 @ Wh0.T).toarray()
-            proj = lambda x: x - Wh0.T @ np.linalg.solve(WW, Wh0 @ x)
-            a_n, acc_n = proj(a_n), proj(acc_n)
-        # predictor: acc_{n+1} = acc_n
-        acc = acc_n.copy()
-        a1 = ((1 - af) * acc + af * acc_n - am * a_n) / (1 - am)
-        q = self.q + h * self.v + h * h * ((0.5 - bet) * a_n + bet * a1)
-        v = self.v + h * ((1 - gam) * a_n + gam * a1)
+        a_n, acc_n, acc, q, v = self._predict(h)
         lam = self.lam.copy()
         lamT = self.lam_T.copy()
         state = self.friction_state.copy()
@@ -464,24 +491,9 @@ class GeneralizedAlpha:
             g = self._g(q, t1)
             G = self._G(q, t1, m)
             changed = False
-            parts_extra = []
             if fr is not None:
-                w = fr.rates(v)
-                new_state, lam_slip = classify(lamT, w, self._r, bound)
-                # a slipping element whose rate crosses zero within the step sticks first:
-                # the reversal (if the holding torque exceeds T_FT) is decided at the next
-                # step with the memory-free holding torque, not with the stopping impulse
-                flip = (self.friction_state != STICK) & (new_state == -self.friction_state)
-                new_state[flip & (bound > 0)] = STICK
-                changed = active_set_changed(state, new_state, bound)
-                lamT = np.where(new_state != STICK, lam_slip, lamT)
-                state = new_state
-                stick = state == STICK
-                stick_idx = np.flatnonzero(stick)
-                held_idx = np.flatnonzero(stick & (self.friction_state == STICK))
-                Ws, Wh = fr.W[stick_idx], fr.W[held_idx]
-                ws = w[stick_idx]
-                wh = (fr.W @ q)[held_idx] - anchor[held_idx]
+                (changed, lamT, state, stick_idx, held_idx, Ws, Wh, ws,
+                 wh) = self._friction_update(q, v, lamT, state, bound, anchor)
             else:
                 ws = wh = np.zeros(0)
             rq = M @ acc + f

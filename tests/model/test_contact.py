@@ -105,7 +105,7 @@ def test_broad_phase_refreshes_when_the_rope_moves():
     assert np.isclose(c.stats["max_overlap"], 0.01)
 
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu
 
 
 def test_exudyn_item_callbacks_match_the_kernel():

@@ -112,7 +112,7 @@ def test_forces_and_jacobians_with_contact_across_ropes(small_static):
         assert np.abs(C0[:, j].toarray().ravel() - fd_v).max() <= 1e-6 * max(abs(C0).max(), 1.0), j
 
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu
 
 
 def _differences(e, r):

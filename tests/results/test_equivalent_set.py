@@ -83,7 +83,7 @@ def test_mirrored_ropes_meet_on_their_mid_plane():
     assert np.allclose(r1[..., 2], -sol.balance_rope.r[..., 2])
 
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu
 
 #: the small hoist (40 m between the attachments, 27 balance-rope elements)
 from cases import SMALL  # noqa: E402  (the small hoist of the reference's tests)

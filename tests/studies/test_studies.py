@@ -2,9 +2,9 @@
 
 The truths: a case of a sweep is the run ``exuhoist.simulate`` makes of the same scenario
 (same outputs, bit for bit, on the same machine); a case continued from its checkpoint
-agrees with the uninterrupted run within the restart's accuracy (tests/plugin/test_resume.py: the
-solver restart with consistent accelerations changes the conveyance by < 1e-5 of its range
-and the end twist rates by < 1 % of their peak); an invalid case carries the scenario's own
+agrees with the uninterrupted run to the resume's measured accuracy (tests/plugin/test_resume.py:
+on the moving mesh a resumed run repeats the uninterrupted one to about 3e-10, checked at 1e-8
+of each channel's range); an invalid case carries the scenario's own
 message. One LocalCluster of 2 workers serves the module. The hoist is a 90 m shaft (66
 balance-rope elements, Exudyn backend): its static solve and a 0.3 s window cost a few
 seconds, where the paper hoist's static solve alone costs 10-30 s.
@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("distributed")
-pytest.importorskip("pandas")
-pytest.importorskip("exudyn")
+import distributed  # noqa: F401  (a required dependency)
+import pandas  # noqa: F401  (a required dependency)
+import exudyn  # noqa: F401  (a required dependency)
 
 import exuhoist  # noqa: E402
 from exuhoist.model.scenario import Scenario, ScenarioError  # noqa: E402
@@ -152,10 +152,10 @@ def test_second_start_skips_finished_and_resumes_partial(study, partial_run, cli
     a, b = df0.iloc[0], df2.iloc[0]
     for side in ("left", "right"):
         rng = np.ptp(partial_run[0].conveyance[:, 0 if side == "left" else 1])
-        assert abs(a[f"peak_conveyance_{side}_m"] - b[f"peak_conveyance_{side}_m"]) < 1e-4 * rng
+        assert abs(a[f"peak_conveyance_{side}_m"] - b[f"peak_conveyance_{side}_m"]) < 1e-8 * rng
         peak = a[f"max_twist_rate_{side}_rad_per_s"]
-        assert abs(peak - b[f"max_twist_rate_{side}_rad_per_s"]) <= 0.01 * peak
-    assert abs(a["max_swing_in_plane_m"] - b["max_swing_in_plane_m"]) < 1e-4
+        assert abs(peak - b[f"max_twist_rate_{side}_rad_per_s"]) <= 1e-8 * peak
+    assert abs(a["max_swing_in_plane_m"] - b["max_swing_in_plane_m"]) < 1e-8
 
 
 def test_rejected_value_is_invalid_and_the_rest_runs(client, tmp_path):

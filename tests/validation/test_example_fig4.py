@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu
 
 from exuhoist.plugin.initial_conditions import (InconsistentStartWarning,  # noqa: E402
                                                  check_consistent_start)
