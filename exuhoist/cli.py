@@ -526,6 +526,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="exuhoist", description="Friction (Koepe) hoist with a round "
                                 "balance rope: statics and trip dynamics on Exudyn (and a NumPy "
                                 "reference). SCENARIO is a TOML file; without it: the paper's case.")
+    from . import __version__
+    p.add_argument("--version", action="version", version=f"exuhoist {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     a = sub.add_parser("info", help="summary of a scenario: DOFs, mesh, trip, parameter sources")
     a.add_argument("scenario", nargs="?")

@@ -3,8 +3,30 @@ add_hoisting_rope, add_rbrsd), its static solve, simulate() and solve_dynamic() 
 solver on an mbs composed with them); the balance rope's energy on a running mbs.
 Names are imported on first use, so that ``import exuhoist.plugin`` stays light."""
 from importlib import import_module
+from importlib.metadata import PackageNotFoundError, version
 
-from .energy import BalanceRopeEnergy, balance_rope_energy
+#: the Exudyn releases the plugin is written and tested against (pyproject.toml: >=1.13,<2)
+EXUDYN_RANGE = ((1, 13), (2, 0))
+
+
+def _check_exudyn():
+    """ImportError naming the installed and the supported Exudyn when it is outside
+    EXUDYN_RANGE (the plugin relies on 1.13's item and solver names)."""
+    try:
+        found = version("exudyn")
+    except PackageNotFoundError:
+        raise ImportError("exuhoist's Exudyn backend needs Exudyn >= 1.13, < 2: pip install "
+                          "'exudyn>=1.13,<2'") from None
+    parts = tuple(int(x) for x in found.split(".")[:2] if x.isdigit())
+    lo, hi = EXUDYN_RANGE
+    if not lo <= parts < hi:
+        raise ImportError(f"exuhoist's Exudyn backend supports Exudyn >= 1.13, < 2; Exudyn "
+                          f"{found} is installed: pip install 'exudyn>=1.13,<2'")
+
+
+_check_exudyn()
+
+from .energy import BalanceRopeEnergy, balance_rope_energy  # noqa: E402
 
 _LAZY = {
     "add_hoist": "hoist", "HoistItems": "hoist",
