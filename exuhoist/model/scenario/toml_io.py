@@ -1,0 +1,118 @@
+"""Scenario files: reading one (every reading problem a ScenarioError, the files it names
+relative to itself made absolute) and writing a scenario's dict as TOML text."""
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+from ...errors import ScenarioError
+from .messages import _short
+from .sections import SECTIONS
+
+
+def _read_toml(path) -> dict:
+    """The parsed TOML of a scenario file; every reading problem as one ScenarioError."""
+    if not isinstance(path, (str, Path)) and not hasattr(path, "__fspath__"):
+        raise ScenarioError(f"from_toml expects the path of a TOML file, got {_short(path)}")
+    path = Path(path)
+    try:
+        is_dir, exists = path.is_dir(), path.exists()
+    except (OSError, ValueError) as exc:          # e.g. a NUL character in the path
+        raise ScenarioError(f"scenario file {str(path)!r}: not a usable path ({exc})") from None
+    if is_dir:
+        raise ScenarioError(f"scenario {str(path)!r} is a folder, not a TOML file")
+    if not exists:
+        raise ScenarioError(f"scenario file {str(path)!r} does not exist")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"cannot read the scenario file {str(path)!r}: "
+                            f"{exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8-sig")            # a byte-order mark is skipped
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a UTF-8 text file (byte {exc.start}: "
+                            f"{raw[exc.start:exc.start + 1]!r}); save it as UTF-8") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{path}: not a scenario: its arrays or tables nest too deeply "
+                            f"(a scenario has one level of tables)") from None
+
+
+def _read_scenario_toml(path) -> dict:
+    """The parsed TOML of a scenario file (:func:`_read_toml`) with the files it names
+    relative to itself, a balance-rope construction file and a trip table, made absolute."""
+    data = _read_toml(path)
+    path = Path(path)
+    br = data.get("balance_rope")
+    if isinstance(br, dict) and isinstance(br.get("construction"), str):
+        br["construction"] = _construction_path(br["construction"], path.parent)
+    table = data.get("trip", {}).get("table") if isinstance(data.get("trip"), dict) else None
+    if isinstance(table, str) and table and not Path(table).is_absolute():
+        data["trip"]["table"] = str((path.parent / table).resolve())   # next to the file
+    return data
+
+
+def _construction_path(c: str, base: Path) -> str:
+    """A construction file named relative to a scenario file, made absolute (catalogue names
+    and other paths are left as they are)."""
+    from ..ropes import _catalogue_tables
+    p = Path(c).expanduser()
+    if c in _catalogue_tables() or p.is_absolute() or not (base / p).is_file():
+        return c
+    return str((base / p).resolve())
+
+
+_TOML_ESCAPES = {"\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r", '"': '\\"',
+                 "\\": "\\\\"}
+
+
+def _toml_string(v: str) -> str:
+    """A TOML basic string: quote, backslash and the control characters U+0000-U+001F and
+    U+007F escaped (TOML 1.0 "String"; the short escapes where TOML has one, else \\uXXXX)."""
+    out = []
+    for ch in v:
+        if ch in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
+def _toml_value(v) -> str:
+    """One value as TOML: a bool, number, string, array or inline table."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(float(v))
+    if isinstance(v, str):
+        return _toml_string(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(f"cannot write {v!r} to TOML")
+
+
+def _toml_text(data: dict) -> str:
+    """The TOML text of a scenario's ``to_dict``: the top-level fields, then one table per
+    section; an optional inline table that is None (the default) is left out."""
+    lines = ["# exuhoist scenario (units SI; see `exuhoist info` for where defaults come from)"]
+    for k, v in data.items():
+        if k not in SECTIONS:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for k, v in data.items():
+        if k in SECTIONS:
+            lines.append(f"\n[{k}]")
+            for name, value in v.items():
+                if value is None:
+                    continue                    # an optional table left out (default)
+                lines.append(f"{name} = {_toml_value(value)}")
+    return "\n".join(lines) + "\n"
