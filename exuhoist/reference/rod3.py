@@ -100,12 +100,6 @@ class HoistingRope:
     top_dof = 0
     """Sheave node: the caller imposes q[0] = e(t) (Eq. 17), e.g. via :meth:`constrained`."""
 
-    @property
-    def conveyance_dof(self) -> int:
-        """Last node, w(l) = q_C. With end_mass = 0 the caller couples the conveyance by the
-        constraint q[2n] = q_C (its own M_C (q_C'' + a) = M_C g + reaction)."""
-        return 2 * self.n
-
     def node_positions(self, l):
         """x_j = j l / (2n), j = 0..2n."""
         return np.linspace(0.0, l, self.ndof)

@@ -152,12 +152,6 @@ class BalanceRopeSetSystem(HoistSystem):
         for k in (range(self.n_ropes) if rope is None else [rope]):
             self.els[k].set_chart(psi)
 
-    def restore_meshes(self, meshes):
-        """Give every rope back its mesh of ``meshes`` (the start of a run)."""
-        for k, m in enumerate(meshes):
-            if self.meshes[k] is not m:
-                self.set_balance_rope_mesh(m, rope=k)
-
     # ------------------------------------------------------------------ constraints
     def _c(self, t, order=0):
         """c(t) of g = B x - c(t) (order 0), c_dot (1) or c_ddot (2): system.py's rows of the
@@ -313,16 +307,3 @@ class BalanceRopeSetSystem(HoistSystem):
     def contact_state(self, q, v):
         """contact.RopeContact.state over all ropes' nodes."""
         return self.contact.state(*self._contact_nodes(q, v))
-
-    def other_rope_histories(self, rows, meshes0):
-        """BalanceRopeHistory of ropes 1..N-1 from the per-output rows of rope_set_row."""
-        from ..results.records import node_s_history
-        from ..results.solution import BalanceRopeHistory
-        out = []
-        for j in range(self.n_ropes - 1):
-            nn = self.els[j + 1].n_nodes
-            out.append(BalanceRopeHistory(
-                node_s_history([row[j][2] for row in rows], meshes0[j + 1].node_s),
-                np.array([row[j][0] for row in rows]).reshape(-1, nn, 3),
-                np.array([row[j][1] for row in rows]).reshape(-1, nn)))
-        return out
