@@ -5,7 +5,7 @@
         [--case pinned|trip] [--mass-update iteration|step|constant]
 
 Both models: the paper's Table 2 mesh (421 elements), hanging in their own static U-loop
-(plain: cable.solve_static_u_loop; full: plugin.static.solve_static, mu = 0.1, ends slipping
+(plain: plain_cable.solve_static_u_loop; full: plugin.static.solve_static, mu = 0.1, ends slipping
 statically), end positions pinned (--case trip: the ends follow the trip start, a = 0.75 m/s^2,
 Jacobian every step); the full rope's end twists are held at their static values
 (stuck ends, CoordinateConstraints). Kelvin-Voigt damping zeta_B = 0.005 s in both. A lateral
@@ -25,11 +25,12 @@ import exudyn as exu
 import exudyn.itemInterface as eii
 
 from exuhoist.model.mesh import balance_rope_mesh
+from exuhoist.model.section import RopeSection
 from exuhoist.plugin.balance_rope import add_balance_rope
-from exuhoist.plugin.cable import (add_cable, attach_cable_end, dynamic_settings, pin_end,
-                                   solve_static_u_loop)
+from exuhoist.plugin.cable import add_cable, attach_cable_end, dynamic_settings, pin_end
 from exuhoist.plugin.static import solve_static
 from exuhoist.model.scenario import Scenario
+from plain_cable import solve_static_u_loop
 
 
 def lateral_force(mbs, node, F):
@@ -70,15 +71,13 @@ def build_plain(sc, F, case="pinned"):
 
 
 def build_full(sc, F, jacobian_format="csr", mass_update="iteration", case="pinned"):
-    br = sc.balance_rope
     mesh = balance_rope_mesh(sc)
     sol, ssys = solve_static(sc, return_system=True)
     X = ssys.coordinates()                       # phi_0 = 0 gauge (equilibrium state)
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    items = add_balance_rope(mbs, mesh.element_lengths, br.Q_a, br.Q_b, br.Q_c, br.Q_d, br.EI,
-                             br.rho, br.J_m, br.zeta_B, sc.g, X, jacobian_format=jacobian_format,
-                             mass_update=mass_update,
+    items = add_balance_rope(mbs, mesh.element_lengths, RopeSection.from_scenario(sc), X,
+                             g=sc.g, jacobian_format=jacobian_format, mass_update=mass_update,
                              show=False)
     fix_ends(mbs, items.cable, X[0, 0:3], X[-1, 0:3], case)
     gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))

@@ -4,9 +4,9 @@ sparse jacobian.  Prints wall seconds per simulated second, measured in this run
 
     python benchmarks/bench_cable.py [--t-end 5] [--h 0.01]
 
-Setup: the paper's Table 2 mesh hanging in its static U-loop (plugin.cable recipe), ends pinned,
-a lateral (Z) force 50 N sin(2 pi 0.4 t) at the lowest node to keep Newton busy; generalized
-alpha, rho_inf = 0.8, modified Newton, EigenSparse.
+Setup: the paper's Table 2 mesh hanging in its static U-loop (plain_cable.solve_static_u_loop),
+ends pinned, a lateral (Z) force 50 N sin(2 pi 0.4 t) at the lowest node to keep Newton busy;
+generalized alpha, rho_inf = 0.8, modified Newton, EigenSparse.
 The dummy torsion object: one NodeGenericODE2 with (phi, phi') for all 422 nodes, and ONE
 ObjectGenericODE2 over [422 cable nodes, torsion node] (3376 coordinates = the paper's count);
 energy per length 1/2 Q_d tau^2 + Q_bc eps tau with eps = (r'.r'-1)/2 minus its value in the
@@ -23,8 +23,8 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
-from exuhoist.plugin.cable import (add_cable, attach_cable_end, dynamic_settings, paper_element_lengths, pin_end,
-                                   solve_static_u_loop)
+from exuhoist.plugin.cable import add_cable, attach_cable_end, dynamic_settings, pin_end
+from plain_cable import paper_element_lengths, solve_static_u_loop
 
 
 def build_plain(static, le, case="trip", rho=6.42, EA=1.097e8, EI=52.12, damping=0.0,

@@ -1,8 +1,8 @@
 """Milliseconds per call of the torsion object's callbacks on the paper case (Table 2 mesh,
 421 elements, 5 Gauss points) in its static U-loop with a moving state: the compiled path
-(plugin/torsion_kernel.py, numba), the NumPy evaluation of the same closed forms (the fallback
-without numba, ``TorsionCoupling.use_kernel = False``) and, for the Jacobian, the two test
-oracles of plugin/torsion_oracles.py (complex steps, analytic Hessians of kinematics.py).
+(plugin/torsion_kernel.py, numba) and the test oracles of tests/oracles/torsion.py (the NumPy
+evaluation of the same closed forms; for the Jacobian also complex steps and the analytic
+Hessians of kinematics.py).
 
     python benchmarks/bench_torsion_kernel.py [--repeat 20] [--speed 6] [--no-cold]
 
@@ -28,9 +28,10 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)            # the working tree, not an installed copy
+sys.path.insert(1, os.path.join(ROOT, "tests"))     # the tests' oracles
 
 from exuhoist.plugin import torsion_kernel as tk  # noqa: E402
-from exuhoist.plugin import torsion_oracles as oracles  # noqa: E402
+from oracles import torsion as oracles  # noqa: E402
 from exuhoist.plugin.run import build_hoist  # noqa: E402
 from exuhoist.model.scenario import Scenario  # noqa: E402
 
@@ -92,8 +93,6 @@ def main():
     ap.add_argument("--speed", type=float, default=6.0)
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-compile subprocess")
     a = ap.parse_args()
-    if not tk.AVAILABLE:
-        sys.exit("numba is not installed: pip install numba")
     t0 = time.perf_counter()
     SC, mbs, items = build_hoist(Scenario.paper())
     br = items.balance_rope
@@ -126,30 +125,28 @@ def main():
                                      text=True, check=True).stdout.strip()
                 print(f"  subprocess, {label} [s]: {out}")
 
-    # ---- the compiled and the NumPy callbacks agree (same state as timed)
+    # ---- the compiled path and the NumPy oracle agree (same state as timed)
     ql, qtl = list(q), list(qt)
-    for label, vl in (("moving", qtl), ("static", list(np.zeros_like(qt)))):
-        res = []
-        for use_kernel in (True, False):
-            tc.use_kernel = use_kernel
-            res.append((tc.uf_jacobian(mbs, 0.0, 0, ql, vl, fK, fD).toarray(),
-                        tc.uf_force(mbs, 0.0, 0, ql, vl)))
-        tc.use_kernel = True
-        print(f"compiled vs NumPy, {label}: Jacobian rel. err "
-              f"{relerr(res[0][0], res[1][0]):.1e}, force rel. err {relerr(res[0][1], res[1][1]):.1e}")
+    for label, va in (("moving", qt), ("static", np.zeros_like(qt))):
+        Jk = tk.coupling_jacobian(ops, x, va, fK, fD, csr_data=True)
+        Jn = ops.assemble(oracles.numpy_jacobians(ops, x, va, (fK, fD)))
+        fk, fn = tk.coupling_force(ops, x, va), oracles.numpy_force(ops, x, va)
+        print(f"compiled vs NumPy oracle, {label}: Jacobian rel. err {relerr(Jk, Jn):.1e}, "
+              f"force rel. err {relerr(fk, fn):.1e}")
 
     # ---- timings
     rows = []
     R = a.repeat
     for state, vl, va in (("moving", qtl, qt), ("static", list(np.zeros_like(qt)), 0 * qt)):
-        for use_kernel, label in ((True, "compiled"), (False, "NumPy (no numba)")):
-            tc.use_kernel = use_kernel
-            rows.append((state, "uf_jacobian", label,
-                         timeit(lambda: tc.uf_jacobian(mbs, 0.0, 0, ql, vl, fK, fD), R)))
-            rows.append((state, "uf_force", label,
-                         timeit(lambda: tc.uf_force(mbs, 0.0, 0, ql, vl), R)))
-        tc.use_kernel = True
+        rows.append((state, "uf_jacobian", "compiled",
+                     timeit(lambda: tc.uf_jacobian(mbs, 0.0, 0, ql, vl, fK, fD), R)))
+        rows.append((state, "uf_force", "compiled",
+                     timeit(lambda: tc.uf_force(mbs, 0.0, 0, ql, vl), R)))
+        rows.append((state, "force", "oracle: NumPy closed forms",
+                     timeit(lambda: oracles.numpy_force(ops, x, va), R)))
         R_or = max(3, R // 5)
+        rows.append((state, "Jacobian", "oracle: NumPy closed forms",
+                     timeit(lambda: oracles.numpy_jacobians(ops, x, va, (fK, fD)), R_or)))
         rows.append((state, "Jacobian", "oracle: complex steps",
                      timeit(lambda: oracles.jacobians_complex_step(ops, x, va), R_or)))
         rows.append((state, "Jacobian", "oracle: kinematics.py Hessians",

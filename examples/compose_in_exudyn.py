@@ -2,13 +2,14 @@
 
 A 2 t mass hangs from the left conveyance on a spring-damper (a suspended load, 4 Hz,
 30 % damping): it is an Exudyn Node1D/Mass1D with its own sensor, added to the same ``mbs``
-as the hoist. ``add_hoist(..., conveyance_loads=...)`` takes its weight into the static start,
-so the composed system starts in equilibrium; a PostNewton function of your own joins the
-RBRSD friction's (``add_post_newton``) instead of replacing it; ``mbs.SolveDynamic`` runs
-Exudyn's generalized-alpha solver. With ``--continue-at T`` the solve stops at T and a new one
-continues from there with ``exuhoist.plugin.solve_dynamic``, which re-bases the hoist's split
-mass matrices for a start at T (a plain ``mbs.SolveDynamic`` there, without
-``items.rebase_mass(mbs, T)``, is refused).
+as the hoist, which starts in the balance rope's static state solved first
+(``exuhoist.plugin.solve_static``). ``add_hoist(..., conveyance_loads=...)`` takes the load's
+weight into the static start, so the composed system starts in equilibrium; a PostNewton
+function of your own joins the RBRSD friction's (``add_post_newton``) instead of replacing it;
+``mbs.SolveDynamic`` runs Exudyn's generalized-alpha solver. With ``--continue-at T`` the
+solve stops at T and a new one continues from there with ``exuhoist.plugin.solve_dynamic``,
+which re-bases the hoist's split mass matrices for a start at T (a plain ``mbs.SolveDynamic``
+there, without ``items.rebase_mass(mbs, T)``, is refused).
 
     python examples/compose_in_exudyn.py [--t-end 1.0] [--continue-at 0.5]
 
@@ -25,20 +26,22 @@ import exudyn.itemInterface as eii
 
 import exuhoist
 from exuhoist.plugin import (add_conveyance, add_hoist, add_post_newton, hoist_settings,
-                             solve_dynamic)
+                             solve_dynamic, solve_static)
 
 
 def build(scenario=None, mass=2000.0, frequency=4.0, damping_ratio=0.3, static=None,
           conveyance_loads=None):
     """(SC, mbs, hoist items, load items, sensor numbers, counter of the user's PostNewton
-    calls). ``conveyance_loads`` None: the load's weight on the left conveyance."""
+    calls). ``static`` None: the scenario's static state is solved here; ``conveyance_loads``
+    None: the load's weight on the left conveyance."""
     sc = scenario or exuhoist.Scenario.paper()
+    static = solve_static(sc) if static is None else static
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     k = mass * (2 * np.pi * frequency) ** 2
     c = 2 * damping_ratio * np.sqrt(k * mass)
     w = mass * sc.g
-    items = add_hoist(mbs, sc, static=static,
+    items = add_hoist(mbs, sc, static,
                       conveyance_loads=(w, 0.0) if conveyance_loads is None else conveyance_loads)
     trip = items.trip
     # the load: a coordinate relative to the rigid hoisting motion, like the conveyance's, with

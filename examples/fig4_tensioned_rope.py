@@ -46,6 +46,7 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
+from exuhoist.model.section import RopeSection
 from exuhoist.plugin.balance_rope import add_balance_rope
 from exuhoist.plugin.cable import dynamic_settings
 from exuhoist.plugin.hoisting_rope import prescribe_coordinate
@@ -59,7 +60,6 @@ def build(L=50.0, n_el=20, M=1.0e4, A0=0.01, f=1.8, bottom_twist="free", scenari
     """(SC, mbs, items, sensors, excitation) of the Fig. 4 rope, state = reference (straight,
     unstrained); excitation["on"] switches the top motion on (off for the static solve)."""
     sc = Scenario.paper() if scenario is None else scenario
-    br, g = sc.balance_rope, sc.g
     le = np.full(n_el, L / n_el)
     s = np.concatenate([[0.0], np.cumsum(le)])
     X = np.zeros((s.size, 8))
@@ -67,8 +67,7 @@ def build(L=50.0, n_el=20, M=1.0e4, A0=0.01, f=1.8, bottom_twist="free", scenari
     X[:, 5] = -1.0
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    items = add_balance_rope(mbs, le, br.Q_a, br.Q_b, br.Q_c, br.Q_d, br.EI, br.rho, br.J_m,
-                             br.zeta_B, g, X)
+    items = add_balance_rope(mbs, le, RopeSection.from_scenario(sc), X, g=sc.g)
     top = items.cable.nodes[0]
     gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))
     gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))
@@ -95,7 +94,7 @@ def build(L=50.0, n_el=20, M=1.0e4, A0=0.01, f=1.8, bottom_twist="free", scenari
     mbs.AddObject(eii.SphericalJoint(markerNumbers=[items.position_marker(mbs, -1), mm],
                                      visualization=eii.VSphericalJoint(show=False)))
     mbody = mbs.AddMarker(eii.MarkerBodyMass(bodyNumber=om))
-    mbs.AddLoad(eii.LoadMassProportional(markerNumber=mbody, loadVector=[0.0, -g, 0.0]))
+    mbs.AddLoad(eii.LoadMassProportional(markerNumber=mbody, loadVector=[0.0, -sc.g, 0.0]))
     sens = {"mass": mbs.AddSensor(eii.SensorNode(nodeNumber=nm, storeInternal=True,
                                                  outputVariableType=exu.OutputVariableType.Displacement)),
             "twist": mbs.AddSensor(eii.SensorNode(nodeNumber=items.torsion_node, storeInternal=True,

@@ -286,11 +286,13 @@ def test_live_hoist_draws_the_balance_rope_tube():
     mesh = balance_rope_mesh(sc)
     r, t = u_curve(sc, mesh.node_s)
     q = np.column_stack([r, 0 * r[:, 0], t, 0 * r[:, 0]]).ravel()   # exuhoist order, 8/node
+    # a hand-made U in the place of the Exudyn static state (add_hoist takes the states of its
+    # backends only): no solve, the U is only drawn
     static = StaticSolution(sc, BalanceRopeState(s=mesh.node_s, r=r, phi=0 * r[:, 0], q=q),
-                            "synthetic", {})
+                            "exudyn", {})
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    items = add_hoist(mbs, sc, static=static)          # no solve: the U is only drawn
+    items = add_hoist(mbs, sc, static)
     cam = g.view_camera("loop", sc, r)
     rad = 2.0 / cam.px_per_m
     g.add_hoist_graphics(mbs, items, balance_rope_radius=rad)

@@ -9,7 +9,7 @@ from .energy import BalanceRopeEnergy, balance_rope_energy
 _LAZY = {
     "add_hoist": "hoist", "HoistItems": "hoist",
     "add_balance_rope": "balance_rope", "rebase_rotary_mass": "balance_rope",
-    "BalanceRopeItems": "balance_rope",
+    "BalanceRopeItems": "balance_rope", "RopeSection": "balance_rope",
     "add_hoisting_rope": "hoisting_rope", "HoistingRopeItems": "hoisting_rope",
     "rebase_rope_mass": "hoisting_rope",
     "add_conveyance": "conveyance", "ConveyanceItems": "conveyance",

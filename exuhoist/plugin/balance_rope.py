@@ -11,6 +11,7 @@ Items created by ``add_balance_rope``:
   * ONE ObjectGenericODE2 over [cable nodes..., torsion node] with the vectorised user
     functions of ``TorsionCoupling`` (plugin/torsion_coupling.py: coupling + torsion energy, rotary
     inertia, their damping, exact Jacobians).
+The section's coefficients come as one value, a RopeSection (exuhoist/model/section.py).
 
 Object-local coordinates: cable node i at 6i..6i+5 (r, r'), torsion coordinates at 6n + 2i
 (phi_i), 6n + 2i + 1 (phi'_i); ``cable.ancf16_permutation`` maps them to the project's 8-per-node
@@ -28,8 +29,10 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
-from .cable import CableItems, add_cable
-from .torsion_coupling import TorsionCoupling, default_J_m
+from ..model.section import RopeSection
+from .cable import CableItems, add_cable, add_cable_nodes
+from .rope_element import RopeElement
+from .torsion_coupling import TorsionCoupling
 from .split_mass import mass_container
 
 __all__ = ["BalanceRopeItems", "add_balance_rope", "rebase_rotary_mass"]
@@ -49,10 +52,6 @@ class BalanceRopeItems:
     @property
     def cable_nodes(self):
         return self.cable.nodes
-
-    @property
-    def cable_objects(self):
-        return self.cable.objects
 
     @property
     def n_nodes(self):
@@ -143,11 +142,10 @@ def _inverse(perm):
     return inv
 
 
-def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zeta_B, g,
-                     initial_coordinates, reference_coordinates=None, initial_velocities=None,
+def add_balance_rope(mbs, element_lengths, section, initial_coordinates, *, g=9.81,
+                     reference_coordinates=None, initial_velocities=None,
                      strain_relative_to_reference=0.0, n_gauss=5, jacobian_format="csr",
-                     mass_update=None, mass="split", show=True,
-                     element="cable", motion=None):
+                     mass_update=None, mass="split", show=True, element="cable", motion=None):
     """Add the ANCF16LC balance rope (module docstring) to ``mbs``.
 
     Parameters
@@ -156,26 +154,14 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
         The system the rope's items are added to.
     element_lengths : array_like, shape (ne,)
         Element arc lengths [m].
-    Q_a : float
-        Axial stiffness [N].
-    Q_b : float
-        Axial-torsion coupling coefficient [N m] (the model uses Q_bc = (Q_b + Q_c) / 2).
-    Q_c : float
-        Axial-torsion coupling coefficient [N m].
-    Q_d : float
-        Torsional stiffness [N m^2].
-    EI : float
-        Bending stiffness [N m^2].
-    rho : float
-        Mass per length [kg/m].
-    J_m : float or None
-        Rotary inertia per length and bending axis [kg m] (None: rho d^2/16, d = 40 mm).
-    zeta_B : float
-        Kelvin-Voigt damping time [s] (the dampings are zeta_B times the stiffnesses).
-    g : float
-        Gravity [m/s^2], acting along -g e_Y.
+    section : RopeSection
+        The section coefficients (exuhoist/model/section.py: Q_a [N], Q_b, Q_c [N m],
+        Q_d [N m^2], EI [N m^2], rho [kg/m], J_m [kg m] or None for rho d^2/16 with
+        d = 40 mm, zeta_B [s]); ``RopeSection.from_scenario(sc)`` reads a scenario's.
     initial_coordinates : array_like, shape (n, 8)
         Absolute nodal [r, phi, r', phi'] (exuhoist order) of the initial state.
+    g : float, default 9.81
+        Gravity [m/s^2], acting along -g e_Y.
     reference_coordinates : array_like, shape (n, 8), default None
         The cable nodes' reference (None: = initial_coordinates); stress free when
         strain_relative_to_reference = 1. The torsion reference is 0 (the coupling/torsion
@@ -219,10 +205,32 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
 
     Raises
     ------
+    TypeError
+        When section is not a RopeSection.
     ValueError
-        For an unknown element, mass or mass_update, a motion without element 'kernel', or
-        mass_update 'constant' with element 'kernel'.
+        For an unknown element, mass or mass_update, a motion without element 'kernel',
+        mass_update 'constant' with element 'kernel', or coordinates of another node count
+        than the element lengths give.
     """
+    if not isinstance(section, RopeSection):
+        raise TypeError(f"add_balance_rope takes a RopeSection (exuhoist.model.section), got "
+                        f"{type(section).__name__}; RopeSection.from_scenario(sc) gives a "
+                        f"scenario's")
+    mass_update = _checked_options(element, mass, mass_update, motion, n_gauss,
+                                   jacobian_format, strain_relative_to_reference)
+    start = _RopeStart.of(element_lengths, initial_coordinates, reference_coordinates,
+                          initial_velocities)
+    if element == "kernel":
+        return _add_rope_object(mbs, start, section, g, mass_update, motion)
+    return _add_cable_rope(mbs, start, section, g, strain_relative_to_reference, n_gauss,
+                           jacobian_format, mass_update, mass, show,
+                           initial_velocities is not None)
+
+
+def _checked_options(element, mass, mass_update, motion, n_gauss, jacobian_format,
+                     strain_relative_to_reference):
+    """The mass_update in use (None: 'step' for element 'kernel', else 'iteration'), after
+    refusing what the element does not take (ValueError)."""
     if mass_update is None:
         mass_update = "step" if element == "kernel" else "iteration"
     if element == "kernel":
@@ -236,9 +244,10 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
                              "the whole-rope object has the split mass, 5 Gauss points, CSR "
                              "Jacobians and strains from the unstretched state; use "
                              "element='cable' (with a moving mesh off: moving_mesh=False)")
-        return _add_rope_object(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zeta_B,
-                                g, initial_coordinates, reference_coordinates,
-                                initial_velocities, mass_update, motion)
+        if mass_update not in ("iteration", "step"):
+            raise ValueError(f"element='kernel' takes mass_update 'iteration' or 'step', got "
+                             f"{mass_update!r}")
+        return mass_update
     if element != "cable":
         raise ValueError(f"element must be 'cable' or 'kernel', got {element!r}")
     if motion is not None:
@@ -247,30 +256,80 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
         raise ValueError(f"mass must be 'split' or 'callback', got {mass!r}")
     if mass_update not in ("iteration", "step", "constant"):
         raise ValueError(f"mass_update must be 'iteration', 'step' or 'constant', got {mass_update!r}")
-    le = np.asarray(element_lengths, float).ravel()
-    nn = le.size + 1
-    X0 = np.asarray(initial_coordinates, float).reshape(nn, 8)
-    R0 = X0 if reference_coordinates is None else np.asarray(reference_coordinates, float).reshape(nn, 8)
-    V0 = np.zeros((nn, 8)) if initial_velocities is None else np.asarray(initial_velocities, float).reshape(nn, 8)
-    J_m = default_J_m(rho) if J_m is None else float(J_m)
-    cable = add_cable(mbs, le, R0[:, 0:3], R0[:, 4:7], rho, Q_a, EI,
-                      axial_damping=zeta_B * Q_a, bending_damping=zeta_B * EI,
+    return mass_update
+
+
+@dataclass
+class _RopeStart:
+    """Element lengths (ne,) and the (n, 8) initial, reference and velocity coordinates
+    (exuhoist order) of a rope to build, with the torsion object's reference ``ref``
+    (object-local: the cable nodes' (r, r') reference, then zeros for phi, phi')."""
+    le: np.ndarray
+    X0: np.ndarray
+    R0: np.ndarray
+    V0: np.ndarray
+
+    @classmethod
+    def of(cls, element_lengths, initial_coordinates, reference_coordinates,
+           initial_velocities):
+        le = np.asarray(element_lengths, float).ravel()
+        nn = le.size + 1
+        X0 = np.asarray(initial_coordinates, float)
+        if X0.size != 8 * nn:
+            raise ValueError(f"initial_coordinates: {8 * nn} numbers (n = {nn} nodes times 8) "
+                             f"for {le.size} elements, got {X0.size}")
+        X0 = X0.reshape(nn, 8)
+        R0 = (X0 if reference_coordinates is None
+              else np.asarray(reference_coordinates, float).reshape(nn, 8))
+        V0 = (np.zeros((nn, 8)) if initial_velocities is None
+              else np.asarray(initial_velocities, float).reshape(nn, 8))
+        return cls(le, X0, R0, V0)
+
+    @property
+    def nn(self):
+        return self.le.size + 1
+
+    @property
+    def ref(self):
+        return np.concatenate([self.R0[:, [0, 1, 2, 4, 5, 6]].ravel(), np.zeros(2 * self.nn)])
+
+    def object_displacements(self, perm):
+        """Object-local initial displacements (x0 in the object's order minus ``ref``)."""
+        return np.asarray(self.X0.ravel(), float)[_inverse(perm)] - self.ref
+
+    def add_torsion_node(self, mbs):
+        """The NodeGenericODE2 of the 2 n torsion coordinates (phi_i, phi'_i), node-major."""
+        nn = self.nn
+        return int(mbs.AddNode(eii.NodeGenericODE2(
+            numberOfODE2Coordinates=2 * nn, referenceCoordinates=[0.0] * (2 * nn),
+            initialCoordinates=list(self.X0[:, [3, 7]].ravel()),
+            initialCoordinates_t=list(self.V0[:, [3, 7]].ravel()))))
+
+    def items(self, cable, tn, obj, coupling):
+        return BalanceRopeItems(cable=cable, torsion_node=tn, torsion_object=obj,
+                                coupling=coupling, element_lengths=self.le,
+                                node_s=np.concatenate([[0.0], np.cumsum(self.le)]))
+
+
+def _add_cable_rope(mbs, start, section, g, strain_relative_to_reference, n_gauss,
+                    jacobian_format, mass_update, mass, show, with_velocities):
+    """add_balance_rope(element='cable'): Exudyn's cable elements + the torsion object."""
+    sec, le, X0, R0, V0 = section, start.le, start.X0, start.R0, start.V0
+    J_m = sec.rotary_inertia
+    cable = add_cable(mbs, le, R0[:, 0:3], R0[:, 4:7], sec.rho, sec.Q_a, sec.EI,
+                      axial_damping=sec.zeta_B * sec.Q_a, bending_damping=sec.zeta_B * sec.EI,
                       gravity=(0.0, -g, 0.0), strain_relative_to_reference=strain_relative_to_reference,
                       initial_positions=X0[:, 0:3], initial_slopes=X0[:, 4:7], show=show)
-    if initial_velocities is not None:
+    if with_velocities:
         for i, nd in enumerate(cable.nodes):
             mbs.SetNodeParameter(nd, "initialVelocities", list(V0[i, [0, 1, 2, 4, 5, 6]]))
-    tn = int(mbs.AddNode(eii.NodeGenericODE2(
-        numberOfODE2Coordinates=2 * nn, referenceCoordinates=[0.0] * (2 * nn),
-        initialCoordinates=list(X0[:, [3, 7]].ravel()),
-        initialCoordinates_t=list(V0[:, [3, 7]].ravel()))))
-    ref = np.concatenate([R0[:, [0, 1, 2, 4, 5, 6]].ravel(), np.zeros(2 * nn)])
-    tc = TorsionCoupling(le, ref, 0.5 * (Q_b + Q_c), Q_d, J_m, zeta_B, n_gauss, jacobian_format,
-                         mass_update)
+    tn = start.add_torsion_node(mbs)
+    tc = TorsionCoupling(le, start.ref, sec.Q_bc, sec.Q_d, J_m, sec.zeta_B, n_gauss,
+                         jacobian_format, mass_update)
     kw = dict(nodeNumbers=cable.nodes + [tn], forceUserFunction=tc.uf_force,
               jacobianUserFunction=tc.uf_jacobian,
               visualization=eii.VObjectGenericODE2(show=False))
-    q0 = np.asarray(X0.ravel(), float)[_inverse(tc.perm)] - ref     # object-local displacements
+    q0 = start.object_displacements(tc.perm)
     if J_m > 0 and mass_update == "constant":
         # frozen rotary mass M_rot(q0) as a constant sparse massMatrix (no per-iteration
         # callback; f_qv is still evaluated exactly in the force user function)
@@ -282,8 +341,7 @@ def add_balance_rope(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zet
     elif J_m > 0:
         kw["massMatrixUserFunction"] = tc.uf_mass
     obj = int(mbs.AddObject(eii.ObjectGenericODE2(**kw)))
-    return BalanceRopeItems(cable=cable, torsion_node=tn, torsion_object=obj, coupling=tc,
-                            element_lengths=le, node_s=np.concatenate([[0.0], np.cumsum(le)]))
+    return start.items(cable, tn, obj, tc)
 
 
 def rebase_rotary_mass(mbs, items, t=None):
@@ -311,7 +369,7 @@ def rebase_rotary_mass(mbs, items, t=None):
     tc = items.coupling
     if not tc.mass_split:
         return
-    if isinstance(tc, TorsionCoupling) and hasattr(tc, "motion"):
+    if isinstance(tc, RopeElement):
         tc.rebase_mass(mbs, items.torsion_object, items.object_coordinates(mbs), t)
     else:
         tc.rebase_mass(mbs, items.torsion_object, items.object_coordinates(mbs))
@@ -319,35 +377,18 @@ def rebase_rotary_mass(mbs, items, t=None):
                               if t is None else t)
 
 
-def _add_rope_object(mbs, element_lengths, Q_a, Q_b, Q_c, Q_d, EI, rho, J_m, zeta_B, g,
-                     initial_coordinates, reference_coordinates, initial_velocities,
-                     mass_update, motion):
+def _add_rope_object(mbs, start, section, g, mass_update, motion):
     """add_balance_rope(element='kernel'): NodePointSlope1 nodes, the torsion node and ONE
     ObjectGenericODE2 with the whole rope (plugin/rope_element.py)."""
-    from .cable import add_cable_nodes
-    from .rope_element import RopeElement
-    if mass_update not in ("iteration", "step"):
-        raise ValueError(f"element='kernel' takes mass_update 'iteration' or 'step', got "
-                         f"{mass_update!r}")
-    le = np.asarray(element_lengths, float).ravel()
-    nn = le.size + 1
-    X0 = np.asarray(initial_coordinates, float).reshape(nn, 8)
-    R0 = X0 if reference_coordinates is None else np.asarray(reference_coordinates, float).reshape(nn, 8)
-    V0 = np.zeros((nn, 8)) if initial_velocities is None else np.asarray(initial_velocities, float).reshape(nn, 8)
-    J_m = default_J_m(rho) if J_m is None else float(J_m)
+    sec, le, X0, R0, V0 = section, start.le, start.X0, start.R0, start.V0
     cable = add_cable_nodes(mbs, le, R0[:, 0:3], R0[:, 4:7], X0[:, 0:3], X0[:, 4:7],
                             V0[:, [0, 1, 2, 4, 5, 6]])
-    tn = int(mbs.AddNode(eii.NodeGenericODE2(
-        numberOfODE2Coordinates=2 * nn, referenceCoordinates=[0.0] * (2 * nn),
-        initialCoordinates=list(X0[:, [3, 7]].ravel()),
-        initialCoordinates_t=list(V0[:, [3, 7]].ravel()))))
-    ref = np.concatenate([R0[:, [0, 1, 2, 4, 5, 6]].ravel(), np.zeros(2 * nn)])
-    tc = RopeElement(le, ref, Q_a, 0.5 * (Q_b + Q_c), Q_d, EI, rho, g, J_m, zeta_B,
-                     mass_update=mass_update, motion=motion)
-    q0 = np.asarray(X0.ravel(), float)[_inverse(tc.perm)] - ref
+    tn = start.add_torsion_node(mbs)
+    tc = RopeElement(le, start.ref, sec.Q_a, sec.Q_bc, sec.Q_d, sec.EI, sec.rho, g,
+                     sec.rotary_inertia, sec.zeta_B, mass_update=mass_update, motion=motion)
+    q0 = start.object_displacements(tc.perm)
     obj = int(mbs.AddObject(eii.ObjectGenericODE2(
         nodeNumbers=cable.nodes + [tn], forceUserFunction=tc.uf_force,
         jacobianUserFunction=tc.uf_jacobian, massMatrix=tc.initial_mass(q0),
         visualization=eii.VObjectGenericODE2(show=False))))
-    return BalanceRopeItems(cable=cable, torsion_node=tn, torsion_object=obj, coupling=tc,
-                            element_lengths=le, node_s=np.concatenate([[0.0], np.cumsum(le)]))
+    return start.items(cable, tn, obj, tc)

@@ -1,9 +1,10 @@
 """Plain ANCF cable (Exudyn ObjectANCFCable + NodePointSlope1) on a non-uniform mesh.
 
-This is the bending/axial part of the balance rope without torsion. It is used
-  * as the 'plain ANCF' (mu = 0, planar) comparison of MODEL.md s.8 (Fig. 2),
-  * to build the initial static U-loop (recipe: `solve_static_u_loop`),
-  * as the carrier of the positions/slopes to which the torsion object adds phi, phi'.
+This is the bending/axial part of the balance rope without torsion: the carrier of the
+positions/slopes to which the torsion object adds phi, phi' (plugin/balance_rope.py), and the
+stress-free U-loop the static solve starts from (``u_loop_curve``, plugin/static.py). The
+plain cable's own static U-loop, the 'plain ANCF' baseline of the benchmarks, is
+benchmarks/plain_cable.py.
 
 Exudyn's cable (C++ CObjectANCFCable.cpp, checked in 1.13.6):
   axial strain eps = |r'| - 1 (NOT the Green strain of the paper), axial force N = EA (eps - eps0)
@@ -23,21 +24,6 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
-from ..model.mesh import balance_rope_mesh
-from ..model.scenario import Scenario
-
-
-def paper_element_lengths():
-    """Element lengths of the paper's balance-rope mesh (Table 2), built from the paper
-    parameter set: ``mesh.balance_rope_mesh(Scenario.paper()).element_lengths``."""
-    return balance_rope_mesh(Scenario.paper()).element_lengths
-
-
-def _paper_right_attachment():
-    """(S_c, H, 0): the right attachment of the paper geometry relative to the left one."""
-    geo = Scenario.paper().geometry
-    return (float(geo.S_c), float(geo.H), 0.0)
-
 
 @dataclass
 class CableItems:
@@ -55,16 +41,15 @@ class CableItems:
         return mbs.GetNodeODE2Index(self.nodes[node_index]) + np.arange(6)
 
 
-def u_loop_curve(l_rope, left=(0.0, 0.0, 0.0), right=None):
+def u_loop_curve(l_rope, left, right):
     """Stress-free U-shaped curve of length l_rope between two points with the same Z.
 
     Two vertical straight branches joined by a half circle of diameter |x_right - x_left| at the
-    bottom.  right None: the paper geometry's right attachment (S_c, H, 0) of
-    ``Scenario.paper()``. Returns (curve(s) -> (pos[n,3], tangent[n,3]), s_bottom, y_bottom)
-    with s the arc length from the left end.
+    bottom. Returns (curve(s) -> (pos[n,3], tangent[n,3]), s_bottom, y_bottom) with s the arc
+    length from the left end.
     """
     left = np.asarray(left, float)
-    right = np.asarray(_paper_right_attachment() if right is None else right, float)
+    right = np.asarray(right, float)
     dx = right[0] - left[0]
     R = 0.5 * abs(dx)
     dy = right[1] - left[1]
@@ -235,142 +220,6 @@ def pin_end(mbs, marker, ground_position=None):
     j = mbs.AddObject(eii.SphericalJoint(markerNumbers=[mg, marker], constrainedAxes=[1, 1, 1],
                                           visualization=eii.VSphericalJoint(show=False)))
     return int(g), int(mg), int(j)
-
-
-def cable_state(mbs, items, configuration=None):
-    """Current node positions and slopes as (n_nodes, 3) arrays (reference + displacement)."""
-    cfg = exu.ConfigurationType.Current if configuration is None else configuration
-    q = np.array([mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates, configuration=cfg)
-                  for n in items.nodes])
-    r = np.array([mbs.GetNodeParameter(n, "referenceCoordinates") for n in items.nodes])
-    x = r + q
-    return x[:, :3], x[:, 3:]
-
-
-def cable_axial_force(mbs, items, xi=0.5):
-    """Axial force N = EA (|r'| - 1 - eps0) at local coordinate xi*L of every element (array)."""
-    out = []
-    for o, L in zip(items.objects, items.element_lengths):
-        f = mbs.GetObjectOutputBody(o, exu.OutputVariableType.ForceLocal, localPosition=[xi * L, 0, 0])
-        out.append(float(np.atleast_1d(f)[0]))
-    return np.array(out)
-
-
-def cable_strain_energy(mbs, items, n_gauss=5):
-    """Strain energy 1/2 int EA eps^2 + EI |kappa|^2 dx computed from node coordinates (Python).
-
-    Uses Exudyn's own strain measures (eps = |r'|-1, kappa = r' x r''/|r'|^2); eps relative to
-    referenceAxialStrain only (strainIsRelativeToReference ignored).
-    """
-    P, S = cable_state(mbs, items)
-    o0 = items.objects[0]
-    EA = mbs.GetObjectParameter(o0, "axialStiffness")
-    EI = mbs.GetObjectParameter(o0, "bendingStiffness")
-    eps0 = mbs.GetObjectParameter(o0, "referenceAxialStrain")
-    xg, wg = np.polynomial.legendre.leggauss(n_gauss)
-    xi = 0.5 * (xg + 1)
-    w = 0.5 * wg
-    L = items.element_lengths[:, None]
-    # Hermite first / second derivatives w.r.t. x, per element and Gauss point
-    one = np.ones_like(L)
-    d1 = [(-6 * xi + 6 * xi**2) / L, (1 - 4 * xi + 3 * xi**2) * one,
-          (6 * xi - 6 * xi**2) / L, (-2 * xi + 3 * xi**2) * one]
-    d2 = [(12 * xi - 6) / L**2, (6 * xi - 4) / L, (6 - 12 * xi) / L**2, (6 * xi - 2) / L]
-    nodal = [P[:-1], S[:-1], P[1:], S[1:]]
-    rx = sum(d1[k][:, :, None] * nodal[k][:, None, :] for k in range(4))
-    rxx = sum(d2[k][:, :, None] * nodal[k][:, None, :] for k in range(4))
-    nr2 = np.einsum("egi,egi->eg", rx, rx)
-    eps = np.sqrt(nr2) - 1 - eps0
-    kap = np.cross(rx, rxx) / nr2[:, :, None]
-    dens = 0.5 * (EA * eps**2 + EI * np.einsum("egi,egi->eg", kap, kap))
-    return float(np.sum(dens * w[None, :] * L))
-
-
-@dataclass
-class StaticULoop:
-    positions: np.ndarray         # (n_nodes, 3)
-    slopes: np.ndarray            # (n_nodes, 3)
-    arc: np.ndarray               # arc coordinate of the nodes (unstretched)
-    lowest_point: np.ndarray      # position of the lowest node
-    s_lowest: float               # its arc coordinate from the left end
-    converged: bool
-    info: dict
-
-
-def solve_static_u_loop(element_lengths=None, left=(0.0, 0.0, 0.0), right=None,
-                        mass_per_length=None, axial_stiffness=None, bending_stiffness=None,
-                        g=None, release_steps=(1.0, 0.0), load_steps=10, verbose=0):
-    """Static equilibrium of the hanging balance-rope U-loop, ends pinned (slopes free).
-
-    Every argument left None comes from the paper parameter set ``Scenario.paper()``:
-    element_lengths its balance-rope mesh (Table 2), right its right attachment (S_c, H, 0),
-    mass_per_length, axial_stiffness, bending_stiffness the balance rope's rho, Q_a, EI, g its
-    gravity.
-
-    Recipe (a direct SolveStatic from the U-shape with strainIsRelativeToReference = 0 fails,
-    with 10 or 1 load steps; this one converges):
-      1. reference = a stress-free U-shape (vertical branches + half circle, `u_loop_curve`)
-         sampled at the mesh's node arc lengths with unit tangents;
-      2. strainIsRelativeToReference = 1 (the U-shape is stress free, so the bend at the bottom
-         carries no bending moment), gravity applied in `load_steps` static load steps;
-      3. continuation: strainIsRelativeToReference lowered step by step (release_steps, last 0 =
-         plain cable); each static solve starts from the previous one;
-    Newton: relTol 1e-6, absTol 1e-4, maxIterations 50 (the residual scale is the ~6e4 N
-    tension); stabilizerODE2term is not needed.
-    """
-    paper = Scenario.paper()
-    br = paper.balance_rope
-    le = paper_element_lengths() if element_lengths is None else np.asarray(element_lengths, float)
-    right = _paper_right_attachment() if right is None else right
-    mass_per_length = br.rho if mass_per_length is None else mass_per_length
-    axial_stiffness = br.Q_a if axial_stiffness is None else axial_stiffness
-    bending_stiffness = br.EI if bending_stiffness is None else bending_stiffness
-    g = paper.g if g is None else g
-    l_rope = float(np.sum(le))
-    s_nodes = np.concatenate([[0.0], np.cumsum(le)])
-    curve, s_bot, y_bot = u_loop_curve(l_rope, left, right)
-    P, S = curve(s_nodes)
-
-    SC = exu.SystemContainer()
-    mbs = SC.AddSystem()
-    items = add_cable(mbs, le, P, S, mass_per_length, axial_stiffness, bending_stiffness,
-                      gravity=(0.0, -g, 0.0), strain_relative_to_reference=release_steps[0])
-    pin_end(mbs, items.end_markers[0], P[0])
-    pin_end(mbs, items.end_markers[1], P[-1])
-    mbs.Assemble()
-
-    ss = exu.SimulationSettings()
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    ss.solution.file.write = False
-    st = ss.staticSolver
-    st.verboseMode = verbose
-    st.newton.relativeTolerance = 1e-6
-    st.newton.absoluteTolerance = 1e-4
-    st.newton.maxIterations = 50
-    st.adaptiveStep = True
-    st.numberOfLoadSteps = load_steps
-    st.loadStepGeometric = False
-
-    info = {"steps": []}
-    ok = True
-    for k, frac in enumerate(release_steps):
-        for o in items.objects:
-            mbs.SetObjectParameter(o, "strainIsRelativeToReference", float(frac))
-        if k > 0:
-            st.numberOfLoadSteps = 1   # gravity already on: loads are applied fully
-            st.useLoadFactor = False
-        ok_k = mbs.SolveStatic(ss)
-        info["steps"].append((frac, bool(ok_k)))
-        ok = ok and ok_k
-        # continue from the converged state
-        mbs.systemData.SetODE2Coordinates(mbs.systemData.GetODE2Coordinates(), exu.ConfigurationType.Initial)
-    Pc, Sc = cable_state(mbs, items)
-    i_low = int(np.argmin(Pc[:, 1]))
-    info["y_bottom_reference"] = y_bot
-    info["s_bottom_reference"] = s_bot
-    info["axial_force_top_right"] = float(cable_axial_force(mbs, items, 1.0)[-1])
-    info["strain_energy"] = cable_strain_energy(mbs, items)
-    return StaticULoop(Pc, Sc, s_nodes, Pc[i_low].copy(), float(s_nodes[i_low]), bool(ok), info)
 
 
 def ode2_rhs(mbs):

@@ -7,7 +7,8 @@ Components (items in ``HoistItems``):
     same sign); the last rope dof is the conveyance coordinate q_C (plugin/conveyance.py,
     load M_C (g - l_ddot));
   * the balance rope (plugin/balance_rope.py, ANCF16LC on Exudyn cables + one torsion object),
-    started in its static t = 0 equilibrium (plugin/static.py);
+    started in its static t = 0 equilibrium (plugin/static.py; the caller solves it and hands
+    it to ``add_hoist``);
   * attachments (g5-g10, MODEL.md s.5, CoordinateConstraints of cable.attach_cable_end):
         r_B(left end)  = (0,   s(t) - (q_CL - q_CL0), 0),
         r_B(right end) = (S_c, H - s(t) - (q_CR - q_CR0), 0),
@@ -45,7 +46,9 @@ import exudyn as exu
 
 from ..model.contact import ContactParameters
 from ..model.mesh import balance_rope_mesh
+from ..model.section import RopeSection
 from ..model.trip import Trip
+from ..results.solution import StaticSolution
 from .balance_rope import BalanceRopeItems, add_balance_rope, rebase_rotary_mass
 from .cable import attach_cable_end, ode2_rhs
 from .contact import add_rope_contact
@@ -230,11 +233,10 @@ def balance_rope_support(scenario, X, mesh=None):
     phi [N m]) = minus Exudyn's ODE2 right-hand side (applied - internal forces) of the rope
     alone at the end Y / phi coordinates (a throw-away system; no solve)."""
     mesh = balance_rope_mesh(scenario) if mesh is None else mesh
-    br = scenario.balance_rope
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    it = add_balance_rope(mbs, mesh.element_lengths, br.Q_a, br.Q_b, br.Q_c, br.Q_d, br.EI,
-                          br.rho, br.J_m, br.zeta_B, scenario.g, np.asarray(X, float), show=False)
+    it = add_balance_rope(mbs, mesh.element_lengths, RopeSection.from_scenario(scenario),
+                          np.asarray(X, float), g=scenario.g, show=False)
     mbs.Assemble()
     r = ode2_rhs(mbs)
     iL = mbs.GetNodeODE2Index(it.cable.nodes[0]) + 1
@@ -286,13 +288,21 @@ def _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin, exc, e0, end_load, mass):
     return ropes, conv, qC
 
 
-def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, show=True,
+#: the backends whose StaticSolution add_hoist starts from: its own, and the NumPy
+#: reference's (the same 8 coordinates per node in the exuhoist order; its Green strain makes
+#: it an equilibrium of this model up to the strain measures' O(eps^2) difference)
+STATIC_BACKENDS = ("exudyn", "numpy")
+
+
+def add_hoist(mbs, scenario, static, trip=None, balance_rope_options=None, show=True,
               rbrsd_stick_level="velocity", mass="split", moving_mesh=False,
               conveyance_loads=(0.0, 0.0)):
-    """Add the coupled hoist of ``scenario`` to ``mbs`` (module docstring).
+    """Add the coupled hoist of ``scenario`` to ``mbs``, started in the static state
+    ``static`` (module docstring).
 
-    Call mbs.Assemble() afterwards; use rbrsd.configure_settings(ss) before solving
-    (run.hoist_settings does).
+    Solve the static state first (``st = exuhoist.plugin.solve_static(sc)``), then
+    ``add_hoist(mbs, sc, st)``; call mbs.Assemble() afterwards and
+    rbrsd.configure_settings(ss) before solving (run.hoist_settings does).
 
     Parameters
     ----------
@@ -300,8 +310,10 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
         The system the hoist's items are added to.
     scenario : Scenario
         The hoist (geometry, ropes, conveyances, trip, RBRSD, contact).
-    static : StaticSolution, default None
-        The balance rope's static solution at t = 0 (None: plugin.static.solve_static).
+    static : StaticSolution
+        The balance rope's static state at t = 0 of this hoist (plugin.solve_static(scenario),
+        or the NumPy reference's: STATIC_BACKENDS); its rope must hang between this
+        scenario's attachments on this scenario's mesh, under the same gravity.
     trip : object, default None
         The trip: an object with s, v, a, excitation(_rate/_acceleration) (None:
         exuhoist.model.trip.Trip of the scenario).
@@ -335,9 +347,12 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
 
     Raises
     ------
+    TypeError
+        When static is not a StaticSolution (None included: solve it first).
     ValueError
-        When conveyance_loads is not two finite loads, or the static solution's balance rope
-        has another number of nodes than the scenario's mesh.
+        When conveyance_loads is not two finite loads, or the static state is of another
+        backend (not in STATIC_BACKENDS) or of another hoist: other attachments (geometry),
+        gravity, or balance-rope nodes (count or arc lengths) than the scenario's mesh.
 
     Warns
     -----
@@ -350,115 +365,174 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
     if extra.shape != (2,) or not np.all(np.isfinite(extra)):
         raise ValueError(f"conveyance_loads = {conveyance_loads!r}: two finite loads [N] "
                          "(left, right), positive down")
+    states = _static_states(static, sc)
+    # all ropes hang on both conveyances
+    P = np.sum([st.support[0] for st in states], axis=0)
     tr = Trip(sc) if trip is None else trip
-    hr, cv, br, sp = sc.hoisting_ropes, sc.conveyances, sc.balance_rope, sc.trip
-    if static is None:
-        from .static import solve_static
-        static = solve_static(sc)
-    # several balance ropes (exuhoist/model/rope_set.py): each from its own static state (the
-    # single rope's, shifted to the rope's Z offset, unless the static solution holds them
-    # all), with its own single-rope scenario (coefficients, length, mesh, RBRSD friction)
+    kin = TripClock(tr)
+    ropes, convs, q_C0, rope_set = _add_hoisting_ropes(mbs, sc, kin, P, extra, mass)
+    views = []
+    for j, st in enumerate(states):
+        view = HoistItems(
+            scenario=sc, trip=tr, rope_left=ropes[0], rope_right=ropes[1],
+            conveyance_left=convs[0], conveyance_right=convs[1], balance_rope=None,
+            rbrsd_left=None, rbrsd_right=None, attachment_left=[], attachment_right=[],
+            static=static, q_C0=q_C0, P=P if j == 0 else st.support[0], end_torques=None,
+            mesh=st.mesh, rope_scenario=st.scenario, clock=kin, hoisting_rope_set=rope_set)
+        _add_balance_rope_view(mbs, view, st, j, len(states), balance_rope_options, show,
+                               rbrsd_stick_level, mass, moving_mesh)
+        views.append(view)
+    items = views[0]
+    if len(views) > 1:
+        items.rope_views = views
+        for v in views[1:]:
+            v.owner = items
+    ct = sc.contact
+    if ct.enabled:
+        params = ContactParameters(diameter=ct.diameter, stiffness=ct.stiffness,
+                                   damping=ct.damping, min_arc=ct.min_arc)
+        # one contact over all ropes: each with itself and with the others (contact.py)
+        items.contact = add_rope_contact(
+            mbs, items.balance_ropes if len(views) > 1 else items.balance_rope, params)
+    return items
+
+
+@dataclass
+class _RopeStatic:
+    """One balance rope of the hoist in its static state: its single-rope scenario
+    (rope_set.rope_scenario), mesh, (n, 8) coordinates X and static support (P, T) of
+    ``balance_rope_support``."""
+    scenario: object
+    mesh: object
+    X: np.ndarray
+    support: tuple
+
+
+def _static_states(static, sc):
+    """The static state of every balance rope of ``sc`` from ``static`` (each rope from its
+    own, or the single rope's shifted to the rope's Z offset: rope_set.rope_set_states), with
+    its scenario, mesh and support; TypeError / ValueError when ``static`` is not a static
+    state of this hoist (add_hoist's Raises), a UserWarning when the ropes overlap."""
+    _check_static(static, sc)
     states = rope_set_states(static, sc)
-    rope_scs = [rope_scenario(sc, j) for j in range(len(states))]
-    meshes = [balance_rope_mesh(r) for r in rope_scs]
-    Xs = [np.asarray(st.q, float).reshape(-1, 8) for st in states]
-    for X, m in zip(Xs, meshes):
-        if X.shape[0] != m.n_nodes:
+    out = []
+    for j, st in enumerate(states):
+        r_sc = rope_scenario(sc, j)
+        mesh = balance_rope_mesh(r_sc)
+        X = np.asarray(st.q, float).reshape(-1, 8)
+        if X.shape[0] != mesh.n_nodes:
             raise ValueError(f"the static solution has {X.shape[0]} nodes, the scenario's mesh "
-                             f"{m.n_nodes}")
+                             f"{mesh.n_nodes}: a static state of another mesh")
+        s = np.asarray(st.s, float)
+        if np.abs(s - mesh.node_s).max() > 1e-9 * mesh.length:
+            raise ValueError("the static solution's balance-rope nodes are at other arc "
+                             "lengths than the scenario's mesh: a static state of another "
+                             "rope length or mesh")
+        out.append(_RopeStatic(r_sc, mesh, X, None))
     if sc.contact.enabled:
         why = static_overlap_message(states, sc)
         if why:
             import warnings
-            warnings.warn(why, stacklevel=2)
-    supports = [balance_rope_support(r, X, m) for r, X, m in zip(rope_scs, Xs, meshes)]
-    P = np.sum([p for p, _ in supports], axis=0)     # all ropes hang on both conveyances
+            warnings.warn(why, stacklevel=3)
+    for st in out:
+        st.support = balance_rope_support(st.scenario, st.X, st.mesh)
+    return out
 
-    kin = TripClock(tr)
 
+def _check_static(static, sc):
+    """TypeError unless ``static`` is a StaticSolution, ValueError unless it is of a backend
+    of STATIC_BACKENDS and of a hoist with ``sc``'s attachments and gravity."""
+    if not isinstance(static, StaticSolution):
+        raise TypeError(f"add_hoist needs the static state of the hoist (a StaticSolution), got "
+                        f"{type(static).__name__}: st = exuhoist.plugin.solve_static(scenario), "
+                        f"then add_hoist(mbs, scenario, st)")
+    if static.backend not in STATIC_BACKENDS:
+        raise ValueError(f"add_hoist: the static state comes from the {static.backend!r} "
+                         f"backend; it takes one of {', '.join(map(repr, STATIC_BACKENDS))} "
+                         f"(exuhoist.plugin.solve_static(scenario))")
+    other = static.scenario
+    if other is None:
+        return
+    for name, mine, theirs in (("geometry", sc.geometry, other.geometry), ("g", sc.g, other.g)):
+        if mine != theirs:
+            raise ValueError(f"add_hoist: the static state is of another hoist ({name} "
+                             f"{theirs!r}, the scenario's {mine!r}); solve the scenario's own "
+                             f"(exuhoist.plugin.solve_static(scenario))")
+
+
+def _add_hoisting_ropes(mbs, sc, kin, P, extra, mass):
+    """Both sides' conveyance and hoisting rope(s), statically stretched under M_C g + P +
+    extra, the downward loads (2,) [N] of the balance ropes and of the user's items: returns ([left rope,
+    right rope] (rope 0 of each side), [left, right conveyance], q_C0 (2,) static conveyance
+    displacements, the per-side rope lists of a set without tension balancing or None)."""
+    hr, cv, sp = sc.hoisting_ropes, sc.conveyances, sc.trip
     s_ = lambda t: kin(t)[0]
     v_ = lambda t: kin(t)[1]
     a_ = lambda t: kin(t)[2]
     exc = lambda t: kin(t)[3:6]
     len_L = lambda t: (sp.l_left_0 - s_(t), -v_(t), -a_(t))
     len_R = lambda t: (sp.l_right_0 + s_(t), v_(t), a_(t))
+    sides = (("left", hr.Q_a_left, hr.rho_left, cv.M_left, len_L),
+             ("right", hr.Q_a_right, hr.rho_right, cv.M_right, len_R))
     e0 = exc(0.0)[0]
     ropes, convs, q_C0 = [], [], np.zeros(2)
-    rope_set = None
     if not hr.tension_balancing:           # each rope its own rod (hoisting_rope_set.py)
         rope_set = []
         kin3 = lambda t: kin(t)[:3]
-        for k, (side, Qa, rho, M, lf) in enumerate((
-                ("left", hr.Q_a_left, hr.rho_left, cv.M_left, len_L),
-                ("right", hr.Q_a_right, hr.rho_right, cv.M_right, len_R))):
+        for k, (side, Qa, rho, M, lf) in enumerate(sides):
             rs, conv, q_C0[k] = _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin3, exc, e0,
                                               M * sc.g + P[k] + extra[k], mass)
             rope_set.append(rs)
             ropes.append(rs[0])
             convs.append(conv)
-    for k, (Qa, rho, M, lf, nm) in enumerate(((hr.Q_a_left, hr.rho_left, cv.M_left, len_L, "L"),
-                                              (hr.Q_a_right, hr.rho_right, cv.M_right, len_R, "R"))
-                                             if rope_set is None else ()):
+        return ropes, convs, q_C0, rope_set
+    for k, (side, Qa, rho, M, lf) in enumerate(sides):
+        nm = "L" if side == "left" else "R"
         rod = VariableLengthRod(Qa, rho, hr.zeta_v, hr.n_elements, sc.g)
         w0 = static_rope_displacement(rod, lf(0.0)[0], e0, M * sc.g + P[k] + extra[k])
         q_C0[k] = w0[-1]
         conv = add_conveyance(mbs, M, sc.g, name=f"conveyance{nm}")
-        rope = add_hoisting_rope(mbs, Qa, rho, hr.zeta_v, hr.n_elements, lf, sc.g,
-                                 top_excitation=exc, conveyance=conv, initial_w=w0,
-                                 mass=mass, name=f"hoistingRope{nm}")
-        ropes.append(rope)
+        ropes.append(add_hoisting_rope(mbs, Qa, rho, hr.zeta_v, hr.n_elements, lf, sc.g,
+                                       top_excitation=exc, conveyance=conv, initial_w=w0,
+                                       mass=mass, name=f"hoistingRope{nm}"))
         convs.append(conv)
+    return ropes, convs, q_C0, None
 
-    qL0, qR0 = float(q_C0[0]), float(q_C0[1])
-    views = []
-    for j, Xj in enumerate(Xs):
+
+def _add_balance_rope_view(mbs, view, st, j, n_ropes, balance_rope_options, show,
+                           rbrsd_stick_level, mass, moving_mesh):
+    """Balance rope j of n_ropes (static state ``st``, _RopeStatic) into ``view`` (its
+    HoistItems): the rope, its attachments to the conveyances and its two RBRSDs."""
+    kin, sc_j, mesh_j = view.clock, st.scenario, st.mesh
+    s_ = lambda t: kin(t)[0]
+    v_ = lambda t: kin(t)[1]
+    qL0, qR0 = float(view.q_C0[0]), float(view.q_C0[1])
+    T_end, modes = rope_static_info(view.static, j, n_ropes)
+    view.end_torques = np.where(np.isfinite(T_end), T_end, st.support[1])
+    opts = dict(dict(mass=mass), **(balance_rope_options or {}))
+    if moving_mesh:
+        from ..model.moving_mesh import MeshMotion, pattern_weights
+        opts.update(element="kernel", motion=MeshMotion(
+            mesh_j, pattern_weights(mesh_j), lambda t: (s_(t), v_(t), kin(t)[2]), 0.0))
+    bro = add_balance_rope(mbs, mesh_j.element_lengths, RopeSection.from_scenario(sc_j), st.X,
+                           g=view.scenario.g, show=show, **opts)
+    view.balance_rope = bro
+    # attachments: displacement of the end node from its (static) reference position
+    view.attachment_left = attach_cable_end(
+        mbs, bro.cable, 0, lambda t: (0.0, s_(t) + qL0, 0.0), lambda t: (0.0, v_(t), 0.0),
+        coupling_marker=view.conveyance_left.marker)
+    view.attachment_right = attach_cable_end(
+        mbs, bro.cable, -1, lambda t: (0.0, -s_(t) + qR0, 0.0), lambda t: (0.0, -v_(t), 0.0),
+        coupling_marker=view.conveyance_right.marker)
+    limit = sc_j.rbrsd.mu * abs(sc_j.rbrsd.T_m)
+    if limit > 0:
         tag = "" if j == 0 else str(j)
-        sc_j, mesh_j = rope_scs[j], meshes[j]
-        br = sc_j.balance_rope
-        T_end, modes = rope_static_info(static, j, len(Xs))
-        T_end = np.where(np.isfinite(T_end), T_end, supports[j][1])
-        limit = sc_j.rbrsd.mu * abs(sc_j.rbrsd.T_m)
-        opts = dict(dict(mass=mass), **(balance_rope_options or {}))
-        if moving_mesh:
-            from ..model.moving_mesh import MeshMotion, pattern_weights
-            opts.update(element="kernel", motion=MeshMotion(
-                mesh_j, pattern_weights(mesh_j), lambda t: (s_(t), v_(t), a_(t)), 0.0))
-        bro = add_balance_rope(mbs, mesh_j.element_lengths, br.Q_a, br.Q_b, br.Q_c, br.Q_d,
-                               br.EI, br.rho, br.J_m, br.zeta_B, sc.g, Xj, show=show, **opts)
-        # attachments: displacement of the end node from its (static) reference position
-        att_L = attach_cable_end(mbs, bro.cable, 0, lambda t: (0.0, s_(t) + qL0, 0.0),
-                                 lambda t: (0.0, v_(t), 0.0), coupling_marker=convs[0].marker)
-        att_R = attach_cable_end(mbs, bro.cable, -1, lambda t: (0.0, -s_(t) + qR0, 0.0),
-                                 lambda t: (0.0, -v_(t), 0.0), coupling_marker=convs[1].marker)
-        view = HoistItems(sc, tr, ropes[0], ropes[1], convs[0], convs[1], bro, None, None, att_L,
-                          att_R, static, q_C0, P if j == 0 else supports[j][0], T_end, mesh_j,
-                          rope_scenario=sc_j, clock=kin)
-        if limit > 0:
-            nn = bro.n_nodes
-            devs = []
-            for k, (coord, mode) in enumerate(((0, modes[0]), (2 * (nn - 1), modes[1]))):
-                # static support torque on the rope end = friction torque = -dir T_F in slip
-                direction = -np.sign(view.end_torques[k]) or 1.0
-                devs.append(add_rbrsd(mbs, (bro.torsion_node, coord), limit,
-                                      lambda mbs, t, k=k, v=view: v.internal_end_torques(mbs, t)[k],
-                                      stick=(mode != "slip"), direction=direction,
-                                      stick_level=rbrsd_stick_level,
-                                      name=f"RBRSD{'LR'[k]}{tag}"))
-            view.rbrsd_left, view.rbrsd_right = devs
-        views.append(view)
-    for v in views:
-        v.hoisting_rope_set = rope_set
-    items = views[0]
-    if len(views) > 1:
-        items.rope_views = views
-        for v in views[1:]:
-            v.owner = items
-    bro = items.balance_rope
-    ct = sc.contact
-    if ct.enabled:
-        params = ContactParameters(diameter=ct.diameter, stiffness=ct.stiffness,
-                                   damping=ct.damping, min_arc=ct.min_arc)
-        # one contact over all ropes: each with itself and with the others (contact.py)
-        items.contact = add_rope_contact(mbs, items.balance_ropes if len(views) > 1 else bro,
-                                         params)
-    return items
+        devs = []
+        for k, (coord, mode) in enumerate(((0, modes[0]), (2 * (bro.n_nodes - 1), modes[1]))):
+            # static support torque on the rope end = friction torque = -dir T_F in slip
+            direction = -np.sign(view.end_torques[k]) or 1.0
+            devs.append(add_rbrsd(mbs, (bro.torsion_node, coord), limit,
+                                  lambda mbs, t, k=k, v=view: v.internal_end_torques(mbs, t)[k],
+                                  stick=(mode != "slip"), direction=direction,
+                                  stick_level=rbrsd_stick_level, name=f"RBRSD{'LR'[k]}{tag}"))
+        view.rbrsd_left, view.rbrsd_right = devs

@@ -210,7 +210,6 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
     if mass not in ("split", "callback"):
         raise ValueError("mass must be 'split' or 'callback'")
     rod = VariableLengthRod(Q_a, rho, zeta_v, n_elements, g, 0.0, damping_rate)
-    nd = rod.ndof
     exc = top_excitation if top_excitation is not None else (lambda t: (0.0, 0.0, 0.0))
     if isinstance(initial_w, str):
         if initial_w != "static":
@@ -219,9 +218,34 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
         w0 = VariableLengthRod(Q_a, rho, zeta_v, n_elements, g, m_end).static_displacement(
             length_function(0.0)[0], exc(0.0)[0])
     else:
-        w0 = np.zeros(nd) if initial_w is None else np.asarray(initial_w, float)
-    v0 = np.zeros(nd) if initial_w_t is None else np.asarray(initial_w_t, float)
-    n_own = nd - 1 if conveyance is not None else nd
+        w0 = np.zeros(rod.ndof) if initial_w is None else np.asarray(initial_w, float)
+    v0 = np.zeros(rod.ndof) if initial_w_t is None else np.asarray(initial_w_t, float)
+    node, nodes, n_own = _add_rope_node(mbs, w0, v0, conveyance, length_function, name)
+    uf = _RodCallbacks(rod, length_function, end_offset, mass == "split", name)
+    kw = dict(nodeNumbers=nodes, forceUserFunction=uf.force, jacobianUserFunction=uf.jacobian,
+              visualization=eii.VObjectGenericODE2(show=False), name=name)
+    if uf.split:
+        uf.cache["M0"], uf.cache["M0_t"] = np.array(uf.matrices(0.0)["M"], float), 0.0
+        kw["massMatrix"] = mass_container(uf.cache["M0"])
+    else:
+        kw["massMatrixUserFunction"] = uf.mass
+    obj = mbs.AddObject(eii.ObjectGenericODE2(**kw))
+    markers = [int(mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=k)))
+               for k in range(n_own)]
+    if conveyance is not None:
+        markers.append(int(conveyance.marker))
+    gn, gm, tc = prescribe_coordinate(mbs, markers[0], lambda t: exc(t)[0], lambda t: exc(t)[1])
+    return HoistingRopeItems(int(node), int(obj), markers, markers[0], markers[-1], tc, gn, gm,
+                             rod, length_function, rod.ndof,
+                             int(conveyance.node) if conveyance is not None else -1, uf.cache,
+                             uf.split, end_offset)
+
+
+def _add_rope_node(mbs, w0, v0, conveyance, length_function, name):
+    """The rope's NodeGenericODE2 with the initial w0, v0 (the last entry on the conveyance's
+    node when there is one, whose transport acceleration defaults to l_ddot): (node, the
+    object's node numbers, the rope node's coordinate count)."""
+    n_own = w0.size - 1 if conveyance is not None else w0.size
     node = mbs.AddNode(eii.NodeGenericODE2(numberOfODE2Coordinates=n_own,
                                            referenceCoordinates=[0.0] * n_own,
                                            initialCoordinates=list(w0[:n_own]),
@@ -234,21 +258,32 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
         mbs.SetNodeParameter(conveyance.node, "initialVelocities", [float(v0[-1])])
         if conveyance.transport_acceleration is None:
             conveyance.transport_acceleration = lambda t: length_function(t)[2]
-    cache = {}
+    return node, nodes, n_own
 
-    def _mats(t):
+
+class _RodCallbacks:
+    """Exudyn's mass, force and Jacobian callbacks of one hoisting rope: the rod's matrices
+    (M, C, K, F) at l(t) (MODEL.md s.3, the module docstring), cached per t in ``cache``,
+    which HoistingRopeItems shares (the split mass's M0 and its time M0_t, rebase_rope_mass)."""
+
+    def __init__(self, rod, length_function, end_offset, split, name):
+        self.rod, self.length_function, self.end_offset = rod, length_function, end_offset
+        self.split, self.name, self.cache = split, name, {}
+
+    def matrices(self, t):
         # user functions are called several times per Newton iteration with the same t
+        cache = self.cache
         if cache.get("t") != t:
-            M, C, K, F = rod.matrices(*length_function(t))
+            M, C, K, F = self.rod.matrices(*self.length_function(t))
             cache.update(t=t, M=M, C=C, K=K, F=F)
         return cache
 
-    def mass_uf(mbs, t, itemNumber, q, q_t):
-        return _mats(t)["M"]
+    def mass(self, mbs, t, itemNumber, q, q_t):
+        return self.matrices(t)["M"]
 
-    def _remainder(mbs, itemNumber, t):
+    def _remainder(self, mbs, itemNumber, t):
         # (M(l(t)) - M0) of the split mass, or None while it vanishes
-        c = _mats(t)
+        c, cache = self.matrices(t), self.cache
         if "ltg" not in cache:
             cache["ltg"] = np.asarray(mbs.systemData.GetObjectLTGODE2(itemNumber), int)
         if cache.get("dM_t") != t:
@@ -256,51 +291,33 @@ def add_hoisting_rope(mbs, Q_a, rho, zeta_v, n_elements, length_function, g=9.81
             cache.update(dM_t=t, dM=dM if np.any(dM) else None)
         return cache["dM"]
 
-    def force_uf(mbs, t, itemNumber, q, q_t):
+    def force(self, mbs, t, itemNumber, q, q_t):
         # MODEL.md s.3 (rod Eq. of motion, applied-force sign): F - C w_t - K w [- dM w_tt]
-        c = _mats(t)
+        c = self.matrices(t)
         f = c["F"] - c["C"] @ np.asarray(q_t) - c["K"] @ np.asarray(q)
-        if end_offset is not None:
-            d, d_t, d_tt = end_offset(t)
+        if self.end_offset is not None:
+            d, d_t, d_tt = self.end_offset(t)
             f = f + c["K"][:, -1] * d + c["C"][:, -1] * d_t + c["M"][:, -1] * d_tt
-        if split:
-            check_solver_start(mbs, t, cache["M0_t"], f"hoisting rope {name!r}" if name else
+        if self.split:
+            name = self.name
+            check_solver_start(mbs, t, self.cache["M0_t"], f"hoisting rope {name!r}" if name else
                                f"the hoisting rope (object {itemNumber})",
                                "rebase_rope_mass(mbs, rope_items, t)")
-            dM = _remainder(mbs, itemNumber, t)
+            dM = self._remainder(mbs, itemNumber, t)
             if dM is not None:
-                f = f - dM @ current_accelerations(mbs, cache["ltg"])
+                f = f - dM @ current_accelerations(mbs, self.cache["ltg"])
         return f
 
-    def jac_uf(mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
+    def jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
         # exact: force is linear in q, q_t; Exudyn wants fODE2 dLHS/dq + fODE2_t dLHS/dq_t
         # (+ fM dM for the split mass's remainder, fM = split_mass.newton_mass_factor)
-        c = _mats(t)
+        c = self.matrices(t)
         J = fODE2 * c["K"] + fODE2_t * c["C"]
-        if split:
-            dM = _remainder(mbs, itemNumber, t)
+        if self.split:
+            dM = self._remainder(mbs, itemNumber, t)
             if dM is not None:
                 J = J + newton_mass_factor(fODE2, fODE2_t) * dM
         return J
-
-    split = mass == "split"
-    kw = dict(nodeNumbers=nodes, forceUserFunction=force_uf, jacobianUserFunction=jac_uf,
-              visualization=eii.VObjectGenericODE2(show=False), name=name)
-    if split:
-        cache["M0"], cache["M0_t"] = np.array(_mats(0.0)["M"], float), 0.0
-        kw["massMatrix"] = mass_container(cache["M0"])
-    else:
-        kw["massMatrixUserFunction"] = mass_uf
-    obj = mbs.AddObject(eii.ObjectGenericODE2(**kw))
-    markers = [int(mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=k)))
-               for k in range(n_own)]
-    if conveyance is not None:
-        markers.append(int(conveyance.marker))
-    gn, gm, tc = prescribe_coordinate(mbs, markers[0], lambda t: exc(t)[0], lambda t: exc(t)[1])
-    return HoistingRopeItems(int(node), int(obj), markers, markers[0], markers[-1], tc, gn, gm,
-                             rod, length_function, nd,
-                             int(conveyance.node) if conveyance is not None else -1, cache,
-                             split, end_offset)
 
 
 def rebase_rope_mass(mbs, items, t):

@@ -134,8 +134,8 @@ class RopeElement(TorsionCoupling):
     def _update_operators(self, elements, L):
         """Hermite operators of the inherited parts for the elements whose length changed
         (the Gauss-point values and weights the rotary mass and the end torques use, written
-        to the shared torsion_operators.TorsionOperators; the NumPy evaluators' strain
-        operators B are refreshed by ``_refresh_operators`` when asked for)."""
+        to the shared torsion_operators.TorsionOperators; the strain and frame operators of
+        the NumPy parts are refreshed by ``_refresh_operators`` when asked for)."""
         ops = self.operators
         le = ops.le.copy()
         le[elements] = L[elements]
@@ -146,21 +146,14 @@ class RopeElement(TorsionCoupling):
         self._stale = elements if self._stale.size == 0 else np.union1d(self._stale, elements)
 
     def _refresh_operators(self):
-        """The inherited strain / frame operators of the elements whose length changed."""
+        """The inherited strain / frame operators (B, B0, B0w) of the elements whose length
+        changed."""
         el = self._stale
         if el.size == 0:
             return
         N, dN, ddN, wl = self._N[el], self._dN[el], self._ddN[el], self.wl[el]
-        for F, G in ((self._NwT, N), (self._dNwT, dN), (self._ddNwT, ddN)):
-            F[el] = np.swapaxes(G * wl[..., None], 1, 2)
-        B = kin.strain_operator(dN, ddN)
-        B0 = kin.frame_operator(N, dN)
-        self.B[el], self.B0[el] = B, B0
-        Bo = np.concatenate([B, B0[:, :, 3:4]], axis=2)
-        self._Bo[el] = Bo
-        self._Bow[el] = Bo * wl[..., None, None]
-        self._BowT_flat[el] = self._Bow[el].transpose(0, 3, 1, 2).reshape(el.size, 16, -1)
-        self.Bw[el] = B * wl[..., None, None]
+        self.B[el] = kin.strain_operator(dN, ddN)
+        self.B0[el] = B0 = kin.frame_operator(N, dN)
         self.B0w[el] = B0 * wl[..., None, None]
         self._stale = np.zeros(0, int)
 

@@ -37,9 +37,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .torsion_kernel import AVAILABLE, _jit, _qv_primal, _qv_tangent, _require
+from .torsion_kernel import _jit, _qv_primal, _qv_tangent
 
-__all__ = ["AVAILABLE", "axial_rule", "bending_rule", "shape_functions", "force_vector",
+__all__ = ["axial_rule", "bending_rule", "shape_functions", "force_vector",
            "jacobian_csr_data", "local_axial", "local_bending", "moving_mesh_inertia",
            "element_mass", "gravity_vector"]
 
@@ -577,7 +577,6 @@ def force_vector(x, v, idx, L, params, s_a_dot=None, L_dot=None, R=None, z_tol=1
     x, v: object-local absolute coordinates and velocities; idx (ne, 16); L (ne,) current
     element material lengths; params = (Q_a, Q_bc, Q_d, EI, zeta_B, J_m); s_a_dot, L_dot (ne,)
     mesh motion (None: Lagrangian); R chart rotation or None."""
-    _require()
     x, v, idx, L, sad, Ld, Rm, rotate = _args(x, v, idx, L, s_a_dot, L_dot, R)
     ne = L.size
     fe = np.empty((ne, 16))
@@ -593,7 +592,6 @@ def force_vector(x, v, idx, L, params, s_a_dot=None, L_dot=None, R=None, z_tol=1
 def element_forces(x, v, idx, L, params, s_a_dot=None, L_dot=None, R=None, z_tol=1e-10,
                    rules=Rules):
     """(ne, 16) element LHS forces (global components) of the elements of idx / L."""
-    _require()
     x, v, idx, L, sad, Ld, Rm, rotate = _args(x, v, idx, L, s_a_dot, L_dot, R)
     fe = np.empty((L.size, 16))
     Qa, Cbc, Qd, EI, zB, Jm = map(float, params)
@@ -606,7 +604,6 @@ def element_forces(x, v, idx, L, params, s_a_dot=None, L_dot=None, R=None, z_tol
 def element_jacobians(x, v, idx, L, params, fK, fD, s_a_dot=None, L_dot=None, R=None,
                       z_tol=1e-10, rules=Rules):
     """(fe (ne, 16), Ke (ne, 16, 16)): element forces and fK K + fD D (global components)."""
-    _require()
     x, v, idx, L, sad, Ld, Rm, rotate = _args(x, v, idx, L, s_a_dot, L_dot, R)
     ne = L.size
     fe = np.empty((ne, 16))

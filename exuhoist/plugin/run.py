@@ -208,7 +208,11 @@ def simulate(scenario, t_end=None, backend=None, **run):
 
 
 def build_hoist(scenario, static=None, **hoist_options):
-    """(SC, mbs, HoistItems): a new SystemContainer with the assembled hoist."""
+    """(SC, mbs, HoistItems): a new SystemContainer with the assembled hoist (add_hoist) in
+    the static state ``static`` (None: plugin.static.solve_static(scenario))."""
+    if static is None:
+        from .static import solve_static
+        static = solve_static(scenario)
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     items = add_hoist(mbs, scenario, static=static, **hoist_options)

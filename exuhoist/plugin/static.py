@@ -17,10 +17,11 @@ End torques in ``info`` are the support torques applied TO the rope (about its t
 coordinate phi), as in the reference. Node axial force (tension, N = Q_a eps + Q_bc tau) and
 twisting moment: mean of the two adjacent element end values, as in the reference.
 
-Exudyn recipe (docs/design.md "The static start", cable.solve_static_u_loop): reference = stress-free U
-(two vertical branches + half circle of diameter S_c), strainIsRelativeToReference = 1, gravity
-in load steps (adaptive), then strainIsRelativeToReference = 0 and a full-load solve; every
-further solve starts from the previous state (copied to the initial configuration).
+Exudyn recipe (docs/design.md "The static start"; the plain cable's in benchmarks/plain_cable.py):
+reference = stress-free U (two vertical branches + half circle of diameter S_c),
+strainIsRelativeToReference = 1, gravity in load steps (adaptive), then
+strainIsRelativeToReference = 0 and a full-load solve; every further solve starts from the
+previous state (copied to the initial configuration).
 Strain measure: engineering eps = |r'| - 1 throughout (plugin/balance_rope.py docstring).
 """
 from __future__ import annotations
@@ -33,6 +34,7 @@ import exudyn as exu
 import exudyn.itemInterface as eii
 
 from ..model.mesh import balance_rope_mesh
+from ..model.section import RopeSection
 from ..results.solution import BalanceRopeState, StaticSolution
 from .balance_rope import BalanceRopeItems, add_balance_rope
 from .cable import pin_end, u_loop_curve
@@ -122,7 +124,8 @@ class StaticSystem:
         self.mbs.SetLoadParameter(self.torque_loads[1], "load", float(T_right))
 
     def internal_force(self):
-        """LHS force of the torsion object at the current state (object-local)."""
+        """LHS force of the torsion object at the current state (object-local; the compiled
+        TorsionCoupling.lhs)."""
         q = self.items.object_coordinates(self.mbs)
         return self.items.coupling.lhs(q, np.zeros_like(q))
 
@@ -131,13 +134,12 @@ def static_system(scenario, mesh=None, newton_rtol=1e-6, newton_atol=1e-4, max_i
                   verbose=0):
     """Build (not solve) the static model: U reference, strainIsRelativeToReference = 1."""
     mesh = balance_rope_mesh(scenario) if mesh is None else mesh
-    br, geo = scenario.balance_rope, scenario.geometry
+    geo = scenario.geometry
     X = u_loop_coordinates(mesh.node_s, geo.S_c, geo.H)
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    items = add_balance_rope(mbs, mesh.element_lengths, br.Q_a, br.Q_b, br.Q_c, br.Q_d, br.EI,
-                             br.rho, br.J_m, br.zeta_B, scenario.g, X,
-                             strain_relative_to_reference=1.0, show=False)
+    items = add_balance_rope(mbs, mesh.element_lengths, RopeSection.from_scenario(scenario), X,
+                             g=scenario.g, strain_relative_to_reference=1.0, show=False)
     pin_end(mbs, items.cable.end_markers[0], X[0, 0:3])
     pin_end(mbs, items.cable.end_markers[1], X[-1, 0:3])
     gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))
@@ -227,12 +229,40 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
     t0 = time.perf_counter()
     mesh = balance_rope_mesh(scenario)
     sys_ = static_system(scenario, mesh, newton_rtol, newton_atol, verbose=verbose)
-    mbs, items = sys_.mbs, sys_.items
-    nn = mesh.n_nodes
-    tc = items.coupling
-    tc.nan_on_singular = True
-    # 1. stress-free U reference, gravity in load steps, coupling off; 2. release the reference
-    # strain; 3. coupling Q_bc switched on by continuation (homotopy factor 0 -> 1)
+    sys_.items.coupling.nan_on_singular = True
+    X, gauge_torque = _solve_free(sys_, load_steps, coupling_steps)
+    twist_free = X[-1, 3] - X[0, 3]
+    state, torques = _solve_end_torques(sys_, scenario, twist_free, torque_steps)
+    X = sys_.coordinates()
+    if state[0] != "stick":
+        X[:, 3] -= np.trapezoid(X[:, 3], mesh.node_s) / mesh.length
+    sys_.items.coupling.nan_on_singular = False
+    N_node, M_node = sys_.items.node_section_forces(sys_.mbs)
+    br = BalanceRopeState(s=mesh.node_s.copy(), r=X[:, 0:3].copy(), phi=X[:, 3].copy(),
+                          q=X.ravel().copy(), axial_force=N_node, twisting_moment=M_node)
+    stats = sys_.items.coupling.stats
+    info = {"iterations": sys_.iterations, "wall_time": time.perf_counter() - t0,
+            "end_torque_left": float(torques[0]), "end_torque_right": float(torques[1]),
+            "relative_end_twist_free": float(twist_free), "rbrsd_left": state[0],
+            "rbrsd_right": state[1], "axial_strain": "engineering",
+            "gauge_torque_free": float(gauge_torque),
+            "force_calls": stats["force"], "jacobian_calls": stats["jacobian"]}
+    sol = StaticSolution(scenario, br, "exudyn", info)
+    return (sol, sys_) if return_system else sol
+
+
+def _end_phi_rows(sys_):
+    """Object-local indices of phi at the first and the last node."""
+    perm, nn = sys_.items.coupling.perm, sys_.items.n_nodes
+    return perm[3], perm[8 * (nn - 1) + 3]
+
+
+def _solve_free(sys_, load_steps, coupling_steps):
+    """Stages 1-3 of the free rope (module docstring): gravity on the stress-free U with the
+    coupling off, the reference strain released, the coupling Q_bc switched on by
+    continuation (homotopy factor 0 -> 1). Returns the coordinates X (n, 8) and the torque
+    on the twist gauge (StaticSolveError when it does not vanish)."""
+    mbs, items, tc = sys_.mbs, sys_.items, sys_.items.coupling
     tc.coupling_factor = 0.0
     sys_.solve("gravity on the stress-free U", load_steps, use_load_factor=True,
                remedy=f"try more load steps (solve_static(load_steps=...), now {load_steps})")
@@ -244,57 +274,46 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
         sys_.solve(f"coupling continuation {c:g}",
                    remedy="try finer coupling steps (solve_static(coupling_steps=...))")
     X = sys_.coordinates()
-    iL, iR = items.coupling.perm[3], items.coupling.perm[8 * (nn - 1) + 3]   # object-local phi
     f = sys_.internal_force()
-    gauge_torque = f[iL]
-    if abs(gauge_torque) > 1e-6 * max(1.0, np.abs(f[6 * nn::2]).max()):
+    gauge_torque = f[_end_phi_rows(sys_)[0]]
+    if abs(gauge_torque) > 1e-6 * max(1.0, np.abs(f[6 * items.n_nodes::2]).max()):
         raise StaticSolveError(f"the twist gauge carries a torque {gauge_torque:.3e} N m")
-    twist_free = X[-1, 3] - X[0, 3]
+    return X, gauge_torque
+
+
+def _solve_end_torques(sys_, scenario, twist_free, torque_steps):
+    """The RBRSD stage (module docstring): with mu |T_m| > 0 the limiting end-torque pair by
+    continuation; both ends slip unless the relative end twist crosses zero, then both
+    stick and the stuck twist is released back to phi_R = phi_L. Returns the states
+    ("free" | "slip" | "stick", 2) and the support torques (2,) [N m] on the rope ends."""
+    mbs = sys_.mbs
     rb = scenario.rbrsd
     limit = rb.mu * abs(rb.T_m)
-    state, torques = ("free", "free"), np.zeros(2)
-    if limit > 0:
-        T_final = -np.sign(twist_free) * limit
-        n_steps = torque_steps or min(max(1, int(np.ceil(limit / 1.0)),
-                                          scenario.solver.static_load_steps // 4),
-                                      4 * scenario.solver.static_load_steps)
-        sign_free = np.sign(twist_free)
+    if not limit > 0:
+        return ("free", "free"), np.zeros(2)
+    T_final = -np.sign(twist_free) * limit
+    n_steps = torque_steps or min(max(1, int(np.ceil(limit / 1.0)),
+                                      scenario.solver.static_load_steps // 4),
+                                  4 * scenario.solver.static_load_steps)
+    sign_free = np.sign(twist_free)
 
-        def crossed_zero():
-            Y = sys_.coordinates()
-            return np.sign(Y[-1, 3] - Y[0, 3]) != sign_free
+    def crossed_zero():
+        Y = sys_.coordinates()
+        return np.sign(Y[-1, 3] - Y[0, 3]) != sign_free
 
-        _, q_prev, crossed = sys_.continuation(lambda T: sys_.set_end_torques(-T, T), T_final,
-                                               n_steps, "ends slipping, end torque", crossed_zero)
-        if not crossed:
-            state, torques = ("slip", "slip"), np.array([-T_final, T_final])
-        else:
-            sys_.set_end_torques(0.0, 0.0)
-            sys_.restore(q_prev)
-            X = sys_.coordinates()
-            rel0 = X[-1, 3] - X[0, 3]
-            mbs.SetObjectParameter(sys_.stick, "offset", float(rel0))
-            mbs.SetObjectParameter(sys_.stick, "activeConnector", True)
-            sys_.continuation(lambda lam: mbs.SetObjectParameter(sys_.stick, "offset",
-                                                                 float(rel0 * (1 - lam))),
-                              1.0, 5, "ends stuck, twist released")
-            f = sys_.internal_force()
-            torques = np.array([f[iL], f[iR]])
-            state = ("stick", "stick")
-            X = sys_.coordinates()
+    _, q_prev, crossed = sys_.continuation(lambda T: sys_.set_end_torques(-T, T), T_final,
+                                           n_steps, "ends slipping, end torque", crossed_zero)
+    if not crossed:
+        return ("slip", "slip"), np.array([-T_final, T_final])
+    sys_.set_end_torques(0.0, 0.0)
+    sys_.restore(q_prev)
     X = sys_.coordinates()
-    if state[0] != "stick":
-        X[:, 3] -= np.trapezoid(X[:, 3], mesh.node_s) / mesh.length
-    tc.nan_on_singular = False
-    N_node, M_node = items.node_section_forces(mbs)
-    br = BalanceRopeState(s=mesh.node_s.copy(), r=X[:, 0:3].copy(), phi=X[:, 3].copy(),
-                          q=X.ravel().copy(), axial_force=N_node, twisting_moment=M_node)
-    info = {"iterations": sys_.iterations, "wall_time": time.perf_counter() - t0,
-            "end_torque_left": float(torques[0]), "end_torque_right": float(torques[1]),
-            "relative_end_twist_free": float(twist_free), "rbrsd_left": state[0],
-            "rbrsd_right": state[1], "axial_strain": "engineering",
-            "gauge_torque_free": float(gauge_torque),
-            "force_calls": items.coupling.stats["force"],
-            "jacobian_calls": items.coupling.stats["jacobian"]}
-    sol = StaticSolution(scenario, br, "exudyn", info)
-    return (sol, sys_) if return_system else sol
+    rel0 = X[-1, 3] - X[0, 3]
+    mbs.SetObjectParameter(sys_.stick, "offset", float(rel0))
+    mbs.SetObjectParameter(sys_.stick, "activeConnector", True)
+    sys_.continuation(lambda lam: mbs.SetObjectParameter(sys_.stick, "offset",
+                                                         float(rel0 * (1 - lam))),
+                      1.0, 5, "ends stuck, twist released")
+    f = sys_.internal_force()
+    iL, iR = _end_phi_rows(sys_)
+    return ("stick", "stick"), np.array([f[iL], f[iR]])

@@ -46,16 +46,16 @@ remainder: only for small motions about the initial state: NOT for a trip, where
 material runs through the loop and M_rot(r') turns with the tangent). f_qv is always the
 exact Lagrange term of M_rot(q).
 
-Evaluation: ONE path, the closed forms of ``local_forces`` (force) and
-``TorsionCoupling.lhs_jacobians`` (the exact Hessian of the energy, the exact Jacobians of the
-damping and of f_qv) on the data of a ``TorsionOperators`` (plugin/torsion_operators.py:
-Hermite tables, weights, index maps, CSR pattern, material, chart). numba is a runtime
-dependency and Exudyn's callbacks run these closed forms compiled (plugin/torsion_kernel.py);
-where numba cannot be imported (``torsion_kernel.AVAILABLE`` False) the same formulas run in
-NumPy (``lhs``, ``lhs_jacobians``, ``rotary_mass_blocks``; ``TorsionCoupling.use_kernel``
-False), equal to round-off (benchmarks/bench_torsion_kernel.py times both). Independent evaluators of
-the same force and Jacobian (the kinematics.py kernel with its analytic Hessians, complex
-steps of ``local_forces``) are the tests' oracles (plugin/torsion_oracles.py), not run paths.
+Evaluation: the closed forms of ``local_forces`` (force) and their exact Jacobians (the
+Hessian of the energy, the Jacobians of the damping and of f_qv) on the data of a
+``TorsionOperators`` (plugin/torsion_operators.py: Hermite tables, weights, index maps, CSR
+pattern, material, chart), compiled by numba (plugin/torsion_kernel.py); Exudyn's force,
+Jacobian and rotary-mass callbacks call those kernels. NumPy here: the RBRSD's end torques
+(``end_phi_lhs``, two elements), the rotary mass in a rotated chart (``rotary_mass_blocks``:
+the kernel scatters unrotated blocks only) and the frozen one of mass_update 'constant', the
+section strains and the strain energy (outputs). The tests' truths of the force and the
+Jacobian (a NumPy evaluation of the same closed forms, the kinematics.py kernel with its
+analytic Hessians, complex steps of ``local_forces``) are in tests/oracles/torsion.py.
 
 Object-local coordinates: cable node i at 6i..6i+5 (r, r'), torsion coordinates at 6n + 2i
 (phi_i), 6n + 2i + 1 (phi'_i); ``cable.ancf16_permutation`` maps them to the project's 8-per-node
@@ -76,12 +76,7 @@ from .torsion_operators import TorsionOperators
 from .split_mass import (check_solver_start, current_accelerations, mass_container,
                          newton_mass_factor)
 
-__all__ = ["TorsionCoupling", "default_J_m", "local_forces", "quadratic_velocity_local"]
-
-
-def default_J_m(rho, d=0.04):
-    """Rotary inertia per length and bending axis of a solid round section: rho d^2 / 16 [kg m]."""
-    return rho * d * d / 16.0
+__all__ = ["TorsionCoupling", "local_forces", "quadratic_velocity_local"]
 
 
 def _operator(name, doc, settable=False):
@@ -179,8 +174,7 @@ class TorsionCoupling:
     referenceCoordinates, then zeros for the torsion node). Q_bc = (Q_b + Q_c)/2.
     All functions take object-local displacement vectors q, q_t (lists or arrays).
     ``operators``: the TorsionOperators (tables, pattern, material, chart) every evaluator
-    reads; ``use_kernel``: True when numba is there (the compiled kernels), False = the NumPy
-    evaluation of the same closed forms (``lhs``, ``lhs_jacobians``).
+    reads (the compiled kernels of plugin/torsion_kernel.py and the NumPy parts here).
     """
 
     def __init__(self, element_lengths, ref, Q_bc, Q_d, J_m, zeta_B, n_gauss=5,
@@ -190,7 +184,7 @@ class TorsionCoupling:
         self.ref = np.asarray(ref, float).ravel().copy()
         if self.ref.shape != (self.n,):
             raise ValueError(f"ref must have {self.n} entries, got {self.ref.size}")
-        self._numpy_operators()
+        self._frame_operators()
         self.jacobian_format = jacobian_format
         self.stats = {"force": 0, "jacobian": 0, "mass": 0}
         self.internal_force = None                            # last -force (LHS), object-local
@@ -203,7 +197,6 @@ class TorsionCoupling:
         self._dM_csr = None             # (the _dM it was built from, its CSR matrix)
         self.mass_base_time = 0.0       # the solver start M0 is the base for (check_solver_start)
         self.nan_on_singular = False   # True: singular frame -> NaN force (static line search)
-        self.use_kernel = tk.AVAILABLE  # compiled callbacks (plugin/torsion_kernel.py, numba)
 
     # the operators' fields under the names the evaluators of this class use
     le = _operator("le", "element lengths (ne,) [m]", settable=True)
@@ -230,22 +223,14 @@ class TorsionCoupling:
     coupling_factor = _operator("coupling_factor", "homotopy factor on Q_bc (static "
                                 "continuation only; 1 otherwise)", settable=True)
 
-    def _numpy_operators(self):
-        """The precomputed weighted operators of the NumPy evaluation (from the operators'
-        Hermite tables): N, dN, ddN times the weights (force), the strain operator B
-        (w = (r', r'', phi')), the frame operator B0 (u = (r', phi)) and Bo = rows
-        (r', r'', phi', phi) with their weighted forms (Jacobian, rotary mass)."""
+    def _frame_operators(self):
+        """The precomputed operators of the NumPy parts (from the operators' Hermite tables):
+        the strain operator B (w = (r', r'', phi'); section strains, strain energy) and the
+        frame operator B0 (u = (r', phi)) with its weighted form B0w (rotary mass blocks)."""
         ops = self.operators
-        N, dN, ddN, wl = ops.N, ops.dN, ops.ddN, ops.wl
-        self._NwT, self._dNwT, self._ddNwT = (np.ascontiguousarray(np.swapaxes(F * wl[..., None], 1, 2))
-                                              for F in (N, dN, ddN))
-        self.B = kin.strain_operator(dN, ddN)                 # (ne, ng, 7, 16): w = (r', r'', phi')
-        self.B0 = kin.frame_operator(N, dN)                   # (ne, ng, 4, 16): u = (r', phi)
-        self._Bo = np.concatenate([self.B, self.B0[:, :, 3:4]], axis=2)   # (r', r'', phi', phi)
-        self._Bow = self._Bo * wl[..., None, None]
-        self._BowT_flat = np.ascontiguousarray(self._Bow.transpose(0, 3, 1, 2).reshape(self.ne, 16, -1))
-        self.Bw = self.B * wl[..., None, None]
-        self.B0w = self.B0 * wl[..., None, None]
+        self.B = kin.strain_operator(ops.dN, ops.ddN)        # (ne, ng, 7, 16): w = (r', r'', phi')
+        self.B0 = kin.frame_operator(ops.N, ops.dN)          # (ne, ng, 4, 16): u = (r', phi)
+        self.B0w = self.B0 * ops.wl[..., None, None]
 
     def set_chart(self, psi):
         """Evaluate the frame in chart psi (kinematics.py, "Charts"): r, r' enter the pointwise
@@ -261,7 +246,7 @@ class TorsionCoupling:
         strain / frame operators and their weighted forms); the sparsity pattern, ref and the
         material parameters stay; the rotary-mass cache is cleared."""
         self.operators.set_element_lengths(element_lengths)
-        self._numpy_operators()
+        self._frame_operators()
         self._mass_cache, self._mass_t, self._dM = None, None, None
 
     # ------------------------------------------------------------------ helpers
@@ -283,39 +268,19 @@ class TorsionCoupling:
         Y = BR.reshape(ne, ng * BR.shape[2], 16)
         return X @ Y
 
-    def _map_o(self, Ko):
-        """sum_g w_g Bo^T Ko Bo -> (ne, 16, 16), with the transposed weighted operator
-        precomputed as (ne, 16, ng*8) (two batched matmuls, no copies)."""
-        Y = Ko @ self._Bo                                               # (E, G, 8, 16)
-        return self._BowT_flat @ Y.reshape(self.ne, -1, 16)
-
-    # ------------------------------------------------------------------ physics (NumPy)
+    # ------------------------------------------------------------------ physics
     def lhs(self, q, q_t):
         """dU/dq + dD/dq_t + f_qv (object-local, 8n): the object's left-hand-side force of the
         Eq. 13/25 coupling + torsion energy (engineering eps), its zeta_B damping and the
-        Eq. 12/22 rotary f_qv (``local_forces`` at the Gauss points), NumPy; the compiled
-        torsion_kernel.coupling_force is the same to round-off."""
-        ops = self.operators
-        z, moving = ops.fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float))
-        a = z[0]
-        rho2 = a[..., 0] ** 2 + a[..., 1] ** 2
-        if np.any(rho2 <= kin.Z_TOL * (rho2 + a[..., 2] ** 2)):
-            raise ValueError("ANCF16LC frame singular: tangent r' (nearly) along the chart's "
-                             f"axis (Eq. 8; chart psi = {np.degrees(self.psi):.0f} deg about Y)")
-        zc = [np.moveaxis(v, -1, 0) if (v is not None and v.ndim == 3) else v for v in z]
-        fa, fc, fp, fphi = local_forces(*zc, ops.Cbc, ops.Q_d, ops.zeta_B, ops.J_m,
-                                        moving=moving)
-        fr = self._dNwT @ np.stack(fa, -1)
-        fr[..., :2] += self._ddNwT @ np.stack(fc, -1)
-        fpe = (self._dNwT @ fp[..., None])[..., 0]
-        if moving and self.J_m != 0.0:
-            fpe += (self._NwT @ fphi[..., None])[..., 0]
-        return ops.gather(fr, fpe)
+        Eq. 12/22 rotary f_qv, compiled (torsion_kernel.coupling_force); ValueError for a
+        singular frame (r' along the chart's axis, Eq. 8)."""
+        return tk.coupling_force(self.operators, np.asarray(q, float) + self.ref,
+                                 np.asarray(q_t, float))
 
     def end_phi_lhs(self, q, q_t):
         """(2,) the rows of ``lhs`` at the phi of the first and last node, from the two end
-        elements only (the RBRSD's internal torque, asked for after every step: the whole lhs
-        would cost 400 elements for two numbers)."""
+        elements only, in NumPy (``local_forces``; the RBRSD's internal torque, asked for
+        after every step: the whole lhs would cost 400 elements for two numbers)."""
         ops = self.operators
         x = np.asarray(q, float) + self.ref
         v = np.asarray(q_t, float)
@@ -334,122 +299,11 @@ class TorsionCoupling:
             ad, cd, pd, phd = (dN @ Vr).T, (ddN @ Vr).T, dN @ Vp, N @ Vp
             _, _, fp, fphi = local_forces(list(a), list(c), p, list(ad), list(cd), pd, phd,
                                           ops.Cbc, ops.Q_d, ops.zeta_B, ops.J_m, moving=moving)
-            val = self._dNwT[e][j] @ fp
+            val = (dN[:, j] * ops.wl[e]) @ fp                          # int w_g dN_j fp
             if moving and self.J_m != 0.0:
-                val += self._NwT[e][j] @ fphi
+                val += (N[:, j] * ops.wl[e]) @ fphi
             out[k] = val
         return out
-
-    def lhs_jacobians(self, q, q_t, factors=None):
-        """Element blocks (K, D) (ne, 16, 16) of d lhs/dq, d lhs/dq_t, NumPy, closed form over
-        w = (r', r'', phi') (the Hessian of the Eq. 13/25 energy and the Jacobians of its
-        damping); with factors = (fK, fD) the single combined block fK K + fD D, mapped once:
-        Kw = J^T Dc J + S_e H_eps + S_t H_tau + zeta_B (Dc J)^T (H wd), Cw = zeta_B J^T Dc J
-        (J = d(eps, tau)/dw, S = stresses incl. damping, H_eps = (I - t t^T)/|r'|,
-        H_tau = H_g, g = u k: u H_k + du dk^T + dk du^T + k H_u, H_k analytic); the Jacobians of
-        the small Eq. 12/22 f_qv by complex steps of ``quadratic_velocity_local`` (exact to
-        round-off). The compiled torsion_kernel.coupling_jacobian is the same to round-off."""
-        ops = self.operators
-        z, moving = ops.fields(np.asarray(q, float) + self.ref, np.asarray(q_t, float))
-        a, c, p = z[0], z[1], z[2]
-        E, G = p.shape
-        ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
-        cx, cy = c[..., 0], c[..., 1]
-        rho2 = ax * ax + ay * ay
-        A = rho2 + az * az
-        L = np.sqrt(A)
-        k = az / (rho2 * L)
-        u = ax * cy - ay * cx
-        eps, tau = L - 1.0, p + u * k
-        t = a / L[..., None]
-        beta = 2 / rho2 + 1 / A
-        gx = -k * beta
-        gz = 1.0 / (L * A)
-        zero = np.zeros_like(k)
-        dk = np.stack([gx * ax, gx * ay, gz], -1)                       # grad k
-        # Hessian of k: H[x|y, i] = delta gx + a_{x|y} dgx_i, H[z, i] = -3 a_i / (L A^2)
-        rv = np.stack([ax, ay, zero], -1)
-        dgx = -dk * beta[..., None] + k[..., None] * (4 * rv / (rho2 * rho2)[..., None]
-                                                     + 2 * a / (A * A)[..., None])
-        Hk = np.empty((E, G, 3, 3))
-        Hk[..., 0, :] = ax[..., None] * dgx
-        Hk[..., 1, :] = ay[..., None] * dgx
-        Hk[..., 0, 0] += gx
-        Hk[..., 1, 1] += gx
-        Hk[..., 2, :] = -3 * a / (L * A * A)[..., None]
-        du_a = np.stack([cy, -cx, zero], -1)
-        du_c = np.stack([-ay, ax], -1)
-        dt_a = k[..., None] * du_a + u[..., None] * dk                   # d tau / d r'
-        dt_c = k[..., None] * du_c                                       # d tau / d r''_(X,Y)
-        dt = np.zeros((E, G, 7))
-        dt[..., :3], dt[..., 3:5], dt[..., 6] = dt_a, dt_c, 1.0
-        de = np.zeros((E, G, 7))
-        de[..., :3] = t
-        Cbc, Qd, zB = ops.Cbc, self.Q_d, self.zeta_B
-        Se, St = Cbc * tau, Cbc * eps + Qd * tau
-        if moving:
-            ad, cd, pd = z[3], z[4], z[5]
-            ed = (t * ad).sum(-1)
-            td = pd + (dt_a * ad).sum(-1) + (dt_c * cd[..., :2]).sum(-1)
-            Se = Se + zB * Cbc * td
-            St = St + zB * (Cbc * ed + Qd * td)
-        outer = lambda x, y: x[..., :, None] * y[..., None, :]
-        X = outer(de, dt)
-        JDJ = Cbc * (X + np.swapaxes(X, -1, -2)) + Qd * outer(dt, dt)
-        Heps = (np.eye(3) - outer(t, t)) / L[..., None, None]
-        Y = outer(du_a, dk)
-        Htau_aa = u[..., None, None] * Hk + Y + np.swapaxes(Y, -1, -2)
-        Htau_ac = outer(dk, du_c)
-        Htau_ac[..., 0, 1] += k
-        Htau_ac[..., 1, 0] -= k
-        Kw = JDJ.copy()
-        Kw[..., :3, :3] += Se[..., None, None] * Heps + St[..., None, None] * Htau_aa
-        Kw[..., :3, 3:5] += St[..., None, None] * Htau_ac
-        Kw[..., 3:5, :3] += St[..., None, None] * np.swapaxes(Htau_ac, -1, -2)
-        Cw = zB * JDJ
-        if moving and zB != 0.0:
-            # zeta_B (Dc J)^T (H wd): rows Dc J = (Cbc dtau, Cbc deps + Qd dtau)
-            Hw0 = np.zeros((E, G, 7))
-            Hw1 = np.zeros((E, G, 7))
-            Hw0[..., :3] = (Heps @ ad[..., None])[..., 0]
-            Hw1[..., :3] = (Htau_aa @ ad[..., None])[..., 0] + (Htau_ac @ cd[..., :2, None])[..., 0]
-            Hw1[..., 3:5] = (np.swapaxes(Htau_ac, -1, -2) @ ad[..., None])[..., 0]
-            Kw += zB * (outer(Cbc * dt, Hw0) + outer(Cbc * de + Qd * dt, Hw1))
-        if moving:
-            phd = z[6]
-        h = 1e-30
-        # local blocks over o = (r', r'', phi', phi) (the rows of self._Bo)
-        Ko = np.zeros((E, G, 8, 8))
-        Do = np.zeros((E, G, 8, 8))
-        Ko[..., :7, :7] = Kw
-        Do[..., :7, :7] = Cw
-        if moving and self.J_m != 0.0:
-            # complex steps: r' perturbed with real rates (3), rates perturbed with real r' (4)
-            ac = np.empty((3, 3, E, G), complex)
-            ac[:] = np.moveaxis(a, -1, 0)[:, None]
-            ac[np.arange(3), np.arange(3)] += 1j * h
-            adT = np.moveaxis(ad, -1, 0)
-            fa, fphi = quadratic_velocity_local(list(ac), list(adT), phd, self.J_m)
-            Oa = np.stack(list(fa) + [fphi], -1).imag / h               # (3 in, E, G, 4 out)
-            vc = np.empty((4, 4, E, G), complex)
-            vc[:3] = adT[:, None]
-            vc[3] = phd
-            vc[np.arange(4), np.arange(4)] += 1j * h
-            fa, fphi = quadratic_velocity_local(list(np.moveaxis(a, -1, 0)), list(vc[:3]), vc[3],
-                                                self.J_m)
-            Ov = np.stack(list(fa) + [fphi], -1).imag / h               # (4 in, E, G, 4 out)
-            Ka = np.moveaxis(Oa, 0, -1)                                 # (E, G, 4 out, 3 in)
-            Dv = np.moveaxis(Ov, 0, -1)                                 # (E, G, 4 out, 4 in)
-            # u = (r', phi) sits at o-indices (0, 1, 2, 7)
-            Ko[..., 0:3, 0:3] += Ka[..., 0:3, :]
-            Ko[..., 7, 0:3] += Ka[..., 3, :]
-            Do[..., 0:3, 0:3] += Dv[..., 0:3, 0:3]
-            Do[..., 0:3, 7] += Dv[..., 0:3, 3]
-            Do[..., 7, 0:3] += Dv[..., 3, 0:3]
-            Do[..., 7, 7] += Dv[..., 3, 3]
-        if factors is not None:
-            return ops.global_blocks(self._map_o(factors[0] * Ko + factors[1] * Do))
-        return ops.global_blocks(self._map_o(Ko)), ops.global_blocks(self._map_o(Do))
 
     def rotary_mass_blocks(self, q):
         """Element blocks of M_rot(q) = int B0^T M_u(r') B0 dx (Eq. 12, 22), NumPy."""
@@ -477,16 +331,12 @@ class TorsionCoupling:
 
     # ------------------------------------------------------------------ Exudyn callbacks
     def uf_force(self, mbs, t, itemNumber, q, q_t):
-        """Applied force -lhs (torsion_kernel.coupling_force when ``use_kernel``, else
-        ``lhs``); with the split mass also -(M_rot(q) - M0) q_tt (plugin/split_mass.py; not
-        part of internal_force)."""
+        """Applied force -lhs (torsion_kernel.coupling_force); with the split mass also
+        -(M_rot(q) - M0) q_tt (plugin/split_mass.py; not part of internal_force)."""
         self.stats["force"] += 1
         try:
-            if self.use_kernel:
-                f = tk.coupling_force(self.operators, np.asarray(q, float) + self.ref,
-                                      np.asarray(q_t, float))
-            else:
-                f = self.lhs(q, q_t)
+            f = tk.coupling_force(self.operators, np.asarray(q, float) + self.ref,
+                                  np.asarray(q_t, float))
         except ValueError:   # frame singular in a diverging Newton iterate: let Newton fail
             if not self.nan_on_singular:
                 raise
@@ -508,15 +358,11 @@ class TorsionCoupling:
 
     def uf_jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
         """fODE2 dLHS/dq + fODE2_t dLHS/dq_t (+ the split mass's fM (M_rot - M0)) in
-        ``jacobian_format``: torsion_kernel.coupling_jacobian when ``use_kernel``, else
-        ``lhs_jacobians``."""
+        ``jacobian_format`` (torsion_kernel.coupling_jacobian)."""
         self.stats["jacobian"] += 1
         fM = newton_mass_factor(fODE2, fODE2_t) if self.mass_split else 0.0
-        if self.use_kernel:
-            data = tk.coupling_jacobian(self.operators, np.asarray(q, float) + self.ref,
-                                        np.asarray(q_t, float), fODE2, fODE2_t, csr_data=True)
-        else:
-            data = self._data(self.lhs_jacobians(q, q_t, (fODE2, fODE2_t)))
+        data = tk.coupling_jacobian(self.operators, np.asarray(q, float) + self.ref,
+                                    np.asarray(q_t, float), fODE2, fODE2_t, csr_data=True)
         if fM:
             data = data + fM * self._mass_remainder(q, t)
         return self._out_data(data)
@@ -577,23 +423,21 @@ class TorsionCoupling:
         return self._M0_csr
 
     def rotary_inertia(self, q, q_tt):
-        """M_rot(q) q_tt (object-local, Eq. 12/22) without assembling M_rot: the compiled
-        kernel (torsion_kernel.rotary_inertia_elements) or the assembled matrix times q_tt."""
+        """M_rot(q) q_tt (object-local, Eq. 12/22) without assembling M_rot (the compiled
+        torsion_kernel.rotary_inertia, in any chart)."""
         acc = np.asarray(q_tt, float)
         if self.J_m == 0.0 or not acc.any():
             return np.zeros(self.n)
-        if self.use_kernel:
-            return tk.rotary_inertia(self.operators, np.asarray(q, float) + self.ref, acc)
-        return self._csr_data(self._rotary_mass_data(q)) @ acc
+        return tk.rotary_inertia(self.operators, np.asarray(q, float) + self.ref, acc)
 
     def rotary_mass_matrix(self, q):
         """M_rot(q) (n, n) scipy CSR at object-local displacements q (Eq. 12/22)."""
         return self._csr_data(self._rotary_mass_data(q))
 
     def _rotary_mass_data(self, q):
-        """CSR data (nnz,) of M_rot(q) (``rotary_mass_blocks``; the compiled kernel when
-        ``use_kernel`` and no chart rotation)."""
-        if self.use_kernel and not self.psi:
+        """CSR data (nnz,) of M_rot(q): the compiled torsion_kernel.rotary_mass in the paper's
+        chart, ``rotary_mass_blocks`` in a rotated one (the kernel scatters unrotated blocks)."""
+        if not self.psi:
             return tk.rotary_mass(self.operators, np.asarray(q, float) + self.ref)
         return self._data(self.rotary_mass_blocks(q))
 

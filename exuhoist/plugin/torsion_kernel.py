@@ -2,11 +2,9 @@
 (plugin/balance_rope.py, docs/MODEL.md s.4).
 
 The torsion object has one evaluation path: the closed-form force and Jacobian written out in
-this module as loops over elements and Gauss points, compiled by numba (a runtime dependency).
-Where numba cannot be imported (``AVAILABLE = False``) every public function here raises
-ImportError and ``TorsionCoupling`` evaluates the same closed forms with NumPy
-(``TorsionCoupling.lhs`` / ``lhs_jacobians``; equal to round-off, tests/plugin/test_torsion_kernel.py).
-The independent evaluators the tests compare both against are in plugin/torsion_oracles.py.
+this module as loops over elements and Gauss points, compiled by numba (a required
+dependency). The independent evaluators the tests compare them against (a NumPy evaluation of
+the same closed forms, the kinematics.py kernel, complex steps) are in tests/oracles/torsion.py.
 
 Compilation: serial (the machine has 2 cores and Exudyn runs beside it), ``cache=True``
 (machine code kept in __pycache__: compiled once per machine, later processes load it), ``error_model='numpy'`` (IEEE division as in NumPy, no ZeroDivisionError branches) and
@@ -71,32 +69,17 @@ import numpy as np
 
 from ..model.kinematics import Z_TOL
 
-try:
-    from numba import njit as _njit
-    AVAILABLE = True
-except ImportError:
-    _njit = None
-    AVAILABLE = False
+from numba import njit as _njit
 
-__all__ = ["AVAILABLE", "Z_TOL", "jacobian_blocks", "jacobian_csr_data", "scatter_csr",
+__all__ = ["Z_TOL", "jacobian_blocks", "jacobian_csr_data", "scatter_csr",
            "rotary_mass_csr_data", "rotary_inertia_elements", "force_elements", "force_vector",
            "gather", "fields", "coupling_force", "coupling_jacobian", "rotary_mass",
            "rotary_inertia"]
 
 
 def _jit(f):
-    """numba njit (serial, cached, NumPy division semantics, no fastmath); the plain Python
-    function when numba is missing (never called then: the public wrappers raise first)."""
-    if not AVAILABLE:
-        return f
+    """numba njit (serial, cached, NumPy division semantics, no fastmath)."""
     return _njit(cache=True, error_model="numpy", nogil=True)(f)
-
-
-def _require():
-    if not AVAILABLE:
-        raise ImportError("exuhoist.plugin.torsion_kernel needs numba (pip install numba); "
-                          "without it TorsionCoupling evaluates the same closed forms with NumPy "
-                          "(torsion_kernel.AVAILABLE)")
 
 
 # ---------------------------------------------------------------------------- pointwise kernels
@@ -119,9 +102,9 @@ def _frame_scalars(ax, ay, az):
 
 @_jit
 def _strain_point(ax, ay, az, cx, cy, p, adx, ady, adz, cdx, cdy, pd, moving, Cbc, Qd, zB):
-    """Pointwise pieces of the strain-part Jacobian (TorsionCoupling.lhs_jacobians) of the
-    Eq. 13/25 energy with engineering strain eps = |r'| - 1, tau = phi' + u k, and its zeta_B
-    damping.
+    """Pointwise pieces of the strain-part Jacobian (tests/oracles/torsion.py
+    numpy_jacobians) of the Eq. 13/25 energy with engineering strain eps = |r'| - 1,
+    tau = phi' + u k, and its zeta_B damping.
     Returns 31 values: stresses incl. damping S_e, S_t; t = r'/|r'| = d eps/d r' (3);
     d tau/d(r', r''_X, r''_Y) (5); H_eps = (I - t t^T)/|r'| (6: xx xy xz yy yz zz);
     H_tau over r' r' = u H_k + du_a dk^T + dk du_a^T (9, row-major; H_k[x|y, i] =
@@ -257,7 +240,7 @@ def _qv_tangent(i, P):
 def _jac_core(a, c, p, ad, cd, pd, phd, moving, Cbc, Qd, zB, Jm, fK, fD, N, dN, ddN, wl,
               inv, out, scatter):
     """Element blocks fK K + fD D = sum_g w_g Bo^T M_g Bo of all elements, M_g = fK Ko + fD Do
-    the (7, 7) local blocks over o' (TorsionCoupling.lhs_jacobians:
+    the (7, 7) local blocks over o' (tests/oracles/torsion.py numpy_jacobians:
     Kw = J^T Dc J + S_e H_eps + S_t H_tau + zeta_B (Dc J)^T (H wd), Cw = zeta_B J^T Dc J, plus the f_qv Jacobians).
     scatter False: out (ne * 256,) = the blocks (ne, 16, 16) row-major; True: out (nnz,) =
     CSR data, out[inv[256 e + 16 r + s]] += Ke[e, r, s] in bincount's order (inv unused
@@ -668,7 +651,7 @@ def _prep(z, moving, N, dN, ddN, wl):
 
 def jacobian_blocks(z, moving, Cbc, Q_d, zeta_B, J_m, fK, fD, N, dN, ddN, wl, out=None):
     """Element blocks fK K + fD D (ne, 16, 16), K = d lhs/dq, D = d lhs/dq_t (LHS sign), equal
-    to ``TorsionCoupling.lhs_jacobians(q, q_t, (fK, fD))`` before the rotation back to
+    to the NumPy oracle's (tests/oracles/torsion.py ``numpy_jacobians``) before the rotation back to
     global components (fK = 1, fD = 0: K alone).
 
     Implements the Hessian of the Eq. 13/25 coupling + torsion energy c Q_bc eps tau
@@ -677,7 +660,6 @@ def jacobian_blocks(z, moving, Cbc, Q_d, zeta_B, J_m, fK, fD, N, dN, ddN, wl, ou
     z, moving: ``fields(x, v, ...)``; Cbc = coupling_factor * Q_bc; operators
     N, dN, ddN (ne, ng, 4), wl (ne, ng) of a TorsionOperators. out: optional
     (ne, 16, 16) float64 C-contiguous array to fill."""
-    _require()
     zz, ops = _prep(z, moving, N, dN, ddN, wl)
     ne = ops[3].shape[0]
     if out is None:
@@ -697,7 +679,6 @@ def jacobian_csr_data(z, moving, Cbc, Q_d, zeta_B, J_m, fK, fD, N, dN, ddN, wl, 
     order). Only for a frame-free (unrotated) output: a rotation of the element blocks must be
     applied before the scatter (then use jacobian_blocks + scatter_csr). Equations: as
     ``jacobian_blocks`` (Eq. 13/25 energy Hessian, Eq. 12/22 rotary inertia)."""
-    _require()
     zz, ops = _prep(z, moving, N, dN, ddN, wl)
     inv = np.ascontiguousarray(inv, dtype=np.int64).ravel()
     if inv.size != 256 * ops[3].shape[0]:
@@ -715,7 +696,6 @@ def rotary_mass_csr_data(a, J_m, N, dN, wl, inv, nnz, out=None):
     (= np.bincount(inv, weights=TorsionCoupling.rotary_mass_blocks(q).ravel(), minlength=nnz)
     without a chart rotation); a = r' at the Gauss points (ne, ng, 3), e.g.
     ``fields(...)[0][0]``."""
-    _require()
     a, N, dN, wl = _f3(a), _f3(N), _f3(dN), _f3(wl)
     ne, ng = wl.shape
     if a.shape != (ne, ng, 3) or N.shape != (ne, ng, 4) or dN.shape != N.shape:
@@ -734,7 +714,6 @@ def rotary_inertia_elements(a, add, phdd, J_m, N, dN, wl):
     times q_tt after ``gather``); a = r', add = r'_tt (ne, ng, 3), phdd = phi_tt (ne, ng) at the
     Gauss points, e.g. ``fields(x, q_tt)``'s z[0], z[3], z[6]. Used by the split mass's
     remainder at every Newton iteration (TorsionCoupling, mass_update "iteration")."""
-    _require()
     a, add, phdd = _f3(a), _f3(add), _f3(phdd)
     N, dN, wl = _f3(N), _f3(dN), _f3(wl)
     ne, ng = wl.shape
@@ -749,7 +728,6 @@ def rotary_inertia_elements(a, add, phdd, J_m, N, dN, wl):
 def scatter_csr(Ke, inv, nnz, out=None):
     """np.bincount(inv, weights=Ke.ravel(), minlength=nnz) (TorsionOperators.assemble),
     compiled; the same summation order, bitwise equal."""
-    _require()
     Kflat = _f3(Ke).ravel()
     inv = np.ascontiguousarray(inv, dtype=np.int64).ravel()
     if inv.size != Kflat.size:
@@ -767,7 +745,6 @@ def force_elements(z, moving, Cbc, Q_d, zeta_B, J_m, N, dN, ddN, wl, z_tol=Z_TOL
     energy with engineering strain and its zeta_B damping, plus (moving, J_m != 0) the
     rotary-inertia quadratic-velocity force of Eq. 12/22; integrated with wl and the Hermite
     values. Raises ValueError when r' is (nearly) along Z (rho2 <= z_tol |r'|^2), as lhs."""
-    _require()
     zz, ops = _prep(z, moving, N, dN, ddN, wl)
     ne = ops[3].shape[0]
     fr, fpe = np.empty((ne, 4, 3)), np.empty((ne, 4))
@@ -778,7 +755,6 @@ def force_elements(z, moving, Cbc, Q_d, zeta_B, J_m, N, dN, ddN, wl, z_tol=Z_TOL
 def gather(fr, fpe, idx, n):
     """Object-local (n,) vector from fr (ne, 4, 3), fpe (ne, 4) (TorsionOperators.gather
     without a chart rotation; idx = ops.idx, n = ops.n)."""
-    _require()
     fr, fpe = _f3(fr), _f3(fpe)
     idx = np.ascontiguousarray(idx, dtype=np.int64)
     ne = fr.shape[0]
@@ -799,7 +775,6 @@ def fields(x, v, idx, N, dN, ddN, R=None):
     coordinates (q + ref), v rates (lists or arrays); idx = ops.idx; R: optional (3, 3) chart
     rotation applied to the r-parts in row form (Xr @ R, ops.R), None = identity.
     moving = any(v != 0); the rates are None when not moving."""
-    _require()
     x, v = _f3(x).ravel(), _f3(v).ravel()
     N, dN, ddN = _f3(N), _f3(dN), _f3(ddN)
     idx = np.ascontiguousarray(idx, dtype=np.int64)

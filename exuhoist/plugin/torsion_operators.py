@@ -1,8 +1,8 @@
 """The discretisation of the balance rope's torsion object as plain data: ``TorsionOperators``.
 
 One object holds what every evaluator of the torsion object (the compiled kernels of
-plugin/torsion_kernel.py, the NumPy path of plugin/balance_rope.py, the test oracles of
-plugin/torsion_oracles.py) needs, and nothing else:
+plugin/torsion_kernel.py, the NumPy parts of plugin/torsion_coupling.py, the test oracles of
+tests/oracles/torsion.py) needs, and nothing else:
 
   * the mesh: element lengths ``le`` (ne,), the Gauss abscissae ``xi`` (ng,) on [0, 1] and
     weights ``wg`` (ng,); the Hermite shape functions at the Gauss points ``N, dN, ddN``

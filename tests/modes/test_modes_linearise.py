@@ -14,6 +14,7 @@ import exudyn as exu
 import exudyn.itemInterface as eii
 
 from exuhoist.modes import constrained_modes
+from exuhoist.model.section import RopeSection
 from exuhoist.plugin.balance_rope import add_balance_rope
 from exuhoist.plugin.cable import pin_end
 from exuhoist.plugin.linearise import linearise
@@ -58,7 +59,8 @@ def taut_string(ne):
     s = np.concatenate([[0.0], np.cumsum(le)])
     X = np.zeros((ne + 1, 8))
     X[:, 0], X[:, 4] = s, 1.0
-    br = add_balance_rope(mbs, le, EA, 0.0, 0.0, 10.0, EI, RHO, 1e-8, 0.0, 0.0, X, show=False)
+    br = add_balance_rope(mbs, le, RopeSection(EA, 0.0, 0.0, 10.0, EI, RHO, 1e-8, 0.0), X,
+                          g=0.0, show=False)
     pin_end(mbs, br.cable.end_markers[0], [0.0, 0.0, 0.0])
     pin_end(mbs, br.cable.end_markers[1], [L0 * (1 + EPS), 0.0, 0.0])
     mbs.Assemble()
@@ -119,8 +121,8 @@ def rope_with_mass(ne, zeta_B=0.0):
     s = np.concatenate([[0.0], np.cumsum(le)])
     X = np.zeros((ne + 1, 8))
     X[:, 1], X[:, 5] = -s, -1.0
-    br = add_balance_rope(mbs, le, EA_R, 0.0, 0.0, QD, EI_R, RHO_R, JM, zeta_B, 0.0, X,
-                          show=False)
+    br = add_balance_rope(mbs, le, RopeSection(EA_R, 0.0, 0.0, QD, EI_R, RHO_R, JM, zeta_B), X,
+                          g=0.0, show=False)
     pin_end(mbs, br.cable.end_markers[0], [0.0, 0.0, 0.0])
     node = mbs.AddNode(eii.NodePoint(referenceCoordinates=[0.0, -L, 0.0]))
     body = mbs.AddObject(eii.MassPoint(nodeNumber=node, mass=MASS))

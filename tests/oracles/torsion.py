@@ -1,10 +1,14 @@
 """Independent evaluators of the torsion object's force and Jacobian: TEST ORACLES.
 
 The torsion object (plugin/balance_rope.py) runs one path: the closed forms of
-``torsion_coupling.local_forces`` / ``TorsionCoupling.lhs_jacobians``, compiled
-(plugin/torsion_kernel.py) or in NumPy. The functions here compute the same quantities in
-other ways, so the tests can check that path against them; no simulation calls them.
+``torsion_coupling.local_forces`` and their exact Jacobians, compiled (plugin/torsion_kernel.py,
+numba). The functions here compute the same quantities in other ways, so the tests can check
+that path against them; no simulation calls them.
 
+  * ``numpy_force``, ``numpy_jacobians``: the same closed forms evaluated with NumPy arrays
+    over all elements and Gauss points (``local_forces`` pointwise, the Hessian of the energy
+    written out with array algebra, the f_qv Jacobians by complex steps of
+    ``quadratic_velocity_local``): the kernels' truth to round-off;
   * ``force``: the LHS force through the shared kernel of kinematics.py
     (kinematics.local_strains for (eps, tau) and their gradients, kinematics.frame_inertia for
     the rotary mass), mapped with the dense strain / frame operators;
@@ -28,10 +32,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model import kinematics as kin
-from .torsion_coupling import local_forces
+from exuhoist.model import kinematics as kin
+from exuhoist.plugin.torsion_coupling import local_forces, quadratic_velocity_local
 
-__all__ = ["force", "jacobians_hessian", "jacobians_complex_step"]
+__all__ = ["numpy_force", "numpy_jacobians", "force", "jacobians_hessian",
+           "jacobians_complex_step"]
 
 
 def _operators(ops):
@@ -173,3 +178,147 @@ def jacobians_complex_step(ops, x, v):
     Dw = dO[..., 7:15]                                          # r'_dot, r''_dot, phi'_dot, phi_dot
     return (ops.global_blocks(_map_mat(Bow, Kw, Bo[:, :, :7])),
             ops.global_blocks(_map_mat(Bow, Dw, Bo)))
+
+
+# ---------------------------------------------------------------------------- NumPy closed forms
+def numpy_force(ops, x, v):
+    """LHS force (ops.n,) dU/dq + dD/dq_t + f_qv of the Eq. 13/25 coupling + torsion energy
+    (engineering eps), its zeta_B damping and the Eq. 12/22 rotary f_qv: ``local_forces`` at
+    the Gauss points, integrated with the weighted Hermite tables. ValueError for a singular
+    frame (r' along the chart's axis), as the kernel."""
+    z, moving = ops.fields(np.asarray(x, float), np.asarray(v, float))
+    a = z[0]
+    rho2 = a[..., 0] ** 2 + a[..., 1] ** 2
+    if np.any(rho2 <= kin.Z_TOL * (rho2 + a[..., 2] ** 2)):
+        raise ValueError("ANCF16LC frame singular: tangent r' (nearly) along the chart's axis")
+    zc = [np.moveaxis(w, -1, 0) if (w is not None and w.ndim == 3) else w for w in z]
+    fa, fc, fp, fphi = local_forces(*zc, ops.Cbc, ops.Q_d, ops.zeta_B, ops.J_m, moving=moving)
+    NwT, dNwT, ddNwT = (np.swapaxes(F * ops.wl[..., None], 1, 2) for F in (ops.N, ops.dN, ops.ddN))
+    fr = dNwT @ np.stack(fa, -1)
+    fr[..., :2] += ddNwT @ np.stack(fc, -1)
+    fpe = (dNwT @ fp[..., None])[..., 0]
+    if moving and ops.J_m != 0.0:
+        fpe += (NwT @ fphi[..., None])[..., 0]
+    return ops.gather(fr, fpe)
+
+
+def _strain_hessian(ops, z, moving):
+    """Local blocks (Kw, Cw) (ne, ng, 7, 7) over w = (r', r'', phi') of the strain part:
+    Kw = J^T Dc J + S_e H_eps + S_t H_tau + zeta_B (Dc J)^T (H wd), Cw = zeta_B J^T Dc J
+    (J = d(eps, tau)/dw, S = stresses incl. damping, H_eps = (I - t t^T)/|r'|,
+    H_tau = H_g, g = u k: u H_k + du dk^T + dk du^T + k H_u, H_k analytic)."""
+    a, c, p = z[0], z[1], z[2]
+    E, G = p.shape
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    cx, cy = c[..., 0], c[..., 1]
+    rho2 = ax * ax + ay * ay
+    A = rho2 + az * az
+    L = np.sqrt(A)
+    k = az / (rho2 * L)
+    u = ax * cy - ay * cx
+    eps, tau = L - 1.0, p + u * k
+    t = a / L[..., None]
+    beta = 2 / rho2 + 1 / A
+    gx = -k * beta
+    gz = 1.0 / (L * A)
+    zero = np.zeros_like(k)
+    dk = np.stack([gx * ax, gx * ay, gz], -1)                       # grad k
+    # Hessian of k: H[x|y, i] = delta gx + a_{x|y} dgx_i, H[z, i] = -3 a_i / (L A^2)
+    rv = np.stack([ax, ay, zero], -1)
+    dgx = -dk * beta[..., None] + k[..., None] * (4 * rv / (rho2 * rho2)[..., None]
+                                                 + 2 * a / (A * A)[..., None])
+    Hk = np.empty((E, G, 3, 3))
+    Hk[..., 0, :] = ax[..., None] * dgx
+    Hk[..., 1, :] = ay[..., None] * dgx
+    Hk[..., 0, 0] += gx
+    Hk[..., 1, 1] += gx
+    Hk[..., 2, :] = -3 * a / (L * A * A)[..., None]
+    du_a = np.stack([cy, -cx, zero], -1)
+    du_c = np.stack([-ay, ax], -1)
+    dt_a = k[..., None] * du_a + u[..., None] * dk                   # d tau / d r'
+    dt_c = k[..., None] * du_c                                       # d tau / d r''_(X,Y)
+    dt = np.zeros((E, G, 7))
+    dt[..., :3], dt[..., 3:5], dt[..., 6] = dt_a, dt_c, 1.0
+    de = np.zeros((E, G, 7))
+    de[..., :3] = t
+    Cbc, Qd, zB = ops.Cbc, ops.Q_d, ops.zeta_B
+    Se, St = Cbc * tau, Cbc * eps + Qd * tau
+    if moving:
+        ad, cd, pd = z[3], z[4], z[5]
+        ed = (t * ad).sum(-1)
+        td = pd + (dt_a * ad).sum(-1) + (dt_c * cd[..., :2]).sum(-1)
+        Se = Se + zB * Cbc * td
+        St = St + zB * (Cbc * ed + Qd * td)
+    outer = lambda x, y: x[..., :, None] * y[..., None, :]
+    X = outer(de, dt)
+    JDJ = Cbc * (X + np.swapaxes(X, -1, -2)) + Qd * outer(dt, dt)
+    Heps = (np.eye(3) - outer(t, t)) / L[..., None, None]
+    Y = outer(du_a, dk)
+    Htau_aa = u[..., None, None] * Hk + Y + np.swapaxes(Y, -1, -2)
+    Htau_ac = outer(dk, du_c)
+    Htau_ac[..., 0, 1] += k
+    Htau_ac[..., 1, 0] -= k
+    Kw = JDJ.copy()
+    Kw[..., :3, :3] += Se[..., None, None] * Heps + St[..., None, None] * Htau_aa
+    Kw[..., :3, 3:5] += St[..., None, None] * Htau_ac
+    Kw[..., 3:5, :3] += St[..., None, None] * np.swapaxes(Htau_ac, -1, -2)
+    if moving and zB != 0.0:
+        # zeta_B (Dc J)^T (H wd): rows Dc J = (Cbc dtau, Cbc deps + Qd dtau)
+        Hw0 = np.zeros((E, G, 7))
+        Hw1 = np.zeros((E, G, 7))
+        Hw0[..., :3] = (Heps @ ad[..., None])[..., 0]
+        Hw1[..., :3] = (Htau_aa @ ad[..., None])[..., 0] + (Htau_ac @ cd[..., :2, None])[..., 0]
+        Hw1[..., 3:5] = (np.swapaxes(Htau_ac, -1, -2) @ ad[..., None])[..., 0]
+        Kw += zB * (outer(Cbc * dt, Hw0) + outer(Cbc * de + Qd * dt, Hw1))
+    return Kw, zB * JDJ
+
+
+def _qv_jacobians(ops, z):
+    """(Ka (ne, ng, 4, 3), Dv (ne, ng, 4, 4)): the q and q_dot Jacobians of the Eq. 12/22
+    f_qv over u = (r', phi), by complex steps (h = 1e-30) of ``quadratic_velocity_local``:
+    r' perturbed with real rates (3), the rates perturbed with real r' (4)."""
+    a, ad, phd = z[0], z[3], z[6]
+    E, G = phd.shape
+    h = 1e-30
+    ac = np.empty((3, 3, E, G), complex)
+    ac[:] = np.moveaxis(a, -1, 0)[:, None]
+    ac[np.arange(3), np.arange(3)] += 1j * h
+    adT = np.moveaxis(ad, -1, 0)
+    fa, fphi = quadratic_velocity_local(list(ac), list(adT), phd, ops.J_m)
+    Oa = np.stack(list(fa) + [fphi], -1).imag / h               # (3 in, E, G, 4 out)
+    vc = np.empty((4, 4, E, G), complex)
+    vc[:3] = adT[:, None]
+    vc[3] = phd
+    vc[np.arange(4), np.arange(4)] += 1j * h
+    fa, fphi = quadratic_velocity_local(list(np.moveaxis(a, -1, 0)), list(vc[:3]), vc[3], ops.J_m)
+    Ov = np.stack(list(fa) + [fphi], -1).imag / h               # (4 in, E, G, 4 out)
+    return np.moveaxis(Oa, 0, -1), np.moveaxis(Ov, 0, -1)
+
+
+def numpy_jacobians(ops, x, v, factors=None):
+    """Element blocks (K, D) (ne, 16, 16) of d lhs/dx, d lhs/dv in global components, NumPy,
+    closed form over the local rows o = (r', r'', phi', phi) (``_strain_hessian``: the Hessian
+    of the Eq. 13/25 energy and the Jacobians of its damping; ``_qv_jacobians``: the small
+    Eq. 12/22 f_qv), mapped with sum_g w_g Bo^T Ko Bo; with factors = (fK, fD) the single
+    combined block fK K + fD D."""
+    z, moving = ops.fields(np.asarray(x, float), np.asarray(v, float))
+    E, G = z[2].shape
+    Kw, Cw = _strain_hessian(ops, z, moving)
+    Ko = np.zeros((E, G, 8, 8))
+    Do = np.zeros((E, G, 8, 8))
+    Ko[..., :7, :7] = Kw
+    Do[..., :7, :7] = Cw
+    if moving and ops.J_m != 0.0:
+        Ka, Dv = _qv_jacobians(ops, z)
+        # u = (r', phi) sits at o-indices (0, 1, 2, 7)
+        Ko[..., 0:3, 0:3] += Ka[..., 0:3, :]
+        Ko[..., 7, 0:3] += Ka[..., 3, :]
+        Do[..., 0:3, 0:3] += Dv[..., 0:3, 0:3]
+        Do[..., 0:3, 7] += Dv[..., 0:3, 3]
+        Do[..., 7, 0:3] += Dv[..., 3, 0:3]
+        Do[..., 7, 7] += Dv[..., 3, 3]
+    _, _, Bo, _, _, Bow = _operators(ops)
+    blocks = lambda Mo: ops.global_blocks(_map_mat(Bow, Mo, Bo))
+    if factors is not None:
+        return blocks(factors[0] * Ko + factors[1] * Do)
+    return blocks(Ko), blocks(Do)

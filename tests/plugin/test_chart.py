@@ -115,9 +115,10 @@ def test_remap_chart_keeps_tau_and_converges():
 
 
 # ---------------------------------------------------------------- the Exudyn torsion object
-exu = pytest.importorskip("exudyn")
-from exuhoist.plugin import torsion_oracles as oracles  # noqa: E402
+import exudyn as exu  # noqa: E402
+from exuhoist.plugin import torsion_kernel as tk  # noqa: E402
 from exuhoist.plugin.torsion_coupling import TorsionCoupling  # noqa: E402
+from oracles import torsion as oracles  # noqa: E402
 from rope_states import bent_twisted_chain  # noqa: E402
 from exuhoist.plugin.cable import ancf16_permutation  # noqa: E402
 
@@ -127,6 +128,12 @@ Q_BC, Q_D = 2.336e5, 2.751e3
 
 def _fd(f, x, h):
     return np.column_stack([(f(x + e) - f(x - e)) / (2 * h) for e in h * np.eye(x.size)])
+
+
+def _jacobians(tc, q, v):
+    """(K, D) dense of the torsion object's compiled Jacobian (the callbacks' path)."""
+    return (tc._csr(tk.coupling_jacobian(tc.operators, q + tc.ref, v, fK, fD)).toarray()
+            for fK, fD in ((1.0, 0.0), (0.0, 1.0)))
 
 
 @pytest.fixture(scope="module")
@@ -150,7 +157,7 @@ def test_torsion_object_in_a_chart_is_consistent(turned):
     assert relerr(tc.lhs(q, np.zeros_like(q)), f_fd) < 1e-8
     for v in (np.zeros_like(qd), qd):
         assert relerr(tc.lhs(q, v), oracles.force(tc.operators, q + tc.ref, v)) < 1e-12
-    K, D = (tc._csr(B).toarray() for B in tc.lhs_jacobians(q, qd))
+    K, D = _jacobians(tc, q, qd)
     assert relerr(K, _fd(lambda x: tc.lhs(x, qd), q, 1e-7)) < 1e-6
     assert relerr(D, _fd(lambda v: tc.lhs(q, v), qd, 1e-7)) < 1e-6
     for method in (oracles.jacobians_complex_step, oracles.jacobians_hessian):
@@ -159,12 +166,14 @@ def test_torsion_object_in_a_chart_is_consistent(turned):
 
 
 def test_exudyn_callbacks_in_a_chart(turned):
-    """The callbacks Exudyn calls (compiled kernel when numba is there) in chart 70 deg."""
+    """The callbacks Exudyn calls (the compiled kernels) in chart 70 deg against the NumPy
+    oracle of the same closed forms."""
     tc, q, qd, _ = turned
-    K, D = (tc._csr(B).toarray() for B in tc.lhs_jacobians(q, qd))
+    K, D = (tc._csr(B).toarray() for B in oracles.numpy_jacobians(tc.operators, q + tc.ref, qd))
     J = tc.uf_jacobian(None, 0.0, 0, list(q), list(qd), 0.7, 0.3)
     assert relerr(J.toarray(), 0.7 * K + 0.3 * D) < 1e-13
-    assert relerr(tc.uf_force(None, 0.0, 0, list(q), list(qd)), -tc.lhs(q, qd)) < 1e-13
+    assert relerr(tc.uf_force(None, 0.0, 0, list(q), list(qd)),
+                  -oracles.numpy_force(tc.operators, q + tc.ref, qd)) < 1e-13
 
 
 def test_torsion_object_physics_does_not_depend_on_the_chart(turned):

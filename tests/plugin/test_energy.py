@@ -13,9 +13,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402
 
 from exuhoist.plugin import balance_rope_energy  # noqa: E402
+from exuhoist.model.section import RopeSection  # noqa: E402
 from exuhoist.plugin.balance_rope import add_balance_rope, rebase_rotary_mass  # noqa: E402
 from exuhoist.plugin.cable import ancf16_permutation  # noqa: E402
 from exuhoist.reference.ancf16lc import BalanceRopeElements  # noqa: E402
@@ -44,8 +45,8 @@ def _arc_state(le, seed=0, stretch=1e-3):
 def _rope(le, X, V, **kw):
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    items = add_balance_rope(mbs, le, P["Q_a"], P["Q_b"], P["Q_c"], P["Q_d"], P["EI"], P["rho"],
-                             J_M, 0.0, G, X, initial_velocities=V, show=False, **kw)
+    items = add_balance_rope(mbs, le, RopeSection(**P, J_m=J_M, zeta_B=0.0), X, g=G,
+                             initial_velocities=V, show=False, **kw)
     mbs.Assemble()
     return SC, mbs, items
 
@@ -125,9 +126,8 @@ def test_moving_mesh_energy_is_the_material_motions():
     motion = MeshMotion(mesh, np.ones(n_el + 1), lambda t: (cd * t, cd, 0.0), 0.0, coarse=1.0)
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    items = add_balance_rope(mbs, le, P["Q_a"], P["Q_b"], P["Q_c"], P["Q_d"], P["EI"], P["rho"],
-                             J_M, 0.0, G, X, initial_velocities=V, show=False,
-                             element="kernel", motion=motion)
+    items = add_balance_rope(mbs, le, RopeSection(**P, J_m=J_M, zeta_B=0.0), X, g=G,
+                             initial_velocities=V, show=False, element="kernel", motion=motion)
     mbs.Assemble()
     E = balance_rope_energy(mbs, items)
     assert E.kinetic_translational == pytest.approx(0.5 * P["rho"] * L0 * Vel @ Vel, rel=1e-12)
@@ -213,15 +213,16 @@ def released_energy(sc, X_start, X_static, t_end, h=0.01, V_start=None, rtol=1e-
     generalized-alpha at rho_inf = 1. Returns (t, E(t) - E(0) over the energy above the
     static state X_static, energies). Newton: relative tolerance rtol (relative to the
     predictor's residual), absolute 1e-4 N."""
+    from dataclasses import replace
     from exuhoist.model.mesh import balance_rope_mesh
     from exuhoist.plugin.cable import dynamic_settings, pin_end
     br = sc.balance_rope
     opts = {} if mass_update is None else dict(mass_update=mass_update)
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    items = add_balance_rope(mbs, balance_rope_mesh(sc).element_lengths, br.Q_a, br.Q_b, br.Q_c,
-                             br.Q_d, br.EI, br.rho, br.J_m, 0.0, sc.g, X_static, show=False,
-                             **opts)
+    section = replace(RopeSection.from_balance_rope(br), zeta_B=0.0)
+    items = add_balance_rope(mbs, balance_rope_mesh(sc).element_lengths, section, X_static,
+                             g=sc.g, show=False, **opts)
     for k in (0, -1):
         pin_end(mbs, items.cable.end_markers[k], X_static[k, 0:3])
     mbs.Assemble()

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402
 import exudyn.itemInterface as eii  # noqa: E402
 
 from exuhoist.plugin.newton import NewtonPolicy as _NewtonPolicy  # noqa: E402

@@ -10,16 +10,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
-import exudyn.itemInterface as eii  # noqa: E402
+import exudyn as exu
+import exudyn.itemInterface as eii
 
-from exuhoist.model import kinematics as kin  # noqa: E402
-from exuhoist.plugin import torsion_oracles as oracles  # noqa: E402
+from exuhoist.model import kinematics as kin
+from exuhoist.model.section import RopeSection
+from exuhoist.plugin import torsion_kernel as tk
 from exuhoist.plugin.balance_rope import add_balance_rope
-from exuhoist.plugin.torsion_coupling import TorsionCoupling  # noqa: E402
-from rope_states import bent_twisted_chain  # noqa: E402
-from exuhoist.plugin.cable import dynamic_settings  # noqa: E402
-from exuhoist.model.scenario import Scenario  # noqa: E402
+from exuhoist.plugin.torsion_coupling import TorsionCoupling
+from exuhoist.plugin.cable import dynamic_settings
+from exuhoist.model.scenario import Scenario
+from oracles import torsion as oracles
+from rope_states import bent_twisted_chain
 
 P = dict(Q_a=1.097e8, Q_b=2.371e5, Q_c=2.301e5, Q_d=2.751e3, EI=52.12, rho=6.42)
 Q_BC = 0.5 * (P["Q_b"] + P["Q_c"])
@@ -64,15 +66,21 @@ def test_energy_matches_kernel_and_force_is_its_gradient(random_state):
         assert relerr(tc.lhs(q, v), oracles.force(tc.operators, q + tc.ref, v)) < 1e-12
 
 
+def _jacobians(tc, q, v):
+    """(K, D) dense of the torsion object's compiled Jacobian (the callbacks' path)."""
+    return (tc._csr(tk.coupling_jacobian(tc.operators, q + tc.ref, v, fK, fD)).toarray()
+            for fK, fD in ((1.0, 0.0), (0.0, 1.0)))
+
+
 def test_jacobians_vs_finite_differences(random_state):
     tc, q, qd, _ = random_state
-    K, D = (tc._csr(B).toarray() for B in tc.lhs_jacobians(q, qd))
+    K, D = _jacobians(tc, q, qd)
     assert relerr(K, fd(lambda x: tc.lhs(x, qd), q, 1e-7)) < 1e-6
     assert relerr(D, fd(lambda v: tc.lhs(q, v), qd, 1e-7)) < 1e-6
     # the closed form agrees with the oracles: full complex step and the kernel's analytic
     # Hessians; at rest too (no damping / quadratic-velocity terms)
     for v in (qd, np.zeros_like(qd)):
-        Kf, Df = (tc._csr(B).toarray() for B in tc.lhs_jacobians(q, v))
+        Kf, Df = _jacobians(tc, q, v)
         for method in (oracles.jacobians_complex_step, oracles.jacobians_hessian):
             Km, Dm = (tc._csr(B).toarray() for B in method(tc.operators, q + tc.ref, v))
             assert relerr(Kf, Km) < 1e-12 and relerr(Df, Dm) < 1e-12
@@ -100,8 +108,8 @@ def test_quadratic_velocity_terms_are_lagrange(random_state):
 def _system(le, X, g=0.0, **kw):
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    items = add_balance_rope(mbs, le, P["Q_a"], P["Q_b"], P["Q_c"], P["Q_d"], P["EI"], P["rho"],
-                             kw.pop("J_m", None), kw.pop("zeta_B", 0.0), g, X, show=False, **kw)
+    section = RopeSection(**P, J_m=kw.pop("J_m", None), zeta_B=kw.pop("zeta_B", 0.0))
+    items = add_balance_rope(mbs, le, section, X, g=g, show=False, **kw)
     gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))
     gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))
     return SC, mbs, items, gm

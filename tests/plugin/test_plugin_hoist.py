@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402
 
 from exuhoist.run.progress import PARTIAL_NAME
 from exuhoist.model.scenario import Scenario  # noqa: E402
@@ -174,7 +174,7 @@ def test_graphics_builds(built):
     SC2 = exu.SystemContainer()
     mbs2 = SC2.AddSystem()
     from exuhoist.plugin.hoist import add_hoist
-    it2 = add_hoist(mbs2, Scenario.paper(), static=items.static)
+    it2 = add_hoist(mbs2, Scenario.paper(), items.static)
     o = add_hoist_graphics(mbs2, it2)
     mbs2.Assemble()
     assert mbs2.GetObject(o)["objectType"] == "Ground"

@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402
 import exudyn.itemInterface as eii  # noqa: E402
 
 from exuhoist.plugin.conveyance import add_conveyance  # noqa: E402

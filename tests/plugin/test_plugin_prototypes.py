@@ -1,22 +1,39 @@
-"""Fast tests of the Exudyn-backend cable prototypes (plugin/cable.py), the balance-rope end
+"""Fast tests of the Exudyn-backend cable prototypes (plugin/cable.py; the plain cable's static
+U-loop and state readers of the benchmarks, benchmarks/plain_cable.py), the balance-rope end
 coupling to a conveyance and the ObjectGenericODE2 jacobian convention, against independent
 truths. The hoisting rope / conveyance tests are in test_plugin_hoisting.py, the stick-slip
 friction (plugin/rbrsd.py) in test_plugin_rbrsd.py.
 """
 from __future__ import annotations
 
+import importlib.util
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
-import exudyn.itemInterface as eii  # noqa: E402
+import exudyn as exu
+import exudyn.itemInterface as eii
 
-from exuhoist.model.mesh import balance_rope_mesh  # noqa: E402
-from exuhoist.plugin.cable import (add_cable, attach_cable_end, dynamic_settings,  # noqa: E402
-                                   paper_element_lengths, solve_static_u_loop, u_loop_curve)
-from exuhoist.model.scenario import Scenario  # noqa: E402
-from exuhoist.plugin.conveyance import add_conveyance  # noqa: E402
-from exuhoist.plugin.hoisting_rope import prescribe_coordinate  # noqa: E402
+from exuhoist.model.mesh import balance_rope_mesh
+from exuhoist.plugin.cable import add_cable, attach_cable_end, dynamic_settings, u_loop_curve
+from exuhoist.model.scenario import Scenario
+from exuhoist.plugin.conveyance import add_conveyance
+from exuhoist.plugin.hoisting_rope import prescribe_coordinate
+
+
+def _benchmark_module(name):
+    """A module of benchmarks/ (not a package): the code under test here, not a truth."""
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"benchmarks_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module          # its dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+plain_cable = _benchmark_module("plain_cable")
 
 RHO, EA, EI, MC, G = 6.42, 1.097e8, 52.12, 1.0e4, 9.81
 
@@ -29,7 +46,7 @@ def _solve(mbs, ss):
 
 # ---------------------------------------------------------------- mesh, U-loop ----
 def test_paper_mesh():
-    le = paper_element_lengths()
+    le = plain_cable.paper_element_lengths()
     # paper Table 2: 2 + 4 + 8 + 16 + 80 + 16 + 8 + 4 + 283 elements
     assert balance_rope_mesh(Scenario.paper()).part_elements == (2, 4, 8, 16, 80, 16, 8, 4, 283)
     assert len(le) == 421
@@ -41,7 +58,7 @@ def test_paper_mesh():
 
 
 def test_u_loop_curve_geometry():
-    curve, s_bot, y_bot = u_loop_curve(966.4)
+    curve, s_bot, y_bot = u_loop_curve(966.4, (0.0, 0.0, 0.0), (2.5, 899.2, 0.0))
     p, t = curve([0.0, s_bot, 966.4])
     assert np.allclose(p[0], [0, 0, 0]) and np.allclose(p[2], [2.5, 899.2, 0])
     assert np.isclose(p[1, 1], y_bot) and np.isclose(p[1, 0], 1.25)
@@ -54,7 +71,7 @@ def test_u_loop_curve_geometry():
 
 @pytest.fixture(scope="module")
 def static_loop():
-    return solve_static_u_loop()
+    return plain_cable.solve_static_u_loop()
 
 
 def test_static_u_loop(static_loop):
@@ -156,7 +173,8 @@ def test_generic_ode2_jacobian_convention():
 
 def test_cable_energy_and_axial_force():
     """Straight cable pre-stretched by eps: N = EA eps (Exudyn's |r'| - 1), U = 1/2 EA eps^2 L."""
-    from exuhoist.plugin.cable import cable_axial_force, cable_strain_energy
+    cable_axial_force, cable_strain_energy = (plain_cable.cable_axial_force,
+                                              plain_cable.cable_strain_energy)
     le = np.array([1.0, 2.0, 0.5])
     s = np.concatenate([[0.0], np.cumsum(le)])
     P = np.column_stack([s, 0 * s, 0 * s])

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402
 import exudyn.itemInterface as eii  # noqa: E402
 
 from exuhoist.plugin.rbrsd import (add_rbrsd, add_rbrsd_sensor, configure_settings,  # noqa: E402

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402
 
 from exuhoist.model.scenario import Scenario  # noqa: E402
 from exuhoist import ExudynBackend

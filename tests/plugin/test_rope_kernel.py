@@ -9,11 +9,11 @@ against the Lagrange equations of the kinetic energy evaluated by finite differe
 import numpy as np
 import pytest
 
-pytest.importorskip("numba")
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402
 
 from exuhoist.plugin import rope_kernel as rk  # noqa: E402
 from exuhoist.plugin.balance_rope import add_balance_rope  # noqa: E402
+from exuhoist.model.section import RopeSection  # noqa: E402
 from rope_states import bent_twisted_chain  # noqa: E402
 
 O = np.array([0.6, -0.7, 0.3, 0.4, 0.9, -0.5, 0.2, 1.1])
@@ -93,11 +93,12 @@ def _exudyn_rope(parts):
     cable, tors = "cable" in parts, "torsion" in parts
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    items = add_balance_rope(mbs, LE, p["Qa"] if cable else 1e-300, p["Qb"] if tors else 0.0,
-                             p["Qc"] if tors else 0.0, p["Qd"] if tors else 0.0,
-                             p["EI"] if cable else 1e-300, p["rho"], p["Jm"] if tors else 0.0,
-                             p["zeta"], 0.0, X, reference_coordinates=X, initial_velocities=V,
-                             show=False)
+    section = RopeSection(p["Qa"] if cable else 1e-300, p["Qb"] if tors else 0.0,
+                          p["Qc"] if tors else 0.0, p["Qd"] if tors else 0.0,
+                          p["EI"] if cable else 1e-300, p["rho"], p["Jm"] if tors else 0.0,
+                          p["zeta"])
+    items = add_balance_rope(mbs, LE, section, X, g=0.0, reference_coordinates=X,
+                             initial_velocities=V, show=False)
     mbs.Assemble()
     params = (p["Qa"] if cable else 0.0, 0.5 * (p["Qb"] + p["Qc"]) if tors else 0.0,
               p["Qd"] if tors else 0.0, p["EI"] if cable else 0.0, p["zeta"],
@@ -231,8 +232,8 @@ def _moving_string(V, span=10.0, n_el=20, T=642.0, rho=6.42, EA=1e7, A=1e-4, h=0
     motion = MeshMotion(mesh, np.ones(n_el + 1), lambda t: (-cd * t, -cd, 0.0), 0.0, coarse=1.0)
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    it = add_balance_rope(mbs, le, EA, 0.0, 0.0, 1.0, 1e-3, rho, 1e-4, 0.0, 0.0, X,
-                          element="kernel", motion=motion, show=False)
+    it = add_balance_rope(mbs, le, RopeSection(EA, 0.0, 0.0, 1.0, 1e-3, rho, 1e-4, 0.0), X,
+                          g=0.0, element="kernel", motion=motion, show=False)
     gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=mbs.AddNode(eii.NodePointGround()),
                                                 coordinate=0))
     for node in (it.cable.nodes[0], it.cable.nodes[-1]):
@@ -286,8 +287,9 @@ def test_rope_object_equals_cable_and_torsion_objects():
     for element in ("cable", "kernel"):
         SC = exu.SystemContainer()
         mbs = SC.AddSystem()
-        items = add_balance_rope(mbs, LE, p["Qa"], p["Qb"], p["Qc"], p["Qd"], p["EI"], p["rho"],
-                                 p["Jm"], p["zeta"], 9.81, X, reference_coordinates=X,
+        section = RopeSection(p["Qa"], p["Qb"], p["Qc"], p["Qd"], p["EI"], p["rho"], p["Jm"],
+                              p["zeta"])
+        items = add_balance_rope(mbs, LE, section, X, g=9.81, reference_coordinates=X,
                                  initial_velocities=V, show=False, element=element)
         mbs.Assemble()
         solver = exu.MainSolverStatic()

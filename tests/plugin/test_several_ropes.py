@@ -41,7 +41,7 @@ def test_a_single_rope_may_have_any_spacing():
 
 
 # ------------------------------------------------------------------------------ ropes far apart
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402
 
 #: the small hoist of test_channels.py / test_reference_system.py (40 m between the
 #: attachments, 27 balance-rope elements); the Exudyn runs start from the NumPy static state
@@ -126,6 +126,8 @@ def test_cross_rope_force_is_the_penalty_spring_by_hand():
 
 def _two_rope_system(d0, g=0.0, vB=0.0):
     from exuhoist.plugin.balance_rope import add_balance_rope
+    from dataclasses import replace
+    from exuhoist.model.section import RopeSection
     from exuhoist.plugin.contact import add_rope_contact
     sc = PAPER.balance_rope
     SC = exu.SystemContainer()
@@ -133,9 +135,9 @@ def _two_rope_system(d0, g=0.0, vB=0.0):
     XA, XB = _crossing(d0)
     VB = np.zeros_like(XB)
     VB[:, 2] = vB
-    args = (np.ones(2), sc.Q_a, sc.Q_b, sc.Q_c, sc.Q_d, sc.EI, sc.rho, sc.J_m, 0.0, g)
-    A = add_balance_rope(mbs, *args, XA, show=False)
-    B = add_balance_rope(mbs, *args, XB, initial_velocities=VB, show=False)
+    section = replace(RopeSection.from_balance_rope(sc), zeta_B=0.0)
+    A = add_balance_rope(mbs, np.ones(2), section, XA, g=g, show=False)
+    B = add_balance_rope(mbs, np.ones(2), section, XB, g=g, initial_velocities=VB, show=False)
     ct = add_rope_contact(mbs, [A, B], stiffness=K, damping=0.0)
     mbs.Assemble()
     return SC, mbs, A, B, ct

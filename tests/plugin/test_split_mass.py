@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402
 import exudyn.itemInterface as eii  # noqa: E402
 
 from exuhoist.plugin.conveyance import add_conveyance  # noqa: E402
@@ -175,13 +175,14 @@ def _balance_rope(element, mass="split"):
     """A free 6-element balance rope (a twisted, stretched helix turn, tests/plugin/test_energy.py's
     arc) with its first node's position held: it falls and swings."""
     from exuhoist.plugin.balance_rope import add_balance_rope
+    from exuhoist.model.section import RopeSection
     from .test_energy import G, J_M, LE, P, _arc_state
     X, V = _arc_state(LE, seed=5)
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     kw = dict(element=element) if element == "kernel" else dict(mass=mass)
-    items = add_balance_rope(mbs, LE, P["Q_a"], P["Q_b"], P["Q_c"], P["Q_d"], P["EI"], P["rho"],
-                             J_M, 0.0, G, X, initial_velocities=V, show=False, **kw)
+    items = add_balance_rope(mbs, LE, RopeSection(**P, J_m=J_M, zeta_B=0.0), X, g=G,
+                             initial_velocities=V, show=False, **kw)
     node = items.cable_nodes[0]
     for c in range(3):
         m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=c))

@@ -1,24 +1,20 @@
 """Tests of the compiled torsion-object kernels (plugin/torsion_kernel.py).
 
-Truths: TorsionCoupling's NumPy evaluation of the same closed forms (``lhs_jacobians``,
-``lhs``, ``TorsionOperators.fields`` / ``gather`` / ``assemble``), each part of the physics
-checked on its own scale (coupling, torsion, damping, rotary inertia), and central differences of the kernel's own force (Jacobian consistency).
+Truths: the NumPy evaluation of the same closed forms (tests/oracles/torsion.py
+``numpy_force``, ``numpy_jacobians``; ``TorsionOperators.fields`` / ``gather`` / ``assemble``;
+the rotary mass of ``TorsionCoupling.rotary_mass_blocks``), each part of the physics checked
+on its own scale (coupling, torsion, damping, rotary inertia), and central differences of the
+kernel's own force (Jacobian consistency).
 """
 from __future__ import annotations
-
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-pytest.importorskip("numba")
-pytest.importorskip("exudyn")
-
-from exuhoist.plugin import torsion_kernel as tk  # noqa: E402
-from exuhoist.plugin.torsion_coupling import TorsionCoupling  # noqa: E402
-from rope_states import bent_twisted_chain  # noqa: E402
+from exuhoist.plugin import torsion_kernel as tk
+from exuhoist.plugin.torsion_coupling import TorsionCoupling
+from oracles.torsion import numpy_force, numpy_jacobians
+from rope_states import bent_twisted_chain
 
 Q_BC, Q_D, J_M, ZETA = 2.336e5, 2.751e3, 1e-3, 0.01
 LE = np.array([0.5, 0.3, 0.8, 0.4, 0.6, 0.25])
@@ -61,20 +57,30 @@ def _tables(tc):
     return ops.idx, ops.N, ops.dN, ops.ddN
 
 
+def _numpy_lhs(tc, q, v):
+    """The NumPy oracle's LHS force at object-local displacements q, rates v."""
+    return numpy_force(tc.operators, q + tc.ref, v)
+
+
+def _numpy_blocks(tc, q, v, factors):
+    """The NumPy oracle's element blocks fK K + fD D at q, v."""
+    return numpy_jacobians(tc.operators, q + tc.ref, v, factors)
+
+
 def test_jacobian_blocks_equal_the_numpy_jacobian(state):
     tc, q, qd = state
     for v in (qd, np.zeros_like(qd)):
         args = _args(tc, q, v)
         assert args[1] == bool(np.any(v))
         for fK, fD in ((1.0, 0.0), (0.0, 1.0), (0.7, -0.3)):
-            ref = tc.lhs_jacobians(q, v, (fK, fD))
+            ref = _numpy_blocks(tc, q, v, (fK, fD))
             Ke = tk.jacobian_blocks(*args[:6], fK, fD, *_ops(tc))
             assert Ke.shape == (tc.ne, 16, 16)
             assert relerr(Ke, ref) < TOL, (fK, fD, relerr(Ke, ref))
     # the pre-allocated output is filled in place
     out = np.full((tc.ne, 16, 16), np.nan)
     Ke = tk.jacobian_blocks(*_args(tc, q, qd), 1.0, 0.5, *_ops(tc), out=out)
-    assert Ke is out and relerr(out, tc.lhs_jacobians(q, qd, (1.0, 0.5))) < TOL
+    assert Ke is out and relerr(out, _numpy_blocks(tc, q, qd, (1.0, 0.5))) < TOL
 
 
 @pytest.mark.parametrize("part", ["coupling", "torsion", "damping", "rotary"])
@@ -88,16 +94,16 @@ def test_each_term_on_its_own_scale(part):
     tc, q, qd = _coupling(seed=1, **kw)
     args = _args(tc, q, qd)
     for fK, fD in ((1.0, 0.0), (0.0, 1.0)):
-        ref = tc.lhs_jacobians(q, qd, (fK, fD))
+        ref = _numpy_blocks(tc, q, qd, (fK, fD))
         if not np.abs(ref).max():
             continue                               # D of a damping-free, inertia-free part
         assert relerr(tk.jacobian_blocks(*args, fK, fD, *_ops(tc)), ref) < TOL
-    f = tc.lhs(q, qd)
+    f = _numpy_lhs(tc, q, qd)
     assert relerr(tk.coupling_force(tc.operators, q + tc.ref, qd), f) < TOL
     if part == "damping":                          # the damping part alone, on its scale
         tc0, _, _ = _coupling(seed=1, **dict(kw, zeta_B=0.0))
         for fK, fD in ((1.0, 0.0), (0.0, 1.0)):
-            d_ref = tc.lhs_jacobians(q, qd, (fK, fD)) - tc0.lhs_jacobians(q, qd, (fK, fD))
+            d_ref = _numpy_blocks(tc, q, qd, (fK, fD)) - _numpy_blocks(tc0, q, qd, (fK, fD))
             d_k = (tk.jacobian_blocks(*args, fK, fD, *_ops(tc))
                    - tk.jacobian_blocks(*_args(tc0, q, qd), fK, fD, *_ops(tc0)))
             assert relerr(d_k, d_ref) < 1e-8
@@ -105,7 +111,7 @@ def test_each_term_on_its_own_scale(part):
 
 def test_csr_data_and_scatter_equal_the_class_assembly(state):
     tc, q, qd = state
-    Ke = tc.lhs_jacobians(q, qd, (1.0, 0.5))
+    Ke = _numpy_blocks(tc, q, qd, (1.0, 0.5))
     ref = np.bincount(tc.operators.inv, weights=Ke.ravel(), minlength=tc.nnz)
     data = tk.jacobian_csr_data(*_args(tc, q, qd), 1.0, 0.5, *_ops(tc), tc.operators.inv, tc.nnz)
     assert data.shape == (tc.nnz,) and relerr(data, ref) < TOL
@@ -136,10 +142,10 @@ def test_rotary_mass_equals_class_blocks(state):
         tk.rotary_mass_csr_data(z[0][:, :2], ops.J_m, ops.N, ops.dN, ops.wl, ops.inv, ops.nnz)
 
 
-def test_force_equals_lhs(state):
+def test_force_equals_the_numpy_force(state):
     tc, q, qd = state
     for v in (qd, np.zeros_like(qd)):
-        ref = tc.lhs(q, v)
+        ref = _numpy_lhs(tc, q, v)
         args = _args(tc, q, v)
         fr, fpe = tk.force_elements(*args, *_ops(tc))
         assert fr.shape == (tc.ne, 4, 3) and fpe.shape == (tc.ne, 4)
@@ -149,7 +155,7 @@ def test_force_equals_lhs(state):
         assert relerr(tk.coupling_force(tc.operators, q + tc.ref, v), ref) < TOL
 
 
-def test_singular_frame_raises_like_lhs(state):
+def test_singular_frame_raises_like_the_numpy_force(state):
     tc, q, qd = state
     z, moving = tc.operators.fields(q + tc.ref, qd)
     a = z[0].copy()
@@ -166,12 +172,12 @@ def test_nan_state_propagates_like_numpy(state):
     qn = q.copy()
     qn[5] = np.nan
     with np.errstate(invalid="ignore", divide="ignore"):
-        assert np.isnan(tc.lhs(qn, qd)).any()
+        assert np.isnan(_numpy_lhs(tc, qn, qd)).any()
     assert np.isnan(tk.coupling_force(tc.operators, qn + tc.ref, qd)).any()
     Ke = tk.coupling_jacobian(tc.operators, qn + tc.ref, qd, 1.0, 0.5)
     with np.errstate(invalid="ignore", divide="ignore"):
-        ref = tc.lhs_jacobians(qn, qd, (1.0, 0.5))
-    # the same elements are poisoned (the class's dense operator products spread a NaN over
+        ref = _numpy_blocks(tc, qn, qd, (1.0, 0.5))
+    # the same elements are poisoned (the oracle's dense operator products spread a NaN over
     # the whole block, the kernel's sparse one over most of it); the others agree
     bad = np.isnan(ref).any(axis=(1, 2))
     assert bad.any() and np.array_equal(np.isnan(Ke).any(axis=(1, 2)), bad)
@@ -213,10 +219,8 @@ def test_fields_equal_class_fields(state):
 
 def test_chart_rotation_path():
     """In a chart: rotated fields in, the operators' global_blocks / gather on the outputs,
-    equal to the class's NumPy Jacobian and force."""
+    equal to the NumPy oracle's Jacobian and force."""
     tc, q, qd = _coupling(seed=3)
-    if not hasattr(tc, "set_chart"):
-        pytest.skip("TorsionCoupling has no chart rotation")
     tc.set_chart(np.radians(90.0))
     x = q + tc.ref
     z, moving = tk.fields(x, qd, *_tables(tc), R=tc.operators.R)
@@ -224,57 +228,33 @@ def test_chart_rotation_path():
     assert all(relerr(a, b) < 1e-14 for a, b in zip(z, zp))
     args = (z, moving, tc.operators.Cbc, tc.Q_d, tc.zeta_B, tc.J_m)
     Ke = tc.operators.global_blocks(tk.jacobian_blocks(*args, 1.0, 0.5, *_ops(tc)))
-    assert relerr(Ke, tc.lhs_jacobians(q, qd, (1.0, 0.5))) < TOL
-    assert relerr(tc.operators.gather(*tk.force_elements(*args, *_ops(tc))), tc.lhs(q, qd)) < TOL
+    assert relerr(Ke, _numpy_blocks(tc, q, qd, (1.0, 0.5))) < TOL
+    f = _numpy_lhs(tc, q, qd)
+    assert relerr(tc.operators.gather(*tk.force_elements(*args, *_ops(tc))), f) < TOL
     assert relerr(tk.coupling_jacobian(tc.operators, q + tc.ref, qd, 1.0, 0.5), Ke) < TOL
-    assert relerr(tk.coupling_force(tc.operators, q + tc.ref, qd), tc.lhs(q, qd)) < TOL
+    assert relerr(tk.coupling_force(tc.operators, q + tc.ref, qd), f) < TOL
 
 
 def test_remeshed_operators_are_used(state):
     """Operators are read per call: after set_element_lengths the kernel follows."""
     tc, q, qd = _coupling(seed=4)
     tc.set_element_lengths(tc.le * 1.1)
-    ref = tc.lhs_jacobians(q, qd, (1.0, 0.5))
+    ref = _numpy_blocks(tc, q, qd, (1.0, 0.5))
     assert relerr(tk.coupling_jacobian(tc.operators, q + tc.ref, qd, 1.0, 0.5), ref) < TOL
 
 
 @pytest.mark.parametrize("psi", [0.0, 70.0])
-def test_numpy_fallback_callbacks_equal_the_compiled_ones(psi):
-    """The callbacks without numba (use_kernel False: the NumPy closed forms) give the
-    compiled callbacks' force, Jacobian and rotary mass, also in a chart."""
+def test_callbacks_equal_the_numpy_oracle(psi):
+    """The callbacks Exudyn calls (compiled) give the NumPy oracle's force and Jacobian and
+    the rotary mass of the NumPy assembly (rotary_mass_blocks), also in a chart."""
     tc, q, qd = _coupling(seed=5)
     tc.set_chart(np.radians(psi))
-    out = []
-    for use_kernel in (True, False):
-        tc.use_kernel = use_kernel
-        out.append((tc.uf_force(None, 0.0, 0, list(q), list(qd)),
-                    tc.uf_jacobian(None, 0.0, 0, list(q), list(qd), 0.7, 0.3).toarray(),
-                    tc._rotary_mass_data(q), tc.rotary_inertia(q, qd)))
-    for a, b in zip(*out):
-        assert relerr(a, b) < TOL
+    M = tc._csr(tc.rotary_mass_blocks(q))
+    assert relerr(tc.uf_force(None, 0.0, 0, list(q), list(qd)), -_numpy_lhs(tc, q, qd)) < TOL
+    J = tc.uf_jacobian(None, 0.0, 0, list(q), list(qd), 0.7, 0.3).toarray()
+    assert relerr(J, tc._csr(_numpy_blocks(tc, q, qd, (0.7, 0.3))).toarray()) < TOL
+    assert relerr(tc.rotary_mass_matrix(q).toarray(), M.toarray()) < TOL
+    assert relerr(tc.rotary_inertia(q, qd), M @ qd) < TOL
     if psi:
         with pytest.raises(ValueError, match="chart"):
             tk.rotary_mass(tc.operators, q + tc.ref)
-
-
-def test_without_numba_functions_raise_import_error(monkeypatch, state):
-    tc, q, qd = state
-    monkeypatch.setattr(tk, "AVAILABLE", False)
-    with pytest.raises(ImportError, match="numba"):
-        tk.jacobian_blocks(*_args(tc, q, qd), 1.0, 0.0, *_ops(tc))
-    with pytest.raises(ImportError):
-        tk.force_elements(*_args(tc, q, qd), *_ops(tc))
-
-
-def test_module_imports_without_numba():
-    code = ("import sys\n"
-            "class Block:\n"
-            "    def find_spec(self, name, path=None, target=None):\n"
-            "        if name == 'numba' or name.startswith('numba.'):\n"
-            "            raise ImportError('blocked')\n"
-            "sys.meta_path.insert(0, Block())\n"
-            "from exuhoist.plugin import torsion_kernel as tk\n"
-            "print(tk.AVAILABLE)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, cwd=Path(__file__).resolve().parents[2]).stdout
-    assert out.split() == ["False"]
