@@ -1,10 +1,18 @@
 """The Exudyn plugin: the hoist as native Exudyn items (add_hoist, add_balance_rope,
 add_hoisting_rope, add_rbrsd), its static solve, simulate() and solve_dynamic() (Exudyn's
-solver on an mbs composed with them); the balance rope's energy on a running mbs.
-Names are imported on first use, so that ``import exuhoist.plugin`` stays light."""
+solver on an mbs composed with them); the balance rope's energy on a running mbs; and what a
+rope model of one's own is composed with: a cable (add_cable on a u_loop_curve), its supports
+(pin_end, attach_cable_end, prescribe_coordinate) and their reactions (reaction_force),
+Exudyn settings for a rope (dynamic_settings), a start check (check_consistent_start) and the
+linearisation about a state at rest (linearise; its modes: exuhoist.modes.constrained_modes).
+Names are imported on first use, so that ``import exuhoist.plugin`` stays light; docs/api.md
+lists them."""
 from importlib import import_module
 
 from .energy import BalanceRopeEnergy, balance_rope_energy
+# imported here, not on first use: the function shares its module's name, and a lazy import of
+# the module would bind the module to this package's attribute
+from .linearise import Linearisation, linearise
 
 _LAZY = {
     "add_hoist": "hoist", "HoistItems": "hoist",
@@ -15,7 +23,11 @@ _LAZY = {
     "add_conveyance": "conveyance", "ConveyanceItems": "conveyance",
     "add_rbrsd": "rbrsd", "RBRSDItems": "rbrsd", "add_post_newton": "rbrsd",
     "add_rbrsd_sensor": "rbrsd",
-    "add_cable": "cable", "pin_end": "cable",
+    "add_cable": "cable", "CableItems": "cable", "u_loop_curve": "cable", "pin_end": "cable",
+    "attach_cable_end": "cable", "cable_state": "cable", "dynamic_settings": "cable",
+    "prescribe_coordinate": "hoisting_rope",
+    "reaction_force": "reactions",
+    "check_consistent_start": "initial_conditions",
     "add_rope_contact": "contact",
     "add_hoist_graphics": "graphics",
     "solve_static": "static", "StaticSolveError": "static",
@@ -23,7 +35,7 @@ _LAZY = {
     "solve_dynamic": "solver_start", "MassBaseError": "split_mass",
 }
 
-__all__ = ["BalanceRopeEnergy", "balance_rope_energy", *_LAZY]
+__all__ = ["BalanceRopeEnergy", "balance_rope_energy", "linearise", "Linearisation", *_LAZY]
 
 
 def __getattr__(name):

@@ -59,9 +59,31 @@ def u_loop_curve(l_rope, left=(0.0, 0.0, 0.0), right=None):
     """Stress-free U-shaped curve of length l_rope between two points with the same Z.
 
     Two vertical straight branches joined by a half circle of diameter |x_right - x_left| at the
-    bottom.  right None: the paper geometry's right attachment (S_c, H, 0) of
-    ``Scenario.paper()``. Returns (curve(s) -> (pos[n,3], tangent[n,3]), s_bottom, y_bottom)
-    with s the arc length from the left end.
+    bottom: a reference configuration for a rope hanging in a U-loop (add_cable).
+
+    Parameters
+    ----------
+    l_rope : float
+        Rope length [m].
+    left : array_like (3,), default (0.0, 0.0, 0.0)
+        The left end [m].
+    right : array_like (3,), default None
+        The right end [m], at the left end's Z; None: the paper geometry's right attachment
+        (S_c, H, 0) of ``Scenario.paper()``.
+
+    Returns
+    -------
+    curve : callable
+        s -> (positions (n, 3), unit tangents (n, 3)) at arc lengths s [m] from the left end.
+    s_bottom : float
+        Arc length of the half circle's lowest point [m].
+    y_bottom : float
+        Its height [m].
+
+    Raises
+    ------
+    ValueError
+        When the rope is too short to reach down the height difference and round the bottom.
     """
     left = np.asarray(left, float)
     right = np.asarray(_paper_right_attachment() if right is None else right, float)
@@ -238,7 +260,22 @@ def pin_end(mbs, marker, ground_position=None):
 
 
 def cable_state(mbs, items, configuration=None):
-    """Current node positions and slopes as (n_nodes, 3) arrays (reference + displacement)."""
+    """Node positions and slopes of a cable (reference + displacement).
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The assembled system holding the cable.
+    items : CableItems
+        The cable (add_cable).
+    configuration : exudyn.ConfigurationType, default None
+        The configuration to read (None: Current).
+
+    Returns
+    -------
+    positions, slopes : numpy.ndarray
+        Shape (n_nodes, 3) each: r [m] and r' of every node.
+    """
     cfg = exu.ConfigurationType.Current if configuration is None else configuration
     q = np.array([mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates, configuration=cfg)
                   for n in items.nodes])
@@ -392,17 +429,39 @@ def ode2_rhs(mbs):
 def dynamic_settings(h, t_end, spectral_radius=0.8, modified_newton=True, relative_tolerance=1e-6,
                      absolute_tolerance=1e-4, jacobian_each_step=True, sensor_period=None,
                      verbose=0):
-    """Generalized-alpha settings used throughout the plugin (Exudyn 1.13.6 names).
+    """Exudyn's generalized-alpha settings for a rope (Exudyn 1.13.6 names), as the plugin
+    uses them: EigenSparse, modified Newton, no solution file (ss.solution.file.write = False).
 
-    relative_tolerance: relative to the step's initial residual (~6e4 N for the hanging rope);
-    Exudyn's default 1e-8 / 1e-10 converges but needs about twice the Newton iterations;
-    1e-6 / 1e-4 (0.06 N) is the working setting (docs/design.md).
-    jacobian_each_step: newton.modifiedNewtonJacUpdatePerStep; while the rope runs through the
-    loop the element stiffness rotates quickly and a Jacobian kept over several steps makes the
-    modified Newton contract badly (4-8 iterations/step, then a Jacobian update anyway); one
-    Jacobian per step gives ~1.5 iterations/step, i.e. ~3-5x fewer Python force calls.
-    sensor_period: period of sensor storage (storeInternal sensors); default h. The solution
-    file is switched off (ss.solution.file.write = False).
+    Parameters
+    ----------
+    h : float
+        Time step [s].
+    t_end : float
+        End time [s] (numberOfSteps = round(t_end / h)).
+    spectral_radius : float, default 0.8
+        Generalized-alpha spectral radius at infinity rho_inf.
+    modified_newton : bool, default True
+        newton.useModifiedNewton.
+    relative_tolerance : float, default 1e-6
+        Relative to the step's initial residual (~6e4 N for the hanging rope); Exudyn's
+        default 1e-8 / 1e-10 converges but needs about twice the Newton iterations; 1e-6 /
+        1e-4 (0.06 N) is the working setting (docs/design.md).
+    absolute_tolerance : float, default 1e-4
+        newton.absoluteTolerance.
+    jacobian_each_step : bool, default True
+        newton.modifiedNewtonJacUpdatePerStep: while the rope runs through the loop the
+        element stiffness rotates quickly and a Jacobian kept over several steps makes the
+        modified Newton contract badly (4-8 iterations/step, then a Jacobian update anyway);
+        one Jacobian per step gives ~1.5 iterations/step, i.e. ~3-5x fewer Python force calls.
+    sensor_period : float, default None
+        Period of the sensors' storage (storeInternal sensors); None: h.
+    verbose : int, default 0
+        timeIntegration.verboseMode.
+
+    Returns
+    -------
+    exudyn.SimulationSettings
+        For ``mbs.SolveDynamic(ss)`` (generalized alpha).
     """
     ss = exu.SimulationSettings()
     ti = ss.timeIntegration
@@ -425,15 +484,34 @@ def dynamic_settings(h, t_end, spectral_radius=0.8, modified_newton=True, relati
 def attach_cable_end(mbs, items, end, motion, motion_t, coupling_marker=None, coupled_axis=1):
     """Tie a cable end POSITION (slope free) to a moving point by three CoordinateConstraints.
 
-    end: 0 (first node) or -1 (last node).
-    motion(t), motion_t(t): 3-vectors, the prescribed DISPLACEMENT of the end node from its
-    reference position (and its rate); must be consistent with the initial state at t = 0.
-    coupling_marker: optional coordinate marker of a conveyance q_C (positive downward) that
-    adds -q_C to axis `coupled_axis` (Y): q_Y = motion_Y(t) - q_C.
     Exudyn's CoordinateConstraint is factor1 * q_m1 - q_m0 - UF(t) = 0; uncoupled axes use
     m0 = ground, m1 = node coordinate, factor 1, UF = motion_i; the coupled axis uses
     m0 = node coordinate, m1 = q_C, factor -1, UF = -motion_Y (=> q_Y + q_C = motion_Y).
-    Returns the list of 3 constraint numbers.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system holding the cable.
+    items : CableItems
+        The cable (add_cable; or a balance rope's ``cable``).
+    end : int
+        0 (first node) or -1 (last node).
+    motion : callable
+        t -> 3-vector, the prescribed DISPLACEMENT of the end node from its reference
+        position [m]; consistent with the initial state at t = 0.
+    motion_t : callable
+        t -> 3-vector, its rate [m/s].
+    coupling_marker : int, default None
+        A coordinate marker of a conveyance q_C (positive downward) that adds -q_C to axis
+        ``coupled_axis``: q_Y = motion_Y(t) - q_C; None: no coupling.
+    coupled_axis : int, default 1
+        The axis the coupling acts on (1: Y).
+
+    Returns
+    -------
+    list of int
+        The 3 constraint numbers (X, Y, Z): their reactions are ``reaction_force(mbs,
+        constraints, items.nodes[end])``.
     """
     node = items.nodes[end]
     gn = mbs.AddNode(eii.NodePointGround(visualization=eii.VNodePointGround(show=False)))

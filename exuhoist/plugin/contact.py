@@ -69,6 +69,11 @@ def add_rope_contact(mbs, balance_rope, params=None, **kw):
     -------
     RopeContactItems
         The contact object's number and its RopeContact.
+
+    Raises
+    ------
+    TypeError
+        When both params and keywords are given.
     """
     if params is None:
         params = ContactParameters(**kw)

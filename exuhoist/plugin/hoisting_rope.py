@@ -335,7 +335,25 @@ def prescribe_coordinate(mbs, marker, value, value_t):
     """Prescribe one ODE2 coordinate q = value(t) by a CoordinateConstraint (index 3 via
     offsetUserFunction, value_t for velocity level / initial accelerations).
     Exudyn's equation: factor1 q_m1 - q_m0 - UF(t) = 0, m0 = a ground coordinate.
-    Returns (ground node, ground marker, constraint)."""
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system holding the coordinate.
+    marker : int
+        A MarkerNodeCoordinate of the coordinate (e.g. a conveyance's ``marker``).
+    value : callable
+        t -> q(t) [m or rad], the prescribed value (Exudyn coordinates: the displacement from
+        the node's reference).
+    value_t : callable
+        t -> its rate.
+
+    Returns
+    -------
+    tuple of int
+        (ground node, ground marker, constraint); the constraint's reaction is
+        ``reaction_force(mbs, constraint, node, (k,))`` for coordinate k of the node.
+    """
     gn = mbs.AddNode(eii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0],
                                          visualization=eii.VNodePointGround(show=False)))
     gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=gn, coordinate=0))

@@ -42,8 +42,28 @@ def constraint_residuals(mbs, solver):
 def check_consistent_start(mbs, solver, spectral_radius, position_tolerance=1e-6,
                            velocity_tolerance=1e-6, where=""):
     """Warn (InconsistentStartWarning) when spectral_radius = 1 and the start violates a
-    constraint by more than the tolerances [m or rad; m/s or rad/s]; returns the residuals
-    (position, velocity). Nothing is checked for spectral_radius < 1 (returns None)."""
+    constraint by more than the tolerances (module docstring).
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The assembled system in its initial state.
+    solver : exudyn.MainSolverImplicitSecondOrder
+        A solver of mbs after ``InitializeSolver``.
+    spectral_radius : float
+        The generalized-alpha rho_inf of the run; below 1 nothing is checked.
+    position_tolerance : float, default 1e-6
+        Allowed position-level residual [m or rad].
+    velocity_tolerance : float, default 1e-6
+        Allowed velocity-level residual [m/s or rad/s].
+    where : str, default ''
+        Named in the warning.
+
+    Returns
+    -------
+    tuple of float or None
+        The largest residuals (position, velocity); None for spectral_radius < 1.
+    """
     if spectral_radius < 1.0 - 1e-12:
         return None
     pos, vel = constraint_residuals(mbs, solver)

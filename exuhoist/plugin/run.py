@@ -201,6 +201,11 @@ def simulate(scenario, t_end=None, backend=None, **run):
     -------
     Solution
         As exuhoist.simulate.
+
+    Raises
+    ------
+    TypeError
+        When backend is not an ExudynBackend (or None); otherwise as exuhoist.simulate.
     """
     if backend is not None and not isinstance(backend, ExudynBackend):
         raise TypeError(f"plugin.simulate takes an ExudynBackend, got {type(backend).__name__}")
