@@ -16,18 +16,26 @@ static state; default) | "free" (twist free: a zero-frequency spin mode) | "stuc
 fixed); ``conveyances`` "free" | "fixed". The paper's Fig. 3 is for mu = 0 (free).
 The command line is ``exuhoist modes`` (cli.py).
 """
-from .classify import (CLASSES, FAMILY_GAP, FAMILY_GAP_DEFAULT, FAMILY_MIN, FAMILY_SHARE, SHORT,
-                       EnergySplit, classify, families)
-from .eigen import ReducedPencil, constrained_modes, null_space_basis
+from .classify import CLASSES, families
+from .eigen import constrained_modes, null_space_basis
 from .freeze import TripState, frozen_scenario, trip_state
 from .linear import ENDS, LinearSystem, constraint_matrix, linear_system
 from .result import Modes
 from .search import natural_frequencies, rope_end_mass_roots
 from .table import FrequencyTable, frequency_table
 
-__all__ = ["CLASSES", "TripState", "LinearSystem", "Modes", "FrequencyTable", "trip_state",
-           "families", "frozen_scenario", "linear_system", "constraint_matrix",
-           "null_space_basis", "constrained_modes", "natural_frequencies", "frequency_table",
-           "rope_end_mass_roots",
-           "SHORT", "ENDS", "FAMILY_MIN", "FAMILY_SHARE", "FAMILY_GAP", "FAMILY_GAP_DEFAULT",
-           "EnergySplit", "classify", "ReducedPencil"]
+__all__ = [
+    # the hoist's modes at a trip state, and the Fig. 3 table
+    "natural_frequencies", "Modes", "frequency_table", "FrequencyTable",
+    # the trip frozen at an instant
+    "trip_state", "TripState", "frozen_scenario",
+    # the linearised hoist
+    "linear_system", "LinearSystem", "constraint_matrix", "ENDS",
+    # the constrained eigenproblem, for any K, M, G (a rope composed in Exudyn, linearised by
+    # exuhoist.plugin.linearise)
+    "constrained_modes", "null_space_basis",
+    # mode classes and families
+    "CLASSES", "families",
+    # a closed form: a rope with an end mass
+    "rope_end_mass_roots",
+]

@@ -147,10 +147,29 @@ FAMILY_GAP_DEFAULT = 0.02
 def families(freq, share, p_min=FAMILY_MIN, s_min=FAMILY_SHARE, gap=FAMILY_GAP_DEFAULT):
     """Families of one class in a frequency-sorted mode list: modes with share >= p_min,
     grouped while consecutive members are within ``gap`` (relative) in frequency and the
-    group's shares stay <= 1.25; a group is a
-    family if its shares add up to >= s_min. Returns [(f, S, members)], f the frequency of the
-    member with the largest share and S the summed share. A clean mode is a family of one
-    (S ~ 1); a mode split by an avoided crossing is reported once, at its dominant member."""
+    group's shares stay <= 1.25; a group is a family if its shares add up to >= s_min. A clean
+    mode is a family of one (S ~ 1); a mode split by an avoided crossing is reported once, at
+    its dominant member.
+
+    Parameters
+    ----------
+    freq : array_like, shape (m,)
+        Mode frequencies, ascending [Hz].
+    share : array_like, shape (m,)
+        Each mode's share of the class's potential energy.
+    p_min : float, default FAMILY_MIN (0.15)
+        The smallest share of a member.
+    s_min : float, default FAMILY_SHARE (0.3)
+        The smallest summed share of a family.
+    gap : float, default FAMILY_GAP_DEFAULT (0.02)
+        Relative frequency gap that closes a family.
+
+    Returns
+    -------
+    list of tuple
+        [(f, S, members)]: f the frequency of the member with the largest share, S the summed
+        share, members the mode indices.
+    """
     freq, share = np.asarray(freq, float), np.asarray(share, float)
     idx = np.flatnonzero((share >= p_min) & (freq > 1e-6))
     groups, cur = [], []

@@ -18,7 +18,20 @@ def null_space_basis(G, tol=1e-10):
     """Sparse T (n x (n - rank G)) with G T = 0 whose columns are the unconstrained coordinates:
     x = T z keeps every coordinate not chosen as a pivot (identity) and expresses the rank(G)
     pivot coordinates by the others. Pivots: column-pivoted QR of G restricted to the columns
-    it touches (robust for any full or rank-deficient G with few rows)."""
+    it touches (robust for any full or rank-deficient G with few rows).
+
+    Parameters
+    ----------
+    G : array_like or sparse matrix, shape (m, n)
+        The linear constraints G x = 0 (few rows).
+    tol : float, default 1e-10
+        Rank threshold, relative to the largest diagonal entry of the QR's R.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        T, shape (n, n - rank G); the identity when G has no entries.
+    """
     import scipy.linalg as sla
     import scipy.sparse as sp
     G = sp.csr_matrix(G)
@@ -78,10 +91,31 @@ class ReducedPencil:
 
 def constrained_modes(K, M, G=None, k=10, sigma=-1e-4):
     """The k eigenpairs nearest sigma [rad^2/s^2] of K x = omega^2 M x subject to G x = 0
-    (any small linear constraint set; G None: unconstrained), by the null-space basis and
-    shift-invert Lanczos: returns (frequencies [Hz] (k,), mass-normalised full shapes (n, k)).
-    For component models (a rope with an end mass, a hanging chain) built from the backends'
-    element matrices."""
+    (any small linear constraint set), by the null-space basis and shift-invert Lanczos
+    (module docstring). For component models, e.g. a rope composed in Exudyn and linearised by
+    ``exuhoist.plugin.linearise``, or built from the backends' element matrices.
+
+    Parameters
+    ----------
+    K : array_like or sparse matrix, shape (n, n)
+        Tangent stiffness (symmetric; its symmetric part is used).
+    M : array_like or sparse matrix, shape (n, n)
+        Mass matrix (symmetric positive definite on the constrained space).
+    G : array_like or sparse matrix, shape (m, n), default None
+        Constraint rows (None: unconstrained).
+    k : int, default 10
+        Number of eigenpairs (at most the reduced size - 2).
+    sigma : float, default -1e-4
+        Shift [rad^2/s^2]: the eigenvalues nearest it are found (slightly below zero: the
+        lowest, zero-frequency modes of a singular K included).
+
+    Returns
+    -------
+    frequencies : numpy.ndarray
+        Shape (k,) [Hz], in ascending order of the eigenvalues.
+    shapes : numpy.ndarray
+        Shape (n, k): the mass-normalised mode shapes in the full coordinates.
+    """
     import scipy.sparse as sp
     K, M = sp.csr_matrix(K), sp.csr_matrix(M)
     T = null_space_basis(G if G is not None else sp.csr_matrix((0, K.shape[0])))

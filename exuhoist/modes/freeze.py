@@ -40,7 +40,26 @@ def trip_state(scenario, t=None, H=None) -> TripState:
 
     H = H0 - 2 s(t) (MODEL.md s.5 with the conveyances' dynamic displacements neglected); an H
     is mapped to the travel s = (H0 - H)/2, which must lie on the trip (0 <= s <= travel), and t
-    to the first time the trip reaches that travel. Raises ScenarioError otherwise.
+    to the first time the trip reaches that travel.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The hoist and its trip.
+    t : float, default None
+        Trip time [s], 0 .. the trip's duration.
+    H : float, default None
+        Attachment height difference [m], between H0 - 2 travel and H0.
+
+    Returns
+    -------
+    TripState
+        t, s, H, the rope lengths and the speed v(t) of that instant.
+
+    Raises
+    ------
+    ScenarioError
+        When neither or both of t and H are given, or the one given lies outside the trip.
     """
     from ..model.trip import Trip
     if (t is None) == (H is None):
@@ -90,7 +109,20 @@ def _time_of_travel(tr, s):
 def frozen_scenario(scenario, state: TripState):
     """The scenario frozen at ``state``: rope lengths and H of that instant, no trip (travel 0),
     and the Table 2 part pattern re-centred on the loop (mesh.mode = "auto") unless the state is
-    the scenario's own t = 0 state."""
+    the scenario's own t = 0 state.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The hoist and its trip.
+    state : TripState
+        The instant (trip_state).
+
+    Returns
+    -------
+    Scenario
+        The frozen scenario (module docstring).
+    """
     if state.s == 0.0 and state.H == scenario.geometry.H:
         upd = {"trip.travel": 0.0}
     else:

@@ -88,9 +88,29 @@ def linear_system(frozen, static=None, backend="exudyn") -> LinearSystem:
     """K0, M0 and the constraint matrix G of the hoist about its static state (module
     docstring), built by the backend's own linearisation (its module ``linearise``).
 
-    ``frozen`` is usually a scenario frozen at a trip state (modes.frozen_scenario); static: a
-    StaticSolution of it from the same backend (None: solved here); backend: "exudyn"
-    (default, the plugin) or "numpy" (the reference). NotBuiltError for several balance ropes.
+    Parameters
+    ----------
+    frozen : Scenario
+        The hoist to linearise, usually frozen at a trip state (frozen_scenario).
+    static : StaticSolution, default None
+        Its static state from the same backend (None: solved here).
+    backend : str, default "exudyn"
+        "exudyn" (the plugin) or "numpy" (the reference).
+
+    Returns
+    -------
+    LinearSystem
+        K0, M0, G (CSR) in the layout x = [w_L, w_R, q_B], with the scenario, static state
+        and backend.
+
+    Raises
+    ------
+    NotBuiltError
+        For several balance ropes (analyse the set's equivalent rope instead).
+    ValueError
+        When static comes from the other backend, or backend is unknown.
+    StaticSolveError
+        When the static solve (static None) does not converge.
     """
     from ..api import solve_static
     from ..backends import backend_module
@@ -116,7 +136,29 @@ def linear_system(frozen, static=None, backend="exudyn") -> LinearSystem:
 
 def constraint_matrix(system: LinearSystem, ends="auto", conveyances="free"):
     """G of the system plus the optional rows: end twists stuck (d phi = 0) and conveyances
-    fixed (d q_C = 0). Returns (G (CSR), ends actually used: 'free' or 'stuck')."""
+    fixed (d q_C = 0).
+
+    Parameters
+    ----------
+    system : LinearSystem
+        The linearised hoist (linear_system).
+    ends : {'auto', 'free', 'stuck'}, default 'auto'
+        The RBRSD end twists (module docstring); "auto": as the static state.
+    conveyances : {'free', 'fixed'}, default 'free'
+        Whether the conveyances are held too.
+
+    Returns
+    -------
+    G : scipy.sparse.csr_matrix
+        The constraint rows (m x n).
+    ends : str
+        The ends actually used: 'free' or 'stuck'.
+
+    Raises
+    ------
+    ValueError
+        An ends or conveyances value not allowed.
+    """
     import scipy.sparse as sp
     if ends not in ENDS:
         raise ValueError(f"ends = {ends!r}: allowed values are {', '.join(map(repr, ENDS))}")

@@ -26,7 +26,20 @@ def rope_end_mass_roots(mass_ratio, n):
     of the continuum rope of MODEL.md s.3 (x down from the sheave, u = 0 there) with the end
     mass M: EA u'(l) = M omega^2 u(l); omega = beta c / l, c = sqrt(EA / rho), ratio rho l / M.
     Used to place search windows (module docstring), not as a result;
-    analysis.end_mass_rope_roots."""
+    analysis.end_mass_rope_roots.
+
+    Parameters
+    ----------
+    mass_ratio : float
+        rho l / M, the rope's mass over the end mass.
+    n : int
+        Number of roots.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n,): beta_1 < beta_2 < ... (beta_j in ((j - 1) pi, (j - 1/2) pi)).
+    """
     from ..results.analysis import end_mass_rope_roots
     return end_mass_rope_roots(float(mass_ratio), int(n))
 
@@ -105,6 +118,47 @@ class _Pool:
                 self.rigid[o])
 
 
+def _check_options(n, f_max, find, ends, conveyances):
+    """ScenarioError / ValueError for options natural_frequencies does not take."""
+    if isinstance(n, bool) or not (isinstance(n, (int, np.integer)) and n >= 1):
+        raise ScenarioError(f"n = {n!r}: the number of modes must be a positive integer")
+    if f_max is not None and not (np.isfinite(f_max) and f_max > 0):
+        raise ScenarioError(f"f_max = {f_max!r}: must be a positive frequency in Hz")
+    unknown = [c for c in find if c not in CLASSES]
+    if unknown:
+        raise ValueError(f"find: unknown classes {unknown}; allowed are {', '.join(CLASSES)}")
+    if ends not in ENDS:
+        raise ValueError(f"ends = {ends!r}: allowed values are {', '.join(map(repr, ENDS))}")
+    if conveyances not in ("free", "fixed"):
+        raise ValueError(f"conveyances = {conveyances!r}: allowed values are 'free', 'fixed'")
+
+
+def _sweep(eig, pool, n, f_max, slice_size):
+    """The n lowest modes (sigma just below zero: K0 may be singular, e.g. the free spin), then
+    overlapping slices of ``slice_size`` modes up to f_max [Hz], into ``pool``. Returns the
+    eigenvalue intervals known completely: [(-inf, top)]."""
+    lam_max = (2 * np.pi * f_max) ** 2 if f_max is not None else -np.inf
+    sigma = -1e-4
+    lw, Zw = eig.window(sigma, max(n, 2) if f_max is None else max(n, slice_size))
+    pool.add(lw, Zw)
+    top = float(lw.max())
+    covered = [(-np.inf, top)]
+    while top < lam_max:
+        step = max(top - sigma, 1e-6)
+        s_new = top + 0.7 * step
+        for _ in range(20):
+            lw, Zw = eig.window(s_new, slice_size)
+            if lw.min() <= top * (1 + 1e-9):     # overlaps the known range: no gap
+                break
+            s_new = 0.5 * (s_new + top)          # possible gap: move the window down
+        else:
+            raise RuntimeError("spectral slicing could not close a gap")
+        pool.add(lw, Zw)
+        sigma, top = s_new, max(top, float(lw.max()))
+        covered[0] = (-np.inf, top)
+    return covered
+
+
 def natural_frequencies(scenario, t=None, H=None, n=120, f_max=None, backend="exudyn",
                         ends="auto", conveyances="free",
                         find=("hoisting_left", "hoisting_right", "balance_longitudinal"),
@@ -120,23 +174,62 @@ def natural_frequencies(scenario, t=None, H=None, n=120, f_max=None, backend="ex
     lie beyond the sweep (hoisting ropes: rope + end mass; balance rope: fixed-free branches);
     backend 'numpy' | 'exudyn'; ends 'auto' | 'free' | 'stuck' (RBRSD: free or fixed twist);
     conveyances 'free' | 'fixed'; static: a StaticSolution of the FROZEN scenario to reuse
-    (frozen_scenario(scenario, trip_state(...))). Returns Modes (frequencies in Hz).
+    (frozen_scenario(scenario, trip_state(...))).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The hoist and its trip.
+    t : float, default None
+        Trip time [s] (t and H None: t = 0).
+    H : float, default None
+        Attachment height difference [m], instead of t.
+    n : int, default 120
+        At least the n lowest modes.
+    f_max : float, default None
+        Also every mode up to f_max [Hz] (spectral slicing); None: only the n lowest.
+    backend : str, default "exudyn"
+        "exudyn" (the plugin) or "numpy" (the reference).
+    ends : {'auto', 'free', 'stuck'}, default 'auto'
+        The RBRSD end twists (constraint_matrix).
+    conveyances : {'free', 'fixed'}, default 'free'
+        Whether the conveyances are held.
+    find : sequence of str, default ("hoisting_left", "hoisting_right", "balance_longitudinal")
+        Classes (CLASSES) whose first n_find families are searched for beyond the sweep.
+    n_find : int, default 2
+        How many families of each class in ``find``.
+    static : StaticSolution, default None
+        The frozen scenario's static state from the same backend (None: solved here).
+    keep_shapes : bool, default True
+        Keep the mode shapes and the LinearSystem in the result.
+    window : int, default 40
+        Modes per search window around an estimate (doubled up to ``max_window``).
+    max_window : int, default 320
+        The widest search window.
+    slice_size : int, default 120
+        Modes per window of the spectral slicing up to f_max.
+
+    Returns
+    -------
+    Modes
+        Frequencies [Hz] sorted, shapes, energy classes and shares, the state and info.
+
+    Raises
+    ------
+    ScenarioError
+        A bad n, f_max, or a t / H outside the trip.
+    ValueError
+        An unknown class in ``find``, a bad ``ends`` or ``conveyances``.
+    NotBuiltError
+        For several balance ropes (linear_system).
+    RuntimeError
+        When the spectral slicing cannot close a gap.
     """
     import time
     t0 = time.perf_counter()
     if t is None and H is None:
         t = 0.0
-    if isinstance(n, bool) or not (isinstance(n, (int, np.integer)) and n >= 1):
-        raise ScenarioError(f"n = {n!r}: the number of modes must be a positive integer")
-    if f_max is not None and not (np.isfinite(f_max) and f_max > 0):
-        raise ScenarioError(f"f_max = {f_max!r}: must be a positive frequency in Hz")
-    unknown = [c for c in find if c not in CLASSES]
-    if unknown:
-        raise ValueError(f"find: unknown classes {unknown}; allowed are {', '.join(CLASSES)}")
-    if ends not in ENDS:
-        raise ValueError(f"ends = {ends!r}: allowed values are {', '.join(map(repr, ENDS))}")
-    if conveyances not in ("free", "fixed"):
-        raise ValueError(f"conveyances = {conveyances!r}: allowed values are 'free', 'fixed'")
+    _check_options(n, f_max, find, ends, conveyances)
     state = trip_state(scenario, t=t, H=H)
     frozen = frozen_scenario(scenario, state)
     system = linear_system(frozen, static, backend)
@@ -146,27 +239,7 @@ def natural_frequencies(scenario, t=None, H=None, n=120, f_max=None, backend="ex
     eig = ReducedPencil(system.K, system.M, T)
     split = EnergySplit(system)
     pool = _Pool(eig.Mr, split, T)
-    # sweep: the n lowest (sigma just below zero: K0 may be singular, e.g. the free spin), then
-    # overlapping slices up to f_max
-    lam_max = (2 * np.pi * f_max) ** 2 if f_max is not None else -np.inf
-    sigma = -1e-4
-    lw, Zw = eig.window(sigma, max(n, 2) if f_max is None else max(n, slice_size))
-    pool.add(lw, Zw)
-    top = float(lw.max())
-    covered = [(-np.inf, top)]                   # every mode in these intervals is known
-    while top < lam_max:
-        step = max(top - sigma, 1e-6)
-        s_new = top + 0.7 * step
-        for _ in range(20):
-            lw, Zw = eig.window(s_new, slice_size)
-            if lw.min() <= top * (1 + 1e-9):     # overlaps the known range: no gap
-                break
-            s_new = 0.5 * (s_new + top)          # possible gap: move the window down
-        else:
-            raise RuntimeError("spectral slicing could not close a gap")
-        pool.add(lw, Zw)
-        sigma, top = s_new, max(top, float(lw.max()))
-        covered[0] = (-np.inf, top)
+    covered = _sweep(eig, pool, n, f_max, slice_size)   # every mode in these intervals is known
     for c in find:
         ci = CLASSES.index(c)
         for w_est in _estimates(system, split, c, n_find):

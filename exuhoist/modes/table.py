@@ -109,7 +109,41 @@ def frequency_table(scenario, H_values=None, t_values=None, backend="exudyn", en
     """First two longitudinal frequencies of the hoisting ropes and the balance rope and the
     excitation lines versus H (the paper's Fig. 3; FrequencyTable) at the given H values or trip
     times (default: 13 H values along the trip). Every mode up to f_max [Hz] is computed (the
-    scatter of the figure); ``options`` go to natural_frequencies."""
+    scatter of the figure).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The hoist and its trip.
+    H_values : array_like, default None
+        Attachment height differences [m] (None and t_values None: 13 along the trip).
+    t_values : array_like, default None
+        Trip times [s], instead of H_values.
+    backend : str, default "exudyn"
+        "exudyn" or "numpy".
+    ends : {'auto', 'free', 'stuck'}, default 'auto'
+        The RBRSD end twists.
+    n : int, default 40
+        At least the n lowest modes at each state.
+    f_max : float, default 5.0
+        Every mode up to f_max [Hz] at each state.
+    keep_modes : bool, default False
+        Keep each state's Modes (with shapes) in the table.
+    progress : bool, default False
+        Print a line per state.
+    **options
+        Further keywords of natural_frequencies (conveyances, find, n_find, window, ...).
+
+    Returns
+    -------
+    FrequencyTable
+        The first two families per class and the excitation lines versus H.
+
+    Raises
+    ------
+    ScenarioError
+        When no state is given or one lies outside the trip (checked before any computation).
+    """
     import time
     t0 = time.perf_counter()
     if H_values is None and t_values is None:

@@ -42,11 +42,51 @@ def make_integrator(scenario, system=None, initial=None, *, h=None, rho_inf=None
                     start="consistent", **system_options):
     """(system, integrator, initial state) ready to run from the static state at t = 0.
 
-    initial_friction="static": the friction state is the static RBRSD state (both ends slipping
-    at -+mu|T_m| when the static solve found them at the limit: a zero-rate end at its limit is
-    stick/slip ambiguous and the static loading path decides); the consistent accelerations
-    are computed with those torques. "consistent": genalpha's own stick test at t = 0 (an end
-    whose holding torque does not exceed the limit sticks)."""
+    Parameters
+    ----------
+    scenario : Scenario
+        The hoist; scenario.solver gives h, rho_inf and the Newton tolerances.
+    system : HoistSystem, default None
+        A system built by the caller (None: from the scenario: HoistSystem, or the set's
+        system for separate hoisting ropes or several balance ropes).
+    initial : InitialState, default None
+        The start state (None: the system's static state).
+    h : float, default None
+        Time step [s] (None: scenario.solver.h).
+    rho_inf : float, default None
+        Spectral radius at infinity (None: scenario.solver.rho_inf).
+    reuse_jacobian : bool, default False
+        Modified Newton: keep the LU while it converges (genalpha.NewtonOptions).
+    formulation : {'ggl', 'index3'}, default 'ggl'
+        The constraints' form in genalpha.GeneralizedAlpha.
+    initial_friction : {'static', 'consistent'}, default 'static'
+        "static": the friction state is the static RBRSD state (both ends slipping at
+        -+mu|T_m| when the static solve found them at the limit: a zero-rate end at its limit
+        is stick/slip ambiguous and the static loading path decides); the consistent
+        accelerations are computed with those torques. "consistent": genalpha's own stick test
+        at t = 0 (an end whose holding torque does not exceed the limit sticks).
+    start : {'consistent', 'perturbed'}, default 'consistent'
+        The initial algorithmic accelerations: the consistent ones, or those of the state
+        shifted by (alpha_m - alpha_f) h.
+    **system_options
+        Keywords of the system built here (e.g. quadratic_velocity=False, static=...).
+
+    Returns
+    -------
+    system : HoistSystem
+        The system (or the set's system).
+    integrator : GeneralizedAlpha
+        Initialised at t = 0.
+    initial : InitialState
+        The start state.
+
+    Raises
+    ------
+    ValueError
+        A bad initial_friction, start or formulation.
+    StaticSolveError
+        When the system's static solve does not converge.
+    """
     if system is None and not scenario.hoisting_ropes.tension_balancing:
         from .hoisting_rope_set import HoistRopeSetSystem      # separate hoisting ropes
         system = HoistRopeSetSystem(scenario, **system_options)
@@ -208,6 +248,30 @@ class NumpyBackend(Backend):
 
 
 def simulate(scenario, t_end=None, backend=None, **run):
-    """``exuhoist.simulate`` on the NumPy backend: ``backend`` a NumpyBackend (None: the
-    defaults); ``run``: simulate's run keywords (progress, out_dir, h, output_interval, ...)."""
+    """``exuhoist.simulate`` on the NumPy backend.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The hoist, its trip, solver and output settings.
+    t_end : float, default None
+        End time [s] (None: scenario.t_end).
+    backend : NumpyBackend, default None
+        The backend with its options (None: NumpyBackend()).
+    **run
+        The run keywords of exuhoist.simulate (progress, out_dir, force, h, rho_inf,
+        output_interval, save_every, save_every_wall, static).
+
+    Returns
+    -------
+    Solution
+        As exuhoist.simulate.
+
+    Raises
+    ------
+    TypeError
+        When backend is not a NumpyBackend (or None); otherwise as exuhoist.simulate.
+    """
+    if backend is not None and not isinstance(backend, NumpyBackend):
+        raise TypeError(f"reference.simulate takes a NumpyBackend, got {type(backend).__name__}")
     return (backend or NumpyBackend()).simulate(scenario, t_end, **run)

@@ -57,7 +57,8 @@ import numpy as np
 
 from ..model.scenario import Scenario, ScenarioError
 
-__all__ = ["sweep", "SweepSpec", "read_sweep", "expand_cases", "run_case", "case_metrics",
+__all__ = ["sweep", "read_sweep", "make_spec", "run_spec", "SweepSpec", "expand_cases", "Case",
+           "run_case", "case_metrics",
            "load_results", "plot_maps", "parse_set", "METRICS", "STATUSES"]
 
 #: case statuses; "pending" (in case.json and results.csv) only while a case has not finished
@@ -170,10 +171,29 @@ def read_sweep(path, set=None, grid=None, **run) -> SweepSpec:
     """A sweep file (TOML): ``scenario = "paper"`` or a scenario file (relative to the sweep
     file), ``[run]`` (t_end [s], backend, output_interval [s], checkpoint_every [simulated s]),
     ``[grid]`` (dotted keys -> lists of values) and ``[[case]]`` tables (dotted keys ->
-    values). Keywords override ``[run]`` entries (e.g. ``t_end=30.0``; None: the file's);
-    ``set``: {dotted key: value} applied to the base scenario (every case), before the grid;
-    ``grid``: {dotted key: [values]} replacing or adding grid entries.
-    Bad input raises ScenarioError naming the entry."""
+    values).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The sweep file.
+    set : dict, default None
+        {dotted key: value} applied to the base scenario (every case), before the grid.
+    grid : dict, default None
+        {dotted key: [values]} replacing or adding grid entries.
+    **run
+        Override ``[run]`` entries (e.g. ``t_end=30.0``; None: the file's).
+
+    Returns
+    -------
+    SweepSpec
+        The checked sweep (for run_spec).
+
+    Raises
+    ------
+    ScenarioError
+        A missing file, bad TOML, an unknown entry or a bad value, named.
+    """
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"sweep file {str(path)!r} does not exist")
@@ -213,8 +233,37 @@ def read_sweep(path, set=None, grid=None, **run) -> SweepSpec:
 
 def make_spec(scenario, grid=None, cases=None, t_end=None, backend="exudyn",
               output_interval=None, checkpoint_every=CHECKPOINT_EVERY) -> SweepSpec:
-    """A checked SweepSpec (ScenarioError names what is wrong with the sweep itself; a case the
-    scenario rejects is not an error here: it becomes an ``invalid`` case)."""
+    """A checked SweepSpec; a case the scenario rejects is not an error here: it becomes an
+    ``invalid`` case.
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        The base scenario, ``"paper"`` or a scenario file.
+    grid : dict, default None
+        {dotted key: [values]}: the cases are their Cartesian product.
+    cases : list of dict, default None
+        Explicit cases {dotted key: value}, each combined with every grid point.
+    t_end : float, default None
+        The window 0..t_end [s] of every case (None: each case's whole trip).
+    backend : str, default "exudyn"
+        "exudyn" or "numpy".
+    output_interval : float, default None
+        Output interval [s] (None: the scenario's).
+    checkpoint_every : float, default 1.0
+        Simulated seconds between a case's checkpoints.
+
+    Returns
+    -------
+    SweepSpec
+        The sweep's definition.
+
+    Raises
+    ------
+    ScenarioError
+        What is wrong with the sweep itself (an empty grid entry or case, a key both in the
+        grid and a case, an unknown backend, a non-positive time).
+    """
     from ..backends import BACKENDS
     sc = _scenario_arg(scenario)
     grid = dict(grid or {})
@@ -258,7 +307,19 @@ def _case_updates(spec):
 
 def expand_cases(spec) -> list[Case]:
     """The cases of a sweep with their scenarios; an update the scenario rejects, or a time grid
-    it cannot run on (time_grid), makes the case ``invalid`` with the message."""
+    it cannot run on (time_grid), makes the case ``invalid`` with the message.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+
+    Returns
+    -------
+    list of Case
+        In order (ids c001, c002, ...): id, updates, scenario (None when invalid), message,
+        t_end.
+    """
     from ..run.timegrid import time_grid
     out = []
     base = spec.scenario
@@ -282,7 +343,23 @@ def _jsonable(u):
 def parse_set(items):
     """``["rbrsd.mu=0", "mesh.mode=auto"]`` -> ``{"rbrsd.mu": 0, "mesh.mode": "auto"}``: each
     value is read as a TOML value (``0.1``, ``true``, ``[1, 2]``, ``"text"``); a bare word that
-    is not one is taken as a string. ScenarioError for an item without ``=``."""
+    is not one is taken as a string.
+
+    Parameters
+    ----------
+    items : sequence of str or None
+        ``key=value`` items (``exuhoist run --set``).
+
+    Returns
+    -------
+    dict
+        {dotted key: value}, for Scenario.with_updates.
+
+    Raises
+    ------
+    ScenarioError
+        For an item without ``=`` or without a key.
+    """
     out = {}
     for item in items or ():
         key, sep, text = item.partition("=")
@@ -330,7 +407,20 @@ def case_metrics(solution, summ=None) -> dict:
     """The study metrics of one run (:data:`METRICS`), from ``analysis.summary`` and the
     Solution: magnitudes of the largest swings, conveyance peaks and end twist rates with their
     times, resonance envelope peaks, the smallest clearance, the first contact and the RBRSD
-    slip fractions."""
+    slip fractions.
+
+    Parameters
+    ----------
+    solution : Solution
+        The run.
+    summ : dict, default None
+        Its ``analysis.summary`` if already computed (None: computed here).
+
+    Returns
+    -------
+    dict
+        {metric: float} in the order of METRICS (NaN where the summary has no value).
+    """
     from ..results.analysis import rbrsd_slip_fraction, summary
     s = summary(solution) if summ is None else summ
     t = np.asarray(solution.t, float)
@@ -379,7 +469,29 @@ def run_case(case_dir, case_id, updates, t_end, backend,
     otherwise :func:`exuhoist.simulate` runs from t = 0 with ``out_dir=case_dir``. Its
     progress, warnings and messages go to ``log.txt`` (appended: a continued case keeps the
     story of each attempt). Solver failures (and a failing summary) give status ``failed``
-    with the message; the record ``case.json`` is written last."""
+    with the message, a scenario that rejects the case ``invalid``: neither raises; the record
+    ``case.json`` is written last.
+
+    Parameters
+    ----------
+    case_dir : str or pathlib.Path
+        The case's folder, holding its scenario.toml.
+    case_id : str
+        Its id (``c001``, ...).
+    updates : dict
+        The case's dotted updates (columns of its row).
+    t_end : float
+        End time [s].
+    backend : str
+        "exudyn" or "numpy".
+    checkpoint_every : float, default 1.0
+        Simulated seconds between checkpoints.
+
+    Returns
+    -------
+    dict
+        The results row: case, the updates, status, wall_s, the METRICS, message.
+    """
     import exuhoist
     from ..results.analysis import summary
     case_dir = Path(case_dir)
@@ -533,7 +645,18 @@ def _write_results(out, df):
 
 
 def load_results(out_dir):
-    """The results table of a sweep folder (results.csv) as a DataFrame."""
+    """The results table of a sweep folder (results.csv) as a DataFrame.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        The sweep folder.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case (module docstring).
+    """
     import pandas as pd
     return pd.read_csv(Path(out_dir) / "results.csv")
 
@@ -605,22 +728,56 @@ def _client(client, scheduler, workers):
 def sweep(scenario, grid=None, cases=None, t_end=None, out_dir=None, client=None, *,
           backend="exudyn", output_interval=None, checkpoint_every=CHECKPOINT_EVERY,
           workers=None, scheduler=None, force=False, progress=True, maps=True):
-    """Run a parameter study on Dask; returns the results as a pandas DataFrame (one row per
-    case, as ``out_dir/results.csv``).
-
-    scenario: a Scenario, ``"paper"`` or a scenario file; grid: {dotted key: [values]} (the
-    Cartesian product); cases: [{dotted key: value}] (explicit cases; with a grid, each is
-    combined with every grid point); t_end [s]: the window 0..t_end of every case (default:
-    each case's own whole trip); backend: "exudyn" (default, as ``exuhoist run``; it can
-    continue a killed case from its checkpoint) or "numpy"; output_interval [s];
-    checkpoint_every: simulated seconds between a case's checkpoints; out_dir: the sweep
-    folder (required; see the module docstring); client: a ``distributed.Client`` (not closed
-    here), else ``scheduler`` (an address, e.g. ``tcp://host:8786``), else a LocalCluster of
-    ``workers`` processes (default: the core count) with one thread each; force: replace a
-    folder that holds another sweep (and run every case again); maps: write ``out_dir/maps``.
+    """Run a parameter study on Dask (module docstring).
 
     A script that starts a LocalCluster this way must guard its entry point with
     ``if __name__ == "__main__":`` (the workers are new processes that import it).
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        The base scenario, ``"paper"`` or a scenario file.
+    grid : dict, default None
+        {dotted key: [values]}: the cases are their Cartesian product.
+    cases : list of dict, default None
+        Explicit cases {dotted key: value}; with a grid, each is combined with every grid
+        point.
+    t_end : float, default None
+        The window 0..t_end [s] of every case (None: each case's own whole trip).
+    out_dir : str or pathlib.Path
+        The sweep folder (required).
+    client : distributed.Client, default None
+        An existing client (not closed here); None: ``scheduler``, else a LocalCluster.
+    backend : str, default "exudyn"
+        "exudyn" (as ``exuhoist run``; it can continue a killed case from its checkpoint) or
+        "numpy".
+    output_interval : float, default None
+        Output interval [s] (None: the scenario's).
+    checkpoint_every : float, default 1.0
+        Simulated seconds between a case's checkpoints.
+    workers : int, default None
+        Processes of the LocalCluster (None: the core count), one thread each.
+    scheduler : str, default None
+        A scheduler's address (e.g. ``tcp://host:8786``), used when client is None.
+    force : bool, default False
+        Replace a folder that holds another sweep (and run every case again).
+    progress : bool, default True
+        A progress bar on stderr.
+    maps : bool, default True
+        Write ``out_dir/maps`` (plot_maps).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case, as ``out_dir/results.csv``.
+
+    Raises
+    ------
+    ValueError
+        Without out_dir, or with fewer than one worker.
+    ScenarioError
+        A bad sweep (make_spec), or an out_dir that is not a folder, holds another sweep
+        (without force) or is not empty and holds no sweep.
     """
     if out_dir is None:
         raise ValueError("out_dir: a sweep keeps every case in a folder under it; give one")
@@ -632,7 +789,27 @@ def sweep(scenario, grid=None, cases=None, t_end=None, out_dir=None, client=None
 
 def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=False,
              progress=True, maps=True):
-    """Run a :class:`SweepSpec` into ``out_dir`` (see :func:`sweep`); returns the DataFrame."""
+    """Run a :class:`SweepSpec` into ``out_dir`` (see :func:`sweep`).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep (read_sweep, make_spec).
+    out_dir : str or pathlib.Path
+        The sweep folder.
+    client, workers, scheduler, force, progress, maps
+        As in sweep.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case, as ``out_dir/results.csv``.
+
+    Raises
+    ------
+    ScenarioError, ValueError
+        As sweep.
+    """
     all_cases = expand_cases(spec)      # a bad [run] or base scenario raises before any file
     out = _prepare_folder(Path(out_dir).resolve(), spec, force)
     keys = spec.keys()
@@ -743,10 +920,57 @@ def _tick(keys, value):
     return " / ".join(_label(v) for v in value)
 
 
+def _line_map(df, metric, y, ok, axis, index):
+    """The figure of a metric over one swept axis: a line through the ``ok`` cases, the others
+    marked by a dotted line with their status."""
+    from matplotlib.figure import Figure
+    keys0, vals0, _ = axis
+    fig = Figure(figsize=(6.4, 4.2))
+    ax = fig.add_subplot()
+    x = np.array(index, float)
+    numeric = len(keys0) == 1 and all(isinstance(v[0], (int, float)) and
+                                      not isinstance(v[0], bool) for v in vals0)
+    xs = np.array([vals0[i][0] for i in index], float) if numeric else x
+    order = np.argsort(xs, kind="stable")
+    sel = order[ok[order]]
+    ax.plot(xs[sel], y[sel], "o-", color="C0")
+    for i in np.flatnonzero(~ok):
+        ax.axvline(xs[i], color="0.7", ls=":")
+        ax.annotate(df["status"].iloc[i], (xs[i], ax.get_ylim()[0]), rotation=90,
+                    va="bottom", ha="right", fontsize=8, color="0.4")
+    if not numeric:
+        ax.set_xticks(range(len(vals0)), [_tick(keys0, v) for v in vals0],
+                      rotation=30, ha="right")
+    ax.set_xlabel(_axis_name(keys0))
+    ax.set_ylabel(metric)
+    ax.grid(alpha=0.3)
+    fig.subplots_adjust(left=0.16, right=0.96, bottom=0.2, top=0.9)
+    return fig
+
+
 def plot_maps(df, keys, out_dir, metrics=None, title=""):
     """One PNG per metric in ``out_dir``: a heat map over two swept axes, lines over one, small
     multiples over more (a heat map of the first two axes per combination of the others).
-    Cases that are not ``ok`` show as grey cells with their status. Returns the paths."""
+    Cases that are not ``ok`` show as grey cells with their status.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The results table (load_results).
+    keys : list of str
+        The swept keys (keys changing together make one axis).
+    out_dir : str or pathlib.Path
+        Folder of the PNGs (created).
+    metrics : list of str, default None
+        The columns to draw (None: every METRICS column but t_reached_s).
+    title : str, default ''
+        Added to every figure's title.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The PNGs written ([] when no key takes more than one value).
+    """
     from matplotlib.colors import ListedColormap
     from matplotlib.figure import Figure
     grey = ListedColormap(["0.88"])
@@ -768,27 +992,7 @@ def plot_maps(df, keys, out_dir, metrics=None, title=""):
     for metric in metrics:
         y = df[metric].to_numpy(float)
         if len(axes) == 1:
-            keys0, vals0, _ = axes[0]
-            fig = Figure(figsize=(6.4, 4.2))
-            ax = fig.add_subplot()
-            x = np.array(index[0], float)
-            numeric = len(keys0) == 1 and all(isinstance(v[0], (int, float)) and
-                                              not isinstance(v[0], bool) for v in vals0)
-            xs = np.array([vals0[i][0] for i in index[0]], float) if numeric else x
-            order = np.argsort(xs, kind="stable")
-            sel = order[ok[order]]
-            ax.plot(xs[sel], y[sel], "o-", color="C0")
-            for i in np.flatnonzero(~ok):
-                ax.axvline(xs[i], color="0.7", ls=":")
-                ax.annotate(df["status"].iloc[i], (xs[i], ax.get_ylim()[0]), rotation=90,
-                            va="bottom", ha="right", fontsize=8, color="0.4")
-            if not numeric:
-                ax.set_xticks(range(len(vals0)), [_tick(keys0, v) for v in vals0],
-                              rotation=30, ha="right")
-            ax.set_xlabel(_axis_name(keys0))
-            ax.set_ylabel(metric)
-            ax.grid(alpha=0.3)
-            fig.subplots_adjust(left=0.16, right=0.96, bottom=0.2, top=0.9)
+            fig = _line_map(df, metric, y, ok, axes[0], index[0])
         else:
             (k0, v0, _), (k1, v1, _) = axes[0], axes[1]
             rest = axes[2:]
