@@ -46,11 +46,9 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
-from exuhoist.plugin.balance_rope import add_balance_rope
-from exuhoist.plugin.cable import dynamic_settings
-from exuhoist.plugin.hoisting_rope import prescribe_coordinate
-from exuhoist.plugin.initial_conditions import check_consistent_start
-from exuhoist.model.scenario import Scenario
+from exuhoist import Scenario
+from exuhoist.plugin import (add_balance_rope, check_consistent_start, dynamic_settings,
+                             prescribe_coordinate)
 
 STARTS = ("sheave", "rest")
 

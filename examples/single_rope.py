@@ -18,10 +18,8 @@ from scipy.optimize import brentq
 import exudyn as exu
 import exudyn.itemInterface as eii
 
-from exuhoist.plugin.cable import dynamic_settings
-from exuhoist.plugin.conveyance import add_conveyance
-from exuhoist.plugin.hoisting_rope import add_hoisting_rope, static_stretch
-from exuhoist.model.scenario import Scenario
+from exuhoist import Scenario
+from exuhoist.plugin import add_conveyance, add_hoisting_rope, dynamic_settings
 
 
 def closed_form_frequencies(l, EA, rho, M, n_modes=2):
@@ -32,6 +30,13 @@ def closed_form_frequencies(l, EA, rho, M, n_modes=2):
         bl = brentq(lambda x: x * np.tan(x) - r, (k - 1) * np.pi + 1e-12, (k - 0.5) * np.pi - 1e-12)
         out.append(bl / l * np.sqrt(EA / rho) / (2 * np.pi))
     return np.array(out)
+
+
+def static_stretch(n_elements, l, rho, EA, M, g):
+    """The rope's static w at its 2 n + 1 nodes x_k = k l / (2 n) (w positive down, w(0) = 0):
+    EA w'(x) = M g + rho g (l - x), the weight below x."""
+    x = np.linspace(0.0, l, 2 * n_elements + 1)
+    return (M * g * x + rho * g * (l * x - 0.5 * x ** 2)) / EA
 
 
 def build(l, n, EA, rho, M, g, zeta=0.0, initial_w="static"):
