@@ -1,15 +1,18 @@
 """Reaction forces of constraints, from their Lagrange multipliers.
 
 A constraint C(q, t) = 0 of an Exudyn system acts on the ODE2 coordinates with the generalized
-force r = B lambda, lambda its algebraic coordinates (the multipliers of the current
+force r = +-B lambda, lambda its algebraic coordinates (the multipliers of the current
 configuration: what the last static or dynamic solve left) and B the block of the system
 Jacobian that Exudyn assembles for its solvers (ComputeJacobianAE) coupling the multipliers
-into the ODE2 equations; at a static state r balances the applied forces on the constrained
-coordinates. Taken this way, one rule holds for every constraint type (SphericalJoint of
-``pin_end``, the CoordinateConstraints of ``attach_cable_end`` and ``prescribe_coordinate``,
-coupled ones with a factor) without reading each object's own sign convention. For a cable
-node (NodePointSlope1) or a point node, coordinates 0..2 of r are the force [N] in global X, Y,
-Z that the support exerts on the rope (a rope hanging from a pin: +weight along +Y).
+into the ODE2 equations. Exudyn's static and dynamic solvers store lambda with opposite signs,
+so the sign is the one with which the multipliers' forces balance the applied minus inertial
+forces, f - M q_tt + r = 0 (the residual of the solved state is the Newton tolerance, the
+wrong sign leaves twice the reactions). Taken this way, one rule holds for every constraint
+type (SphericalJoint of ``pin_end``, the CoordinateConstraints of ``attach_cable_end`` and
+``prescribe_coordinate``, coupled ones with a factor) without reading each object's own sign
+convention. For a cable node (NodePointSlope1) or a point node, coordinates 0..2 of r are the
+force [N] in global X, Y, Z that the support exerts on the rope (a rope hanging from a pin at
+rest: +rho g L along +Y).
 """
 from __future__ import annotations
 
@@ -32,9 +35,10 @@ def _settings():
 
 
 def _constraint_forces(mbs):
-    """(B lambda (n_ode2, n_ae) columns, i.e. B scaled by lambda, in Exudyn's sign of the
-    solver that left lambda) at the current configuration; the system's state and time are
-    restored afterwards (a solver's initialisation resets them to the initial ones)."""
+    """(R, lambda): R (n_ode2, n_ae) the force of each multiplier on the ODE2 coordinates
+    (column j: +-B[:, j] lambda_j, the sign of the solver that left lambda) at the current
+    configuration; the system's state and time are restored afterwards (a solver's
+    initialisation resets them to the initial ones)."""
     import exudyn as exu
     sd = mbs.systemData
     configs = (exu.ConfigurationType.Current, exu.ConfigurationType.StartOfStep)
@@ -66,15 +70,20 @@ def _constraint_forces(mbs):
     return B * _sign(f - Ma, B.sum(axis=1)), lam
 
 
+#: a residual [N] (2-norm over the ODE2 equations) below which a state counts as solved
+SOLVED = 1e-3
+
+
 def _sign(unbalanced, r):
     """+1 or -1: the sign with which the multipliers' forces r balance the applied minus
     inertial forces, f - M q_tt + sign r = 0. Exudyn's static and dynamic solvers store the
     multipliers with opposite signs, so the equations decide. ValueError when neither sign
-    balances them (the multipliers are not those of a solved current state)."""
+    balances them to a tenth of the forces (and SOLVED): the multipliers are not those of a
+    solved current state."""
     e_plus = np.linalg.norm(unbalanced + r)
     e_minus = np.linalg.norm(unbalanced - r)
     scale = max(np.linalg.norm(r), np.linalg.norm(unbalanced))
-    if min(e_plus, e_minus) > 0.1 * scale:
+    if min(e_plus, e_minus) > max(0.1 * scale, SOLVED):
         raise ValueError(f"reaction_force: the multipliers do not balance the forces of the "
                          f"current configuration (residual {min(e_plus, e_minus):.3g} against "
                          f"forces of {scale:.3g}): solve the system (SolveStatic, SolveDynamic) "

@@ -162,3 +162,15 @@ def test_a_falling_rope_obeys_the_momentum_balance():
     dp = float(e_y @ (M @ q_tt))
     assert abs(dp) > 0.1 * WEIGHT                    # far from static
     assert R[1] == pytest.approx(WEIGHT + dp, rel=1e-6)
+
+
+def test_a_support_that_carries_nothing_reports_zero():
+    """Without gravity the pinned rope at rest needs no support: zero, not an error (the
+    multipliers balance nothing, and nothing is unbalanced)."""
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    cable = add_cable(mbs, [1.0, 1.0], [[0, 0, 0], [0, -1, 0], [0, -2, 0]],
+                      [[0, -1, 0]] * 3, RHO, EA, EI, gravity=None)
+    joint = pin_end(mbs, cable.end_markers[0])[2]
+    mbs.Assemble()
+    assert np.array_equal(reaction_force(mbs, joint, cable.nodes[0]), np.zeros(3))
