@@ -20,7 +20,8 @@ Printed with the closed forms they are checked against: the pins carry the rope'
 rho g L between them (half each: same height), their horizontal pulls are equal and opposite;
 the two lowest modes (the loop swinging sideways in its plane and out of it) against the
 folded hanging chain, omega = (j_0,1 / 2) sqrt(g / l), l = L / 2 (each branch a chain whose
-tension grows from about zero at the bottom as rho g z; Bessel's J0(2 omega sqrt(z / g))).
+tension grows from about zero at the bottom as rho g z; Bessel's J0(2 omega sqrt(z / g))),
+which ignores the loop's width: within d / L of it (tests/plugin/test_u_loop_example.py).
 
     python examples/u_loop_between_pins.py [--length 100] [--width 2.5] [--t-end 0.1]
 """
