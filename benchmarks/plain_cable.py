@@ -16,7 +16,7 @@ import exudyn as exu
 
 from exuhoist.model.mesh import balance_rope_mesh
 from exuhoist.model.scenario import Scenario
-from exuhoist.plugin.cable import add_cable, pin_end, u_loop_curve
+from exuhoist.plugin.cable import add_cable, cable_state, pin_end, u_loop_curve
 
 __all__ = ["paper_element_lengths", "StaticULoop", "solve_static_u_loop", "cable_state",
            "cable_axial_force", "cable_strain_energy"]
@@ -32,16 +32,6 @@ def _paper_right_attachment():
     """(S_c, H, 0): the right attachment of the paper geometry relative to the left one."""
     geo = Scenario.paper().geometry
     return (float(geo.S_c), float(geo.H), 0.0)
-
-
-def cable_state(mbs, items, configuration=None):
-    """Current node positions and slopes as (n_nodes, 3) arrays (reference + displacement)."""
-    cfg = exu.ConfigurationType.Current if configuration is None else configuration
-    q = np.array([mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates, configuration=cfg)
-                  for n in items.nodes])
-    r = np.array([mbs.GetNodeParameter(n, "referenceCoordinates") for n in items.nodes])
-    x = r + q
-    return x[:, :3], x[:, 3:]
 
 
 def cable_axial_force(mbs, items, xi=0.5):
