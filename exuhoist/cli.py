@@ -14,6 +14,7 @@ import numpy as np
 from .backends import BACKENDS
 from .errors import NotBuiltError, StaticSolveError
 from .run.progress import SAVE_EVERY
+from .results.compare import CHANNEL_TOLERANCES
 from .model.scenario import Scenario, ScenarioError, derived_sources, iter_fields
 from .run.timegrid import time_grid
 
@@ -36,6 +37,17 @@ def _output_folder(out, scenario, force=False, need_bytes=0):
             print(f"exuhoist: --force: removed the other scenario's {', '.join(removed)} from "
                   f"{out}", file=sys.stderr)
         yield out
+
+
+def _fraction(text):
+    """A relative tolerance: a finite number >= 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"expected a relative tolerance >= 0, got {text!r}")
+    return v
 
 
 def _seconds(text):
@@ -139,7 +151,7 @@ def format_profile(trip) -> str:
 
 def cmd_export(args) -> int:
     from .results.export import export
-    path = export(args.run_dir, fmt=args.format, out=args.out)
+    path = export(args.run_dir, fmt=args.format, out=args.out, every=args.every)
     print(f"wrote {path}")
     return 0
 
@@ -151,7 +163,9 @@ def cmd_compare(args) -> int:
     if csv and args.plot:
         raise ValueError("--plot compares two runs (not a CSV)")
     ref = None if csv else load_run(args.other)
-    cmp = (compare_table(run, args.other, t_max=args.t_max) if csv else
+    tolerances = dict(force=args.rtol_force, other=args.rtol, slip=args.slip_share)
+    tolerances.update(_tolerances(args.tolerance))
+    cmp = (compare_table(run, args.other, t_max=args.t_max, tolerances=tolerances) if csv else
            compare(run, ref, t_max=args.t_max))
     print(cmp.table())
     if args.plot:
@@ -163,6 +177,22 @@ def cmd_compare(args) -> int:
         cmp.save(args.json)
         print(f"wrote {args.json}")
     return 1 if args.check and not cmp.passed else 0
+
+
+def _tolerances(items):
+    """--tolerance CHANNEL=VALUE (repeatable) as {channel: value}."""
+    out = {}
+    for item in items or ():
+        name, sep, value = str(item).partition("=")
+        try:
+            v = float(value)
+        except ValueError:
+            v = float("nan")
+        if not sep or not name.strip() or not (math.isfinite(v) and v >= 0):
+            raise ValueError(f"--tolerance {item!r}: expected CHANNEL=VALUE with a relative "
+                             f"tolerance >= 0, e.g. sheave_tension_left=0.01")
+        out[name.strip()] = v
+    return out
 
 
 def cmd_validate(args) -> int:
@@ -522,6 +552,49 @@ def cmd_rope(args) -> int:
     return 0
 
 
+def _export_arguments(a):
+    """Command-line arguments of ``exuhoist export``."""
+    a.add_argument("run_dir", metavar="RUN_DIR", help="run folder (solution.npz) or a "
+                   "solution file (.npz or .nc)")
+    a.add_argument("--format", choices=("netcdf", "csv", "vtk"), default="netcdf",
+                   help="netcdf: the whole run (solution.nc, which exuhoist.load reads back); "
+                        "csv: the scalar channels (channels.csv); vtk: vtk/solution.pvd, a time "
+                        "series of .vtp polylines (balance ropes, hoisting ropes, conveyances "
+                        "with displacements, velocities, twist and section forces) for "
+                        "ParaView (default: %(default)s)")
+    a.add_argument("--out", default=None, help="output file, for vtk a folder (default: next "
+                   "to the solution)")
+    a.add_argument("--every", type=_positive_int, default=1, metavar="K",
+                   help="vtk: every K-th output (and the last; default %(default)s)")
+
+
+def _compare_arguments(a):
+    """Command-line arguments of ``exuhoist compare``."""
+    a.add_argument("run_dir", metavar="RUN_DIR", help="run folder (solution.npz) or a "
+                   "solution file (.npz or .nc)")
+    a.add_argument("other", metavar="REFERENCE", help="another run folder or solution file "
+                   "(.npz or .nc), or a .csv: first column time [s], then channels named as "
+                   "'exuhoist export --format csv' names them, each with its unit in brackets "
+                   "if it is not exuhoist's (converted, e.g. 'sheave_tension_left [kN]')")
+    a.add_argument("--t-max", type=float, default=None, help="compare up to this time [s]")
+    a.add_argument("--json", default=None, metavar="FILE", help="also write the rows as JSON")
+    a.add_argument("--plot", default=None, metavar="FILE.png", help="two runs: also draw the "
+                   "compared channels of both over the window")
+    a.add_argument("--check", action="store_true", help="exit 1 when a measure or a compared "
+                   "channel is outside its tolerance (exuhoist/results/compare.py)")
+    a.add_argument("--rtol-force", type=_fraction, default=CHANNEL_TOLERANCES["force"],
+                   metavar="R", help="against a CSV: relative tolerance of tensions and forces "
+                   "(channels in N): largest difference over the window / the reference's "
+                   "largest |value| (default %(default)g)")
+    a.add_argument("--rtol", type=_fraction, default=CHANNEL_TOLERANCES["other"], metavar="R",
+                   help="against a CSV: the same for every other channel (default %(default)g)")
+    a.add_argument("--slip-share", type=_fraction, default=CHANNEL_TOLERANCES["slip"],
+                   metavar="R", help="against a CSV: largest share of outputs whose RBRSD "
+                   "stick/slip state differs (default %(default)g)")
+    a.add_argument("--tolerance", action="append", default=[], metavar="CHANNEL=R",
+                   help="against a CSV: one channel's own relative tolerance (repeatable)")
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="exuhoist", description="Friction (Koepe) hoist with a round "
                                 "balance rope: statics and trip dynamics on Exudyn (and a NumPy "
@@ -564,27 +637,12 @@ def main(argv=None) -> int:
                         "the same elements (README, mesh study)")
     a.set_defaults(func=cmd_run)
     a = sub.add_parser("export", help="write a stored run's channels (with units) as netCDF "
-                       "or CSV")
-    a.add_argument("run_dir", metavar="RUN_DIR", help="run folder (solution.npz) or a "
-                   "solution file")
-    a.add_argument("--format", choices=("netcdf", "csv"), default="netcdf",
-                   help="netcdf: the whole run (solution.nc); csv: the scalar channels "
-                        "(channels.csv) (default: %(default)s)")
-    a.add_argument("--out", default=None, help="output file (default: next to the solution)")
+                       "or CSV, or the ropes and conveyances as a ParaView time series")
+    _export_arguments(a)
     a.set_defaults(func=cmd_export)
     a = sub.add_parser("compare", help="compare a stored run with another run or with external "
                        "results (CSV of time and channels, e.g. from ANSYS or a FEMLC code)")
-    a.add_argument("run_dir", metavar="RUN_DIR", help="run folder (solution.npz) or a "
-                   "solution file")
-    a.add_argument("other", metavar="REFERENCE", help="another run folder or solution file, or "
-                   "a .csv: first column time [s], then channels named as 'exuhoist export "
-                   "--format csv' names them")
-    a.add_argument("--t-max", type=float, default=None, help="compare up to this time [s]")
-    a.add_argument("--json", default=None, metavar="FILE", help="also write the rows as JSON")
-    a.add_argument("--plot", default=None, metavar="FILE.png", help="two runs: also draw the "
-                   "compared channels of both over the window")
-    a.add_argument("--check", action="store_true", help="exit 1 when a measure is outside "
-                   "its tolerance (exuhoist/results/compare.py)")
+    _compare_arguments(a)
     a.set_defaults(func=cmd_compare)
     a = sub.add_parser("sweep", help="a parameter study on Dask: one run per case, results.csv "
                        "and maps (backend exudyn unless the sweep file says otherwise)")

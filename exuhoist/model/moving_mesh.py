@@ -26,7 +26,7 @@ import numpy as np
 from .mesh import BalanceRopeMesh, remap
 
 __all__ = ["MeshMotion", "MeshRates", "pattern_weights", "resplit_due", "resplit", "material_rates",
-           "hermite_derivatives", "convective_operator"]
+           "hermite_derivatives", "convective_operator", "node_speeds"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,13 @@ class MeshRates:
     def moving(self) -> bool:
         return bool(np.any(self.s_a_dot) or np.any(self.L_dot) or np.any(self.s_a_ddot)
                     or np.any(self.L_ddot))
+
+
+def node_speeds(rates: MeshRates) -> np.ndarray:
+    """(n,) the nodes' material speeds s_i_dot [m/s]: each element's s_a_dot, and for the last
+    node s_a_dot + L_dot of the last element."""
+    sad, Ld = np.asarray(rates.s_a_dot, float), np.asarray(rates.L_dot, float)
+    return np.concatenate([sad, [sad[-1] + Ld[-1]]])
 
 
 def pattern_weights(mesh: BalanceRopeMesh) -> np.ndarray:

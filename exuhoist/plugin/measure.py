@@ -1,15 +1,19 @@
 """What the Exudyn hoist's state says at an output: the balance rope's energy, its forces on
-the conveyances, the hoisting ropes' end tensions and the conveyances' accelerations."""
+the conveyances, its velocities and section forces, the hoisting ropes' end tensions and the
+conveyances' accelerations."""
 from __future__ import annotations
 
 import numpy as np
 import exudyn as exu
 
 from ..model.kinematics import chain_energy
+from ..model.moving_mesh import node_speeds
 from ..model.tension import rope_end_tensions
+from ..results.sections import material_node_velocity, section_forces
 from .hoisting_rope import rope_coordinates
 
-__all__ = ["rope_energy", "attachment_forces", "attachment_force_vectors", "rope_channels"]
+__all__ = ["rope_energy", "attachment_forces", "attachment_force_vectors", "rope_channels",
+           "section_channels"]
 
 
 def rope_energy(mbs, items, X, V):
@@ -83,3 +87,25 @@ def rope_channels(mbs, items, t, wl, wr):
         conv = (items.conveyance_left, items.conveyance_right)[k]
         acc[k] = -(l_ddot + qtt[mbs.GetNodeODE2Index(conv.node)])
     return Ts, Tc, acc
+
+
+def section_channels(mbs, items, t, X, V, node_s):
+    """The balance rope's per-node channels at time t (run/driver.py ROPE_CHANNELS) from its
+    absolute state X, V ((n, 8), exuhoist order) and accelerations (the system's current
+    ODE2 accelerations) on the nodes node_s: the material velocity (n, 3) and the section
+    forces recovered from the element equilibrium with Exudyn's measures (results/sections.py).
+    On the axially moving mesh the nodal rates are mesh rates: the velocity is V_r - s_dot r'
+    and the recovery takes the mesh motion (material strain rates and accelerations). A
+    rope-rope contact force at a node is split between its sides."""
+    tc = items.balance_rope.coupling
+    sd = mbs.systemData
+    A = items.balance_rope.velocities(
+        mbs, sd.GetODE2Coordinates_tt(configuration=exu.ConfigurationType.Current))
+    section = (items.rope_scenario or items.scenario).balance_rope
+    motion = getattr(tc, "motion", None)
+    rates = None if motion is None else motion.rates(t)
+    le = np.diff(np.asarray(node_s, float)) if rates is None else rates.L
+    sf = section_forces(X, le, section, items.scenario.g, V=V, A=A, measures="exudyn",
+                        zeta_B=tc.zeta_B, J_m=tc.J_m, psi=tc.psi, rates=rates)
+    speed = None if rates is None else node_speeds(rates)
+    return dict(velocity=material_node_velocity(X, V, speed), **sf.fields())

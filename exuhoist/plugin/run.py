@@ -29,6 +29,7 @@ import exudyn as exu
 from ..model.kinematics import chart_schedule
 from ..model.mesh import loop_following_available
 from ..model.trip import stored_trip
+from ..results.sections import FIELDS as SECTION_FIELDS
 from ..results.solution import BalanceRopeState
 from ..run.driver import Recorder
 from ..run.trip_run import Backend
@@ -144,8 +145,7 @@ class ExudynBackend(Backend):
         static_state = BalanceRopeState(s=np.asarray(st.s), r=np.asarray(st.r),
                                         phi=np.asarray(st.phi),
                                         q=None if st.q is None else np.asarray(st.q),
-                                        axial_force=st.axial_force,
-                                        twisting_moment=st.twisting_moment)
+                                        **{k: getattr(st, k, None) for k in SECTION_FIELDS})
         recorder = Recorder(scenario, "exudyn", br.node_s, static=static_state,
                             trip=lambda: stored_trip(items.trip, scenario, t_end, hh),
                             other_ropes=[(v.balance_rope.node_s, v.balance_rope.n_nodes)

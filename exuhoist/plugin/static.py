@@ -14,8 +14,9 @@ end positions pinned at (0, 0, 0) and (S_c, H, 0) (g5-g10, slopes free), rope hu
     CoordinateConstraint (continuation in its offset) and the end torques are the support
     reactions.
 End torques in ``info`` are the support torques applied TO the rope (about its tangent
-coordinate phi), as in the reference. Node axial force (tension, N = Q_a eps + Q_bc tau) and
-twisting moment: mean of the two adjacent element end values, as in the reference.
+coordinate phi), as in the reference. Section forces at the nodes (tension, bending and
+twisting moments, curvature, shear): recovered from the element equilibrium, as in the
+reference (results/sections.py).
 
 Exudyn recipe (docs/design.md "The static start", cable.solve_static_u_loop): reference = stress-free U
 (two vertical branches + half circle of diameter S_c), strainIsRelativeToReference = 1, gravity
@@ -33,6 +34,7 @@ import exudyn as exu
 import exudyn.itemInterface as eii
 
 from ..model.mesh import balance_rope_mesh
+from ..results.sections import section_forces
 from ..results.solution import BalanceRopeState, StaticSolution
 from .balance_rope import BalanceRopeItems, add_balance_rope
 from .cable import pin_end, u_loop_curve
@@ -166,6 +168,13 @@ def static_system(scenario, mesh=None, newton_rtol=1e-6, newton_atol=1e-4, max_i
     return StaticSystem(SC, mbs, items, gauge, stick, loads, ss)
 
 
+def _section_fields(scenario, mesh, X):
+    """The state's section forces recovered from the element equilibrium with Exudyn's
+    measures (results/sections.py), as BalanceRopeState fields."""
+    return section_forces(X, mesh.element_lengths, scenario.balance_rope, scenario.g,
+                          measures="exudyn").fields()
+
+
 def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0), torque_steps=None,
                  newton_rtol=1e-6, newton_atol=1e-4, verbose=0, return_system=False,
                  progress=False):
@@ -203,8 +212,8 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
     Returns
     -------
     StaticSolution or (StaticSolution, StaticSystem)
-        The StaticSolution (backend "exudyn") with s, r, phi, q (8n, exuhoist order), axial
-        force and twisting moment at the nodes; ``info`` as the reference's (end torques,
+        The StaticSolution (backend "exudyn") with s, r, phi, q (8n, exuhoist order) and the
+        recovered section forces at the nodes; ``info`` as the reference's (end torques,
         RBRSD states, relative_end_twist_free, iterations, wall_time). With return_system, the
         pair.
 
@@ -286,9 +295,8 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
     if state[0] != "stick":
         X[:, 3] -= np.trapezoid(X[:, 3], mesh.node_s) / mesh.length
     tc.nan_on_singular = False
-    N_node, M_node = items.node_section_forces(mbs)
     br = BalanceRopeState(s=mesh.node_s.copy(), r=X[:, 0:3].copy(), phi=X[:, 3].copy(),
-                          q=X.ravel().copy(), axial_force=N_node, twisting_moment=M_node)
+                          q=X.ravel().copy(), **_section_fields(scenario, mesh, X))
     info = {"iterations": sys_.iterations, "wall_time": time.perf_counter() - t0,
             "end_torque_left": float(torques[0]), "end_torque_right": float(torques[1]),
             "relative_end_twist_free": float(twist_free), "rbrsd_left": state[0],

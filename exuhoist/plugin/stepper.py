@@ -17,7 +17,7 @@ from ..run.progress import CHECKPOINT_NAME, PARTIAL_NAME
 from .adapt import remesh_loop_following, resplit_moving_mesh, switch_chart
 from .checkpoint import restore_state, snapshot_state
 from .hoisting_rope import rope_coordinates
-from .measure import attachment_force_vectors, attachment_forces, rope_channels
+from .measure import attachment_force_vectors, attachment_forces, rope_channels, section_channels
 from .rbrsd import attach_solver
 from .solver import TIMER_FIELDS, cross_acceleration_jump, start_solver
 
@@ -220,6 +220,7 @@ class ExudynStepper(Stepper):
         row.update(sheave_tension=Ts, conveyance_tension=Tc, conveyance_acceleration=acc,
                    attachment_force=attachment_force_vectors(mbs, items),
                    other_balance_ropes=[(o[0][:, 0:3].copy(), o[2], o[3]) for o in ropes])
+        row.update(section_channels(mbs, items, t, X, V, row["s"]))
         recorder.append(**row)
 
     def adapt(self, t_target, remesh_due):

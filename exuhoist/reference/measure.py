@@ -1,12 +1,13 @@
 """What the reference hoist's state says at an output: rope end tensions, conveyance
-accelerations, the balance rope's attachment forces."""
+accelerations, the balance rope's attachment forces, velocities and section forces."""
 from __future__ import annotations
 
 import numpy as np
 
 from ..model.tension import rope_end_tensions
+from ..results.sections import section_forces
 
-__all__ = ["rope_channels"]
+__all__ = ["rope_channels", "section_channels"]
 
 
 def rope_channels(S, ga):
@@ -28,3 +29,18 @@ def rope_channels(S, ga):
     if hasattr(S, "attachment_force"):     # several balance ropes: the sum over the ropes
         F = S.attachment_force(lam)
     return Ts, Tc, acc, F
+
+
+def section_channels(S, ga):
+    """The balance rope's per-node channels of the integrator's current state (run/driver.py
+    ROPE_CHANNELS): its velocity (n, 3) (the mesh is fixed between remeshes: the nodal rates
+    are material rates) and the section forces recovered from the element equilibrium with the
+    reference's own measures, damping and the true accelerations ``ga.acc`` of t_{n+1}
+    (results/sections.py; a rope-rope contact force at a node is split between its sides)."""
+    el, nn = S.el, S.el.n_nodes
+    X = ga.q[S.iB].reshape(nn, 8)
+    V = ga.v[S.iB].reshape(nn, 8)
+    A = ga.acc[S.iB].reshape(nn, 8)
+    sf = section_forces(X, el.le, el, el.g, V=V, A=A, measures="paper", axial=el.axial,
+                        n_gauss=el.n_gauss, kappa0=el.kappa0, psi=el.psi)
+    return dict(velocity=V[:, 0:3].copy(), **sf.fields())

@@ -27,6 +27,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..model.mesh import balance_rope_mesh
+from ..results.sections import section_forces
 from ..results.solution import BalanceRopeState, StaticSolution
 from .ancf16lc import BalanceRopeElements
 
@@ -144,9 +145,11 @@ def _newton(el, q, free, f_ext, M0, tol, max_iter, label, sigma0=1.0):
 
 
 def node_section_forces(el, q):
-    """Axial force and twisting moment at the nodes: the mean of the two element end values
-    (tau jumps between C1 elements). The axial force is the tension along the tangent, N |r'|
-    for the Green strain (whose work-conjugate force is N r') and N for the engineering one."""
+    """Axial force and twisting moment at the nodes READ FROM THE STRAIN: the mean of the two
+    element end values (tau jumps between C1 elements). The axial force is the tension along
+    the tangent, N |r'| for the Green strain (whose work-conjugate force is N r') and N for the
+    engineering one. A diagnostic: in the loop the strain of the stiff cable is mostly
+    interpolation error; the static state's section forces are those of results/sections.py."""
     N0, M0 = el.section_forces(q, xi=np.array([0.0]))
     N1, M1 = el.section_forces(q, xi=np.array([1.0]))
 
@@ -179,8 +182,8 @@ def equilibrium(el, q0, fixed, f_ext, tol=1e-7, max_iterations=400, mass=None):
 def solve_static(scenario, axial="green", tol=1e-7, max_iterations=None, progress=False):
     """Static equilibrium of the balance rope at t = 0 (see module docstring).
 
-    Returns a StaticSolution with s, r, phi, q and the axial force and twisting moment at the
-    nodes; ``info`` holds iterations, wall time, end torques and the RBRSD states.
+    Returns a StaticSolution with s, r, phi, q and the section forces at the nodes recovered
+    from the element equilibrium (results/sections.py); ``info`` holds iterations, wall time, end torques and the RBRSD states.
     Several balance ropes (balance_rope.count > 1, or per-rope overrides): each rope's
     single-rope scenario is solved (identical ones once) and ``balance_ropes`` holds the states
     moved to the attachments' Z offsets (exuhoist/model/rope_set.py solve_set_static).
@@ -261,9 +264,11 @@ def solve_static(scenario, axial="green", tol=1e-7, max_iterations=None, progres
 
     s_node = mesh.node_s
     qn = q.reshape(nn, 8)
-    N_node, M_node = node_section_forces(el, q)
+    # section forces from the element equilibrium, not from the strain at the nodes
+    sf = section_forces(qn, mesh.element_lengths, el, el.g, measures="paper", axial=axial,
+                        n_gauss=el.n_gauss)
     br = BalanceRopeState(s=s_node.copy(), r=qn[:, 0:3].copy(), phi=qn[:, 3].copy(), q=q.copy(),
-                          axial_force=N_node, twisting_moment=M_node)
+                          **sf.fields())
     info = {"iterations": iterations, "wall_time": time.perf_counter() - t0,
             "residual": float(res), "end_torque_left": float(torques[0]),
             "end_torque_right": float(torques[1]), "relative_end_twist_free": float(twist_free),

@@ -12,7 +12,7 @@ from ..run.driver import Stepper, write_checkpoint
 from ..run.progress import CHECKPOINT_NAME, PARTIAL_NAME
 from .adapt import cross_acceleration_jump, remesh_loop_following, switch_chart
 from .checkpoint import restore_state, snapshot_state
-from .measure import rope_channels
+from .measure import rope_channels, section_channels
 
 __all__ = ["ReferenceStepper"]
 
@@ -127,6 +127,7 @@ class ReferenceStepper(Stepper):
             row["rope_tensions"] = S.rope_tensions(g.q, g.v, g.t)
             Ts, Tc = (x.sum(axis=1) for x in row["rope_tensions"])
         row.update(sheave_tension=Ts, conveyance_tension=Tc, conveyance_acceleration=acc, attachment_force=F)
+        row.update(section_channels(S, g))
         recorder.append(**row)
 
     def adapt(self, t, remesh_due):

@@ -51,6 +51,7 @@ __all__ = [
     "moving_average", "highpass", "envelope", "resonance_time",
     "static_reference", "observation_height", "ObservationPoints", "observation_points",
     "LateralExtremes", "lateral_extremes", "LOOP_SPACING", "loop_displacements", "bend_top",
+    "section_summary",
     "BranchClearance", "branch_clearance",
     "time_frequency", "dominant_frequency", "closest_times", "swing_window", "conveyance_reference",
     "summary", "format_summary", "load_summary", "min_slip_margin", "rbrsd_slip_fraction",
@@ -902,6 +903,7 @@ def summary(solution, swing_half_window=10.0, static=None, contact_distance=None
     out["t_max_twist"] = float(t[it])
     out["s_max_twist"] = float(solution.balance_rope.node_s(it)[jn])
     out.update(load_summary(solution))
+    out.update(section_summary(solution))
     from ..model.clearance import clearance_summary
     out.update(clearance_summary(solution))
     return out
@@ -957,6 +959,38 @@ def load_summary(solution) -> dict:
     return out
 
 
+def section_summary(solution) -> dict:
+    """The balance rope's section forces in the summary (recovered from the element
+    equilibrium, results/sections.py): the smallest and the largest tension
+    (``axial_force_min`` / ``_max``) over nodes and outputs, each with its time and material
+    coordinate, the largest |bending moment| and curvature, the largest |twisting moment|.
+    Empty for a file without them."""
+    br = solution.balance_rope
+    if getattr(br, "axial_force", None) is None:
+        return {}
+    t = np.asarray(solution.t, float)
+    out = {}
+
+    def at(name, a, pick):
+        a = np.asarray(a, float)
+        if not np.isfinite(a).any():
+            return
+        i, j = np.unravel_index(int(pick(a)), a.shape)
+        out[name] = float(a[i, j])
+        out[f"t_{name}"] = float(t[i])
+        out[f"s_{name}"] = float(br.node_s(i)[j])
+
+    at("axial_force_min", br.axial_force, np.nanargmin)
+    at("axial_force_max", br.axial_force, np.nanargmax)
+    if br.bending_moment is not None:
+        at("max_bending_moment", br.bending_moment, np.nanargmax)
+    if br.curvature is not None:
+        at("max_curvature", br.curvature, np.nanargmax)
+    if br.twisting_moment is not None:
+        at("max_abs_twisting_moment", np.abs(br.twisting_moment), np.nanargmax)
+    return out
+
+
 def rbrsd_slip_fraction(solution):
     """(left, right): share of the outputs after the first (t = 0, the static state) at which
     each RBRSD slips (MODEL.md s.5: |T| at the limit mu |T_m|, the end turns), from
@@ -979,8 +1013,14 @@ def _unit(key):
         return "s"
     if "tension_spread" in key:
         return "-"
-    if "tension" in key or "attachment_force" in key:
+    if key.startswith("s_") and ("_force" in key or "moment" in key or "curvature" in key):
+        return "m"
+    if "tension" in key or "attachment_force" in key or "axial_force" in key:
         return "N"
+    if "bending_moment" in key or "twisting_moment" in key:
+        return "N m"
+    if "curvature" in key:
+        return "1/m"
     if "acceleration" in key or "deceleration" in key:
         return "m/s^2"
     if "margin" in key:

@@ -17,7 +17,9 @@ Every variable carries ``units`` and ``long_name``; the Dataset's attributes hol
 as TOML (``scenario_toml``), the versions of exuhoist, Exudyn and numpy that made the run, the
 backend, the file format and the run's scalar statistics (``info_<key>``). Files: netCDF-4
 (HDF5) through xarray's h5netcdf engine, the format the tools of this field read (MATLAB,
-Python, ParaView, ncdump); CSV of the scalar channels with the unit in each column name.
+Python, ParaView, ncdump), with the rest of the solution file in the group ``FILE_GROUP``
+(``exuhoist.load`` reads the file back as the same Solution: results/netcdf.py); CSV of the
+scalar channels with the unit in each column name.
 """
 from __future__ import annotations
 
@@ -27,12 +29,17 @@ import numpy as np
 
 from .format import FORMAT_VERSION
 
-__all__ = ["VARIABLES", "to_xarray", "to_dataframe", "write_netcdf", "write_csv",
-           "NETCDF_ENGINE"]
+__all__ = ["VARIABLES", "ENTRIES", "to_xarray", "to_dataframe", "write_netcdf", "write_csv",
+           "entry_name", "NETCDF_ENGINE", "FILE_GROUP", "ROPE_NODE_FIELDS"]
 
 NETCDF_ENGINE = "h5netcdf"
+#: the netCDF group that holds the solution-file entries no variable holds (results/netcdf.py)
+FILE_GROUP = "exuhoist_solution"
 SIDES = ("left", "right")
 COMPONENTS = ("X", "Y", "Z")
+#: the balance rope's per-node fields of a Solution (velocity, then the section forces)
+ROPE_NODE_FIELDS = ("velocity", "axial_force", "bending_moment", "twisting_moment", "curvature",
+                    "shear_force")
 
 # name: (dims, units, long name)
 VARIABLES = {
@@ -64,9 +71,36 @@ VARIABLES = {
                            "balance-rope twist angle phi (the paper's frame chart)"),
     "balance_rope_arc_length": (("time", "node"), "m",
                                 "balance-rope node material coordinate from the left end"),
+    "balance_rope_velocity": (("time", "node", "component"), "m/s",
+                              "velocity of the balance rope's material at the node (on the "
+                              "axially moving mesh: of the rope, not of the node)"),
+    "balance_rope_axial_force": (("time", "node"), "N",
+                                 "balance-rope tension N at the node, recovered from the "
+                                 "element equilibrium (positive in tension)"),
+    "balance_rope_bending_moment": (("time", "node"), "N m",
+                                    "magnitude of the balance-rope bending moment at the node, "
+                                    "recovered from the element equilibrium"),
+    "balance_rope_twisting_moment": (("time", "node"), "N m",
+                                     "balance-rope twisting moment at the node, recovered from "
+                                     "the element equilibrium"),
+    "balance_rope_curvature": (("time", "node"), "1/m",
+                               "balance-rope curvature at the node, |bending moment| / EI"),
+    "balance_rope_shear_force": (("time", "node"), "N",
+                                 "magnitude of the balance-rope shear force at the node, "
+                                 "recovered from the element equilibrium"),
     "static_balance_rope_position": (("node", "component"), "m",
                                      "balance-rope node position in the static state at t = 0"),
     "static_balance_rope_twist": (("node",), "rad", "balance-rope twist in the static state"),
+    "static_balance_rope_axial_force": (("node",), "N",
+                                        "balance-rope tension in the static state"),
+    "static_balance_rope_bending_moment": (("node",), "N m", "magnitude of the balance-rope "
+                                           "bending moment in the static state"),
+    "static_balance_rope_twisting_moment": (("node",), "N m", "balance-rope twisting moment "
+                                            "in the static state"),
+    "static_balance_rope_curvature": (("node",), "1/m",
+                                      "balance-rope curvature in the static state"),
+    "static_balance_rope_shear_force": (("node",), "N", "magnitude of the balance-rope shear "
+                                        "force in the static state"),
     "contact_pairs": (("time",), "1", "number of touching balance-rope segment pairs"),
     "contact_overlap": (("time",), "m", "largest overlap of touching rope segments"),
     "contact_force": (("time",), "N", "total rope-rope contact normal force"),
@@ -78,6 +112,22 @@ VARIABLES = {
     "hoisting_rope_slip_margin": (("time", "hoisting_rope"), "1",
                                   "traction margin of each hoisting rope in its own groove"),
 }
+
+
+#: the variables that are a solution-file entry as they stand (results/format.py keys): the
+#: netCDF file keeps the others beside them, so that it holds the whole Solution
+ENTRIES = {"conveyance_displacement": "conveyance",
+           "conveyance_acceleration": "conveyance_acceleration",
+           "sheave_tension": "sheave_tension", "conveyance_tension": "conveyance_tension",
+           "balance_rope_attachment_force": "attachment_force",
+           "end_twist_rate": "end_twist_rate", "rbrsd_torque": "rbrsd_torque",
+           "rbrsd_slip": "rbrsd_slip", "balance_rope_position": "balance_rope/r",
+           "balance_rope_twist": "balance_rope/phi",
+           "static_balance_rope_position": "static/r", "static_balance_rope_twist": "static/phi",
+           "hoisting_rope_sheave_tension": "rope_sheave_tension",
+           "hoisting_rope_conveyance_tension": "rope_conveyance_tension",
+           **{f"balance_rope_{k}": f"balance_rope/{k}" for k in ROPE_NODE_FIELDS},
+           **{f"static_balance_rope_{k}": f"static/{k}" for k in ROPE_NODE_FIELDS[1:]}}
 
 
 def _arrays(sol) -> dict:
@@ -110,10 +160,18 @@ def _arrays(sol) -> dict:
     out["balance_rope_position"] = np.asarray(br.r, float)
     out["balance_rope_twist"] = np.asarray(br.phi, float)
     out["balance_rope_arc_length"] = s if s.ndim == 2 else np.broadcast_to(s, (nt, s.size)).copy()
+    for k in ROPE_NODE_FIELDS:                  # velocities and recovered section forces
+        v = getattr(br, k, None)
+        if v is not None:
+            out[f"balance_rope_{k}"] = np.asarray(v, float)
     st = getattr(sol, "static", None)
     if st is not None and np.shape(st.r) == np.shape(br.r)[1:]:
         out["static_balance_rope_position"] = np.asarray(st.r, float)
         out["static_balance_rope_twist"] = np.asarray(st.phi, float)
+        for k in ROPE_NODE_FIELDS[1:]:
+            v = getattr(st, k, None)
+            if v is not None:
+                out[f"static_balance_rope_{k}"] = np.asarray(v, float)
     inf = sol.info
     if "contact_count" in inf and len(inf["contact_count"]) == nt:
         out["contact_pairs"] = np.asarray(inf["contact_count"], float)
@@ -207,13 +265,53 @@ def to_dataframe(sol):
 
 
 def write_netcdf(sol, path):
-    """Write ``to_xarray(sol)`` as netCDF-4 (engine h5netcdf) to ``path`` (atomically); returns
-    the path. Read it back with ``xarray.load_dataset(path, engine="h5netcdf")``."""
+    """Write ``to_xarray(sol)`` as netCDF-4 (engine h5netcdf) to ``path`` (atomically), with
+    the solution-file entries that no variable holds as they stand (results/format.py
+    ``entries``: the scenario, info, trip, hoisting-rope coordinates, ...) in the group
+    :data:`FILE_GROUP`, so that ``exuhoist.load(path)`` gives the same Solution as the .npz
+    (results/netcdf.py). The root group reads with ``xarray.load_dataset(path,
+    engine="h5netcdf")``.
+
+    Parameters
+    ----------
+    sol : Solution
+        A dynamic solution.
+    path : str or Path
+        The file to write.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    import xarray as xr
+    from .format import entries
     path = Path(path)
+    ds = to_xarray(sol)
+    data = entries(sol)
+    held = {"t": np.asarray(ds["time"].values)}
+    held.update({key: np.asarray(ds[name].values) for name, key in ENTRIES.items() if name in ds})
+    rest = {}
+    for key, v in data.items():
+        v = np.asarray(v)
+        h = held.get(key)
+        if h is not None and h.dtype == v.dtype and h.shape == v.shape and \
+                h.tobytes() == v.tobytes():
+            continue
+        rest[entry_name(key)] = ([f"{entry_name(key)}_{i}" for i in range(v.ndim)], v)
     tmp = path.with_name(path.name + ".tmp")
-    to_xarray(sol).to_netcdf(tmp, engine=NETCDF_ENGINE)
+    ds.to_netcdf(tmp, engine=NETCDF_ENGINE)
+    xr.Dataset(rest, attrs={"entries": "exuhoist solution-file entries (results/format.py) "
+                                       "that the variables of the root group do not hold"}
+               ).to_netcdf(tmp, mode="a", group=FILE_GROUP, engine=NETCDF_ENGINE)
     tmp.replace(path)
     return path
+
+
+def entry_name(key) -> str:
+    """The netCDF variable name of a solution-file entry key ('/' is the group separator:
+    written as '.', which no key holds)."""
+    return key.replace("/", ".")
 
 
 def write_csv(sol, path):

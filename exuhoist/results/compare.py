@@ -19,11 +19,31 @@ loop extreme                the loop's largest in-plane and out-of-plane      0.
 ==========================  ================================================  ===========
 
 Every channel also gets its largest difference over the common times, relative to the
-reference's largest magnitude (informative: after a chaotic event two valid runs part).
-The run is interpolated linearly onto the reference's output times within the common window.
+reference's largest magnitude. Between two runs that row is informative (after a chaotic
+event two valid runs part; their measures above carry the tolerances). Against external
+results (a CSV, :func:`compare_table`) it is the channel's test, with a relative tolerance
+by kind (:data:`CHANNEL_TOLERANCES`, overridable per channel):
+
+==========================================  ==================================  =========
+channel                                     test                                tolerance
+==========================================  ==================================  =========
+tensions and forces [N] (sheave, conveyance largest |difference| / the reference's   2 %
+tension, attachment force)                  largest |value|
+``rbrsd_slip`` (stick 0 / slip 1)           share of the outputs whose states   5 %
+                                            differ
+every other channel                         largest |difference| / largest      5 %
+                                            |value|
+==========================================  ==================================  =========
+
+A channel that is zero throughout the reference cannot be judged relatively: its row stays
+informative. A CSV column's unit in brackets (``sheave_tension_left [kN]``) is converted to
+exuhoist's with pint; a unit that cannot be (another dimension, an unknown unit) is refused,
+naming the column. The run is interpolated linearly onto the reference's output times within
+the common window.
 """
 from __future__ import annotations
 
+import functools
 import json
 import re
 from dataclasses import dataclass, field
@@ -33,11 +53,16 @@ import numpy as np
 
 from .analysis import LOOP_SPACING
 
-__all__ = ["TOLERANCES", "Comparison", "compare", "compare_table", "read_channels",
-           "load_run", "plot"]
+__all__ = ["TOLERANCES", "CHANNEL_TOLERANCES", "channel_tolerance", "Comparison", "compare",
+           "compare_table", "read_channels", "load_run", "plot"]
 
 TOLERANCES = {"resonance_time": 0.5, "envelope_peak": 0.02, "twist_rate_peak": 0.05,
               "loop_extreme": 0.05}
+#: the channel tests of compare_table (module docstring): relative tolerance of tensions and
+#: forces (channels in N), the share of differing stick/slip states, and of every other channel
+CHANNEL_TOLERANCES = {"force": 0.02, "slip": 0.05, "other": 0.05}
+#: units exuhoist writes that pint spells otherwise
+_PINT_NAMES = {"1": "dimensionless", "-": "dimensionless", "": "dimensionless"}
 _SIDES = ("left", "right")
 _EXTREMES = (("x_right", max, "in plane, +X"), ("x_left", min, "in plane, -X"),
              ("z_front", max, "out of plane, +Z"), ("z_back", min, "out of plane, -Z"))
@@ -137,9 +162,23 @@ def _window(solution, window):
     return w if w[1] - w[0] > 10.0 else window
 
 
-def _channel_rows(cmp, name, unit, t, x, x_ref, kind, search):
+def channel_tolerance(channel, unit, tolerances=None) -> tuple:
+    """(test, tolerance) of a compared channel in compare_table: ("slip", share) for the
+    RBRSD stick/slip flags, else ("relative", tol) with tol the "force" tolerance for a channel
+    in N and the "other" one otherwise; ``tolerances``: {"force"|"slip"|"other": value,
+    channel name: value} overriding :data:`CHANNEL_TOLERANCES`."""
+    tol = dict(CHANNEL_TOLERANCES, **(tolerances or {}))
+    if channel in tol:
+        return ("slip" if channel.startswith("rbrsd_slip") else "relative"), float(tol[channel])
+    if channel.startswith("rbrsd_slip"):
+        return "slip", float(tol["slip"])
+    return "relative", float(tol["force"] if unit == "N" else tol["other"])
+
+
+def _channel_rows(cmp, name, unit, t, x, x_ref, kind, search, test=None):
     """Rows of one channel: its measures (``kind`` "conveyance" or "twist_rate") and its
-    largest difference over time."""
+    largest difference over time; ``test`` (channel_tolerance's pair, or None: informative)
+    gives that row its tolerance."""
     from .analysis import resonance_time
     if kind == "conveyance":
         tr, a = resonance_time(t, x, window=search)
@@ -152,10 +191,16 @@ def _channel_rows(cmp, name, unit, t, x, x_ref, kind, search):
         tr, _ = resonance_time(t, x, window=search)
         tr0, _ = resonance_time(t, x_ref, window=search)
         cmp.add(f"{name}: envelope peak time", tr, tr0, "s", "absolute")
+    if test is not None and test[0] == "slip":
+        differ = np.abs(np.round(x) - np.round(x_ref)) > 0.5
+        cmp.add(f"{name}: share of outputs with another stick/slip state",
+                float(np.mean(differ | ~np.isfinite(x))), None, "1", "absolute", test[1])
+        return
     scale = np.nanmax(np.abs(x_ref))
-    d = np.nanmax(np.abs(x - x_ref))
+    d = np.nanmax(np.abs(x - x_ref)) if np.isfinite(x).all() else np.inf
     if scale > 0:
-        cmp.add(f"{name}: largest difference / peak", d / scale, None, "1", "absolute")
+        cmp.add(f"{name}: largest difference / peak", d / scale, None, "1", "absolute",
+                None if test is None else test[1])
     else:                                           # a channel that is zero in the reference
         cmp.add(f"{name}: largest difference", d, None, unit, "absolute")
 
@@ -198,14 +243,35 @@ def compare(solution, reference, t_max=None, loop_spacing=LOOP_SPACING) -> Compa
 _UNIT = re.compile(r"^(.*?)\s*\[([^\]]*)\]\s*$")
 
 
+def _unit_factor(unit, ours, column, path):
+    """The factor that takes a column in [unit] to exuhoist's [ours] (pint); ValueError naming
+    the column when it cannot."""
+    import pint
+    try:
+        return float(_registry().Quantity(1.0, _PINT_NAMES.get(unit, unit)).to(
+            _PINT_NAMES.get(ours, ours)).magnitude)
+    except (pint.errors.PintError, ValueError, TypeError, AttributeError) as exc:
+        raise ValueError(f"{path}: column {column!r} is in [{unit}], which cannot be converted "
+                         f"to exuhoist's [{ours}] ({type(exc).__name__}: {exc})") from None
+
+
+@functools.lru_cache(maxsize=1)
+def _registry():
+    """pint's unit registry (built once: it reads pint's unit definitions)."""
+    import pint
+    return pint.UnitRegistry()
+
+
 def read_channels(path):
     """A CSV of external results as {"time": (n,), channel: (n,)} and {channel: unit or None}.
 
-    The first column is the time [s] (a header ``time`` or ``time [s]``); the others are
-    channels named as :func:`channels.to_dataframe` names them (``conveyance_displacement_left``,
-    ``end_twist_rate_right``, ...), optionally with the unit in brackets. Comment lines start
-    with ``#``. A column of another name, a unit other than exuhoist's, non-numeric values or
-    times that do not increase raise ValueError."""
+    The first column is the time (a header ``time`` or ``t``, in seconds unless a unit in
+    brackets says otherwise, ``time [ms]``); the others are channels named as
+    :func:`channels.to_dataframe` names them (``conveyance_displacement_left``,
+    ``end_twist_rate_right``, ...), optionally with the unit in brackets (converted in
+    :func:`compare_table`). Comment lines start with ``#``. A column of another name, a time
+    unit that is not one, non-numeric values or times that do not increase raise
+    ValueError."""
     import pandas as pd
     path = Path(path)
     try:
@@ -218,15 +284,18 @@ def read_channels(path):
     for i, c in enumerate(df.columns):
         m = _UNIT.match(str(c))
         name, unit = (m.group(1).strip(), m.group(2).strip()) if m else (str(c).strip(), None)
-        if i == 0:
-            if name.lower() not in ("time", "t") or unit not in (None, "s"):
-                raise ValueError(f"{path}: the first column must be the time in s ('time' or "
-                                 f"'time [s]'), not {c!r}")
-            name = "time"
+        if i == 0 and name.lower() not in ("time", "t"):
+            raise ValueError(f"{path}: the first column must be the time ('time' or "
+                             f"'time [s]'), not {c!r}")
         vals = pd.to_numeric(df[c], errors="coerce").to_numpy(float)
         if np.isnan(vals).any() and not df[c].isna().all():
             bad = int(np.flatnonzero(np.isnan(vals))[0])
             raise ValueError(f"{path}: column {c!r} has a non-numeric value in data row {bad + 1}")
+        if i == 0:
+            name = "time"
+            if unit not in (None, "s"):
+                vals = vals * _unit_factor(unit, "s", name, path)
+                unit = "s"
         cols[name], units[name] = vals, unit
     t = cols["time"]
     if not np.all(np.diff(t) > 0):
@@ -234,11 +303,34 @@ def read_channels(path):
     return cols, units
 
 
-def compare_table(solution, path_or_columns, t_max=None) -> Comparison:
-    """Compare a run with external results (a CSV, :func:`read_channels`, or its
-    ``(columns, units)``) over the common window: the conveyance and twist-rate measures for
-    those channels, and the largest difference of every channel."""
+def compare_table(solution, path_or_columns, t_max=None, tolerances=None) -> Comparison:
+    """Compare a run with external results over the common window: the conveyance and
+    twist-rate measures for those channels, and every channel's test (module docstring).
+
+    Parameters
+    ----------
+    solution : Solution
+        The run.
+    path_or_columns : str, Path or (dict, dict)
+        A CSV (:func:`read_channels`), or its ``(columns, units)``.
+    t_max : float, default None
+        Compare up to this time [s].
+    tolerances : dict, default None
+        Overrides of :data:`CHANNEL_TOLERANCES` ("force", "slip", "other") or of one channel's
+        tolerance (its column name).
+
+    Returns
+    -------
+    Comparison
+
+    Raises
+    ------
+    ValueError
+        An unknown channel, a unit that cannot be converted (naming the column), an unknown
+        tolerance key, no common time window.
+    """
     from .channels import to_dataframe
+    where = path_or_columns if isinstance(path_or_columns, (str, Path)) else "the table"
     cols, units = (read_channels(path_or_columns) if isinstance(path_or_columns, (str, Path))
                    else path_or_columns)
     df = to_dataframe(solution)
@@ -247,10 +339,14 @@ def compare_table(solution, path_or_columns, t_max=None) -> Comparison:
     if unknown:
         raise ValueError(f"unknown channel(s) {', '.join(map(repr, unknown))}; this run has: "
                          f"{', '.join(ours)}")
+    bad = [k for k in (tolerances or {}) if k not in CHANNEL_TOLERANCES and k not in ours]
+    if bad:
+        raise ValueError(f"tolerance for {', '.join(map(repr, bad))}: not a channel of this run "
+                         f"nor one of {', '.join(CHANNEL_TOLERANCES)}")
+    cols = dict(cols)
     for c, u in units.items():
         if c != "time" and u is not None and u != ours[c]:
-            raise ValueError(f"channel {c!r} is in [{u}]; exuhoist gives it in [{ours[c]}]: "
-                             "convert the column first")
+            cols[c] = np.asarray(cols[c], float) * _unit_factor(u, ours[c], c, where)
     t_ref = cols["time"]
     t_run = np.asarray(solution.t, float)
     window, sel = _common(t_run, t_ref, t_max)
@@ -263,7 +359,7 @@ def compare_table(solution, path_or_columns, t_max=None) -> Comparison:
         kind = ("conveyance" if c.startswith("conveyance_displacement_") else
                 "twist_rate" if c.startswith("end_twist_rate_") else None)
         _channel_rows(cmp, f"{c} [{ours[c]}]", ours[c], t, _on(t, t_run, df[c].to_numpy()),
-                      x_ref[sel], kind, search)
+                      x_ref[sel], kind, search, channel_tolerance(c, ours[c], tolerances))
     return cmp
 
 

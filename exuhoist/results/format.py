@@ -11,11 +11,17 @@ import numpy as np
 
 from ..errors import SolutionFileError
 
-__all__ = ["FORMAT_VERSION", "versions", "write", "read_npz", "run_solution_file", "CHANNELS",
-           "REQUIRED"]
+__all__ = ["FORMAT_VERSION", "ROPE_FIELDS", "versions", "write", "entries", "read_npz",
+           "run_solution_file", "CHANNELS", "REQUIRED"]
 
-FORMAT_VERSION = 2
-"""Version of the ``.npz`` layout written by ``save`` (1: before the version key)."""
+FORMAT_VERSION = 3
+"""Version of the ``.npz`` layout written by ``save`` (1: before the version key; 3: the
+balance rope's velocities and its section forces recovered from the element equilibrium)."""
+
+#: the balance-rope entries of a file (``balance_rope/<name>``, ``static/<name>``,
+#: ``balance_ropes/k/<name>``): whichever of them the state or history holds
+ROPE_FIELDS = ("s", "r", "phi", "q", "velocity", "axial_force", "bending_moment",
+               "twisting_moment", "curvature", "shear_force")
 
 
 def versions() -> dict:
@@ -33,15 +39,24 @@ def versions() -> dict:
 def write(path, sol):
     """Write the Solution or StaticSolution ``sol`` to ``path`` atomically (files.atomic_write)."""
     path = Path(path)
+    data = entries(sol)
+    from ..files import atomic_write
+    # a uniquely named temporary file, then os.replace: a crash never leaves half a file and
+    # two writers never share a temporary file
+    atomic_write(path, lambda f: np.savez_compressed(f, **data))
+
+
+def entries(sol) -> dict:
+    """{key: array} of the file's entries (the table of keys: results/solution.py)."""
     data = {"kind": np.array(sol.kind), "backend": np.array(sol.backend),
             "scenario_toml": np.array(sol.scenario.to_toml())}
     br = sol.balance_rope
-    for name in ("s", "r", "phi", "q", "axial_force", "twisting_moment"):
+    for name in ROPE_FIELDS:
         v = getattr(br, name, None)
         if v is not None:
             data[f"balance_rope/{name}"] = np.asarray(v)
     for k, rope in enumerate(getattr(sol, "other_balance_ropes", None) or [], start=1):
-        for name in ("s", "r", "phi", "q", "axial_force", "twisting_moment"):
+        for name in ROPE_FIELDS:
             v = getattr(rope, name, None)
             if v is not None:
                 data[f"balance_ropes/{k}/{name}"] = np.asarray(v)
@@ -53,7 +68,7 @@ def write(path, sol):
                 data[name] = np.asarray(v)
         st = getattr(sol, "static", None)
         if st is not None:
-            for name in ("s", "r", "phi", "q", "axial_force", "twisting_moment"):
+            for name in ROPE_FIELDS:
                 v = getattr(st, name, None)
                 if v is not None:
                     data[f"static/{name}"] = np.asarray(v)
@@ -65,10 +80,7 @@ def write(path, sol):
             if a.dtype.kind in "biuf":             # numeric lists (e.g. remesh times)
                 data[f"info/{k}"] = a
     data.update(_format_data(sol))
-    from ..files import atomic_write
-    # a uniquely named temporary file, then os.replace: a crash never leaves half a file and
-    # two writers never share a temporary file
-    atomic_write(path, lambda f: np.savez_compressed(f, **data))
+    return data
 
 
 REQUIRED = {"static": ("balance_rope/s", "balance_rope/r", "balance_rope/phi"),
@@ -100,14 +112,15 @@ def read_npz(path) -> dict:
 
 
 def run_solution_file(path) -> Path:
-    """The solution file of a run folder (solution.npz, else solution.partial.npz), or
-    ``path`` itself when it is a file; FileNotFoundError naming what is missing."""
+    """The solution file of a run folder (solution.npz, else solution.partial.npz, else the
+    exported solution.nc), or ``path`` itself when it is a file; FileNotFoundError naming what
+    is missing."""
     p = Path(path)
     if p.is_dir():
-        for name in ("solution.npz", "solution.partial.npz"):
+        for name in ("solution.npz", "solution.partial.npz", "solution.nc"):
             if (p / name).exists():
                 return p / name
-        raise FileNotFoundError(f"{path}: no solution.npz or solution.partial.npz")
+        raise FileNotFoundError(f"{path}: no solution.npz, solution.partial.npz or solution.nc")
     if not p.exists():
         raise FileNotFoundError(f"{path}: no such run folder or solution file")
     return p

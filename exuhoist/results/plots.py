@@ -6,7 +6,9 @@ lateral loop displacement, ``plot_fig8`` left observation point and its time-fre
 ``plot_fig9`` rope configurations, ``plot_fig10`` phase portraits, ``plot_campbell`` rope
 frequencies vs excitation lines, ``plot_loads`` rope tensions, slip margin, conveyance
 accelerations and the balance rope's pull, ``plot_rope_set`` the clearance and twining of
-several balance ropes; ``plot_all`` writes them all as PNG. Each returns the Figure
+several balance ropes, ``plot_section_forces`` the balance rope's tension and bending moment
+along it at chosen times and ``plot_section_map`` their space-time map at the loop;
+``plot_all`` writes them all as PNG. Each returns the Figure
 (closed after saving when ``path`` is given). Definitions: :mod:`exuhoist.results.analysis`.
 """
 from __future__ import annotations
@@ -62,6 +64,8 @@ def plot_static(solutions, path=None, labels=None, window=40.0):
 FIGURES = ("fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "campbell", "clearance", "loads")
 #: the figures of a run with several balance ropes, written by plot_all besides FIGURES
 SET_FIGURES = ("rope_set",)
+#: the figures of the balance rope's section forces, written by plot_all when the run has them
+SECTION_FIGURES = ("section_forces", "section_map")
 #: line styles of ropes 1, 2, ... of a set where rope 0 is drawn solid
 SET_STYLES = ("-", "--", ":", "-.")
 
@@ -477,6 +481,84 @@ def plot_rope_set(solution, path=None, window=20.0):
     return _finish(fig, path, plt)
 
 
+def _loop_frame(solution, i):
+    """(s (n,), arc from the lowest node (n,)) of output i."""
+    s = np.asarray(solution.balance_rope.node_s(i), float)
+    low = int(np.argmin(np.asarray(solution.balance_rope.r[i])[:, 1]))
+    return s, s - s[low]
+
+
+def _need_sections(solution):
+    if getattr(solution.balance_rope, "axial_force", None) is None:
+        raise ValueError("this solution stores no section forces of the balance rope (a file "
+                         "of format 1-2, or a run of a backend that does not record them)")
+
+
+def plot_section_forces(solution, path=None, times=None, window=30.0):
+    """The balance rope's section forces (recovered from the element equilibrium:
+    results/sections.py) along the rope at ``times`` (default: four spread over the run; the
+    closest stored outputs are drawn): tension along the whole rope; tension and |bending
+    moment| within ``window`` m of arc of the loop's lowest node, against the arc length from
+    it."""
+    from .analysis import closest_times
+    _need_sections(solution)
+    plt = _mpl()
+    t = np.asarray(solution.t, float)
+    times = np.linspace(t[0], t[-1], 4) if times is None else np.atleast_1d(times)
+    idx, _ = closest_times(t, times)
+    idx = list(dict.fromkeys(int(i) for i in idx))
+    br = solution.balance_rope
+    fig, axes = plt.subplots(3, 1, figsize=(10, 11))
+    for k, i in enumerate(idx):
+        s, d = _loop_frame(solution, i)
+        N = np.asarray(br.axial_force[i], float)
+        M = np.asarray(br.bending_moment[i], float)
+        sel = np.abs(d) <= window
+        lab = f"t = {t[i]:.2f} s"
+        axes[0].plot(s, N * 1e-3, color=f"C{k}", lw=1.2, label=lab)
+        axes[1].plot(d[sel], N[sel], color=f"C{k}", lw=1.2, marker=".", ms=3, label=lab)
+        axes[2].plot(d[sel], M[sel], color=f"C{k}", lw=1.2, marker=".", ms=3, label=lab)
+    axes[0].set_xlabel("material coordinate s from the left end [m]")
+    axes[0].set_ylabel("tension N [kN]")
+    axes[0].set_title("along the whole rope")
+    for ax, y in ((axes[1], "tension N [N]"), (axes[2], "|bending moment| [N m]")):
+        ax.set_xlabel("arc length from the loop's lowest node [m]")
+        ax.set_ylabel(y)
+    axes[1].set_title(f"near the loop (+-{window:g} m of arc)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"Balance-rope section forces ({_case(solution)})")
+    return _finish(fig, path, plt)
+
+
+def plot_section_map(solution, path=None, window=30.0, n_arc=241):
+    """Space-time maps of the balance rope's tension and |bending moment| (results/sections.py)
+    within ``window`` m of arc of the loop's lowest node (the loop's own frame: the arc length
+    from the lowest node of each output, ``n_arc`` points, linear between nodes) over time."""
+    _need_sections(solution)
+    plt = _mpl()
+    t = np.asarray(solution.t, float)
+    br = solution.balance_rope
+    grid = np.linspace(-window, window, int(n_arc))
+    maps = np.full((2, t.size, grid.size), np.nan)
+    for i in range(t.size):
+        _, d = _loop_frame(solution, i)
+        for k, f in enumerate((br.axial_force, br.bending_moment)):
+            maps[k, i] = np.interp(grid, d, np.asarray(f[i], float), left=np.nan, right=np.nan)
+    fig, axes = plt.subplots(2, 1, figsize=(11, 9), sharex=True)
+    for ax, m, name, cmap in ((axes[0], maps[0], "tension N [N]", "viridis"),
+                              (axes[1], maps[1], "|bending moment| [N m]", "magma")):
+        pc = ax.pcolormesh(t, grid, m.T, shading="nearest", cmap=cmap)
+        fig.colorbar(pc, ax=ax, label=name)
+        ax.set_ylabel("arc from the lowest node [m]")
+    axes[1].set_xlabel("time t [s]")
+    axes[0].set_title("tension")
+    axes[1].set_title("bending moment")
+    fig.suptitle(f"Balance-rope section forces at the loop over time ({_case(solution)})")
+    return _finish(fig, path, plt)
+
+
 def plot_loads(solution, path=None):
     """The hoist loads over the run, from the stored channels and the stored trip: travel speed
     and acceleration; hoisting-rope tensions at the sheave and at the conveyances; the sheave's
@@ -572,16 +654,20 @@ def plot_loads(solution, path=None):
 
 
 def plot_all(solution, out_dir, prefix=""):
-    """Write all trip figures (FIGURES, and SET_FIGURES for several balance ropes) as PNG into
-    ``out_dir``; returns the paths."""
+    """Write all trip figures (FIGURES, SET_FIGURES for several balance ropes, SECTION_FIGURES
+    when the run stored the balance rope's section forces) as PNG into ``out_dir``; returns
+    the paths."""
     from pathlib import Path
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     funcs = {"fig5": plot_fig5, "fig6": plot_fig6, "fig7": plot_fig7, "fig8": plot_fig8,
              "fig9": plot_fig9, "fig10": plot_fig10, "campbell": plot_campbell,
-             "clearance": plot_clearance, "loads": plot_loads, "rope_set": plot_rope_set}
+             "clearance": plot_clearance, "loads": plot_loads, "rope_set": plot_rope_set,
+             "section_forces": plot_section_forces, "section_map": plot_section_map}
     paths = []
-    names = FIGURES + (SET_FIGURES if len(solution.balance_ropes) > 1 else ())
+    names = FIGURES + (SET_FIGURES if len(solution.balance_ropes) > 1 else ()) + (
+        SECTION_FIGURES if getattr(solution.balance_rope, "axial_force", None) is not None
+        else ())
     for name in names:
         p = out / f"{prefix}{name}.png"
         funcs[name](solution, path=p)

@@ -14,8 +14,14 @@ key                          shape       meaning
 ``balance_rope/r``           (n,3) or (nt,n,3)  node positions [m]
 ``balance_rope/phi``         (n,) or (nt,n)     node twist angles [rad]
 ``balance_rope/q``           (8n,)       full static coordinate vector (static only)
-``balance_rope/axial_force`` (n,)        N = Q_a eps + (Q_b+Q_c)/2 tau at the nodes [N]
-``balance_rope/twisting_moment`` (n,)    M_t = (Q_b+Q_c)/2 eps + Q_d tau [N m]
+``balance_rope/velocity``    (nt,n,3)    material velocity of the rope at the nodes [m/s]
+                                         (dynamic; results/sections.py material_node_velocity)
+``balance_rope/axial_force`` (n,) or (nt,n)  tension N at the nodes [N], recovered from the
+                                         element equilibrium (results/sections.py)
+``balance_rope/bending_moment`` (n,) or (nt,n)  |bending moment| at the nodes [N m]
+``balance_rope/twisting_moment`` (n,) or (nt,n)  twisting moment at the nodes [N m]
+``balance_rope/curvature``   (n,) or (nt,n)  curvature |M_b| / EI [1/m]
+``balance_rope/shear_force`` (n,) or (nt,n)  |shear force| at the nodes [N]
 ``t``                        (nt,)       output times [s] (dynamic)
 ``conveyance``               (nt,2)      dynamic displacements q_CL, q_CR, positive down [m]
 ``hoisting_left``/``hoisting_right`` (nt,2n+1)  rope nodal displacements w [m]
@@ -41,9 +47,14 @@ key                          shape       meaning
 ===========================  ==========  =================================================
 
 Format 1 files (no ``format_version``) still load: they have none of the channels above and
-their trip is the scenario's (the only kind they could have), rebuilt on loading. A file of a
-newer format than this exuhoist reads is refused with a message that says so. Named channels
-with units, netCDF and CSV: :mod:`exuhoist.results.channels` (``Solution.to_xarray``).
+their trip is the scenario's (the only kind they could have), rebuilt on loading. Files of
+formats 1 and 2 held no velocities and, for static states, an axial force and twisting moment
+read from the strain at the nodes (wrong by hundreds of newtons in the loop,
+docs/section_forces.md): on loading, a static state with its ``q`` gets the recovered section
+forces instead, and one without ``q`` none. A file of a newer format than this exuhoist reads
+is refused with a message that says so. Named channels with units, netCDF and CSV:
+:mod:`exuhoist.results.channels` (``Solution.to_xarray``); ``load`` also reads the netCDF file
+that ``exuhoist export`` writes (results/netcdf.py).
 """
 from __future__ import annotations
 
@@ -52,18 +63,26 @@ from dataclasses import dataclass, field
 import numpy as np
 from ..errors import SolutionFileError
 from .format import CHANNELS, FORMAT_VERSION, REQUIRED, read_npz, versions, write
+from .sections import FIELDS as SECTION_FIELDS
 
 __all__ = ["BalanceRopeState", "StaticSolution", "BalanceRopeHistory", "Solution", "load"]
 
 @dataclass
 class BalanceRopeState:
-    """The balance rope in one configuration (static equilibrium)."""
+    """The balance rope in one configuration (static equilibrium): node material coordinates
+    s, positions r, twist phi, the full coordinate vector q (8 per node), and the section
+    forces at the nodes recovered from the element equilibrium (results/sections.py): tension
+    ``axial_force`` [N], |bending moment| [N m], twisting moment [N m], curvature |M_b| / EI
+    [1/m], |shear force| [N]."""
     s: np.ndarray
     r: np.ndarray
     phi: np.ndarray
     q: np.ndarray | None = None
     axial_force: np.ndarray | None = None
     twisting_moment: np.ndarray | None = None
+    bending_moment: np.ndarray | None = None
+    curvature: np.ndarray | None = None
+    shear_force: np.ndarray | None = None
 
     def lowest_point(self):
         """(s, r) of the lowest node."""
@@ -102,9 +121,17 @@ class StaticSolution:
                "lowest_point_x": float(r_low[0]),
                "max_abs_z": float(np.max(np.abs(br.r[:, 2]))),
                "max_abs_phi": float(np.max(np.abs(br.phi)))}
+        # section forces recovered from the element equilibrium (results/sections.py)
         if br.axial_force is not None:
             out["axial_force_min"] = float(np.min(br.axial_force))
+            out["s_axial_force_min"] = float(br.s[int(np.argmin(br.axial_force))])
             out["axial_force_max"] = float(np.max(br.axial_force))
+        if br.bending_moment is not None:
+            i = int(np.argmax(br.bending_moment))
+            out["max_bending_moment"] = float(br.bending_moment[i])
+            out["s_max_bending_moment"] = float(br.s[i])
+        if br.curvature is not None:
+            out["max_curvature"] = float(np.max(br.curvature))
         if br.twisting_moment is not None:
             out["max_abs_twisting_moment"] = float(np.max(np.abs(br.twisting_moment)))
         out.update({k: v for k, v in self.info.items() if isinstance(v, (int, float, str))})
@@ -114,10 +141,20 @@ class StaticSolution:
 @dataclass
 class BalanceRopeHistory:
     """The balance rope over time: ``r`` (nt, n, 3), ``phi`` (nt, n); ``s`` (n,), or (nt, n)
-    when the mesh follows the loop (node material coordinates of each output)."""
+    when the mesh follows the loop (node material coordinates of each output); optional, per
+    output and node: ``velocity`` (nt, n, 3) the material velocity [m/s] and the section forces
+    recovered from the element equilibrium (results/sections.py), each (nt, n): tension
+    ``axial_force`` [N], ``bending_moment`` |M_b| [N m], ``twisting_moment`` [N m],
+    ``curvature`` |M_b| / EI [1/m], ``shear_force`` [N]."""
     s: np.ndarray
     r: np.ndarray
     phi: np.ndarray
+    velocity: np.ndarray | None = None
+    axial_force: np.ndarray | None = None
+    bending_moment: np.ndarray | None = None
+    twisting_moment: np.ndarray | None = None
+    curvature: np.ndarray | None = None
+    shear_force: np.ndarray | None = None
 
     def node_s(self, i=None):
         """(n,) node material coordinates of output i (any i when s is (n,))."""
@@ -211,11 +248,37 @@ class Solution:
 
 
 def load(path):
-    """Read a solution written by ``save`` (static or dynamic). A file that is not one
-    (truncated, empty, another format) raises SolutionFileError naming it."""
+    """Read a solution written by ``save`` (static or dynamic, ``.npz``) or by ``exuhoist
+    export --format netcdf`` (``.nc``: the same Solution, results/netcdf.py).
+
+    Parameters
+    ----------
+    path : str or Path
+        The solution file.
+
+    Returns
+    -------
+    Solution or StaticSolution
+
+    Raises
+    ------
+    SolutionFileError
+        A file that is not one (truncated, empty, another format, a netCDF file exuhoist did
+        not write), naming it.
+    FileNotFoundError
+        No such file.
+    """
+    from pathlib import Path
+    if Path(path).suffix.lower() == ".nc":
+        from .netcdf import read_netcdf
+        return _from_entries(read_netcdf(path), path)
+    return _from_entries(read_npz(path), path)
+
+
+def _from_entries(d, path):
+    """The Solution / StaticSolution of the file entries ``d`` (format.write's keys)."""
     from ..model.scenario import Scenario, ScenarioError
     import tomllib
-    d = read_npz(path)
     kind = str(d["kind"]) if "kind" in d else None
     missing = [k for k in ("kind", "backend", "scenario_toml") + REQUIRED.get(kind, ())
                if k not in d]
@@ -236,17 +299,42 @@ def load(path):
         if k.startswith("balance_ropes/"):
             _, i, name = k.split("/")
             extra.setdefault(int(i), {})[name] = d[k]
+    version = int(d["format_version"]) if "format_version" in d else 1
+    if version > FORMAT_VERSION:
+        raise ValueError(f"{path}: solution file format {version}, but this exuhoist reads "
+                         f"formats 1..{FORMAT_VERSION}: load it with a newer exuhoist")
+    state = lambda e: _static_state(e, version, scenario, backend, info)   # noqa: E731
     if str(d["kind"]) == "static":
-        return StaticSolution(scenario, BalanceRopeState(**br), backend, info,
-                              [BalanceRopeState(**extra[i]) for i in sorted(extra)])
+        return StaticSolution(scenario, state(br), backend, info,
+                              [state(extra[i]) for i in sorted(extra)])
     return Solution(scenario=scenario, t=d["t"], conveyance=d["conveyance"],
                     balance_rope=BalanceRopeHistory(**br), end_twist_rate=d["end_twist_rate"],
                     other_balance_ropes=[BalanceRopeHistory(**extra[i]) for i in sorted(extra)],
                     rbrsd_slip=d["rbrsd_slip"], rbrsd_torque=d["rbrsd_torque"],
                     hoisting_left=d.get("hoisting_left"), hoisting_right=d.get("hoisting_right"),
                     backend=backend, info=info,
-                    static=BalanceRopeState(**st) if st else None,
+                    static=state(st) if st else None,
                     **_load_format_data(d, scenario, path))
+
+
+def _static_state(entries, version, scenario, backend, info):
+    """A BalanceRopeState of stored entries; formats 1-2 stored the section forces read from
+    the strain at the nodes: they are replaced by the recovered ones (from q), or dropped."""
+    st = BalanceRopeState(**entries)
+    if version >= 3:
+        return st
+    for name in SECTION_FIELDS:
+        setattr(st, name, None)
+    if st.q is not None and backend in ("numpy", "exudyn"):
+        from .sections import state_section_forces
+        axial = info.get("axial_strain") if backend == "numpy" else None
+        try:
+            fields = state_section_forces(st, scenario, backend, axial=axial).fields()
+        except ValueError:          # a state the recovery cannot read: no section forces
+            return st
+        for name, v in fields.items():
+            setattr(st, name, v)
+    return st
 
 
 def _load_format_data(d, scenario, path) -> dict:

@@ -40,7 +40,7 @@ from ..results.solution import BalanceRopeHistory, Solution
 from ..errors import StepFailure
 
 __all__ = ["RunState", "Recorder", "Stepper", "StepFailure", "StopRequest", "drive",
-           "CHANNELS", "write_checkpoint", "read_checkpoint", "checkpoint_backend",
+           "CHANNELS", "ROPE_CHANNELS", "write_checkpoint", "read_checkpoint", "checkpoint_backend",
            "first_outputs"]
 
 
@@ -237,8 +237,10 @@ def first_outputs(sol, n):
         return sol
     import dataclasses
     s = np.asarray(sol.balance_rope.s)
-    br = BalanceRopeHistory(s[:n] if s.ndim == 2 else s, sol.balance_rope.r[:n],
-                            sol.balance_rope.phi[:n])
+    b = sol.balance_rope
+    br = BalanceRopeHistory(s[:n] if s.ndim == 2 else s, b.r[:n], b.phi[:n],
+                            **{k: None if getattr(b, k, None) is None else getattr(b, k)[:n]
+                               for k in ROPE_CHANNELS})
     info = dict(sol.info)
     for key in ("contact_count", "contact_overlap", "contact_force"):
         if key in info:
@@ -258,16 +260,21 @@ _TENSION_CHANNELS = ("sheave_tension", "conveyance_tension", "conveyance_acceler
 
 
 # ------------------------------------------------------------------------------ recorder
+#: the balance rope's optional per-node channels: its material velocity (n, 3) [m/s] and the
+#: section forces recovered from the element equilibrium (results/sections.py FIELDS), each (n,)
+ROPE_CHANNELS = ("velocity", "axial_force", "bending_moment", "twisting_moment", "curvature",
+                 "shear_force")
 #: the recorded channels, one row per output: time; conveyance q_C (2,); hoisting-rope
 #: coordinates w left/right; balance-rope node positions r (n, 3), twist phi (n,) and end twist
 #: rates (2,) in the paper's chart; RBRSD slip flags (2,) and friction torques (2,); node
 #: material coordinates s (n,); contact state; sheave / conveyance tensions (2,), conveyance
 #: accelerations (2,), attachment forces (2, 3); per-rope hoisting-rope tensions (2, 2, N);
-#: the other balance ropes of a set (list of (r, phi, s)); the set's clearance rows
+#: the other balance ropes of a set (list of (r, phi, s)); the set's clearance rows; the
+#: balance rope's :data:`ROPE_CHANNELS`
 CHANNELS = ("t", "conveyance", "hoisting_left", "hoisting_right", "r", "phi", "end_twist_rate",
             "rbrsd_slip", "rbrsd_torque", "s", "contact", "sheave_tension",
             "conveyance_tension", "conveyance_acceleration", "attachment_force", "rope_tensions",
-            "other_balance_ropes", "clearance")
+            "other_balance_ropes", "clearance") + ROPE_CHANNELS
 #: the channels every output has (the others only where the model has them)
 _REQUIRED = ("t", "conveyance", "hoisting_left", "hoisting_right", "r", "phi", "end_twist_rate",
              "rbrsd_slip", "rbrsd_torque", "s", "sheave_tension", "conveyance_tension",
@@ -321,11 +328,15 @@ class Recorder:
                                               ).reshape(-1, m, 3),
                                      np.array([row[j][1] for row in rows_o]).reshape(-1, m))
                   for j, (s, m) in enumerate(self.other_ropes)]
+        # a rope channel that some outputs lack (a model or a stored run without it): left out
+        rope = {k: (np.array(R[k], float).reshape((-1, nn, 3) if k == "velocity" else (-1, nn))
+                    if R[k] and len(R[k]) == len(R["t"]) else None) for k in ROPE_CHANNELS}
         return Solution(scenario=self.scenario, t=np.array(R["t"]),
                         conveyance=np.array(R["conveyance"]),
                         balance_rope=BalanceRopeHistory(node_s_history(R["s"], self.node_s),
                                                         np.array(R["r"]).reshape(-1, nn, 3),
-                                                        np.array(R["phi"]).reshape(-1, nn)),
+                                                        np.array(R["phi"]).reshape(-1, nn),
+                                                        **rope),
                         end_twist_rate=np.array(R["end_twist_rate"]).reshape(-1, 2),
                         rbrsd_slip=np.array(R["rbrsd_slip"]).reshape(-1, 2),
                         rbrsd_torque=np.array(R["rbrsd_torque"]).reshape(-1, 2),
@@ -359,6 +370,10 @@ class Recorder:
         for name, shape in (("sheave_tension", (2,)), ("conveyance_tension", (2,)),
                             ("conveyance_acceleration", (2,)), ("attachment_force", (2, 3))):
             v = getattr(sol, name, None)
+            rows[name] = list(v) if v is not None else [np.full(shape, np.nan) for _ in range(nt)]
+        for name in ROPE_CHANNELS:        # a file without them: NaN rows before the new ones
+            v = getattr(sol.balance_rope, name, None)
+            shape = (self.n_nodes, 3) if name == "velocity" else (self.n_nodes,)
             rows[name] = list(v) if v is not None else [np.full(shape, np.nan) for _ in range(nt)]
         rows["other_balance_ropes"] = [[] for _ in range(nt)]
         rows["clearance"] = []

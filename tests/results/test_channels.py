@@ -208,7 +208,7 @@ def test_npz_version_key_old_and_new_files(runs, tmp_path):
     sol.save(p)
     with np.load(p) as z:
         d = {k: z[k] for k in z.files}
-    assert int(d["format_version"]) == FORMAT_VERSION == 2
+    assert int(d["format_version"]) == FORMAT_VERSION == 3
     back = load(p)
     for name in ("sheave_tension", "conveyance_tension", "conveyance_acceleration",
                  "attachment_force"):
@@ -216,6 +216,19 @@ def test_npz_version_key_old_and_new_files(runs, tmp_path):
     tt = np.linspace(0, 3, 301)
     np.testing.assert_array_equal(back.trip.s(tt), sol.trip.s(tt))
     assert back.versions == sol.versions
+    for name in ("velocity", "axial_force", "bending_moment", "twisting_moment", "curvature",
+                 "shear_force"):
+        np.testing.assert_array_equal(getattr(back.balance_rope, name),
+                                      getattr(sol.balance_rope, name))
+    # a file of format 2 (no velocities, no recovered section forces) still loads without them
+    two = {k: v for k, v in d.items() if not k.startswith("balance_rope/") or
+           k.split("/")[1] in ("s", "r", "phi")}
+    two["format_version"] = np.array(2)
+    np.savez(tmp_path / "two.npz", **two)
+    o = load(tmp_path / "two.npz")
+    assert o.balance_rope.axial_force is None and o.balance_rope.velocity is None
+    np.testing.assert_array_equal(o.balance_rope.r, sol.balance_rope.r)
+    assert "axial_force_min" not in o.summary()
     # a file of format 1 (no version key, no channels, no trip) still loads
     old = {k: v for k, v in d.items() if k == "kind" or not (
         k.startswith(("trip/", "versions/")) or k in ("format_version", "sheave_tension",

@@ -110,9 +110,14 @@ def test_external_csv(base, tmp_path):
 
 def test_csv_errors(base, tmp_path):
     t = base.t
-    bad = {"unit": (f"time [s],conveyance_displacement_left [mm]\n", "convert the column"),
+    bad = {"unit": (f"time [s],conveyance_displacement_left [kg]\n",
+                    r"column 'conveyance_displacement_left' is in \[kg\], which cannot be "
+                    r"converted to exuhoist's \[m\]"),
+           "unknown unit": (f"time [s],end_twist_rate_left [furlongs per fortnight]\n",
+                            "column 'end_twist_rate_left' .* cannot be converted"),
            "name": (f"time,q_left\n", "unknown channel"),
-           "time": (f"t [ms],conveyance_displacement_left\n", "first column must be the time")}
+           "time": (f"q [ms],conveyance_displacement_left\n", "first column must be the time"),
+           "time unit": (f"t [kg],conveyance_displacement_left\n", r"column 'time' is in \[kg\]")}
     for key, (head, msg) in bad.items():
         f = tmp_path / f"{key}.csv"
         f.write_text(head + "".join(f"{x},{0.0}\n" for x in t))
