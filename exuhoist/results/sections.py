@@ -88,7 +88,8 @@ import numpy as np
 from ..model import kinematics as kin
 
 __all__ = ["SectionForces", "PointForces", "element_force_vectors", "section_forces",
-           "state_section_forces", "material_node_velocity", "MEASURES", "FIELDS"]
+           "state_section_forces", "material_node_velocity", "material_acceleration",
+           "MEASURES", "FIELDS"]
 
 MEASURES = ("paper", "exudyn")
 #: the nodal fields a BalanceRopeState / BalanceRopeHistory stores: name -> SectionForces attribute
@@ -238,6 +239,35 @@ def _acceleration(le, xi, N, dN, ddN, qe, ve, ae, mr):
         C0, _, _, Ntt = _mesh_terms(le, xi, N, dN, ddN, mr)
         a = a + 2.0 * _field(C0, ve, 0) + _field(Ntt, qe, 0)
     return a
+
+
+def material_acceleration(X, V, A, element_lengths, xi, rates=None):
+    """(ne, npts, 3) acceleration of the rope's material at the points ``xi`` (in [0, 1]) of
+    every element: N q_ddot + 2 C_0 q_dot + N_tt q on the moving mesh (module docstring), the
+    interpolated nodal accelerations on a fixed one.
+
+    Parameters
+    ----------
+    X, V, A : array_like, shape (n, 8)
+        Node coordinates and their (mesh) rates, exuhoist order.
+    element_lengths : array_like, shape (n - 1,)
+        The current material element lengths [m].
+    xi : array_like
+        Points in the elements.
+    rates : moving_mesh.MeshRates, default None
+        The mesh motion (None: a fixed mesh).
+
+    Returns
+    -------
+    ndarray
+    """
+    le = np.asarray(element_lengths, float).ravel()
+    n = le.size + 1
+    X, V, A = (_nodes(Y, n, nm) for Y, nm in ((X, "X"), (V, "V"), (A, "A")))
+    xi = np.atleast_1d(np.asarray(xi, float))
+    N, dN, ddN = kin.hermite(le, xi)
+    return _acceleration(le, xi, N, dN, ddN, _elements(X), _elements(V), _elements(A),
+                         _rates(rates, le.size))
 
 
 # ---------------------------------------------------------------- local stresses (w-space)

@@ -277,15 +277,12 @@ def test_cross_check_reference_engineering(cross, mu):
     assert np.isclose(ie["end_torque_left"], inu["end_torque_left"])
     assert np.isclose(ie["end_torque_right"], inu["end_torque_right"])
     assert abs(ie["relative_end_twist_free"] - inu["relative_end_twist_free"]) < 1e-3
-    # N = Q_a eps + Q_bc tau: equal to 0.1 N away from the loop; on the loop the bending energy
-    # also carries axial force (d/d|r'| of EI |r' x r''|^2/|r'|^k: -2 EI kappa^2 for Exudyn's
-    # k = 4, -3 EI kappa^2 for the paper's k = 6), so eps differs by EI kappa^2 / Q_a there
-    dN = np.abs(ex.axial_force - nu.axial_force)
-    loop = (ex.s > 25.6) & (ex.s < 41.6)
-    assert dN[~loop].max() < 0.1
-    qe = ex.q[8 * np.arange(ex.s.size - 1)[:, None] + np.arange(16)]
-    kappa2 = kin.strains(qe, np.diff(ex.s), np.array([0.0, 1.0]), "engineering", order=0).kappa2
-    assert dN[loop].max() < 1.1 * P["EI"] * kappa2.max()           # 69.8 N vs EI kappa^2 70.6 N
+    # the section forces recovered from the element equilibrium (results/sections.py) agree
+    # along the whole rope, the loop included; read from the strain, N = Q_a eps + Q_bc tau
+    # would differ by EI kappa^2 there (the bending energy also carries axial force:
+    # d/d|r'| of EI |r' x r''|^2/|r'|^k, k = 4 for Exudyn, 6 for the paper: 70 N)
+    assert np.abs(ex.axial_force - nu.axial_force).max() < 0.1
+    assert np.abs(ex.bending_moment - nu.bending_moment).max() < 0.5   # N m (of 60)
     assert np.abs(ex.twisting_moment - nu.twisting_moment).max() < 0.01  # N m (of 0.7-4.9)
     # pinned ends, zero-mean-twist gauge when not stuck
     assert np.allclose(ex.r[0], 0, atol=1e-9) and np.allclose(ex.r[-1], [2.5, 899.2, 0], atol=1e-9)

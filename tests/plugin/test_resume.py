@@ -43,7 +43,8 @@ def assert_same_run(sol, ref, rtol=1e-12):
                  "hoisting_left", "hoisting_right"):
         a, b = getattr(sol, name), getattr(ref, name)
         assert np.abs(a - b).max() <= rtol * max(np.abs(b).max(), 1e-300), name
-    for name in ("r", "phi"):
+    for name in ("r", "phi", "velocity", "axial_force", "bending_moment", "twisting_moment",
+                 "curvature", "shear_force"):
         a, b = getattr(sol.balance_rope, name), getattr(ref.balance_rope, name)
         assert np.abs(a - b).max() <= rtol * np.abs(b).max(), name
 
@@ -66,6 +67,13 @@ def test_moving_mesh_resume_continues_the_run(tmp_path, paper_static):
     assert cont.info["moving_mesh"] is True
     assert_same_run(cont, ref, rtol=1e-8)
     assert cont.info["steps"] == ref.info["steps"] == 60
+    # the recovered section force at the rope's ends (on the moving mesh: from the material
+    # balance) is the force on the conveyances, an independent output (the multipliers of
+    # the attachment constraints)
+    br = ref.balance_rope
+    end = np.hypot(br.axial_force[:, [0, -1]], br.shear_force[:, [0, -1]])
+    F = np.linalg.norm(ref.attachment_force, axis=2)
+    assert np.abs(end - F).max() < 1e-8 * F.max()
 
 
 def test_finished_run_extended_makes_the_adaptation_its_end_skipped(tmp_path, paper_static):

@@ -1,4 +1,5 @@
-"""The reference's mu = 0 U-loop against an independent planar elastica BVP (scipy solve_bvp)."""
+"""The reference's mu = 0 U-loop against an independent planar elastica BVP (scipy solve_bvp):
+shape, lowest point and the recovered tension along the whole rope."""
 import numpy as np
 import pytest
 
@@ -25,5 +26,9 @@ def test_u_loop_matches_extensible_elastica():
     assert r[:, 1].min() == pytest.approx(Y[1][i], abs=2e-3)
     N_bvp = Y[3] * np.cos(Y[2]) + Y[4] * np.sin(Y[2])
     np.testing.assert_allclose(sol.balance_rope.axial_force[[0, -1]], N_bvp[[0, -1]], rtol=1e-4)
-    straight = (sol.balance_rope.s < 20) | (sol.balance_rope.s > 60)
-    np.testing.assert_allclose(sol.balance_rope.axial_force[straight], N_bvp[straight], rtol=2e-3, atol=1.0)
+    # the tension recovered from the element equilibrium (results/sections.py) along the whole
+    # rope, the loop included: within the bound stated for the 0.2 m bend mesh, 0.05 N
+    # (measured 0.022 N of 58.7 kN), and at the lowest point (0.845 N against 0.856 N)
+    N = sol.balance_rope.axial_force
+    assert np.abs(N - N_bvp).max() < 0.05
+    assert abs(N[i] - N_bvp[i]) < 0.05 and N.min() > 0

@@ -266,3 +266,156 @@ def test_export_cli_summary_and_plot(runs, tmp_path, capsys):
     assert summ["max_sheave_tension_left"] == sol.sheave_tension[:, 0].max()
     fig = sol.plot(tmp_path / "loads.png")
     assert (tmp_path / "loads.png").stat().st_size > 10000 and fig is not None
+
+
+# ------------------------------------------------------------------ balance-rope section forces
+@pytest.mark.parametrize("backend", ["numpy", "exudyn"])
+def test_recorded_section_forces_and_velocities(runs, backend):
+    """Every output records the balance rope's material velocity and its section forces
+    recovered from the element equilibrium (results/sections.py); at the rope's ends the
+    section force is the force on the conveyances, an independent output (the multipliers of
+    the attachment constraints), to the Newton tolerance; the channels carry their units."""
+    sol = runs[backend]
+    br = sol.balance_rope
+    nt, n = br.phi.shape
+    assert br.velocity.shape == (nt, n, 3)
+    for name in ("axial_force", "bending_moment", "twisting_moment", "curvature",
+                 "shear_force"):
+        assert getattr(br, name).shape == (nt, n) and np.isfinite(getattr(br, name)).all()
+    end = np.hypot(br.axial_force[:, [0, -1]], br.shear_force[:, [0, -1]])
+    F = np.linalg.norm(sol.attachment_force, axis=2)
+    assert np.abs(end - F).max() < 1e-6 * F.max()
+    EI = sol.scenario.balance_rope.EI
+    np.testing.assert_allclose(br.curvature, br.bending_moment / EI, rtol=1e-12)
+    ds = sol.to_xarray()
+    for name, unit in (("balance_rope_axial_force", "N"), ("balance_rope_bending_moment", "N m"),
+                       ("balance_rope_twisting_moment", "N m"), ("balance_rope_curvature", "1/m"),
+                       ("balance_rope_shear_force", "N"), ("balance_rope_velocity", "m/s")):
+        assert ds[name].attrs["units"] == unit and ds[name].dims[:2] == ("time", "node")
+    np.testing.assert_array_equal(ds["balance_rope_axial_force"].values, br.axial_force)
+    summ = sol.summary()
+    assert summ["axial_force_min"] == br.axial_force.min()
+    assert summ["axial_force_max"] == br.axial_force.max()
+    assert summ["max_bending_moment"] == br.bending_moment.max()
+
+
+@pytest.mark.parametrize("backend", ["numpy", "exudyn"])
+def test_netcdf_loads_back_as_the_same_solution(runs, backend, tmp_path, capsys):
+    """exuhoist export writes solution.nc; exuhoist.load reads it back as the Solution of the
+    .npz: every entry of the solution file the same, bit for bit; compare and export take it."""
+    from exuhoist.cli import main
+    from exuhoist.results.format import entries
+    sol = runs[backend]
+    sol.save(tmp_path / "solution.npz")
+    assert main(["export", str(tmp_path)]) == 0
+    a, b = load(tmp_path / "solution.npz"), load(tmp_path / "solution.nc")
+    ea, eb = entries(a), entries(b)
+    assert ea.keys() == eb.keys()
+    for k in ea:
+        x, y = np.asarray(ea[k]), np.asarray(eb[k])
+        assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), k
+    assert b.info == a.info and b.scenario == a.scenario and b.versions == a.versions
+    (tmp_path / "other").mkdir()
+    (tmp_path / "solution.nc").replace(tmp_path / "other" / "solution.nc")
+    assert main(["export", str(tmp_path / "other"), "--format", "csv"]) == 0   # from the .nc
+    t = np.linspace(sol.t[0], sol.t[-1], 21)           # a reference sampled finer than the run
+    T = np.interp(t, sol.t, sol.sheave_tension[:, 1])
+    (tmp_path / "ref.csv").write_text("time [s],sheave_tension_right [N]\n" + "".join(
+        f"{float(a)!r},{float(b)!r}\n" for a, b in zip(t, T)))
+    assert main(["compare", str(tmp_path / "other" / "solution.nc"), str(tmp_path / "ref.csv"),
+                 "--check"]) == 0
+    assert (tmp_path / "other" / "channels.csv").read_text() == \
+        (write_csv_text(sol, tmp_path / "direct.csv"))
+    capsys.readouterr()
+
+
+def write_csv_text(sol, path):
+    from exuhoist.results.channels import write_csv
+    return write_csv(sol, path).read_text()
+
+
+def test_a_foreign_netcdf_file_is_refused_by_name(tmp_path):
+    import xarray as xr
+    from exuhoist.errors import SolutionFileError
+    p = tmp_path / "foreign.nc"
+    xr.Dataset({"x": ("t", np.arange(3.0))}).to_netcdf(p, engine="h5netcdf")
+    with pytest.raises(SolutionFileError, match="foreign.nc: a netCDF file without exuhoist"):
+        load(p)
+    (tmp_path / "text.nc").write_text("not netCDF")
+    with pytest.raises(SolutionFileError, match="text.nc: not a readable netCDF-4 file"):
+        load(tmp_path / "text.nc")
+
+
+def test_vtk_export_reads_back(runs, tmp_path, capsys):
+    """exuhoist export --format vtk: a .pvd collection whose times are the run's, each .vtp
+    read back by VTK's own reader; the balance rope's points are the node positions and its
+    tension the recovered one; the hoisting ropes end at the attachments."""
+    vtk = pytest.importorskip("vtk")
+    import xml.etree.ElementTree as ET
+    from vtk.util.numpy_support import vtk_to_numpy
+    from exuhoist.cli import main
+    sol = runs["numpy"]
+    sol.save(tmp_path / "solution.npz")
+    assert main(["export", str(tmp_path), "--format", "vtk"]) == 0
+    pvd = tmp_path / "vtk" / "solution.pvd"
+    sets = ET.parse(pvd).getroot().findall("./Collection/DataSet")
+    names = sorted({d.attrib["name"] for d in sets})
+    assert names == ["balance_rope", "conveyances", "hoisting_ropes"]
+    times = [float(d.attrib["timestep"]) for d in sets if d.attrib["name"] == "balance_rope"]
+    np.testing.assert_array_equal(times, sol.t)
+
+    def read(name, i):
+        f = [d.attrib["file"] for d in sets if d.attrib["name"] == name][i]
+        rd = vtk.vtkXMLPolyDataReader()
+        rd.SetFileName(str(pvd.parent / f))
+        rd.Update()
+        return rd.GetOutput()
+
+    for i in (0, sol.t.size - 1):
+        out = read("balance_rope", i)
+        np.testing.assert_array_equal(vtk_to_numpy(out.GetPoints().GetData()),
+                                      sol.balance_rope.r[i])
+        pd = out.GetPointData()
+        np.testing.assert_array_equal(vtk_to_numpy(pd.GetArray("axial_force")),
+                                      sol.balance_rope.axial_force[i])
+        np.testing.assert_array_equal(vtk_to_numpy(pd.GetArray("velocity")),
+                                      sol.balance_rope.velocity[i])
+        assert vtk_to_numpy(out.GetFieldData().GetArray("TimeValue"))[0] == sol.t[i]
+        assert out.GetNumberOfLines() == 1
+        hoist = read("hoisting_ropes", i)
+        P = vtk_to_numpy(hoist.GetPoints().GetData())
+        m = P.shape[0] // 2
+        np.testing.assert_allclose(P[[m - 1, -1]], sol.balance_rope.r[i][[0, -1]] * [1, 1, 0],
+                                   atol=1e-9)
+    capsys.readouterr()
+
+
+def test_compare_csv_units_and_the_tension_tolerance(runs, tmp_path, capsys):
+    """compare against a CSV (as ANSYS or a FEMLC code would write it): a column in [kN] is
+    converted and agrees; tensions 3 % off fail --check (the force tolerance is 2 %), and
+    pass with a wider tolerance given for that channel; a unit of another dimension is
+    refused, naming the column."""
+    from exuhoist.cli import main
+    sol = runs["numpy"]
+    sol.save(tmp_path / "solution.npz")
+    t = np.linspace(sol.t[0], sol.t[-1], 21)     # the reference's samples: finer than the run
+    T = np.interp(t, sol.t, sol.sheave_tension[:, 0])
+
+    def csv(name, head, values):
+        p = tmp_path / name
+        p.write_text(f"time [s],{head}\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(t, values)))
+        return str(p)
+
+    kn = csv("kn.csv", "sheave_tension_left [kN]", T / 1000.0)
+    assert main(["compare", str(tmp_path), kn, "--check"]) == 0
+    out = capsys.readouterr().out
+    assert "sheave_tension_left [N]: largest difference / peak" in out
+    off = csv("off.csv", "sheave_tension_left [N]", 1.03 * T)
+    assert main(["compare", str(tmp_path), off, "--check"]) == 1
+    assert "NO" in capsys.readouterr().out
+    assert main(["compare", str(tmp_path), off, "--check", "--rtol-force", "0.04"]) == 0
+    assert main(["compare", str(tmp_path), off, "--check",
+                 "--tolerance", "sheave_tension_left=0.035"]) == 0
+    bad = csv("bad.csv", "sheave_tension_left [kg]", T)
+    assert main(["compare", str(tmp_path), bad]) == 2
+    assert "column 'sheave_tension_left' is in [kg]" in capsys.readouterr().err

@@ -144,3 +144,30 @@ def test_rope_set_figure_shows_the_clearance_and_the_closest_approach(tmp_path, 
     assert len(fig.axes[3].get_lines()) == 4               # three ropes and the closest points
     with pytest.raises(ValueError, match="several balance ropes"):
         plots.plot_rope_set(coarse)
+
+
+def test_section_force_figures(tmp_path):
+    """The balance rope's section forces along the rope at chosen times and as a space-time
+    map at the loop: PNGs that show the stored values; plot_all adds them when the run has
+    them, and a run without them is refused by name."""
+    sol, _ = synthetic(t_end=4.0, ds=2.0)
+    br = sol.balance_rope
+    nt, n = br.phi.shape
+    s = np.asarray(br.s, float)
+    br.axial_force = 6.42 * 9.81 * np.abs(br.r[..., 1] - br.r[..., 1].min(axis=1, keepdims=True))
+    br.bending_moment = np.exp(-((s[None, :] - s[np.argmin(br.r[0, :, 1])]) / 3.0) ** 2) * \
+        (60.0 + np.sin(sol.t)[:, None])
+    br.curvature = br.bending_moment / sol.scenario.balance_rope.EI
+    fig = plots.plot_section_forces(sol, times=[0.0, 2.0])
+    np.testing.assert_allclose(fig.axes[0].lines[1].get_ydata(),
+                               br.axial_force[int(np.argmin(np.abs(sol.t - 2.0)))] * 1e-3)
+    assert len(fig.axes[0].lines) == 2
+    p = tmp_path / "map.png"
+    fig = plots.plot_section_map(sol, path=p, window=10.0)
+    assert _is_png(p)
+    paths = plots.plot_all(sol, tmp_path / "figs")
+    assert [q.stem for q in paths] == list(plots.FIGURES + plots.SECTION_FIGURES)
+    assert all(_is_png(q) for q in paths[-2:])
+    bare, _ = synthetic(t_end=2.0, ds=2.0)
+    with pytest.raises(ValueError, match="stores no section forces"):
+        plots.plot_section_map(bare)
