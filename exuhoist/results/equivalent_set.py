@@ -91,7 +91,11 @@ def _state_copy(state, lay, z, count):
         phi=lay * np.asarray(state.phi, float),
         axial_force=None if state.axial_force is None else np.asarray(state.axial_force) / count,
         twisting_moment=None if state.twisting_moment is None
-        else lay * np.asarray(state.twisting_moment) / count)
+        else lay * np.asarray(state.twisting_moment) / count,
+        bending_moment=None if getattr(state, "bending_moment", None) is None
+        else np.asarray(state.bending_moment) / count,
+        shear_force=None if getattr(state, "shear_force", None) is None
+        else np.asarray(state.shear_force) / count)
     return shifted_state(mirrored, z)
 
 
@@ -121,12 +125,27 @@ def equivalent_set_static(static, count, spacing=None, lays=None):
     return StaticSolution(scenario, ropes[0], static.backend, info, ropes[1:])
 
 
-def _rope_copy(history, lay, z):
+_ROPE_FIELDS = ("velocity", "axial_force", "bending_moment", "twisting_moment", "curvature",
+                "shear_force")
+
+
+def _rope_copy(history, lay, z, count=1):
+    """A BalanceRopeHistory mirrored (lay -1) and moved by z e_Z; its velocities mirrored,
+    its section forces / count (the twisting moment mirrored too, the curvature unchanged)."""
     from .solution import BalanceRopeHistory
     r = np.array(history.r, float, copy=True)
     r[..., 2] = lay * r[..., 2] + z
+    extra = {}
+    if getattr(history, "velocity", None) is not None:
+        extra["velocity"] = np.asarray(history.velocity, float) * [1.0, 1.0, lay]
+    for name, scale in (("axial_force", 1.0 / count), ("bending_moment", 1.0 / count),
+                        ("twisting_moment", lay / count), ("curvature", 1.0),
+                        ("shear_force", 1.0 / count)):
+        v = getattr(history, name, None)
+        if v is not None:
+            extra[name] = scale * np.asarray(v, float)
     return BalanceRopeHistory(np.array(history.s, copy=True), r,
-                              lay * np.asarray(history.phi, float))
+                              lay * np.asarray(history.phi, float), **extra)
 
 
 def equivalent_set(solution, count, spacing=None, lays=None, until_contact=True, cache=None):
@@ -150,7 +169,7 @@ def equivalent_set(solution, count, spacing=None, lays=None, until_contact=True,
     scenario = equivalent_set_scenario(solution.scenario, count, spacing, lays)
     lays = _lays(int(count), lays)
     z = rope_offsets(scenario)
-    ropes = [_rope_copy(solution.balance_rope, lay, zk) for lay, zk in zip(lays, z)]
+    ropes = [_rope_copy(solution.balance_rope, lay, zk, count) for lay, zk in zip(lays, z)]
     nt = len(solution.t)
     D = float(scenario.contact.diameter)
     pairs = rope_pairs(int(count))
@@ -173,7 +192,9 @@ def equivalent_set(solution, count, spacing=None, lays=None, until_contact=True,
             break
     cut = slice(0, n)
     ropes = [dataclasses.replace(r, r=r.r[cut], phi=r.phi[cut],
-                                 s=r.s if np.ndim(r.s) == 1 else r.s[cut]) for r in ropes]
+                                 s=r.s if np.ndim(r.s) == 1 else r.s[cut],
+                                 **{k: getattr(r, k)[cut] for k in _ROPE_FIELDS
+                                    if getattr(r, k) is not None}) for r in ropes]
     info = {}
     for k, v in solution.info.items():       # per-output entries end with the outputs kept
         if not str(k).startswith(("rope_clearance", "rope_linking")):

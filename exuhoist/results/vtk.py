@@ -8,12 +8,13 @@ seconds) and per output ``<part>_<k>.vtp``. Parts (each a ParaView block, named)
     one polyline through the nodes of each balance rope of the set. Point data:
     ``displacement`` [m] the node's displacement since the first output (on the axially moving
     mesh and after a loop-following remesh the nodes are not material points), ``twist``
-    [rad] (the paper's chart), ``arc_length`` [m] the node's material coordinate; for the
-    first rope also ``velocity`` [m/s], the velocity of the rope's material at the node (on the
-    moving mesh: of the rope, not of the node), and the section forces recovered from the
-    element equilibrium (results/sections.py): ``axial_force`` [N] (tension > 0),
-    ``bending_moment`` [N m] (magnitude), ``twisting_moment`` [N m], ``curvature`` [1/m],
-    ``shear_force`` [N] (magnitude) -- where the run stored them.
+    [rad] (the paper's chart), ``arc_length`` [m] the node's material coordinate; where the
+    run stored them (the first rope of a run's set, every rope of an equivalent set) also
+    ``velocity`` [m/s], the velocity of the rope's material at the node (on the moving mesh:
+    of the rope, not of the node), and the section forces recovered from the element
+    equilibrium (results/sections.py): ``axial_force`` [N] (tension > 0), ``bending_moment``
+    [N m] (magnitude), ``twisting_moment`` [N m], ``curvature`` [1/m], ``shear_force`` [N]
+    (magnitude).
 ``hoisting_ropes``
     the left and the right hoisting rope, two vertical polylines from their sheave contact
     point (constant height per side) to their conveyance at the balance-rope attachment (the
@@ -89,9 +90,8 @@ def _rope_parts(sol):
         s = np.asarray(rope.s, float)
         data = {"displacement": r - r[:1], "twist": np.asarray(rope.phi, float),
                 "arc_length": s if s.ndim == 2 else np.broadcast_to(s, (nt, n))}
-        if k == 0:
-            data.update({f: np.asarray(getattr(rope, f), float) for f in ROPE_FIELDS
-                         if getattr(rope, f, None) is not None})
+        data.update({f: np.asarray(getattr(rope, f), float) for f in ROPE_FIELDS
+                     if getattr(rope, f, None) is not None})
         out.append(("balance_rope" if k == 0 else f"balance_rope_{k}", r, data))
     return out
 

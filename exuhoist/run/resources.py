@@ -36,12 +36,13 @@ def _counts(scenario):
 
 def output_bytes(scenario, t_end=None, output_interval=None) -> int:
     """Bytes of the stored outputs of a run (float64, uncompressed): per output the balance
-    rope's r (3), phi and s per node, both hoisting ropes' nodal w, 8 end values."""
+    rope's r (3), phi, s, velocity (3) and the five recovered section forces per node, both
+    hoisting ropes' nodal w, 8 end values."""
     _, n_nodes, n_rope = _counts(scenario)
     t_end = scenario.t_end if t_end is None else float(t_end)
     dt = scenario.output.interval if output_interval is None else float(output_interval)
     n_out = math.ceil(t_end / dt) + 1
-    return int(8 * n_out * (5 * n_nodes + 2 * n_rope + 8))
+    return int(8 * n_out * (13 * n_nodes + 2 * n_rope + 8))
 
 
 def run_memory(scenario, t_end=None, output_interval=None, dynamic=True) -> int:
