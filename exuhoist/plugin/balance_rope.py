@@ -106,17 +106,6 @@ class BalanceRopeItems:
         q[self.ltg(mbs)] = x - self.coupling.ref
         return q
 
-    def node_section_forces(self, mbs, q=None, Q_a=None):
-        """(N, M_t) (n,) at the nodes: mean of the two adjacent element end values (the same
-        definition as the reference's static output); N = Q_a eps + Q_bc tau is the tension
-        (engineering strain), M_t = Q_bc eps + Q_d tau."""
-        c = self.coupling
-        e, t = c.section_strains(self.object_coordinates(mbs, q), xi=np.array([0.0, 1.0]))
-        if Q_a is None:
-            Q_a = mbs.GetObjectParameter(self.cable.objects[0], "axialStiffness")
-        N, M = Q_a * e + c.Q_bc * t, c.Q_bc * e + c.Q_d * t
-        return _node_mean(N[:, 0], N[:, 1]), _node_mean(M[:, 0], M[:, 1])
-
     def section_forces(self, mbs, q=None, Q_a=None):
         """(s_gauss, N, M_t) at the Gauss points: N = Q_a eps + Q_bc tau, M_t = Q_bc eps + Q_d tau."""
         c = self.coupling
