@@ -115,7 +115,6 @@ def render(pvd, png, window=12.0, size=(1000, 1000)):
 
 def main(argv=None):
     import exuhoist
-    from exuhoist.results.export import export
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("out", nargs="?", default="tension-run")
     ap.add_argument("--t-end", type=float, default=1.0)
@@ -124,7 +123,7 @@ def main(argv=None):
     out = Path(a.out)
     if not (out / "solution.npz").exists():
         exuhoist.simulate(exuhoist.Scenario.paper(), a.t_end, out_dir=out, progress=True)
-    pvd = export(out, fmt="vtk")
+    pvd = exuhoist.export(out, fmt="vtk")
     print(f"wrote {pvd} and {render(pvd, a.png)}")
 
 

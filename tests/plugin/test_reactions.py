@@ -4,7 +4,7 @@ carries its weight rho g L there) and against Exudyn's own joint output."""
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu
 import exudyn.itemInterface as eii  # noqa: E402
 
 from exuhoist.plugin import (add_cable, add_conveyance, attach_cable_end,  # noqa: E402

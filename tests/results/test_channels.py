@@ -350,7 +350,7 @@ def test_vtk_export_reads_back(runs, tmp_path, capsys):
     """exuhoist export --format vtk: a .pvd collection whose times are the run's, each .vtp
     read back by VTK's own reader; the balance rope's points are the node positions and its
     tension the recovered one; the hoisting ropes end at the attachments."""
-    vtk = pytest.importorskip("vtk")
+    import vtk as vtk
     import xml.etree.ElementTree as ET
     from vtk.util.numpy_support import vtk_to_numpy
     from exuhoist.cli import main

@@ -64,7 +64,7 @@ def u_loop():
 @pytest.fixture(scope="module")
 def static_states(u_loop):
     sc, _ = u_loop
-    pytest.importorskip("exudyn")
+    import exudyn  # noqa: F401  (a required dependency)
     return {be: exuhoist.solve_static(sc, backend=be) for be in ("numpy", "exudyn")}
 
 
@@ -123,7 +123,7 @@ def test_twisting_moment_is_the_end_torque(backend):
     """mu = 0.1 (ends stuck): the recovered twisting moment is constant along the rope and
     equal to the RBRSD end torque (an isotropic rod without distributed torque)."""
     if backend == "exudyn":
-        pytest.importorskip("exudyn")
+        import exudyn  # noqa: F401  (a required dependency)
     st = exuhoist.solve_static(u_loop_scenario(mu=0.1), backend=backend)
     T_end = st.info["end_torque_right"]
     assert abs(T_end) > 0.1 and st.info["rbrsd_right"] == "stick"
@@ -211,15 +211,17 @@ def test_hanging_rope_with_end_mass_reference(axial):
 def test_hanging_rope_with_end_mass_exudyn():
     """The same with Exudyn's cable and the torsion object (plugin/balance_rope.py) solved by
     Exudyn's static solver, the end mass's weight a nodal force."""
-    exu = pytest.importorskip("exudyn")
+    import exudyn as exu
     import exudyn.itemInterface as eii
+    from exuhoist.model.section import RopeSection
     from exuhoist.plugin.balance_rope import add_balance_rope
     L, n, M = 40.0, 8, 100.0
     s, X0, N_exact = _hanging(L, n, M)
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    items = add_balance_rope(mbs, np.diff(s), P["Q_a"], P["Q_b"], P["Q_c"], P["Q_d"], P["EI"],
-                             P["rho"], None, 0.0, G, X0, show=False)
+    section = RopeSection(Q_a=P["Q_a"], Q_b=P["Q_b"], Q_c=P["Q_c"], Q_d=P["Q_d"], EI=P["EI"],
+                          rho=P["rho"], J_m=None, zeta_B=0.0)
+    items = add_balance_rope(mbs, np.diff(s), section, X0, g=G, show=False)
     gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=mbs.AddNode(eii.NodePointGround(
         visualization=eii.VNodePointGround(show=False))), coordinate=0))
     top = items.cable.nodes[0]
@@ -343,7 +345,7 @@ def test_moving_mesh_recovery_balances_with_the_plugin_equations_of_motion(u_loo
     momentum flux through the moving nodes, by which the element equations differ from the
     material balance, cancels between neighbours. The same state read with the nodal rates as
     if they were material rates is off by kilonewtons."""
-    pytest.importorskip("exudyn")
+    import exudyn  # noqa: F401  (a required dependency)
     from exuhoist.plugin.rope_element import RopeElement
     sc, _ = u_loop
     mesh, motion = _moving_mesh(sc, lambda t: (0.0, 4.0, 0.75))    # at c_ref, moving
