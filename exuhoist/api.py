@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .backends import backend_class, backend_module, backend_name, get_backend
-from .run.progress import SAVE_EVERY
+from .run.progress import SAVE_EVERY, SAVE_EVERY_WALL
 
 __all__ = ["solve_static", "simulate", "resume"]
 
@@ -53,7 +53,7 @@ def solve_static(scenario, backend="exudyn", **options):
 
 def simulate(scenario, t_end=None, backend="exudyn", progress=True, *, out_dir=None,
              force=False, h=None, rho_inf=None, output_interval=None, save_every=SAVE_EVERY,
-             save_every_wall=None, static=None):
+             save_every_wall=SAVE_EVERY_WALL, static=None):
     """Integrate the hoist over a trip from its static equilibrium at t = 0.
 
     Checked before any work: the time grid (run/timegrid.py), the memory the run needs
@@ -74,10 +74,10 @@ def simulate(scenario, t_end=None, backend="exudyn", progress=True, *, out_dir=N
     progress : bool, default True
         A progress line on stderr.
     out_dir : str or pathlib.Path, default None
-        Run folder: ``solution.partial.npz`` and ``checkpoint.npz`` at the first output after
-        every ``save_every`` simulated seconds (and after ``save_every_wall`` wall seconds
-        without a save, if given), on Ctrl-C / SIGTERM and on a failure; ``solution.npz`` at
-        the end. None: nothing is written.
+        Run folder: ``solution.partial.npz`` and ``checkpoint.npz`` at the first output, then
+        at the first output after every ``save_every`` simulated seconds or after
+        ``save_every_wall`` wall seconds without a save, whichever comes first, on Ctrl-C /
+        SIGTERM and on a failure; ``solution.npz`` at the end. None: nothing is written.
     force : bool, default False
         Replace the results of another scenario in ``out_dir``.
     h : float, default None
@@ -87,12 +87,12 @@ def simulate(scenario, t_end=None, backend="exudyn", progress=True, *, out_dir=N
     output_interval : float, default None
         Output interval [s] (None: scenario.output.interval); a whole number of steps.
     save_every : float, default 5
-        Simulated seconds between saves to out_dir (0: at every output).
-    save_every_wall : float, default None
+        Simulated seconds between saves to out_dir: 0 (at every output) or at least the step.
+    save_every_wall : float, default 300
         Wall seconds without a save after which out_dir is saved too (None: no such saves).
     static : StaticSolution, default None
-        The static state to start from (None: solved here); a run from a given static state
-        is resumed with a static solve of its own.
+        The static state to start from (None: solved here); the checkpoints keep it, so a
+        resume needs no static solve.
 
     Returns
     -------
@@ -104,8 +104,9 @@ def simulate(scenario, t_end=None, backend="exudyn", progress=True, *, out_dir=N
     Raises
     ------
     ValueError
-        Bad settings (the time grid, a backend option), or a run folder in use or holding
-        another scenario (RunFolderError).
+        Bad settings (the time grid, a save period below the step, a backend option), a trip
+        table that cannot be read or leaves the ropes (ScenarioError), or a run folder in use,
+        holding another scenario or short of disk space (RunFolderError).
     ResourceError
         When the run would not fit in memory.
     NotBuiltError
@@ -121,12 +122,15 @@ def simulate(scenario, t_end=None, backend="exudyn", progress=True, *, out_dir=N
 
 
 def resume(run_dir, t_end=None, progress=True, *, backend=None, save_every=SAVE_EVERY,
-           save_every_wall=None, static=None):
+           save_every_wall=SAVE_EVERY_WALL, static=None):
     """Continue the interrupted run stored in ``run_dir``, or extend a finished one.
 
     The backend is the one that wrote the run (the checkpoint's meta, else the stored
-    solution's); the hoist is rebuilt from the stored scenario, put into the checkpoint's
-    state and integrated on with the run's step and output interval.
+    solution's); the hoist is rebuilt from the stored scenario and the checkpoint's static
+    state (no static solve), put into the checkpoint's state and integrated on with the run's
+    step and output interval. Before any work the checkpoint is checked: it must be the stored
+    solution's run (the scenario's SHA-256), whole (state vectors of the run's size, finite),
+    and not already at t_end.
 
     Parameters
     ----------
@@ -137,13 +141,13 @@ def resume(run_dir, t_end=None, progress=True, *, backend=None, save_every=SAVE_
     progress : bool, default True
         A progress line on stderr.
     backend : Backend, default None
-        The backend object to continue with (of the run's backend; None: the options the run
-        stored).
+        The backend object to continue with (of the run's backend, with the run's
+        state-shaping options; None: the options the run stored).
     save_every, save_every_wall : float
         As in simulate.
     static : StaticSolution, default None
-        The run's static state, if the caller has it (None: solved again from the stored
-        scenario).
+        The run's static state, if the caller has it (None: the checkpoint's; solved again
+        only for a checkpoint without one).
 
     Returns
     -------
@@ -155,8 +159,10 @@ def resume(run_dir, t_end=None, progress=True, *, backend=None, save_every=SAVE_
     FileNotFoundError
         When run_dir holds no resumable run.
     ValueError
-        A damaged checkpoint, a run of another backend than ``backend``, a t_end the run
-        already reached, or a scenario whose rebuilt hoist does not fit the checkpoint.
+        A damaged checkpoint, one of another run (another scenario than the stored
+        solution's), a run of another backend or other state-shaping options than
+        ``backend``, a t_end the run already reached, a save period below the step, or a
+        scenario whose rebuilt hoist does not fit the checkpoint.
     SimulationError
         As simulate.
     """
@@ -178,13 +184,12 @@ def resume(run_dir, t_end=None, progress=True, *, backend=None, save_every=SAVE_
 
 def _no_checkpoint(run_dir) -> str:
     """Why a run folder without checkpoint.npz cannot be resumed."""
-    import numpy as np
+    from .results.format import read_member
     for name in ("solution.partial.npz", "solution.npz"):
         f = run_dir / name
         if f.is_file():
             try:
-                with np.load(f, allow_pickle=False) as z:
-                    backend = str(z["backend"])
+                backend = str(read_member(f, "backend"))
             except Exception:          # noqa: BLE001 - only for the message
                 backend = "?"
             if backend == "numpy":
@@ -196,5 +201,6 @@ def _no_checkpoint(run_dir) -> str:
             return (f"{run_dir} has {name} but no checkpoint.npz: the checkpoint was removed or "
                     f"the run was written by an older exuhoist; run it again")
     return (f"{run_dir} holds no checkpoint.npz: no run was made here, or it was stopped (killed) "
-            f"before its first checkpoint (written every save_every simulated seconds, 5 by "
-            f"default, and on Ctrl-C or SIGTERM); run it again")
+            f"before its first checkpoint (written at the first output, then every "
+            f"save_every simulated seconds, 5 by default, and on Ctrl-C or SIGTERM); run it "
+            f"again")

@@ -13,7 +13,7 @@ import numpy as np
 
 from .backends import BACKENDS
 from .errors import NotBuiltError, StaticSolveError
-from .run.progress import SAVE_EVERY
+from .run.progress import SAVE_EVERY, SAVE_EVERY_WALL, check_save_every
 from .model.scenario import Scenario, ScenarioError, derived_sources, iter_fields
 from .run.timegrid import time_grid
 
@@ -207,10 +207,11 @@ def cmd_run(args) -> int:
             _positive_time(args.t_end)
         with _resume_folder(args.resume) as out:
             if (out / "checkpoint.npz").is_file():
-                print(f"exuhoist: resuming the run in {out} (static equilibrium first)",
-                      file=sys.stderr)
+                print(f"exuhoist: resuming the run in {out} (from its checkpoint's static "
+                      f"equilibrium)", file=sys.stderr)
             return _finish(out, lambda: resume(out, t_end=args.t_end, progress=True,
-                                               save_every=args.checkpoint_every))
+                                               save_every=args.checkpoint_every,
+                                               save_every_wall=args.checkpoint_wall))
     sc = _scenario(args.scenario)
     if args.set:
         from .studies.sweeps import parse_set
@@ -220,9 +221,12 @@ def cmd_run(args) -> int:
     backend = args.backend or "exudyn"
     grid = time_grid(sc.t_end if args.t_end is None else args.t_end, sc.solver.h,
                      sc.output.interval, warn=False)    # refused before any work
-    from .run.resources import check_run, output_bytes
+    check_save_every(args.checkpoint_every, grid.h, "--checkpoint-every")
+    from .model.trip import plan_profile
+    plan_profile(sc.trip)                   # a trip table is read and checked
+    from .run.resources import check_run, disk_bytes
     check_run(sc, grid.t_end, grid.output_interval)
-    every = dict(save_every=args.checkpoint_every)
+    every = dict(save_every=args.checkpoint_every, save_every_wall=args.checkpoint_wall)
     if getattr(args, "moving_mesh", False) and getattr(args, "loop_following", False):
         raise ScenarioError("--moving-mesh and --loop-following exclude each other")
     mesh = {}
@@ -239,7 +243,7 @@ def cmd_run(args) -> int:
         from .backends import backend_class
         backend = backend_class(backend)(**mesh)
     with _output_folder(args.out or "exuhoist-run", sc, force=args.force,
-                        need_bytes=2 * output_bytes(sc, grid.t_end, grid.output_interval)) as out:
+                        need_bytes=disk_bytes(sc, grid.t_end, grid.output_interval)) as out:
         print(f"exuhoist: {sc.name}: static equilibrium, then the trip to t = {grid.t_end:g} s "
               f"({args.backend or 'exudyn'} backend) into {out}", file=sys.stderr)
         return _finish(out, lambda: simulate(sc, t_end=args.t_end, backend=backend, progress=True,
@@ -549,7 +553,11 @@ def main(argv=None) -> int:
                    help="replace another scenario's results in the output folder")
     a.add_argument("--checkpoint-every", type=_seconds, default=SAVE_EVERY, metavar="SECONDS",
                    help="simulated seconds between checkpoints (solution.partial.npz and "
-                        "checkpoint.npz; 0: at every output; default %(default)g)")
+                        "checkpoint.npz, the first at the first output; 0: at every output, "
+                        "else at least the time step; default %(default)g)")
+    a.add_argument("--checkpoint-wall", type=_seconds, default=SAVE_EVERY_WALL,
+                   metavar="SECONDS", help="also checkpoint at the first output after this "
+                   "many wall seconds without one (default %(default)g)")
     a.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the interrupted (or extend the finished) run stored in DIR "
                         "(with the backend that wrote it); --t-end sets the new end time")
@@ -630,10 +638,33 @@ def main(argv=None) -> int:
     return _run_command(args, as_command=argv is None)
 
 
+@contextlib.contextmanager
+def _notes():
+    """exuhoist's own warnings (the classes of exuhoist.errors: a moved end time, an output
+    interval longer than the run, a stop that does nothing) as one line each on stderr,
+    ``exuhoist: note: ...``, each text once; other warnings as Python shows them."""
+    import warnings
+    old, seen = warnings.showwarning, set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if getattr(category, "__module__", "") != "exuhoist.errors":
+            return old(message, category, filename, lineno, file, line)
+        text = " ".join(str(message).split())
+        if text not in seen:
+            seen.add(text)
+            print(f"exuhoist: note: {text}", file=sys.stderr)
+
+    warnings.showwarning = show
+    try:
+        yield
+    finally:
+        warnings.showwarning = old
+
+
 def _run_command(args, as_command) -> int:
     """Run the parsed command; map the errors a user can cause to one line and an exit code
     (2 bad input, 3 not built, 4 no static equilibrium, 130 interrupted, 141 broken pipe)."""
-    with _interrupts() as interrupted:
+    with _interrupts() as interrupted, _notes():
         try:
             return args.func(args)
         except KeyboardInterrupt:

@@ -8,7 +8,7 @@ from __future__ import annotations
 __all__ = ["ScenarioError", "ConstructionError", "ResourceError", "RunFolderError",
            "SolutionFileError", "NotBuiltError", "StaticSolveError", "SimulationError",
            "MassBaseError", "NewtonFailure", "StepFailure", "TimeGridWarning",
-           "InconsistentStartWarning"]
+           "InconsistentStartWarning", "ScenarioNote"]
 
 
 # ------------------------------------------------------------------------------ input
@@ -83,6 +83,10 @@ class StepFailure(Exception):
 # ------------------------------------------------------------------------------ warnings
 class TimeGridWarning(UserWarning):
     """The end time was moved to the step grid."""
+
+
+class ScenarioNote(UserWarning):
+    """A valid scenario value that does nothing (an emergency stop after the trip's end)."""
 
 
 class InconsistentStartWarning(UserWarning):

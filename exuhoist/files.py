@@ -1,4 +1,5 @@
-"""Files a run writes, safely: atomic writes and the run folder's lock.
+"""Files a run writes, safely: atomic writes and the run folder's lock; and the one check of
+a file a user gives as input.
 
 * **atomic files** (:func:`atomic_write`): every file is written to a temporary file with a
   unique name in the same folder, flushed to disk and moved onto its name with ``os.replace``;
@@ -8,6 +9,9 @@
   whole run (the kernel releases it when the process dies, even by SIGKILL; a lock file left
   behind by a killed run is taken over, with the temporary files of a write it was killed in).
   It is re-entrant within one process, so the CLI and the ``simulate`` it calls share it.
+* **input files** (:func:`input_file_problem`): a scenario, trip table or rope construction is
+  read whole, so it must be a regular file of a bounded size: a FIFO would block the read
+  forever, a device (``/dev/zero``) would never end.
 """
 from __future__ import annotations
 
@@ -17,6 +21,7 @@ import json
 import os
 import re
 import socket
+import stat
 import sys
 import time
 import uuid
@@ -25,7 +30,8 @@ from pathlib import Path
 
 from .errors import RunFolderError
 
-__all__ = ["atomic_write", "atomic_write_text", "run_lock", "locked", "LOCK_NAME"]
+__all__ = ["atomic_write", "atomic_write_text", "run_lock", "locked", "input_file_problem",
+           "LOCK_NAME"]
 
 LOCK_NAME = "run.lock"
 
@@ -134,7 +140,8 @@ def locked(arg: str = "out_dir"):
 def atomic_write(path, write):
     """Write ``path`` through ``write(fileobj)`` (binary) into a uniquely named temporary file
     in the same folder, flushed to disk, then moved onto ``path`` (os.replace). On any error the
-    temporary file is removed and the old ``path`` (if any) is untouched."""
+    temporary file is removed and the old ``path`` (if any) is untouched; an OSError (a full
+    disk, no permission) is raised again naming ``path``, whatever call raised it."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp")
     try:
@@ -144,14 +151,41 @@ def atomic_write(path, write):
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             tmp.unlink()
         except OSError:
             pass
+        if isinstance(exc, OSError) and exc.errno is not None:
+            raise OSError(exc.errno, exc.strerror or os.strerror(exc.errno), str(path)) from exc
         raise
 
 
 def atomic_write_text(path, text: str):
     """atomic_write of a UTF-8 text."""
     atomic_write(path, lambda f: f.write(text.encode("utf-8")))
+
+
+# ------------------------------------------------------------------------------ input files
+_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+          (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+          (stat.S_ISSOCK, "a socket"))
+
+
+def input_file_problem(path, max_bytes=None):
+    """Why ``path`` cannot be read whole as an input file (None: it can): it does not exist,
+    it is not a regular file (a folder, FIFO, device or socket, told by ``os.stat``, which
+    never blocks), it is larger than ``max_bytes``, or the OS refuses it (its reason)."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return "does not exist"
+    except (OSError, ValueError) as exc:            # ValueError: a NUL in the path
+        return f"is not a usable path ({getattr(exc, 'strerror', None) or exc})"
+    if not stat.S_ISREG(st.st_mode):
+        kind = next((name for test, name in _KINDS if test(st.st_mode)), "not a regular file")
+        return f"is {kind}, not a regular file"
+    if max_bytes is not None and st.st_size > max_bytes:
+        return (f"is {st.st_size / 1e6:.4g} MB, more than such a file may have "
+                f"({max_bytes / 1e6:g} MB)")
+    return None

@@ -125,7 +125,7 @@ def assert_sound(sc: Scenario):
         assert sc.trip.v_max < math.sqrt(Qa / rho)
     assert min(sc.mesh.element_lengths) >= MIN_ELEMENT_LENGTH
     assert balance_rope_mesh(sc).n_elements <= MAX_BALANCE_ROPE_ELEMENTS
-    assert not any(unicodedata.category(ch) in ("Cc", "Cs", "Zl", "Zp") for ch in sc.name)
+    assert not any(unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Zl", "Zp") for ch in sc.name)
     assert all(t >= 0 for t in sc.output.configuration_times)
     ropes = sc.balance_rope.ropes
     assert len(ropes) in (0, sc.balance_rope.count)
@@ -187,15 +187,18 @@ def test_from_dict_refuses_or_gives_a_sound_scenario(data):
 
 
 @HYPO_SMALL
-@given(st.text(max_size=40))
+@given(st.text(max_size=40) | st.builds(lambda a, c, b: a + c + b, st.text(max_size=5),
+                                        st.sampled_from(["\u202e", "\u200b", "\ufeff", "\u2066",
+                                                         "\u00ad"]), st.text(max_size=5)))
 def test_any_name_is_refused_or_round_trips_through_toml(name):
     """The TOML writer escapes every character TOML requires (quote, backslash, U+0000-U+001F,
-    U+007F); a name with a control character is refused (a name is a one-line label)."""
+    U+007F); a name with a control or format character is refused (a name is a one-line label;
+    a right-to-left override U+202E would reverse the line it is printed on)."""
     try:
         sc = PAPER.with_updates({"name": name})
     except ScenarioError as exc:
         assert "name" in str(exc)
-        assert any(unicodedata.category(ch) in ("Cc", "Cs", "Zl", "Zp") for ch in name) \
+        assert any(unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Zl", "Zp") for ch in name) \
             or len(name) > 200
         return
     assert Scenario.from_dict(tomllib.loads(sc.to_toml())).name == name
@@ -256,6 +259,8 @@ def test_numpy_scalars_are_accepted_as_plain_numbers():
     ({"hoisting_ropes.Q_a_left": 1.0}, ["v_max", "wave speed"]),
     ({"balance_rope.J_m": 100.0}, ["J_m", "radius of gyration"]),
     ({"name": "two\nlines"}, ["name", "control character"]),
+    ({"name": "paper\u202egnp.exe"}, ["name", "format character U+202E",
+                                       "RIGHT-TO-LEFT OVERRIDE"]),
     ({"balance_rope.EI": 10 ** 400}, ["balance_rope.EI", "too large"]),
 ])
 def test_unphysical_values_are_refused_with_the_reason(updates, words):
@@ -466,15 +471,19 @@ def _spy_writes(monkeypatch, written):
 
 
 def test_each_file_written_once(tmp_path, monkeypatch):
-    """A finished run writes each of its files once, atomically, and leaves no temporary file
+    """A finished run writes each of its result files once, atomically: the partial solution
+    and the checkpoint at the first output (so that a kill keeps the run's start), the
+    solution, the summary and the last checkpoint at the end; and it leaves no temporary file
     or lock behind."""
     written = []
     _spy_writes(monkeypatch, written)
     p, _ = _small_run_file(tmp_path)
     assert main(["run", str(p), "--backend", "numpy", "--t-end", "0.2",
                  "--out", str(tmp_path / "run")]) == 0
-    assert {"solution.npz", "summary.json", "checkpoint.npz"} <= set(written)
-    assert len(written) == len(set(written)), written
+    assert written[:2] == ["solution.partial.npz", "checkpoint.npz"]
+    rest = written[2:]
+    assert {"solution.npz", "summary.json", "checkpoint.npz"} <= set(rest)
+    assert len(rest) == len(set(rest)) and "solution.partial.npz" not in rest, written
     assert not list((tmp_path / "run").glob("*.tmp")) and \
         not (tmp_path / "run" / "run.lock").exists()
 
@@ -527,3 +536,207 @@ def test_static_solve_failure_is_one_line(tmp_path, monkeypatch, capsys):
     assert main(["run", "--t-end", "0.2", "--out", str(tmp_path / "o")]) == 4
     _one_line_error(capsys, "static equilibrium was not found", "gravity 0.4",
                     "solver.static_load_steps")
+
+
+# ------------------------------------------------------------------------------ second round
+def test_a_save_period_below_the_step_is_refused_at_once(tmp_path, capsys, monkeypatch):
+    """``--checkpoint-every 1e-300`` (which hung: the next save was counted up by additions
+    that add nothing) and 0.005 s on a 0.01 s step: one line, exit 2, before any work; the API
+    the same; 0 (every output) stays allowed."""
+    import exuhoist.api
+    from exuhoist.run.trip_run import Backend
+    monkeypatch.setattr(Backend, "_run", _never)
+    for every in ("1e-300", "0.005"):
+        assert main(["run", "--t-end", "0.3", "--checkpoint-every", every,
+                     "--out", str(tmp_path / "o")]) == 2
+        _one_line_error(capsys, "--checkpoint-every", "below the time step h = 0.01 s")
+    assert not (tmp_path / "o").exists()
+    with pytest.raises(ValueError, match="save_every = 1e-08 s: below the time step"):
+        exuhoist.api.simulate(PAPER, 0.3, save_every=1e-8, out_dir=tmp_path / "p")
+
+
+def test_a_fifo_as_the_scenario_or_the_table_is_refused(tmp_path, capsys):
+    """A named pipe as the scenario file (info, static, run) or as the trip table: one line,
+    exit 2, never a blocked read (the commands run in a thread with a deadline)."""
+    import os
+    import threading
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    tab = tmp_path / "table.toml"
+    tab.write_text(f'[trip]\nprofile = "table"\ntable = "{tmp_path / "pipe.csv"}"\n')
+    os.mkfifo(tmp_path / "pipe.csv")
+    for argv in (["info", str(fifo)], ["static", str(fifo), "--out", str(tmp_path / "o")],
+                 ["run", str(fifo), "--out", str(tmp_path / "o")], ["info", str(tab)],
+                 ["run", str(tab), "--t-end", "0.1", "--out", str(tmp_path / "o")]):
+        rc = []
+        th = threading.Thread(target=lambda: rc.append(main(argv)), daemon=True)
+        th.start()
+        th.join(30)
+        assert not th.is_alive(), f"{argv} blocked"
+        assert rc == [2], argv
+        _one_line_error(capsys, "FIFO")
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("text, argv_set, words", [
+    ("[solver]\nh = 5e-324\n", [], ["solver.h = 5e-324", "unphysically small"]),
+    ("", ["--set", "solver.h=5e-324"], ["solver.h = 5e-324", "unphysically small"]),
+    ("[solver]\nh = 1e-300\n", [], ["solver.h", "unphysically small"]),
+    ("[trip]\nv_max = 5e-324\n", [], ["the trip takes inf s", "trip.v_max"]),
+    ("[balance_rope]\nEI = 1e-300\n", [], ["balance_rope.EI", "unphysically small"]),
+    ('name = "ab\\u202Ecd"\n', [], ["format character U+202E", "RIGHT-TO-LEFT OVERRIDE"]),
+])
+def test_values_that_failed_late_are_refused_by_info_and_run(tmp_path, capsys, monkeypatch,
+                                                             text, argv_set, words):
+    """A step of 5e-324 s (an OverflowError at round(interval / h)), 1e-300 s (3e299 steps,
+    failing after the static solve), a speed of 5e-324 m/s (phases of nan and inf in info), a
+    bending stiffness of 1e-300 N m^2, a right-to-left override in the name: one line, exit 2,
+    from info and from run before any work; the name's character is quoted escaped, so the
+    line is not reversed."""
+    from exuhoist.run.trip_run import Backend
+    monkeypatch.setattr(Backend, "_run", _never)
+    p = tmp_path / "s.toml"
+    p.write_text(text)
+    if not argv_set:
+        assert main(["info", str(p)]) == 2
+        err = _one_line_error(capsys, *words)
+        assert "\u202e" not in err
+    assert main(["run", str(p), "--out", str(tmp_path / "o"), *argv_set]) == 2
+    _one_line_error(capsys, *words)
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_table_beyond_the_ropes_is_refused_by_info_and_run(tmp_path, capsys, monkeypatch):
+    """0.5 m/s for 1e9 s: info printed "left rope 910 -> -4.99999e+08 m" and run failed after the
+    static solve with "rope length must be positive"; now both refuse it in one line naming
+    trip.table and the travel. A latin-1 table's message names trip.table."""
+    from exuhoist.run.trip_run import Backend
+    monkeypatch.setattr(Backend, "_run", _never)
+    far = tmp_path / "far.csv"
+    far.write_text("time [s],speed [m/s]\n0,0\n1,0.5\n1e9,0.5\n1.0000001e9,0\n")
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes("time [s],speed [m/s]\n0,0\n1,1 # réglé\n2,0\n".encode("latin-1"))
+    for table, words in ((far, ["trip.table", "far.csv", "travels up to 5e+08 m"]),
+                         (latin, ["trip.table", "latin.csv", "not a UTF-8 text file"])):
+        p = tmp_path / "s.toml"
+        p.write_text(f'[trip]\nprofile = "table"\ntable = "{table}"\n')
+        assert main(["info", str(p)]) == 2
+        _one_line_error(capsys, *words)
+        for t_end in ([], ["--t-end", "1"]):
+            assert main(["run", str(p), "--out", str(tmp_path / "o"), *t_end]) == 2
+            _one_line_error(capsys, *words)
+    assert not (tmp_path / "o").exists()
+
+
+def test_notes_for_an_output_interval_longer_than_the_run_and_a_late_stop(tmp_path, capsys):
+    """output.interval = 1000 s on a 0.2 s run stores its start and end only, and says so; an
+    emergency stop after the trip's end does nothing, and info and run say so (one note line
+    each, the run goes on)."""
+    p, _ = _small_run_file(tmp_path, **{"output.interval": 1000.0,
+                                         "trip.emergency_stop": {"time": 900.0,
+                                                                 "deceleration": 1.0}})
+    assert main(["info", str(p)]) == 0
+    out = capsys.readouterr()
+    assert "note: trip.emergency_stop.time = 900 s is at or after the end" in out.err
+    assert main(["run", str(p), "--backend", "numpy", "--t-end", "0.2",
+                 "--out", str(tmp_path / "run")]) == 0
+    err = capsys.readouterr().err
+    assert "note: output interval 1000 s is longer than the run (t_end = 0.2 s)" in err, err
+    assert err.count("note: trip.emergency_stop") == 1
+    assert load(tmp_path / "run" / "solution.npz").t.size == 2
+
+
+def _bomb(good, target, key="t.npy", shape=(2 ** 31,)):
+    """``good`` (an .npz) with the member ``key`` replaced by a header claiming ``shape`` over
+    a few bytes of data."""
+    import io
+    import zipfile
+    with zipfile.ZipFile(good) as zf:
+        parts = {i.filename: zf.read(i) for i in zf.infolist()}
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buf, {"descr": "<f8", "fortran_order": False,
+                                               "shape": shape})
+    parts[key] = buf.getvalue() + bytes(40)
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as zf:
+        for name, raw in parts.items():
+            zf.writestr(name, raw)
+
+
+def test_export_compare_render_refuse_damaged_solutions(tmp_path, capsys):
+    """A solution whose t header claims 2^31 values (a 16 GiB allocation: MemoryError), one
+    with arrays of different lengths (IndexError in compare, a pandas message in export,
+    render exited 0) and one with NaN times (export wrote an empty time column): export,
+    compare and render answer each with one line naming the file, exit 2."""
+    good = tmp_path / "good" / "solution.npz"
+    good.parent.mkdir()
+    _fake_solution(PAPER).save(good)
+    from exuhoist.results.format import read_npz
+    d = read_npz(good)
+    cases = {}
+    for name, change in (("bomb", None), ("lengths", ("conveyance", np.zeros((3, 2)))),
+                         ("nan_t", ("t", np.array([0.0, np.nan, 0.1, 0.15, 0.2])))):
+        folder = tmp_path / name
+        folder.mkdir()
+        if change is None:
+            _bomb(good, folder / "solution.npz")
+        else:
+            e = dict(d)
+            e[change[0]] = change[1]
+            np.savez_compressed(folder / "solution.npz", **e)
+        cases[name] = folder
+    for name, folder in cases.items():
+        for argv in (["export", str(folder)], ["export", str(folder), "--format", "csv"],
+                     ["compare", str(folder), str(good.parent)],
+                     ["compare", str(good.parent), str(folder)],
+                     ["render", str(folder), "--out", str(tmp_path / "frames")]):
+            assert main(argv) == 2, (name, argv)
+            _one_line_error(capsys, str(folder / "solution.npz"), "damaged")
+    assert not (tmp_path / "frames").exists()
+
+
+def test_ENOSPC_and_EACCES_name_the_file(tmp_path, capsys, monkeypatch):
+    """A full disk while the partial solution is written, and a folder whose files cannot be
+    made: the messages name the file (they named none)."""
+    import errno
+    import os
+    import exuhoist.files
+    from exuhoist.files import atomic_write
+    def full(f):
+        raise OSError(errno.ENOSPC, "No space left on device")
+    with pytest.raises(OSError) as err:
+        atomic_write(tmp_path / "solution.partial.npz", full)
+    assert err.value.errno == errno.ENOSPC and err.value.filename == str(tmp_path / "solution.partial.npz")
+    assert not list(tmp_path.iterdir())                  # no temporary file left
+    orig = os.open
+
+    def refused(path, flags, *args):
+        if str(path).endswith(".tmp"):
+            raise PermissionError(errno.EACCES, "Permission denied", str(path))
+        return orig(path, flags, *args)
+    monkeypatch.setattr(exuhoist.files.os, "open", refused)
+    p, _ = _small_run_file(tmp_path)
+    assert main(["run", str(p), "--backend", "numpy", "--t-end", "0.2",
+                 "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    last = err.strip().splitlines()[-1]                  # after the progress line, its own
+    assert last.startswith("exuhoist: cannot run: Permission denied: "), err
+    assert last.endswith(str(tmp_path / "run" / "solution.partial.npz")), err
+
+
+def test_the_disk_estimate_covers_what_a_run_writes(tmp_path, capsys):
+    """The space asked for before a run (resources.disk_bytes: solutions, checkpoints,
+    figures) is at least what the run folder holds at its end (the former estimate, twice the
+    outputs, asked for 380 kB where a run wrote 1.8 MB); every figure the run writes is one of
+    runfolder.RESULT_NAMES, so --force removes it."""
+    from exuhoist.results.plots import FIGURES, SET_FIGURES
+    from exuhoist.run.resources import disk_bytes, output_bytes
+    from exuhoist.run.runfolder import RESULT_NAMES
+    p, sc = _small_run_file(tmp_path)
+    out = tmp_path / "run"
+    assert main(["run", str(p), "--backend", "numpy", "--t-end", "0.5", "--out", str(out)]) == 0
+    capsys.readouterr()
+    written = {f.name: f.stat().st_size for f in out.iterdir()}
+    assert sum(written.values()) <= disk_bytes(sc, 0.5, sc.output.interval), written
+    assert sum(written.values()) > 2 * output_bytes(sc, 0.5, sc.output.interval)
+    assert {f"{n}.png" for n in FIGURES + SET_FIGURES} <= set(RESULT_NAMES)
+    assert set(written) <= set(RESULT_NAMES), set(written) - set(RESULT_NAMES)

@@ -116,6 +116,7 @@ from typing import Optional
 
 import numpy as np
 from ..errors import ConstructionError
+from ..files import input_file_problem
 
 __all__ = ["Material", "Core", "Layer", "Strand", "Construction", "RopeStiffness",
            "ConstructionError", "costello", "load_construction", "catalogue", "catalogue_path"]
@@ -551,11 +552,23 @@ def load_construction(x) -> Construction:
         if isinstance(x, str) and s in tables:
             return _parse(tables[s], f"catalogue {s!r}", s)
         p = Path(s).expanduser()
-        if p.is_file():
+        why = input_file_problem(p, 10_000_000)
+        if why and why != "does not exist":          # a FIFO would block the read
+            raise ConstructionError(f"rope construction file {str(p)!r} {why}")
+        if why is None:
             try:
-                data = tomllib.loads(p.read_text())
+                data = tomllib.loads(p.read_bytes().decode("utf-8-sig"))
+            except OSError as exc:
+                raise ConstructionError(f"rope construction file {str(p)!r}: cannot read it "
+                                        f"({exc.strerror or exc})") from None
+            except UnicodeDecodeError as exc:
+                raise ConstructionError(f"{p}: not a UTF-8 text file (byte {exc.start}); save "
+                                        f"it as UTF-8") from None
             except tomllib.TOMLDecodeError as exc:
                 raise ConstructionError(f"{p}: not valid TOML: {exc}") from None
+            except RecursionError:
+                raise ConstructionError(f"{p}: its tables nest too deeply for a rope "
+                                        f"construction") from None
             return _parse(data, str(p), data.get("name", p.stem))
         close = difflib.get_close_matches(s, list(tables), n=1, cutoff=0.5)
         hint = f" (did you mean {close[0]!r}?)" if close else ""

@@ -50,10 +50,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..files import input_file_problem
+
 __all__ = ["Trip", "TripPhases", "trip_phases", "trip_duration", "read_table", "plan_profile",
            "check_trip", "stored_trip", "PROFILES"]
 
 PROFILES = ("trapezoid", "s_curve", "table")
+#: largest trip table read [bytes]: about two million rows of time and speed
+MAX_TABLE_BYTES = 64_000_000
 
 
 @dataclass(frozen=True)
@@ -251,7 +255,14 @@ def plan_profile(spec, table=None) -> Profile:
         prof = _table_profile(kind, np.asarray(tt, float), np.asarray(vals, float), source)
     elif profile in ("trapezoid", "s_curve"):
         try:
-            pieces, phases = _plan_analytic(spec)
+            with np.errstate(all="ignore"):
+                pieces, phases = _plan_analytic(spec)
+        except ArithmeticError:             # a phase of 1e300 s cubed
+            raise ScenarioError(f"invalid scenario: the trip cannot be planned: its phases "
+                                f"overflow (trip.v_max = {spec.v_max!r}, trip.a_max = "
+                                f"{spec.a_max!r}, trip.creep_speed = {spec.creep_speed!r}"
+                                + (f", trip.jerk = {spec.jerk!r}" if profile == "s_curve" else "")
+                                + ")") from None
         except ValueError as exc:
             raise ScenarioError(f"invalid scenario: {exc}") from None
         prof = _pieces_to_profile(pieces, phases, source)
@@ -261,12 +272,68 @@ def plan_profile(spec, table=None) -> Profile:
     stop = getattr(spec, "emergency_stop", None)
     if stop is not None:
         prof = _with_emergency_stop(prof, float(stop.time), float(stop.deceleration))
+    if profile == "table":
+        _check_table_travel(prof, spec)
+    _check_duration(prof, profile)
     return prof
 
 
+def _check_duration(prof, profile):
+    """A trip that ends: a finite duration of at most MAX_TRIP_DURATION (a tiny v_max, a_max
+    or jerk plans one of 1e300 s, whose phases print as inf and nan)."""
+    from ..errors import ScenarioError
+    from .scenario.limits import MAX_TRIP_DURATION
+    T = prof.duration
+    if not T <= MAX_TRIP_DURATION:
+        what = ("trip.table" if profile == "table"
+                else "trip.v_max, trip.a_max" + (", trip.jerk" if profile == "s_curve" else "")
+                + " (and the creep phases)")
+        raise ScenarioError(f"invalid scenario: the trip takes {T:.4g} s, at most "
+                            f"{MAX_TRIP_DURATION:g} s (a trip of a 3 km shaft takes minutes): "
+                            f"check {what}")
+
+
+def _travel_range(prof):
+    """(s_min, s_max) [m] of a profile, from its pieces sampled at 17 points each (vectorised
+    over the pieces): where an extreme lies between two samples it exceeds them by at most
+    max|a| (dx/16)^2 / 8, millimetres for a table's rows seconds apart."""
+    x, c = np.asarray(prof.breaks, float), np.asarray(prof.coefficients, float)
+    u = np.diff(x)[None, :] * np.linspace(0.0, 1.0, 17)[:, None]      # (17, pieces)
+    s = np.zeros_like(u)
+    for row in c:                                   # Horner over the powers, highest first
+        s = s * u + row[None, :]
+    return float(s.min()), float(s.max())
+
+
+def _check_table_travel(prof, spec):
+    """A table's travel keeps both hoisting ropes at least trip.l_min long: the left rope
+    l_left_0 - s and the right one l_right_0 + s (a table that runs backwards lengthens the
+    left rope and shortens the right)."""
+    from ..errors import ScenarioError
+    s_min, s_max = _travel_range(prof)
+    where = f"trip.table = {str(getattr(spec, 'table', ''))!r}"
+    l_min, lL, lR = float(spec.l_min), float(spec.l_left_0), float(spec.l_right_0)
+    if lL - s_max < l_min - 1e-9:
+        raise ScenarioError(f"invalid scenario: {where}: the table travels up to {s_max:.6g} m, "
+                            f"but the left rope allows {lL - l_min:g} m (trip.l_left_0 = {lL:g} "
+                            f"m less trip.l_min = {l_min:g} m): the conveyance would hit the "
+                            f"sheave")
+    if lR + s_min < l_min - 1e-9:
+        raise ScenarioError(f"invalid scenario: {where}: the table travels back to {s_min:.6g} "
+                            f"m, but the right rope allows {lR - l_min:g} m backwards "
+                            f"(trip.l_right_0 = {lR:g} m less trip.l_min = {l_min:g} m)")
+
+
 def _with_emergency_stop(prof, t_e, dec):
-    """The profile cut at t_e and continued by constant braking at ``dec`` until v = 0."""
+    """The profile cut at t_e and continued by constant braking at ``dec`` until v = 0; a stop
+    at or after the trip's end changes nothing (a ScenarioNote says so)."""
     if not 0.0 <= t_e < prof.duration:
+        if t_e >= prof.duration:
+            import warnings
+            from ..errors import ScenarioNote
+            warnings.warn(f"trip.emergency_stop.time = {t_e:g} s is at or after the end of the "
+                          f"trip ({prof.duration:g} s): the hoist is at rest then, the stop "
+                          f"does nothing", ScenarioNote, stacklevel=3)
         return prof                                  # the hoist is at rest then anyway
     pp = _Pieces(prof.breaks, prof.coefficients)
     s_e, v_e = float(pp(t_e)), float(pp(t_e, 1))
@@ -309,10 +376,24 @@ def read_table(path):
     if not str(path):
         raise ScenarioError("invalid scenario: trip.profile = \"table\" needs trip.table (a CSV "
                             "file of time and speed, or time and position)")
-    if not p.is_file():
+    why = input_file_problem(p, MAX_TABLE_BYTES)
+    if why == "does not exist":
         raise ScenarioError(f"invalid scenario: {where}: no such file")
-    rows = [r for r in csv.reader(ln for ln in p.read_text().splitlines()
-                                  if ln.strip() and not ln.lstrip().startswith("#"))]
+    if why:                                  # a FIFO would block the read, a device not end
+        raise ScenarioError(f"invalid scenario: {where} {why}")
+    try:
+        text = p.read_bytes().decode("utf-8-sig")
+    except OSError as exc:
+        raise ScenarioError(f"invalid scenario: {where}: cannot read it "
+                            f"({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"invalid scenario: {where}: not a UTF-8 text file (byte "
+                            f"{exc.start}); save the table as UTF-8") from None
+    try:
+        rows = [r for r in csv.reader(ln for ln in text.splitlines()
+                                      if ln.strip() and not ln.lstrip().startswith("#"))]
+    except csv.Error as exc:
+        raise ScenarioError(f"invalid scenario: {where}: not a CSV table ({exc})") from None
     if len(rows) < 2:
         raise ScenarioError(f"invalid scenario: {where}: needs a header row and data rows")
     head = [h.strip() for h in rows[0]]

@@ -53,13 +53,19 @@ def snapshot_state(mbs, items, t, k_out, solver=None, policy=None):
 
 
 def _motion_snapshot(items):
-    """The moving mesh's reference (node material coordinates, part counts, c_ref), if any."""
+    """The moving mesh's reference, if any: node material coordinates, element and part
+    lengths and part counts as they are (a mesh rebuilt from the nodes alone differs in the
+    last bits, and with it every step after a resume), the coarse length and c_ref."""
     motion = getattr(items.balance_rope.coupling, "motion", None)
     if motion is None:
         return {}
-    return dict(motion_node_s=np.asarray(motion.mesh.node_s, float).copy(),
-                motion_parts=np.asarray(motion.mesh.part_elements, int),
-                motion_c_ref=float(motion.c_ref))
+    m = motion.mesh
+    return dict(motion_node_s=np.asarray(m.node_s, float).copy(),
+                motion_parts=np.asarray(m.part_elements, int),
+                motion_element_lengths=np.asarray(m.element_lengths, float).copy(),
+                motion_part_lengths=np.asarray(m.part_lengths, float),
+                motion_coarse=float(motion.coarse), motion_c_ref=float(motion.c_ref),
+                **items.balance_rope.coupling.motion_cache())
 
 
 def _restore_motion(items, snap):
@@ -75,14 +81,17 @@ def _restore_motion(items, snap):
     n = tuple(int(k) for k in snap["motion_parts"])
     if s.size != motion.mesh.n_nodes or sum(n) != motion.mesh.n_elements:
         raise ValueError("resume: the checkpoint's moving mesh does not fit the scenario's mesh")
-    le = np.diff(s)
+    le = np.asarray(snap.get("motion_element_lengths", np.diff(s)), float)
     part = np.repeat(np.arange(9), n)
-    m = BalanceRopeMesh(element_lengths=le, node_s=s, element_part=part,
-                        part_lengths=tuple(float(le[part == k].sum()) for k in range(9)),
+    lengths = (tuple(float(x) for x in snap["motion_part_lengths"])
+               if "motion_part_lengths" in snap else
+               tuple(float(le[part == k].sum()) for k in range(9)))
+    m = BalanceRopeMesh(element_lengths=le, node_s=s, element_part=part, part_lengths=lengths,
                         part_elements=n)
     new = MeshMotion(m, pattern_weights(m), motion.travel, float(snap["motion_c_ref"]),
-                     motion.coarse)
+                     float(snap.get("motion_coarse", motion.coarse)))
     br.coupling.set_motion(new)
+    br.coupling.set_motion_cache(snap)
     set_moving_mesh(items, new.mesh_at(float(snap["t"])))
 
 
@@ -91,10 +100,12 @@ def read_checkpoint(run_dir):
     (an interrupted run: solution.partial.npz; a finished one: solution.npz). Raises
     FileNotFoundError / ValueError with the reason when the folder cannot be resumed."""
     return _read_checkpoint(
-        run_dir, arrays=("q", "q_t", "data", "element_lengths", "stick", "direction"),
+        run_dir, arrays=("q", "q_t", "q_tt", "a_alg", "data", "element_lengths", "stick",
+                         "direction"),
         meta_keys=("t_end", "h", "output_interval", "remeshes", "counts", "next_check",
                    "next_save", "wall_integration", "rbrsd_switches", "loop_following",
-                   "remesh_interval"))
+                   "remesh_interval"),
+        same_size=("q", "q_t", "q_tt", "a_alg"))
 
 
 

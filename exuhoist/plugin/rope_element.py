@@ -109,6 +109,29 @@ class RopeElement(TorsionCoupling):
         self._rates, self._rates_t = r, t
         return r
 
+    def motion_cache(self) -> dict:
+        """The moving mesh's gravity vector and its transition elements' last gravity terms:
+        ``rates`` updates the vector by the change of those terms at every new time, so it
+        is a running sum whose last bits depend on the run's history (a checkpoint keeps it;
+        ``set_motion_cache``). Empty on a fixed mesh or before the first ``rates``."""
+        if self.motion is None or self._plan is None:
+            return {}
+        return dict(rope_gravity=self._gravity.copy(), rope_gravity_transition=self._plan[2].copy())
+
+    def set_motion_cache(self, state):
+        """Take back ``motion_cache`` (after ``set_motion``): the resumed run adds the same
+        terms to the same sum as the uninterrupted one."""
+        if self.motion is None or "rope_gravity" not in state:
+            return
+        if self._plan is None:
+            self._plan_motion()
+        tr, st, ge, Ps, Ks, We = self._plan
+        g, ge_new = (np.array(state[k], float) for k in ("rope_gravity", "rope_gravity_transition"))
+        if g.shape != self._gravity.shape or ge_new.shape != ge.shape:
+            raise ValueError("resume: the checkpoint's moving-mesh gravity does not fit the mesh")
+        self._gravity = g
+        self._plan = (tr, st, ge_new, Ps, Ks, We)
+
     def forget_time(self):
         """Forget the mesh rates, inertia blocks and mass remainder cached for the current t
         (the trip's forcing at t changed: the left and right limits at a jump of its

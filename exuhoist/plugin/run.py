@@ -81,6 +81,7 @@ class ExudynBackend(Backend):
     verbose: int = 0
 
     name = "exudyn"
+    state_options = Backend.state_options + ("moving_mesh", "hoist_options")
 
     def __post_init__(self):
         super().__post_init__()
@@ -158,11 +159,13 @@ class ExudynBackend(Backend):
                          rho_inf=rho, n_coordinates=int(mbs.systemData.ODE2Size()))
         settings = dict(moving_mesh=moving_mesh, rho_inf=rho,
                         n_coordinates=int(mbs.systemData.ODE2Size()))
-        return ExudynStepper(mbs, items, ss, hh, t_end, newton_policy, moving_mesh=moving_mesh,
-                             chart_following=self.chart_following,
-                             forced_chart=chart_schedule(self.chart_following),
-                             loop_following=loop_following, recorder=recorder,
-                             base_info=base_info, settings=settings, SC=SC)
+        stepper = ExudynStepper(mbs, items, ss, hh, t_end, newton_policy, moving_mesh=moving_mesh,
+                                chart_following=self.chart_following,
+                                forced_chart=chart_schedule(self.chart_following),
+                                loop_following=loop_following, recorder=recorder,
+                                base_info=base_info, settings=settings, SC=SC)
+        stepper.static = items.static           # a checkpoint keeps it (no solve on resume)
+        return stepper
 
 
 def _loop_following(loop_following, items):

@@ -97,7 +97,11 @@ def start_solver(mbs, items, ss, t, state=None, h=None, accelerations=None):
     from .rbrsd import check_post_newton
     check_post_newton(mbs)
     sd = mbs.systemData
-    resumed = state is not None and np.size(state.get("a_alg", ())) == sd.ODE2Size()
+    resumed = state is not None
+    if resumed and np.size(state.get("a_alg", ())) != sd.ODE2Size():
+        raise ValueError(f"resume: the checkpoint's algorithmic accelerations a_alg have "
+                         f"{np.size(state.get('a_alg', ()))} values, the system "
+                         f"{sd.ODE2Size()} coordinates: the checkpoint is damaged")
     if resumed:
         set_mass_bases(mbs, items, state)
     else:

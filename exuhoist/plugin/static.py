@@ -166,7 +166,49 @@ def static_system(scenario, mesh=None, newton_rtol=1e-6, newton_atol=1e-4, max_i
     return StaticSystem(SC, mbs, items, gauge, stick, loads, ss)
 
 
-def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0), torque_steps=None,
+def _bend_remedy(scenario, mesh) -> str:
+    """What to try when a stage after the stress-free U fails on a mesh coarse at the loop: the
+    element length the bend needs. The U's half circle has the diameter S_c; elements of up to
+    S_c/3 at the loop converge (measured with 5 m elements elsewhere: at S_c = 2.5 m the release
+    of the reference strain converges with 0.9 m at the loop, not with 1.0 m; at S_c = 5 m with
+    2.5 m)."""
+    s_loop = 0.5 * (scenario.balance_rope.length - scenario.geometry.H)
+    k = int(np.clip(np.searchsorted(mesh.node_s, s_loop) - 1, 0, mesh.n_elements - 1))
+    le, need = float(mesh.element_lengths[k]), scenario.geometry.S_c / 3.0
+    if le > need:
+        return (f"the elements at the loop are {le:g} m long, but the bend there (a half circle "
+                f"of diameter geometry.S_c = {scenario.geometry.S_c:g} m) needs elements of at "
+                f"most about S_c/3 = {need:.3g} m: refine mesh.element_lengths in part V "
+                f"(mesh.element_lengths[4]) and the parts next to it")
+    return ""
+
+
+def _stiffness_remedy(scenario) -> str:
+    """What to say when the gravity stage fails with a very limp rope: below about 1 N m^2 the
+    loop is nearly a string, whose static solve the bending stiffness no longer regularises
+    (measured on the paper's hoist: 1 N m^2 converges, 0.1 N m^2 not)."""
+    EI = scenario.balance_rope.EI
+    if EI >= 1.0:
+        return ""
+    return (f"balance_rope.EI = {EI:g} N m^2 makes the loop nearly a string, which the static "
+            f"solve does not resolve below about 1 N m^2 (real balance ropes: 10-10000 N m^2)")
+
+
+def _gravity_steps(scenario, mesh, load_steps):
+    """(load steps of the gravity stage, what to try when it fails): None gives half the
+    scenario's solver.static_load_steps, and the remedy names that key (an explicit count: the
+    argument); with the hints of a limp rope and of a loop too coarse for its bend."""
+    if load_steps is None:
+        n_load = scenario.solver.static_load_steps
+        load_steps = max(1, n_load // 2)
+        more = f"try more solver.static_load_steps (now {n_load}: {load_steps} for gravity)"
+    else:
+        more = f"try more load steps (solve_static(load_steps=...), now {load_steps})"
+    hints = (_stiffness_remedy(scenario), _bend_remedy(scenario, mesh), more)
+    return load_steps, "; ".join(x for x in hints if x)
+
+
+def solve_static(scenario, load_steps=None, coupling_steps=(0.25, 0.5, 0.75, 1.0), torque_steps=None,
                  newton_rtol=1e-6, newton_atol=1e-4, verbose=0, return_system=False,
                  progress=False):
     """Static equilibrium of the balance rope at t = 0 with Exudyn (module docstring).
@@ -180,8 +222,9 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
     ----------
     scenario : Scenario
         The hoist; its balance rope, geometry, RBRSD and solver settings are used.
-    load_steps : int, default 10
-        Static load steps of the gravity stage (adaptive).
+    load_steps : int, default None
+        Static load steps of the gravity stage (adaptive); None: half the scenario's
+        solver.static_load_steps (10 of the default 20).
     coupling_steps : sequence of float, default (0.25, 0.5, 0.75, 1.0)
         Homotopy factors of Q_bc after the release of the reference strain.
     torque_steps : int, default None
@@ -234,15 +277,16 @@ def solve_static(scenario, load_steps=10, coupling_steps=(0.25, 0.5, 0.75, 1.0),
     # 1. stress-free U reference, gravity in load steps, coupling off; 2. release the reference
     # strain; 3. coupling Q_bc switched on by continuation (homotopy factor 0 -> 1)
     tc.coupling_factor = 0.0
-    sys_.solve("gravity on the stress-free U", load_steps, use_load_factor=True,
-               remedy=f"try more load steps (solve_static(load_steps=...), now {load_steps})")
+    load_steps, remedy = _gravity_steps(scenario, mesh, load_steps)
+    bend = _bend_remedy(scenario, mesh)
+    sys_.solve("gravity on the stress-free U", load_steps, use_load_factor=True, remedy=remedy)
     for o in items.cable.objects:
         mbs.SetObjectParameter(o, "strainIsRelativeToReference", 0.0)
-    sys_.solve("release of the reference strain")
+    sys_.solve("release of the reference strain", remedy=bend or None)
     for c in coupling_steps:
         tc.coupling_factor = float(c)
         sys_.solve(f"coupling continuation {c:g}",
-                   remedy="try finer coupling steps (solve_static(coupling_steps=...))")
+                   remedy=bend or "try finer coupling steps (solve_static(coupling_steps=...))")
     X = sys_.coordinates()
     iL, iR = items.coupling.perm[3], items.coupling.perm[8 * (nn - 1) + 3]   # object-local phi
     f = sys_.internal_force()

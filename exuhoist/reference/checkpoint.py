@@ -106,7 +106,8 @@ def read_checkpoint(run_dir):
     """(snapshot dict, meta dict, partial Solution) of a run folder this backend wrote with
     simulate(out_dir=) (run_loop.read_checkpoint); FileNotFoundError / ValueError with the
     reason when it cannot be resumed."""
-    snap, meta, part = _read_checkpoint(run_dir, _SNAP_ARRAYS, _META_KEYS)
+    snap, meta, part = _read_checkpoint(run_dir, _SNAP_ARRAYS, _META_KEYS,
+                                        same_size=("q", "v", "acc", "a"))
     if meta.get("backend") != "numpy" or part.backend != "numpy":
         raise ValueError(f"{run_dir} holds a {part.backend!r} run; resume it with that backend")
     return snap, meta, part

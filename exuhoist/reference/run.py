@@ -132,6 +132,7 @@ class NumpyBackend(Backend):
     system_options: dict | None = None
 
     name = "numpy"
+    state_options = Backend.state_options + ("remesh_acceleration", "system_options")
 
     def __post_init__(self):
         super().__post_init__()
@@ -169,10 +170,11 @@ class NumpyBackend(Backend):
         system_options = dict(self.system_options or {})
         if static is not None:
             system_options["static"] = static
+        # a given trip: not resumable; a given static state is (the checkpoint keeps it)
         resumable = (self.system is None and self.initial is None and not is_rope_set(scenario)
                      and scenario.hoisting_ropes.tension_balancing
                      and all(isinstance(v, (bool, int, float, str, type(None)))
-                             for v in system_options.values()))   # a given trip / static: not
+                             for k, v in system_options.items() if k != "static"))
         S, ga, ini = make_integrator(scenario, self.system, self.initial, h=grid.h,
                                      rho_inf=rho_inf, reuse_jacobian=self.reuse_jacobian,
                                      initial_friction=self.initial_friction, start=self.start,
@@ -198,13 +200,15 @@ class NumpyBackend(Backend):
                         remesh_acceleration=str(self.remesh_acceleration),
                         system_options=dict(self.system_options or {}), finished=False,
                         n_coordinates=int(S.n))
-        return ReferenceStepper(S, ga, _events(S.trip, grid.t_end), views=views,
-                                chart_following=self.chart_following,
-                                forced_chart=chart_schedule(self.chart_following),
-                                loop_following=bool(loop_following),
-                                remesh_acceleration=self.remesh_acceleration,
-                                recorder=recorder, base_info=base_info, settings=settings,
-                                t_end=grid.t_end, resumable=resumable)
+        stepper = ReferenceStepper(S, ga, _events(S.trip, grid.t_end), views=views,
+                                   chart_following=self.chart_following,
+                                   forced_chart=chart_schedule(self.chart_following),
+                                   loop_following=bool(loop_following),
+                                   remesh_acceleration=self.remesh_acceleration,
+                                   recorder=recorder, base_info=base_info, settings=settings,
+                                   t_end=grid.t_end, resumable=resumable)
+        stepper.static = getattr(ini, "static", None)   # a checkpoint keeps it
+        return stepper
 
 
 def simulate(scenario, t_end=None, backend=None, **run):

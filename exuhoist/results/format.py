@@ -11,8 +11,8 @@ import numpy as np
 
 from ..errors import SolutionFileError
 
-__all__ = ["FORMAT_VERSION", "versions", "write", "read_npz", "run_solution_file", "CHANNELS",
-           "REQUIRED"]
+__all__ = ["FORMAT_VERSION", "versions", "write", "read_npz", "read_member", "member_problem",
+           "run_solution_file", "CHANNELS", "REQUIRED", "MAX_DEFLATE_RATIO"]
 
 FORMAT_VERSION = 2
 """Version of the ``.npz`` layout written by ``save`` (1: before the version key)."""
@@ -76,19 +76,88 @@ REQUIRED = {"static": ("balance_rope/s", "balance_rope/r", "balance_rope/phi"),
                          "balance_rope/s", "balance_rope/r", "balance_rope/phi")}
 
 
+#: the most a deflated zip member expands (deflate's own limit is 1032:1), with room to spare
+MAX_DEFLATE_RATIO = 1100
+
+
+def _npy_header(f):
+    """(shape, dtype, header bytes) of the .npy stream f (numpy's header readers)."""
+    fmt = np.lib.format
+    version = fmt.read_magic(f)
+    if version == (1, 0):
+        shape, _, dtype = fmt.read_array_header_1_0(f)
+    elif version == (2, 0):
+        shape, _, dtype = fmt.read_array_header_2_0(f)
+    else:
+        raise ValueError(f"an .npy header of version {version}")
+    return shape, dtype, f.tell()
+
+
+def member_problem(path):
+    """Why the .npz archive ``path`` cannot hold what its headers claim (None: it can), found
+    before any array is allocated: the members' compressed sizes against the file's size,
+    each member's size against deflate's largest expansion of its compressed bytes, and each
+    array's header (shape x itemsize) against its member's size (zipfile's file_size). A
+    damaged file whose header claims 2^31 values is refused here instead of allocating 16 GiB."""
+    from ..files import input_file_problem
+    why = input_file_problem(path)
+    if why:                                      # a FIFO would block the read
+        return f"it {why}"
+    size = Path(path).stat().st_size
+    with zipfile.ZipFile(path) as zf:
+        infos = zf.infolist()
+        if sum(i.compress_size for i in infos) > size:
+            return f"its members claim more bytes than the file's {size}"
+        for info in infos:
+            name = info.filename
+            limit = (info.compress_size if info.compress_type == zipfile.ZIP_STORED
+                     else MAX_DEFLATE_RATIO * info.compress_size + 4096)
+            if info.file_size > limit:
+                return (f"member {name} claims {info.file_size} bytes from "
+                        f"{info.compress_size} stored")
+            if not name.endswith(".npy"):
+                continue
+            with zf.open(info) as f:
+                shape, dtype, head = _npy_header(f)
+            count = 1
+            for n in shape:
+                count *= int(n)
+            need = head + count * dtype.itemsize
+            if need != info.file_size:
+                return (f"the header of {name[:-4]} claims shape {tuple(shape)} of {dtype} "
+                        f"({need} bytes), its member holds {info.file_size}")
+    return None
+
+
 def read_npz(path) -> dict:
-    """All arrays of an .npz written by exuhoist; SolutionFileError when it cannot be read."""
+    """All arrays of an .npz written by exuhoist; SolutionFileError when it cannot be read
+    (also when its headers claim more than it holds: member_problem, checked before any
+    array is allocated)."""
     path = Path(path)
     if path.is_dir():
         raise SolutionFileError(f"{path} is a folder, not a solution file")
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such file")
+    from ..files import input_file_problem
+    why = input_file_problem(path)
+    if why:                                      # a FIFO would block the read
+        raise SolutionFileError(f"{path} {why}")
     try:
+        if zipfile.is_zipfile(path):
+            why = member_problem(path)
+            if why:
+                raise SolutionFileError(f"{path}: damaged: {why}")
+        else:
+            with open(path, "rb") as f:
+                if f.read(6) == b"\x93NUMPY":
+                    raise ValueError("a single .npy array, not an .npz archive")
         z = np.load(path, allow_pickle=False)
         if not hasattr(z, "files"):
             raise ValueError("a single .npy array, not an .npz archive")
         with z:
             return {k: z[k] for k in z.files}
+    except SolutionFileError:
+        raise
     except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
         if isinstance(exc, OSError) and exc.errno is not None:
             raise SolutionFileError(f"{path}: cannot read it ({exc.strerror})") from None
@@ -97,6 +166,17 @@ def read_npz(path) -> dict:
         why = str(exc).split(". ")[0].strip() or type(exc).__name__
         raise SolutionFileError(f"{path}: not a readable exuhoist file (truncated, or not written "
                                 f"by exuhoist: {why})") from None
+
+
+def read_member(path, name):
+    """One array of the .npz archive ``path`` (read alone, after ``member_problem``: a header
+    that claims more than the file holds raises ValueError before any allocation); KeyError
+    when the archive has no such member."""
+    why = member_problem(path)
+    if why:
+        raise ValueError(f"{path}: damaged: {why}")
+    with np.load(path, allow_pickle=False) as z:
+        return z[name]
 
 
 def run_solution_file(path) -> Path:

@@ -53,7 +53,8 @@ import numpy as np
 from ..errors import SolutionFileError
 from .format import CHANNELS, FORMAT_VERSION, REQUIRED, read_npz, versions, write
 
-__all__ = ["BalanceRopeState", "StaticSolution", "BalanceRopeHistory", "Solution", "load"]
+__all__ = ["BalanceRopeState", "StaticSolution", "BalanceRopeHistory", "Solution", "load",
+           "shape_problem"]
 
 @dataclass
 class BalanceRopeState:
@@ -222,6 +223,9 @@ def load(path):
     if missing or kind not in REQUIRED:
         raise SolutionFileError(f"{path}: not an exuhoist solution file (missing "
                                 f"{', '.join(missing) or 'a known kind'})")
+    why = shape_problem(d, kind)
+    if why:
+        raise SolutionFileError(f"{path}: damaged: {why}")
     try:
         scenario = Scenario.from_stored(tomllib.loads(str(d["scenario_toml"])))
     except (tomllib.TOMLDecodeError, ScenarioError) as exc:
@@ -265,3 +269,92 @@ def _load_format_data(d, scenario, path) -> dict:
     return out
 
 
+
+
+#: the shapes of a solution file's arrays (module docstring's table): "nt" outputs, "n" nodes
+#: of the rope, None any length; a key given twice may have either shape
+_DYNAMIC_SHAPES = (("t", ("nt",)), ("conveyance", ("nt", 2)), ("end_twist_rate", ("nt", 2)),
+                   ("rbrsd_slip", ("nt", 2)), ("rbrsd_torque", ("nt", 2)),
+                   ("hoisting_left", ("nt", None)), ("hoisting_right", ("nt", None)),
+                   ("sheave_tension", ("nt", 2)), ("conveyance_tension", ("nt", 2)),
+                   ("conveyance_acceleration", ("nt", 2)), ("attachment_force", ("nt", 2, 3)),
+                   ("rope_sheave_tension", ("nt", 2, None)),
+                   ("rope_conveyance_tension", ("nt", 2, None)),
+                   ("info/contact_count", ("nt",)), ("info/contact_overlap", ("nt",)),
+                   ("info/contact_force", ("nt",)))
+_ROPE_SHAPES = {"dynamic": (("r", ("nt", "n", 3)), ("phi", ("nt", "n")), ("s", ("n",)),
+                            ("s", ("nt", "n"))),
+                "static": (("r", ("n", 3)), ("phi", ("n",)), ("s", ("n",)), ("q", ("8n",)),
+                           ("axial_force", ("n",)), ("twisting_moment", ("n",)))}
+
+
+def _fits(shape, pattern, sizes) -> bool:
+    """Does ``shape`` match ``pattern`` with the sizes of ``sizes`` (names fixed on first use)?"""
+    if len(shape) != len(pattern):
+        return False
+    for dim, want in zip(shape, pattern):
+        if want is None:
+            continue
+        if isinstance(want, str):
+            if want == "8n":
+                if "n" in sizes and dim != 8 * sizes["n"]:
+                    return False
+                continue
+            if sizes.setdefault(want, dim) != dim:
+                return False
+        elif dim != want:
+            return False
+    return True
+
+
+def _rope_problem(d, prefix, kind, nt):
+    """Why the arrays under ``prefix`` (a balance rope's) do not fit one rope of nt outputs."""
+    sizes = {} if nt is None else {"nt": nt}
+    r = d.get(prefix + "r")
+    if r is not None and r.ndim >= 2:
+        sizes["n"] = r.shape[-2]
+    for name in dict.fromkeys(k for k, _ in _ROPE_SHAPES[kind]):
+        key = prefix + name
+        if key not in d:
+            continue
+        pats = [p for k, p in _ROPE_SHAPES[kind] if k == name]
+        if not any(_fits(d[key].shape, p, dict(sizes)) for p in pats):
+            return (f"{key} has shape {d[key].shape}, expected "
+                    + " or ".join(str(tuple(_named(p, sizes))) for p in pats))
+    return None
+
+
+def _named(pattern, sizes):
+    return [sizes.get(p, p) if isinstance(p, str) else ("any" if p is None else p)
+            for p in pattern]
+
+
+def shape_problem(d, kind):
+    """Why the arrays ``d`` of a solution file of ``kind`` do not fit together (None: they
+    do): the output times finite and increasing, every per-output channel one row per output
+    time, each balance rope's nodes consistent (r, phi, s; the static state's q 8 per node).
+    Only the keys of the module docstring's table are checked (others may follow)."""
+    nt = None
+    if kind == "dynamic":
+        t = d["t"]
+        if t.ndim != 1 or t.dtype.kind not in "fiu":
+            return f"t has shape {t.shape} ({t.dtype}), expected one time per output"
+        if not np.all(np.isfinite(t)):
+            return f"t holds {int(np.count_nonzero(~np.isfinite(t)))} times that are not finite"
+        if t.size > 1 and not np.all(np.diff(t) > 0):
+            return "the output times t do not increase"
+        nt = t.size
+        sizes = {"nt": nt}
+        for key, pattern in _DYNAMIC_SHAPES:
+            if key in d and not _fits(d[key].shape, pattern, dict(sizes)):
+                return (f"{key} has shape {d[key].shape}, expected "
+                        f"{tuple(_named(pattern, sizes))} ({nt} output times)")
+    prefixes = ["balance_rope/"] + sorted({k.rsplit("/", 1)[0] + "/" for k in d
+                                           if k.startswith("balance_ropes/")})
+    for prefix in prefixes:
+        why = _rope_problem(d, prefix, kind, nt)
+        if why:
+            return why
+    if kind == "dynamic" and any(k.startswith("static/") for k in d):
+        return _rope_problem(d, "static/", "static", None)
+    return None

@@ -97,13 +97,16 @@ class RunState:
     snapshot: dict | None = field(default=None, repr=False)
     records: object = field(default=None, repr=False)
     snapshot_meta: dict | None = field(default=None, repr=False)
+    extra_arrays: dict = field(default_factory=dict, repr=False)
 
     def take_snapshot(self, stepper):
-        """The backend's state arrays (``stepper.snapshot``) and the meta that describes
-        them, taken together: a checkpoint written later, even from an interrupt in the middle
-        of the next output's bookkeeping (its remesh records, say), pairs the two of one
-        output."""
+        """The backend's state arrays (``stepper.snapshot``, with ``extra_arrays``) and the
+        meta that describes them, taken together: a checkpoint written later, even from an
+        interrupt in the middle of the next output's bookkeeping (its remesh records, say),
+        pairs the two of one output."""
         snapshot = stepper.snapshot(self)
+        if snapshot is not None and self.extra_arrays:
+            snapshot = {**self.extra_arrays, **snapshot}
         self.snapshot, self.snapshot_meta = snapshot, self.to_meta()
 
     def checkpoint_meta(self) -> dict:
@@ -149,13 +152,16 @@ class RunState:
 # ------------------------------------------------------------------------------ checkpoint file
 def write_checkpoint(out_dir, snap, meta):
     """checkpoint.npz in out_dir: the backend's state arrays ``snap`` and a JSON string of the
-    run's bookkeeping ``meta`` (RunState.to_meta; written atomically, like the solution
-    files)."""
+    run's bookkeeping ``meta`` (RunState.to_meta) with the arrays' shapes and dtypes (a reader
+    refuses an array that does not have them: checkpoint_content.check_integrity); written
+    atomically, like the solution files."""
     import json
     from ..files import atomic_write
+    from .checkpoint_content import array_shapes
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     arrays = {k: np.asarray(v) for k, v in snap.items()}
+    meta = dict(meta, arrays=array_shapes(arrays))
     meta_json = np.array(json.dumps(meta, default=_json_default))
     atomic_write(out_dir / CHECKPOINT_NAME,
                  lambda f: np.savez_compressed(f, meta_json=meta_json, **arrays))
@@ -169,15 +175,19 @@ def _json_default(x):
     raise TypeError(f"not JSON serialisable: {type(x)}")
 
 
-def read_checkpoint(run_dir, arrays=(), meta_keys=()):
+def read_checkpoint(run_dir, arrays=(), meta_keys=(), same_size=()):
     """(snapshot dict, meta dict, partial Solution) of a run folder (an interrupted run:
     solution.partial.npz; a finished one: solution.npz); ``arrays`` / ``meta_keys``: the
-    snapshot arrays and meta entries the backend needs (their absence: a damaged checkpoint).
-    Raises FileNotFoundError / ValueError with the reason when the folder cannot be resumed."""
+    snapshot arrays and meta entries the backend needs (their absence: a damaged checkpoint);
+    ``same_size``: the state vectors, which must be finite and of the run's coordinate count
+    (checkpoint_content.check_integrity). The checkpoint must be the solution file's run
+    (checkpoint_content.check_identity). Raises FileNotFoundError / ValueError with the reason
+    when the folder cannot be resumed."""
     import json
     from ..errors import SolutionFileError
     from ..results.format import read_npz
     from ..results.solution import load
+    from .checkpoint_content import check_identity, check_integrity
     run_dir = Path(run_dir)
     path = run_dir / CHECKPOINT_NAME
     if not path.exists():
@@ -188,11 +198,15 @@ def read_checkpoint(run_dir, arrays=(), meta_keys=()):
         z = read_npz(path)
         snap = {k: z[k] for k in z if k != "meta_json"}
         meta = json.loads(str(z["meta_json"]))
-        snap["t"], snap["k_out"] = float(snap["t"]), int(snap["k_out"])
+        if not isinstance(meta, dict):
+            raise ValueError("its meta_json is not a table")
         missing = [k for k in arrays if k not in snap] + [k for k in meta_keys if k not in meta]
         if missing:
             raise KeyError(", ".join(missing))
-    except (SolutionFileError, KeyError, ValueError, TypeError) as exc:
+        check_integrity(snap, meta, same_size)
+        meta.pop("arrays", None)
+    except (SolutionFileError, KeyError, ValueError, TypeError, AttributeError,
+            RecursionError, ArithmeticError) as exc:
         why = f"missing {exc.args[0]}" if isinstance(exc, KeyError) else str(exc).replace(f"{path}: ", "")
         kept = [n for n in (PARTIAL_NAME, "solution.npz") if (run_dir / n).exists()]
         raise ValueError(f"{path} is damaged ({why}): this run cannot be resumed; start it "
@@ -206,6 +220,7 @@ def read_checkpoint(run_dir, arrays=(), meta_keys=()):
             # the partial file is written just before the checkpoint: after a kill between the
             # two it may already hold outputs past the checkpoint; they are recomputed
             if sol.t.size > k and abs(float(sol.t[k]) - snap["t"]) <= 1e-9 * max(1.0, snap["t"]):
+                check_identity(meta, sol.scenario, path, name)
                 return snap, meta, first_outputs(sol, k + 1)
     raise ValueError(f"{run_dir}: no solution file holds the outputs up to the checkpoint time "
                      f"t = {snap['t']:g} s (expected {PARTIAL_NAME} or solution.npz)")
@@ -216,16 +231,16 @@ def checkpoint_backend(run_dir):
     ``backend`` (a checkpoint without it is Exudyn's), else the stored solution's; None when
     neither can be read."""
     import json
+    from ..results.format import read_member
     run_dir = Path(run_dir)
     try:
-        with np.load(run_dir / CHECKPOINT_NAME, allow_pickle=False) as z:
-            return str(json.loads(str(z["meta_json"])).get("backend", "exudyn"))
+        return str(json.loads(str(read_member(run_dir / CHECKPOINT_NAME, "meta_json"))).get(
+            "backend", "exudyn"))
     except Exception:              # noqa: BLE001 - a damaged checkpoint: ask the solution files
         pass
     for name in (PARTIAL_NAME, "solution.npz"):
         try:
-            with np.load(run_dir / name, allow_pickle=False) as z:
-                return str(z["backend"])
+            return str(read_member(run_dir / name, "backend"))
         except Exception:          # noqa: BLE001
             continue
     return None
@@ -395,9 +410,11 @@ class Stepper:
     the freshly built system into a checkpoint's state (with the recorder's outputs so far);
     begin(state): start the integration at state.t; info(state): the backend's Solution info
     entries at the end (``steps`` among them); close(): release what the run holds, also after
-    a failure."""
+    a failure; static: the StaticSolution the run started from (its checkpoints keep it, so
+    that a resume builds from it; None: not known)."""
 
     label = "run"
+    static = None
     resumable = False
     recorder = None
     base_info: dict = {}
@@ -576,6 +593,7 @@ def drive(stepper, recorder, times, state, *, saves, progress, out_dir=None, bas
     finally:
         if stop is not None:
             stop.restore()
+        getattr(progress, "end_line", lambda: None)()     # a message after it: its own line
     account()
     state.snapshot_meta = None      # the run ended at its last snapshot: its meta is the state's
     return state

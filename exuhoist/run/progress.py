@@ -2,26 +2,32 @@
 
 - :class:`Progress`: one line on stderr with the simulated time, the wall time and the ETA,
   redrawn at most once per ``interval`` wall seconds (and always at the end).
-- :class:`SavePolicy`: when the partial solution (``solution.partial.npz``) and, for the
-  Exudyn backend, the checkpoint (``checkpoint.npz``) are written. The cadence is in
-  SIMULATED seconds: at the first output at or after every ``every`` simulated seconds
-  (default :data:`SAVE_EVERY` = 5 s; 0: at every output), so that where a run saves does not
-  depend on the machine's speed or load; ``wall_every`` wall seconds since the last save
-  (default None: off) add saves on a slow stretch.
+- :class:`SavePolicy`: when the partial solution (``solution.partial.npz``) and the
+  checkpoint (``checkpoint.npz``) are written: at the first output (so that a run killed
+  early keeps its static state and its start), then at the first output at or after every
+  ``every`` simulated seconds (default :data:`SAVE_EVERY` = 5 s; 0: at every output) and at
+  the first output after ``wall_every`` wall seconds without a save (default
+  :data:`SAVE_EVERY_WALL` = 300 s; None: off), whichever comes first. The simulated cadence
+  does not depend on the machine; the wall cadence bounds what a kill can cost on a slow
+  stretch. The next save time is computed, never counted up to, so a tiny ``every`` costs
+  nothing (the run refuses one below its step, run/trip_run.py).
 - :class:`SimulationError`: the integration stopped before t_end; its ``partial`` is the
   Solution up to the last output kept.
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 from ..errors import SimulationError
 
-__all__ = ["Progress", "SavePolicy", "SimulationError", "SAVE_EVERY", "PARTIAL_NAME",
-           "CHECKPOINT_NAME"]
+__all__ = ["Progress", "SavePolicy", "SimulationError", "SAVE_EVERY", "SAVE_EVERY_WALL",
+           "PARTIAL_NAME", "CHECKPOINT_NAME", "check_save_every"]
 
 #: default simulated seconds between partial saves / checkpoints
 SAVE_EVERY = 5.0
+#: default wall seconds without a save after which the next output saves
+SAVE_EVERY_WALL = 300.0
 #: file name of the partial solution in a run folder
 PARTIAL_NAME = "solution.partial.npz"
 #: file name of the checkpoint in a run folder (Exudyn backend)
@@ -39,6 +45,14 @@ class Progress:
         self.enabled, self.label = bool(enabled), str(label)
         self.t_start, self.interval = float(t_start), float(interval)
         self._last = None
+        self._open = False              # a line is drawn and not ended
+
+    def end_line(self):
+        """End a drawn line (the run stopped before t_end: what follows gets its own line)."""
+        if self._open:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+            self._open = False
 
     def __call__(self, t, t_end, wall, extra=""):
         """Report simulated time t of t_end after ``wall`` seconds since t_start."""
@@ -53,6 +67,7 @@ class Progress:
         eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
         sys.stderr.write(f"\r[{self.label}] t = {t:8.3f} / {t_end:g} s | wall {wall:8.1f} s | "
                          f"ETA {eta:8.1f} s {extra}")
+        self._open = frac < 1.0
         if frac >= 1.0:
             sys.stderr.write("\n")
         sys.stderr.flush()
@@ -62,12 +77,12 @@ class SavePolicy:
     """When a run writes its partial solution / checkpoint (see the module docstring).
 
     every: simulated seconds between saves (>= 0; 0: at every output); wall_every: wall
-    seconds since the last save that also make one due (None: off). ``due(t)`` at an output
-    time t says whether to save there, ``saved(t)`` books a save made at t. The state
-    (``next_save``) goes into a checkpoint, so that a resumed run saves where the
-    uninterrupted one would have."""
+    seconds since the last save that also make one due (None: off); first: the first output
+    saves too. ``due(t)`` at an output time t says whether to save there, ``saved(t)`` books a
+    save made at t. The state (``next_save``) goes into a checkpoint, so that a resumed run
+    saves where the uninterrupted one would have."""
 
-    def __init__(self, every=SAVE_EVERY, wall_every=None, next_save=None):
+    def __init__(self, every=SAVE_EVERY, wall_every=SAVE_EVERY_WALL, next_save=None, first=True):
         every = float(every)
         if not every >= 0.0:
             raise ValueError(f"save_every must be >= 0 simulated seconds, got {every!r}")
@@ -76,7 +91,9 @@ class SavePolicy:
                              f"{wall_every!r}")
         self.every = every
         self.wall_every = None if wall_every is None else float(wall_every)
-        self.next_save = every if next_save is None else float(next_save)
+        if next_save is None:
+            next_save = 0.0 if first else every
+        self.next_save = float(next_save)
         self._last_wall = time.perf_counter()
 
     def due(self, t) -> bool:
@@ -88,10 +105,22 @@ class SavePolicy:
 
     def saved(self, t):
         """A save was made at time t: the next one is due at the first multiple of ``every``
-        after t (or the next output when every = 0)."""
+        after t (or the next output when every = 0), computed in one step: an ``every`` far
+        below t's resolution saves at every output instead of counting up."""
         self._last_wall = time.perf_counter()
         tol = 1e-9 * max(1.0, abs(t))
-        while self.every > 0 and self.next_save <= t + tol:
-            self.next_save += self.every
+        if self.every <= 0 or self.next_save > t + tol:
+            return
+        q = (t + tol) / self.every
+        nxt = (math.floor(q) + 1) * self.every if math.isfinite(q) else t
+        self.next_save = nxt if nxt > t + tol else math.nextafter(t + tol, math.inf)
 
 
+def check_save_every(save_every, h, where="save_every"):
+    """Refuse (ValueError) a simulated save period that is neither 0 (every output) nor at
+    least one time step h: saves are made at outputs, so a shorter period only asks for a
+    save at every output in a slower way."""
+    v = float(save_every)
+    if v != 0.0 and not v >= float(h):
+        raise ValueError(f"{where} = {save_every!r} s: below the time step h = {float(h):g} s; "
+                         f"give 0 (a save at every output) or at least h")

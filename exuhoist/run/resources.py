@@ -18,8 +18,8 @@ from __future__ import annotations
 import math
 from ..errors import ResourceError
 
-__all__ = ["ResourceError", "run_memory", "output_bytes", "available_memory", "check_run",
-           "BASE_BYTES", "PER_ELEMENT_BYTES"]
+__all__ = ["ResourceError", "run_memory", "output_bytes", "checkpoint_bytes", "disk_bytes",
+           "available_memory", "check_run", "BASE_BYTES", "PER_ELEMENT_BYTES", "FIGURE_BYTES"]
 
 #: interpreter, NumPy/SciPy, Exudyn, numba kernels (measured 120 MB after the imports)
 BASE_BYTES = 200e6
@@ -42,6 +42,33 @@ def output_bytes(scenario, t_end=None, output_interval=None) -> int:
     dt = scenario.output.interval if output_interval is None else float(output_interval)
     n_out = math.ceil(t_end / dt) + 1
     return int(8 * n_out * (5 * n_nodes + 2 * n_rope + 8))
+
+
+def checkpoint_bytes(scenario) -> int:
+    """Bytes of a checkpoint (float64, uncompressed): per coordinate of the hoist its position,
+    velocity, acceleration and algorithmic acceleration; the split-mass bases (the rotary
+    mass's CSR data, 192 values per element, and the hoisting ropes' band); the static state
+    (15 values per node), the mesh and the moving mesh's gravity (11 per node); 64 kB of meta.
+    (The paper hoist's: 1.0 MB, 0.52 MB compressed.)"""
+    n_el, n_nodes, n_rope = _counts(scenario)
+    n_coord = 8 * n_nodes + 2 * n_rope + 2
+    return int(8 * (4 * n_coord + 192 * n_el + 2 * 5 * n_rope + 26 * n_nodes) + 64e3)
+
+
+#: bytes of one figure of a run (PNG; the paper run's are 80-220 kB)
+FIGURE_BYTES = 300e3
+
+
+def disk_bytes(scenario, t_end=None, output_interval=None) -> int:
+    """Bytes a run needs on its folder's disk at its peak: the outputs three times (the partial
+    solution, its temporary copy while it is replaced, and the final solution written before
+    the partial one goes; output_bytes, uncompressed), the checkpoint twice (it and its
+    temporary copy), the figures (FIGURE_BYTES for each of runfolder.RESULT_NAMES) and 1 MB
+    for the summary and the lock."""
+    from .runfolder import RESULT_NAMES
+    n_fig = sum(name.endswith(".png") for name in RESULT_NAMES)
+    return int(3 * output_bytes(scenario, t_end, output_interval)
+               + 2 * checkpoint_bytes(scenario) + FIGURE_BYTES * n_fig + 1e6)
 
 
 def run_memory(scenario, t_end=None, output_interval=None, dynamic=True) -> int:

@@ -28,10 +28,12 @@ __all__ = ["prepare", "claim", "stored_scenario", "RESULT_NAMES"]
 
 #: result files whose scenario decides the folder's owner (each stores ``scenario_toml``)
 OWNER_NAMES = ("solution.npz", "solution.partial.npz", "static.npz")
-#: everything a run or a static solve writes into its folder (removed by ``claim(force=True)``)
+#: everything a run or a static solve writes into its folder (removed by ``claim(force=True)``;
+#: the figures are those of results/plots.py plot_all and of the static solve)
 RESULT_NAMES = OWNER_NAMES + ("checkpoint.npz", "summary.json", "static_summary.json",
                               "fig2_static.png", "fig5.png", "fig6.png", "fig7.png", "fig8.png",
-                              "fig9.png", "fig10.png", "campbell.png", "clearance.png")
+                              "fig9.png", "fig10.png", "campbell.png", "clearance.png",
+                              "loads.png", "rope_set.png")
 
 
 # ------------------------------------------------------------------------------ checks
@@ -82,11 +84,10 @@ def stored_scenario(path):
     """The Scenario stored in a result file (``scenario_toml`` of an .npz), or raise
     ValueError with the reason (not readable, not an exuhoist result)."""
     import tomllib
-    import numpy as np
     from ..model.scenario import Scenario
+    from ..results.format import read_member
     try:
-        with np.load(Path(path), allow_pickle=False) as z:
-            text = str(z["scenario_toml"])
+        text = str(read_member(Path(path), "scenario_toml"))
     except KeyError:
         raise ValueError(f"{path}: not an exuhoist result file (no stored scenario)") from None
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:

@@ -4,7 +4,9 @@ Generalized-alpha carries algorithmic accelerations from one step to the next, a
 stick/slip iteration (MODEL.md s.5) judges a step by its velocity change. A step much shorter
 than h (a sliver left before an end time that is not a whole number of steps) gives both a
 spurious jump. So a run never makes one: its end time is moved up to the next whole step, with
-a :class:`TimeGridWarning` that says so, and an output interval must be a whole number of steps.
+a :class:`TimeGridWarning` that says so, and an output interval must be a whole number of steps
+(one longer than the run stores only its start and end: a warning says so too). At most
+MAX_STEPS (model/scenario/limits.py) steps are made.
 """
 from __future__ import annotations
 
@@ -62,11 +64,19 @@ def time_grid(t_end, h, output_interval, warn: bool = True) -> TimeGrid:
     more than round-off); t_end below h and an output interval that is not a whole number of
     steps are refused with ValueError.
     """
+    from ..model.scenario.limits import MAX_STEPS
     h = _positive_finite("h", h)
     t_req = _positive_finite("t_end", t_end)
     dt = _positive_finite("output interval", output_interval)
     if t_req < h * (1 - GRID_RTOL):
         raise ValueError(f"t_end = {t_req:g} s is shorter than one time step (h = {h:g} s)")
+    if not t_req / h <= MAX_STEPS:
+        raise ValueError(f"t_end = {t_req:g} s with h = {h:g} s: {t_req / h:.3g} time steps, at "
+                         f"most {MAX_STEPS:.3g} (at milliseconds per step, more than a day): "
+                         f"use a longer step or a shorter t_end")
+    if not dt / h <= MAX_STEPS:
+        raise ValueError(f"output interval {dt:g} s: {dt / h:.3g} time steps of h = {h:g} s, at "
+                         f"most {MAX_STEPS:.3g}")
     n_per = max(1, int(round(dt / h)))
     if abs(n_per * h - dt) > GRID_RTOL * dt:
         lo, hi = max(1, int(dt // h)) * h, (int(dt // h) + 1) * h
@@ -79,6 +89,10 @@ def time_grid(t_end, h, output_interval, warn: bool = True) -> TimeGrid:
     elif warn:
         warnings.warn(f"t_end = {t_req:.10g} s is not a whole number of time steps (h = {h:g} s): "
                       f"the run ends at t = {t_grid:.10g} s ({n} steps)", TimeGridWarning,
+                      stacklevel=3)
+    if warn and n_per * h > t_grid * (1 + GRID_RTOL):
+        warnings.warn(f"output interval {n_per * h:g} s is longer than the run (t_end = "
+                      f"{t_grid:g} s): only its start and its end are stored", TimeGridWarning,
                       stacklevel=3)
     return TimeGrid(t_end=t_grid, h=h, n_steps=n, output_interval=n_per * h,
                     steps_per_output=n_per, t_end_requested=t_req)

@@ -12,9 +12,13 @@ dataclass of its options; those both backends take (``loop_following``, ``remesh
 - ``read_checkpoint(run_dir)`` and ``from_meta(meta)`` for a resume.
 
 :meth:`Backend.simulate` owns the rest: the time grid and the output times
-(run/timegrid.py), the memory check (run/resources.py), the run folder (run/runfolder.py:
-checked, claimed, locked), the resume checks, the settings a checkpoint keeps, the output
-loop (run/driver.py ``drive``), the Solution's info and the final save.
+(run/timegrid.py), the save periods, the trip's profile (a trip table is read and checked),
+the memory and disk checks (run/resources.py), the run folder (run/runfolder.py: checked,
+claimed, locked), the settings a checkpoint keeps (with the scenario's identity and the static
+state, run/checkpoint_content.py), the output loop (run/driver.py ``drive``), the Solution's
+info and the final save. :meth:`Backend.resume` checks a checkpoint before any work: its
+identity, its integrity, the step, output interval and end time; and builds the hoist from the
+static state it holds, without a static solve.
 """
 from __future__ import annotations
 
@@ -26,8 +30,10 @@ from pathlib import Path
 from typing import ClassVar
 
 from ..errors import NotBuiltError
+from . import checkpoint_content
 from .driver import RunState, drive
-from .progress import CHECKPOINT_NAME, PARTIAL_NAME, SAVE_EVERY, Progress, SavePolicy
+from .progress import (CHECKPOINT_NAME, PARTIAL_NAME, SAVE_EVERY, SAVE_EVERY_WALL, Progress,
+                       SavePolicy, check_save_every)
 from .timegrid import time_grid
 
 __all__ = ["Backend", "check_resume"]
@@ -55,6 +61,9 @@ class Backend:
 
     #: the backend's name in run folders and messages ("exudyn" / "numpy")
     name: ClassVar[str] = ""
+    #: the options that shape the state a checkpoint holds (the built system and how its
+    #: discretisation adapts); a resume with other values is refused
+    state_options: ClassVar[tuple] = ("loop_following", "remesh_interval", "chart_following")
 
     def __post_init__(self):
         cf = self.chart_following
@@ -114,25 +123,28 @@ class Backend:
     # ------------------------------------------------------------------ the shared half
     def simulate(self, scenario, t_end=None, *, progress=True, out_dir=None, force=False,
                  h=None, rho_inf=None, output_interval=None, save_every=SAVE_EVERY,
-                 save_every_wall=None, static=None):
+                 save_every_wall=SAVE_EVERY_WALL, static=None):
         """Integrate the hoist from its static equilibrium at t = 0 to ``t_end``; see
         exuhoist.simulate for the parameters. Returns a Solution."""
         from ..files import run_lock
+        from ..model.trip import plan_profile
         from . import runfolder
-        from .resources import check_run, output_bytes
+        from .resources import check_run, disk_bytes
         if t_end is None:
             t_end = scenario.t_end
         self.check(scenario)
         sv = scenario.solver
         grid = time_grid(t_end, sv.h if h is None else h,
                          scenario.output.interval if output_interval is None else output_interval)
+        check_save_every(save_every, grid.h)
+        plan_profile(scenario.trip)         # a trip table read and checked before any work
         check_run(scenario, grid.t_end, grid.output_interval)
         run = dict(progress=progress, save_every=save_every, save_every_wall=save_every_wall,
                    rho_inf=rho_inf, static=static)
         if out_dir is None:
             return self._run(scenario, grid, **run)
-        runfolder.prepare(out_dir, need_bytes=2 * output_bytes(scenario, grid.t_end,
-                                                                grid.output_interval))
+        runfolder.prepare(out_dir, need_bytes=disk_bytes(scenario, grid.t_end,
+                                                          grid.output_interval))
         with run_lock(out_dir):
             runfolder.claim(out_dir, scenario, force=force)
             for name in (CHECKPOINT_NAME, PARTIAL_NAME):   # of an earlier run: this one
@@ -143,10 +155,12 @@ class Backend:
 
     @classmethod
     def resume(cls, run_dir, t_end=None, *, backend=None, progress=True, save_every=SAVE_EVERY,
-               save_every_wall=None, static=None):
+               save_every_wall=SAVE_EVERY_WALL, static=None):
         """Continue the interrupted run in ``run_dir`` (or extend a finished one) to ``t_end``
         (None: the run's), with the run's step and output interval, on ``backend`` (None: this
-        backend with the options the run stored); returns the whole Solution from t = 0."""
+        backend with the options the run stored); returns the whole Solution from t = 0.
+        Everything is checked before any work (the module docstring); the hoist is built from
+        the checkpoint's static state (``static``: the caller's instead)."""
         snap, meta, part = cls.read_checkpoint(run_dir)
         sc = part.scenario
         if sc.balance_rope.count > 1 or sc.balance_rope.ropes:
@@ -159,6 +173,7 @@ class Backend:
         if part.backend != cls.name:
             raise ValueError(f"{run_dir} holds a {part.backend!r} run; resume it with that "
                              f"backend")
+        given = backend
         if backend is None:
             if not meta.get("backend_options_complete", True):
                 raise ValueError(f"{run_dir}: the run's {cls.name} options could not all be "
@@ -168,9 +183,15 @@ class Backend:
         elif type(backend) is not cls:
             raise ValueError(f"{run_dir} holds a {cls.name!r} run; resume it with that backend "
                              f"(got {type(backend).__name__})")
+        if given is not None:
+            checkpoint_content.check_options(meta, given, Path(run_dir) / CHECKPOINT_NAME)
         state = RunState.from_meta(meta, snap, records=part)
         t_end = float(meta["t_end"] if t_end is None else t_end)
         grid = time_grid(t_end, meta["h"], meta["output_interval"])
+        check_save_every(save_every, grid.h)
+        check_resume(state, grid, grid.output_times())
+        if static is None:
+            static = checkpoint_content.static_from_checkpoint(snap, meta, sc)
         return backend._run(sc, grid, progress=progress, out_dir=Path(run_dir),
                             save_every=save_every, save_every_wall=save_every_wall,
                             rho_inf=meta.get("rho_inf"), static=static, state=state)
@@ -187,10 +208,11 @@ class Backend:
                            next_save=None if state is None else state.next_save)
         resumed = state is not None
         if resumed:
-            check_resume(state, grid, times)
             stepper.restore(state)
         else:
             state = RunState(next_check=remesh_dt)
+        static_used = getattr(stepper, "static", None)
+        state.extra_arrays = checkpoint_content.static_arrays(static_used)
         state.settings = dict(t_end=float(grid.t_end), h=float(grid.h),
                               output_interval=float(grid.output_interval),
                               loop_following=stepper.loop_following,
@@ -198,6 +220,8 @@ class Backend:
                               chart_following=self.chart_following,
                               backend_options=self.options(),
                               backend_options_complete=self.options_complete(),
+                              **checkpoint_content.identity(scenario, self),
+                              **checkpoint_content.static_meta(static_used),
                               **stepper.settings())
         stepper.begin(state)
         base_info = dict(stepper.base_info, wall_time_build=wall_start,

@@ -140,8 +140,8 @@ def test_paper_case_2s_via_api(tmp_path):
 
 
 def test_partial_save(tmp_path, paper_static, monkeypatch):
-    """out_dir gets the partial Solution every save_every simulated seconds (checked by
-    intercepting the last partial write)."""
+    """out_dir gets the partial Solution at the first output and then every save_every
+    simulated seconds (checked by intercepting the partial writes)."""
     from exuhoist.plugin import run
     from exuhoist.results.solution import Solution
     written = []
@@ -154,8 +154,8 @@ def test_partial_save(tmp_path, paper_static, monkeypatch):
     monkeypatch.setattr(Solution, "save", spy)
     sc = Scenario.paper().with_updates({"trip.travel": 0.0, "sheave.A0": 0.0})
     run.simulate(sc, 0.3, progress=False, out_dir=tmp_path, static=paper_static, save_every=0.1)
-    assert [w[0] for w in written] == [PARTIAL_NAME] * 2 + ["solution.npz"]
-    assert [round(w[1], 6) for w in written] == [0.1, 0.2, 0.3]
+    assert [w[0] for w in written] == [PARTIAL_NAME] * 3 + ["solution.npz"]
+    assert [round(w[1], 6) for w in written] == [0.05, 0.1, 0.2, 0.3]
     assert written[0][2]["partial"] is True
     assert not (tmp_path / PARTIAL_NAME).exists()
 

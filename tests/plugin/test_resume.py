@@ -48,31 +48,70 @@ def assert_same_run(sol, ref, rtol=1e-12):
         assert np.abs(a - b).max() <= rtol * np.abs(b).max(), name
 
 
-def test_moving_mesh_resume_continues_the_run(tmp_path, paper_static):
-    """The axially moving mesh: 0 -> T_END in one go versus 0 -> T_END/2,
-    then resume. The checkpoint holds the same integrator state as on the fixed mesh plus the
-    mesh motion, whose node coordinates s_i(t) = s_i^ref + w_i (c(t) - c_ref) are rebuilt from
-    it by another sum of the same terms: equal to the last bits, which the stiff rope (EA/T
-    about 2000) carries into the state as a round-off difference, not a different run
-    (measured 2.6e-10 of the twist-rate peak). Tolerance 1e-8 of every field's peak: a
-    restart with recomputed consistent accelerations instead differs by 6e-4."""
+@pytest.fixture(scope="module")
+def moving_one_go(paper_static):
+    """The paper case 0 -> T_END in one go on the axially moving mesh."""
+    from exuhoist.plugin.run import simulate
+    ref = simulate(Scenario.paper(), T_END, progress=False, static=paper_static,
+                   backend=ExudynBackend(moving_mesh=True))
+    assert ref.info["moving_mesh"] is True
+    return ref
+
+
+def test_moving_mesh_resume_continues_the_run(tmp_path, paper_static, moving_one_go):
+    """The axially moving mesh: 0 -> T_END in one go versus 0 -> T_END/2, then resume: the
+    same run bit for bit. The checkpoint holds the same integrator state as on the fixed mesh
+    plus the mesh motion as it is (its reference mesh's own element and part lengths: a mesh
+    rebuilt from the node coordinates differs in the last bits) and the whole-rope element's
+    gravity vector, which the element updates by the change of its transition elements' terms
+    at every new time (a running sum: rebuilt from the reference lengths it differs in the last
+    bits, which the stiff rope, EA/T about 2000, carried into the state as 2.6e-10 of the
+    twist-rate peak). A restart with recomputed consistent accelerations differs by 6e-4."""
     from exuhoist import resume
     from exuhoist.plugin.run import simulate
     sc = Scenario.paper()
-    ref = simulate(sc, T_END, progress=False, static=paper_static, backend=ExudynBackend(moving_mesh=True))
-    assert ref.info["moving_mesh"] is True
     simulate(sc, T_END / 2, progress=False, out_dir=tmp_path, static=paper_static, backend=ExudynBackend(moving_mesh=True))
     cont = resume(tmp_path, t_end=T_END, progress=False, static=paper_static)
     assert cont.info["moving_mesh"] is True
-    assert_same_run(cont, ref, rtol=1e-8)
-    assert cont.info["steps"] == ref.info["steps"] == 60
+    assert_same_run(cont, moving_one_go, rtol=0.0)
+    assert cont.info["steps"] == moving_one_go.info["steps"] == 60
+    assert cont.info["newton_iterations"] == moving_one_go.info["newton_iterations"]
+
+
+def test_moving_mesh_interrupted_mid_run_resumes_bit_for_bit(tmp_path, paper_static,
+                                                             moving_one_go, monkeypatch):
+    """Ctrl-C inside the output interval ending at 0.35 s of a moving-mesh run (its checkpoint
+    written there, mid-run: no adaptation left undone), resumed without a static state of the
+    caller and with the static solver disabled: the checkpoint's static state builds the
+    hoist, and the run is the run in one go bit for bit."""
+    import exuhoist.plugin.static as pstatic
+    from exuhoist import resume
+    from exuhoist.plugin.run import simulate
+    from exuhoist.plugin.stepper import ExudynStepper
+    advance = ExudynStepper.advance
+
+    def interrupted(self, t):
+        if t > 0.33:
+            raise KeyboardInterrupt("test")
+        return advance(self, t)
+    monkeypatch.setattr(ExudynStepper, "advance", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        simulate(Scenario.paper(), T_END, progress=False, out_dir=tmp_path, static=paper_static,
+                 backend=ExudynBackend(moving_mesh=True))
+    monkeypatch.undo()
+    def never(*a, **k):
+        raise AssertionError("a static solve on resume")
+    monkeypatch.setattr(pstatic, "solve_static", never)
+    cont = resume(tmp_path, progress=False)
+    assert cont.info["resumed_from"] == pytest.approx(0.3)
+    assert_same_run(cont, moving_one_go, rtol=0.0)
 
 
 def test_finished_run_extended_makes_the_adaptation_its_end_skipped(tmp_path, paper_static):
     """A run's last output makes no adaptation (no chart switch, re-split or remesh: nothing
     follows it). Extended, the run makes it first, as the longer run did at that output: a
     chart switch forced at 0.2 s, run 0 -> 0.4 s in one go, versus 0 -> 0.2 s finished and
-    extended to 0.4 s (the same run to the moving mesh's round-off, as above)."""
+    extended to 0.4 s: the same run, bit for bit (as above)."""
     from exuhoist import resume
     from exuhoist.plugin.run import simulate
     sc = Scenario.paper()
@@ -82,7 +121,7 @@ def test_finished_run_extended_makes_the_adaptation_its_end_skipped(tmp_path, pa
     assert ref.info["chart_switch_count"] == 1 and first.info["chart_switch_count"] == 0
     cont = resume(tmp_path, t_end=0.4, progress=False, static=paper_static)
     assert cont.info["chart_switch_count"] == 1
-    assert_same_run(cont, ref, rtol=1e-8)
+    assert_same_run(cont, ref, rtol=0.0)
 
 
 def test_resume_continues_the_same_run(tmp_path, paper_static, uninterrupted):
@@ -257,3 +296,30 @@ def test_cli_reports_a_failed_run(tmp_path, monkeypatch, capsys):
     summ = json.loads((out / "summary.json").read_text())
     assert summ["failed"] is True and summ["t_failed"] == 0.43
     assert (out / "fig5.png").stat().st_size > 10000
+
+
+def test_a_truncated_a_alg_is_refused_as_damaged_before_any_work(tmp_path, paper_static,
+                                                                  monkeypatch):
+    """An Exudyn checkpoint whose algorithmic accelerations lost values (or hold a NaN) is
+    refused as damaged before the hoist is built; it is never taken for a fresh start (which
+    resumed with exit 0 and a different run)."""
+    import json
+    from exuhoist import resume
+    from exuhoist.plugin.run import simulate
+    simulate(Scenario.paper(), 0.1, progress=False, out_dir=tmp_path, static=paper_static)
+    ck = tmp_path / "checkpoint.npz"
+    with np.load(ck) as z:
+        arrays = {k: z[k] for k in z.files if k != "meta_json"}
+        meta = str(z["meta_json"])
+
+    def never(*a, **k):
+        raise AssertionError("the hoist was built")
+    monkeypatch.setattr(ExudynBackend, "build", never)
+    for change, words in ((lambda a: a.update(a_alg=a["a_alg"][:-5]), "a_alg has shape"),
+                          (lambda a: a["a_alg"].__setitem__(3, np.nan), "a_alg holds 1")):
+        damaged = {k: v.copy() for k, v in arrays.items()}
+        change(damaged)
+        np.savez_compressed(ck, meta_json=np.array(meta), **damaged)
+        with pytest.raises(ValueError, match=f"checkpoint.npz is damaged .*{words}"):
+            resume(tmp_path, t_end=0.2, progress=False)
+    assert json.loads(meta)["n_coordinates"] == arrays["a_alg"].size

@@ -20,12 +20,42 @@ def _saves(policy, times):
 
 
 def test_saves_follow_simulated_time():
+    """The first output saves (a kill after it keeps the run's start), then the first output
+    at or after each multiple of ``every``."""
     t = np.arange(1, 41) * 0.05                      # outputs 0.05 .. 2.0 s
-    assert _saves(SavePolicy(0.3), t) == [0.3, 0.6, 0.9, 1.2, 1.5, 1.8]
+    assert _saves(SavePolicy(0.3), t) == [0.05, 0.3, 0.6, 0.9, 1.2, 1.5, 1.8]
+    assert _saves(SavePolicy(0.3, first=False), t) == [0.3, 0.6, 0.9, 1.2, 1.5, 1.8]
     # an interval longer than the saving period: one save per output, no backlog
     assert _saves(SavePolicy(0.1), np.arange(1, 6) * 0.25) == [0.25, 0.5, 0.75, 1.0, 1.25]
     assert _saves(SavePolicy(0.0), t[:3]) == [0.05, 0.1, 0.15]      # 0: every output
-    assert _saves(SavePolicy(5.0), t) == []
+    assert _saves(SavePolicy(5.0), t) == [0.05]
+
+
+def test_next_save_is_computed_not_counted_up():
+    """A period far below the resolution of t (1e-300 at t = 0.3, where adding it changes
+    nothing) or a billion periods to skip (1e-9 s at t = 1 s, a second of additions each) cost
+    one multiplication: the next save is the next multiple of the period after t, or the next
+    output."""
+    import time
+    for every, t in ((1e-300, 0.3), (1e-9, 1.0), (1e-8, 1e4), (5e-324, 1e5)):
+        p = SavePolicy(every, None, first=False)
+        wall = time.perf_counter()
+        p.saved(t)
+        assert time.perf_counter() - wall < 0.05, every
+        assert t < p.next_save <= t + max(2 * every, 1e-8 * t), (every, p.next_save)
+        assert p.due(t + 0.05) and not p.due(t)
+    p = SavePolicy(0.3, None, first=False)
+    p.saved(0.9000000000000001)                      # 18 * 0.05: on the multiple 3 * 0.3
+    assert p.next_save == pytest.approx(1.2)
+
+
+def test_a_save_period_below_the_step_is_refused():
+    from exuhoist.run.progress import check_save_every
+    check_save_every(0.0, 0.01)
+    check_save_every(0.01, 0.01)
+    for bad in (1e-300, 0.005, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="below the time step h = 0.01 s"):
+            check_save_every(bad, 0.01)
 
 
 def test_next_save_is_the_checkpoint_state():
@@ -41,7 +71,7 @@ def test_next_save_is_the_checkpoint_state():
 def test_wall_clock_adds_saves(monkeypatch):
     clock = [0.0]
     monkeypatch.setattr("exuhoist.run.progress.time.perf_counter", lambda: clock[0])
-    p = SavePolicy(10.0, wall_every=60.0)
+    p = SavePolicy(10.0, wall_every=60.0, first=False)
     clock[0] = 59.0
     assert not p.due(1.0)
     clock[0] = 61.0
@@ -73,8 +103,8 @@ def test_progress_line_is_throttled_and_ends(capsys, monkeypatch):
 
 
 def test_reference_saves_on_simulated_time(tmp_path, monkeypatch):
-    """The NumPy reference writes solution.partial.npz at the first outputs after 0.15 and
-    0.3 simulated s (output interval 0.05 s), then solution.npz."""
+    """The NumPy reference writes solution.partial.npz at the first output and the first
+    outputs after 0.15 and 0.3 simulated s (output interval 0.05 s), then solution.npz."""
     from exuhoist.reference.run import simulate
     from exuhoist.results.solution import Solution
     from cases import small
@@ -87,9 +117,9 @@ def test_reference_saves_on_simulated_time(tmp_path, monkeypatch):
 
     monkeypatch.setattr(Solution, "save", spy)
     simulate(small(), 0.4, progress=False, out_dir=tmp_path, save_every=0.15)
-    assert [w[0] for w in written] == ["solution.partial.npz"] * 2 + ["solution.npz"]
-    assert [w[1] for w in written] == [0.15, 0.3, 0.4]
-    assert written[0][2]["partial"] and written[0][2]["t_reached"] == pytest.approx(0.15)
+    assert [w[0] for w in written] == ["solution.partial.npz"] * 3 + ["solution.npz"]
+    assert [w[1] for w in written] == [0.05, 0.15, 0.3, 0.4]
+    assert written[1][2]["partial"] and written[1][2]["t_reached"] == pytest.approx(0.15)
     assert not (tmp_path / "solution.partial.npz").exists()
 
 

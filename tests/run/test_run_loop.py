@@ -103,12 +103,12 @@ def test_outputs_are_the_closed_form():
 
 
 def test_saves_happen_at_the_save_policy_times(tmp_path):
-    """save_every 0.25 s on 0.1 s outputs: at the first output at or after 0.25, 0.5, 0.75
-    (0.3, 0.5, 0.8), never at the last output; the partial file holds the outputs up to the
-    last save."""
+    """save_every 0.25 s on 0.1 s outputs: at the first output, then at the first output at or
+    after 0.25, 0.5, 0.75 (0.1; 0.3, 0.5, 0.8), never at the last output; the partial file
+    holds the outputs up to the last save."""
     st = Oscillator()
     run(st, out_dir=tmp_path, every=0.25)
-    assert st.checkpoints == pytest.approx([0.3, 0.5, 0.8])
+    assert st.checkpoints == pytest.approx([0.1, 0.3, 0.5, 0.8])
     part = load(tmp_path / PARTIAL_NAME)
     assert part.t[-1] == pytest.approx(0.8) and part.info["partial"] is True
     assert part.info["backend_key"] == 1

@@ -9,7 +9,8 @@ from dataclasses import fields
 
 from ...errors import ScenarioError
 from .coercion import _coerce
-from .limits import ATTACHMENT_OFFSET, MAX_BALANCE_ROPE_ELEMENTS, MIN_ELEMENT_LENGTH, UPPER_BOUNDS
+from .limits import (ATTACHMENT_OFFSET, LOWER_BOUNDS, MAX_BALANCE_ROPE_ELEMENTS, MAX_STEPS,
+                     MIN_ELEMENT_LENGTH, UPPER_BOUNDS)
 from .messages import _message, _short
 from .sections import SECTIONS, get_type_hints, iter_fields
 
@@ -67,14 +68,22 @@ def _check_types(sc) -> list[str]:
     return problems
 
 
+#: Unicode categories a name may not hold: control and format characters (a right-to-left
+#: override U+202E reverses the terminal line it is printed on), unpaired surrogates, line and
+#: paragraph separators
+_NAME_REFUSED = ("Cc", "Cf", "Cs", "Zl", "Zp")
+
+
 def _check_name(value) -> list[str]:
     """The scenario name is a one-line label (printed in messages, figure titles, run folders):
-    no control characters, line or paragraph separators or unpaired surrogates; 200 characters
-    at most."""
-    bad = [ch for ch in value if unicodedata.category(ch) in ("Cc", "Cs", "Zl", "Zp")]
+    no control or format characters, line or paragraph separators or unpaired surrogates; 200
+    characters at most."""
+    bad = [ch for ch in value if unicodedata.category(ch) in _NAME_REFUSED]
     if bad:
-        return [f"name = {_short(value)}: contains the control character {bad[0]!r} "
-                f"(U+{ord(bad[0]):04X}); a name is a one-line label"]
+        kind = "format" if unicodedata.category(bad[0]) == "Cf" else "control"
+        label = unicodedata.name(bad[0], "")
+        return [f"name = {_short(value)}: contains the {kind} character U+{ord(bad[0]):04X}"
+                + (f" ({label})" if label else "") + "; a name is a one-line label"]
     if len(value) > 200:
         return [f"name: {len(value)} characters; a name is a label of at most 200"]
     return []
@@ -110,10 +119,15 @@ def _check_field(path, value, f) -> list[str]:
         if md.get("min") is not None and not v >= md["min"]:
             out.append(f"{path} = {value!r}: must not be negative ({md['doc'] or path}, in {md['unit']})")
             break
+        unit = "" if md["unit"] == "-" else " " + md["unit"]
         if path in UPPER_BOUNDS and not v <= UPPER_BOUNDS[path][0]:
             top, why = UPPER_BOUNDS[path]
-            unit = "" if md["unit"] == "-" else " " + md["unit"]
             out.append(f"{path} = {_short(value)}: at most {top:g}{unit} ({why})")
+            break
+        if path in LOWER_BOUNDS and not v >= LOWER_BOUNDS[path][0]:
+            bottom, why = LOWER_BOUNDS[path]
+            out.append(f"{path} = {_short(value)}: unphysically small, at least {bottom:g}{unit} "
+                       f"({why})")
             break
     return out
 
@@ -125,8 +139,10 @@ def _check_consistency(sc) -> list[str]:
     if tr.travel > tr.l_left_0 - tr.l_min + 1e-9:
         out.append(f"trip.travel = {tr.travel!r}: longer than the left rope allows (l_left_0 - l_min "
                    f"= {tr.l_left_0 - tr.l_min:g} m): the conveyance would hit the sheave")
+    out += _check_steps(sc.solver, sc.solver.t_end)
     n_per = sc.output.interval / sc.solver.h
-    if abs(n_per - round(n_per)) > 1e-9 * max(1.0, n_per) or round(n_per) < 1:
+    if not math.isfinite(n_per) or abs(n_per - round(n_per)) > 1e-9 * max(1.0, n_per) \
+            or round(n_per) < 1:
         out.append(f"output.interval = {sc.output.interval!r}: not a whole number of time steps "
                    f"(solver.h = {sc.solver.h!r} s); outputs lie on steps")
     if sc.solver.rho_inf > 1.0:
@@ -248,10 +264,27 @@ def _check_mesh_size(sc) -> list[str]:
     return []
 
 
+def _check_steps(sv, t_end) -> list[str]:
+    """At most MAX_STEPS time steps of h to t_end [s] ("trip": not known here)."""
+    if t_end == "trip":
+        return []
+    steps = float(t_end) / sv.h
+    if not steps <= MAX_STEPS:
+        return [f"solver.h = {sv.h!r}: {steps:.3g} time steps to t = {float(t_end):g} s, at most "
+                f"{MAX_STEPS:.3g} (at milliseconds per step, more than a day of computation): "
+                f"use a longer solver.h or a shorter solver.t_end"]
+    return []
+
+
 def _check_trip_profile(sc) -> list[str]:
-    """Trip rules that need the planned profile (exuhoist/model/trip.py check_trip)."""
-    from ..trip import check_trip
-    return check_trip(sc.trip)
+    """Trip rules that need the planned profile (exuhoist/model/trip.py check_trip), and the
+    step count of a run over the whole trip (solver.t_end = "trip"; a table's is checked when
+    the table is read)."""
+    from ..trip import check_trip, trip_duration
+    out = check_trip(sc.trip)
+    if not out and sc.solver.t_end == "trip" and sc.trip.profile != "table":
+        out = _check_steps(sc.solver, trip_duration(sc.trip))
+    return out
 
 
 def _check_rope_set(sc) -> list[str]:

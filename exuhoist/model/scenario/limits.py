@@ -1,5 +1,6 @@
 """The limits of a scenario's values, each with its reason (the reason is part of the message
-of a value beyond it): upper bounds of single fields and the mesh, cross-field margins."""
+of a value beyond it): upper and lower bounds of single fields, the mesh, the step count and
+the trip's duration, cross-field margins."""
 
 _STEEL_EA = "the axial stiffness of a solid steel bar of 4.8 m^2 (E = 2.1e11 Pa); the paper's ropes: 1.1e8 N"
 _STEEL_RHO = "a solid steel bar of 1.3 m^2; the paper's ropes: 6.42 kg/m"
@@ -50,6 +51,23 @@ UPPER_BOUNDS = {
                                  "(0.3-1.5 s on the paper mesh): 1000 are up to 25 min"),
     "output.interval": (1000.0, "longer than six whole trips"),
 }
+
+#: Lower bounds of single fields, inclusive, where "positive" is not enough: below them the
+#: value is unphysical or the run's arithmetic breaks down; the reason is part of the message.
+LOWER_BOUNDS = {
+    "solver.h": (1e-6, "a million steps per simulated second; the rope motion of interest "
+                 "(0.38-1.5 Hz) is resolved by steps of milliseconds"),
+    "trip.a_max": (1e-3, "1 mm/s^2: 17 minutes to reach 1 m/s; hoists accelerate at 0.5-1.2 "
+                   "m/s^2"),
+    "trip.jerk": (1e-3, "1 mm/s^3: 17 minutes to reach 1 m/s^2; hoists ramp at 0.3-2 m/s^3"),
+    "balance_rope.EI": (1e-3, "the bending stiffness of a single 1 mm steel wire is 0.01 N m^2; "
+                        "a rope bends no more easily than its wires (the paper's: 52 N m^2)"),
+}
+
+#: most time steps of a run (t_end / h): at milliseconds of wall time per step, more than a day
+MAX_STEPS = 100_000_000
+#: longest trip [s] (the planned profile's duration): a trip of a 3 km shaft takes minutes
+MAX_TRIP_DURATION = 1e6
 
 #: shortest balance-rope element: the ANCF cable is a slender-beam model, and an element of
 #: 1 mm is a fortieth of the paper rope's 40 mm diameter

@@ -6,8 +6,12 @@ import tomllib
 from pathlib import Path
 
 from ...errors import ScenarioError
+from ...files import input_file_problem
 from .messages import _short
 from .sections import SECTIONS
+
+#: largest scenario file read [bytes] (a scenario is a few kB of TOML)
+MAX_SCENARIO_BYTES = 10_000_000
 
 
 def _read_toml(path) -> dict:
@@ -23,6 +27,9 @@ def _read_toml(path) -> dict:
         raise ScenarioError(f"scenario {str(path)!r} is a folder, not a TOML file")
     if not exists:
         raise ScenarioError(f"scenario file {str(path)!r} does not exist")
+    why = input_file_problem(path, MAX_SCENARIO_BYTES)
+    if why:                                   # a FIFO would block the read, a device not end
+        raise ScenarioError(f"scenario file {str(path)!r} {why}")
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -61,8 +68,10 @@ def _construction_path(c: str, base: Path) -> str:
     and other paths are left as they are)."""
     from ..ropes import _catalogue_tables
     p = Path(c).expanduser()
-    if c in _catalogue_tables() or p.is_absolute() or not (base / p).is_file():
-        return c
+    target = base / p
+    if not c or c in _catalogue_tables() or p.is_absolute() or not target.exists() \
+            or target.is_dir():
+        return c                     # (a FIFO or device is made absolute: refused by name)
     return str((base / p).resolve())
 
 
