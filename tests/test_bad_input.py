@@ -632,9 +632,11 @@ def test_notes_for_an_output_interval_longer_than_the_run_and_a_late_stop(tmp_pa
     """output.interval = 1000 s on a 0.2 s run stores its start and end only, and says so; an
     emergency stop after the trip's end does nothing, and info and run say so (one note line
     each, the run goes on)."""
-    p, _ = _small_run_file(tmp_path, **{"output.interval": 1000.0,
-                                         "trip.emergency_stop": {"time": 900.0,
-                                                                 "deceleration": 1.0}})
+    from exuhoist.errors import ScenarioNote
+    with pytest.warns(ScenarioNote):
+        p, _ = _small_run_file(tmp_path, **{"output.interval": 1000.0,
+                                             "trip.emergency_stop": {"time": 900.0,
+                                                                     "deceleration": 1.0}})
     assert main(["info", str(p)]) == 0
     out = capsys.readouterr()
     assert "note: trip.emergency_stop.time = 900 s is at or after the end" in out.err
@@ -643,7 +645,8 @@ def test_notes_for_an_output_interval_longer_than_the_run_and_a_late_stop(tmp_pa
     err = capsys.readouterr().err
     assert "note: output interval 1000 s is longer than the run (t_end = 0.2 s)" in err, err
     assert err.count("note: trip.emergency_stop") == 1
-    assert load(tmp_path / "run" / "solution.npz").t.size == 2
+    with pytest.warns(ScenarioNote):                     # its stored scenario says so too
+        assert load(tmp_path / "run" / "solution.npz").t.size == 2
 
 
 def _bomb(good, target, key="t.npy", shape=(2 ** 31,)):

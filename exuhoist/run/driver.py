@@ -192,8 +192,8 @@ def read_checkpoint(run_dir, arrays=(), meta_keys=(), same_size=()):
     path = run_dir / CHECKPOINT_NAME
     if not path.exists():
         raise FileNotFoundError(f"{path} not found: {run_dir} holds no resumable run (a run "
-                                f"writes its checkpoint every save_every simulated seconds, 5 by "
-                                f"default)")
+                                f"writes its checkpoint at its first output, then every "
+                                f"save_every simulated seconds, 5 by default)")
     try:
         z = read_npz(path)
         snap = {k: z[k] for k in z if k != "meta_json"}
@@ -579,7 +579,8 @@ def drive(stepper, recorder, times, state, *, saves, progress, out_dir=None, bas
         if out_dir is not None:
             save_partial(interrupted=True)
             if stepper.resumable:
-                sys.stderr.write(f"\n[{stepper.label}] interrupted at t = {state.t:g} s: kept "
+                getattr(progress, "end_line", lambda: None)()
+                sys.stderr.write(f"[{stepper.label}] interrupted at t = {state.t:g} s: kept "
                                  f"in {out_dir} (continue with: exuhoist run --resume "
                                  f"{out_dir})\n")
         raise
