@@ -731,7 +731,7 @@ def test_the_disk_estimate_covers_what_a_run_writes(tmp_path, capsys):
     figures) is at least what the run folder holds at its end (the former estimate, twice the
     outputs, asked for 380 kB where a run wrote 1.8 MB); every figure the run writes is one of
     runfolder.RESULT_NAMES, so --force removes it."""
-    from exuhoist.results.plots import FIGURES, SET_FIGURES
+    from exuhoist.results.plots import FIGURES, SECTION_FIGURES, SET_FIGURES
     from exuhoist.run.resources import disk_bytes, output_bytes
     from exuhoist.run.runfolder import RESULT_NAMES
     p, sc = _small_run_file(tmp_path)
@@ -741,5 +741,5 @@ def test_the_disk_estimate_covers_what_a_run_writes(tmp_path, capsys):
     written = {f.name: f.stat().st_size for f in out.iterdir()}
     assert sum(written.values()) <= disk_bytes(sc, 0.5, sc.output.interval), written
     assert sum(written.values()) > 2 * output_bytes(sc, 0.5, sc.output.interval)
-    assert {f"{n}.png" for n in FIGURES + SET_FIGURES} <= set(RESULT_NAMES)
+    assert {f"{n}.png" for n in FIGURES + SET_FIGURES + SECTION_FIGURES} <= set(RESULT_NAMES)
     assert set(written) <= set(RESULT_NAMES), set(written) - set(RESULT_NAMES)

@@ -282,7 +282,7 @@ def solve_static(scenario, load_steps=None, coupling_steps=(0.25, 0.5, 0.75, 1.0
     mesh = balance_rope_mesh(scenario)
     sys_ = static_system(scenario, mesh, newton_rtol, newton_atol, verbose=verbose)
     sys_.items.coupling.nan_on_singular = True
-    X, gauge_torque = _solve_free(sys_, load_steps, coupling_steps)
+    X, gauge_torque = _solve_free(sys_, scenario, mesh, load_steps, coupling_steps)
     twist_free = X[-1, 3] - X[0, 3]
     state, torques = _solve_end_torques(sys_, scenario, twist_free, torque_steps)
     X = sys_.coordinates()
@@ -308,7 +308,7 @@ def _end_phi_rows(sys_):
     return perm[3], perm[8 * (nn - 1) + 3]
 
 
-def _solve_free(sys_, load_steps, coupling_steps):
+def _solve_free(sys_, scenario, mesh, load_steps, coupling_steps):
     """Stages 1-3 of the free rope (module docstring): gravity on the stress-free U with the
     coupling off, the reference strain released, the coupling Q_bc switched on by
     continuation (homotopy factor 0 -> 1). Returns the coordinates X (n, 8) and the torque

@@ -23,6 +23,7 @@ import zipfile
 from pathlib import Path
 
 from ..errors import RunFolderError
+from ..results.plots import FIGURES, SECTION_FIGURES, SET_FIGURES
 
 __all__ = ["prepare", "claim", "stored_scenario", "RESULT_NAMES"]
 
@@ -31,9 +32,8 @@ OWNER_NAMES = ("solution.npz", "solution.partial.npz", "static.npz")
 #: everything a run or a static solve writes into its folder (removed by ``claim(force=True)``;
 #: the figures are those of results/plots.py plot_all and of the static solve)
 RESULT_NAMES = OWNER_NAMES + ("checkpoint.npz", "summary.json", "static_summary.json",
-                              "fig2_static.png", "fig5.png", "fig6.png", "fig7.png", "fig8.png",
-                              "fig9.png", "fig10.png", "campbell.png", "clearance.png",
-                              "loads.png", "rope_set.png")
+                              "fig2_static.png", "solution.nc", "channels.csv") + tuple(
+    f"{name}.png" for name in FIGURES + SET_FIGURES + SECTION_FIGURES)
 
 
 # ------------------------------------------------------------------------------ checks
