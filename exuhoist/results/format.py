@@ -3,6 +3,7 @@
 records. Knows the Solution only by its attributes."""
 from __future__ import annotations
 
+import struct
 import zipfile
 import zlib
 from pathlib import Path
@@ -13,7 +14,7 @@ from ..errors import SolutionFileError
 
 __all__ = ["FORMAT_VERSION", "ROPE_FIELDS", "versions", "write", "entries", "read_npz",
            "read_member", "member_problem", "run_solution_file", "CHANNELS", "REQUIRED",
-           "MAX_DEFLATE_RATIO"]
+           "MAX_DEFLATE_RATIO", "READ_ERRORS"]
 
 FORMAT_VERSION = 3
 """Version of the ``.npz`` layout written by ``save`` (1: before the version key; 3: the
@@ -92,17 +93,30 @@ REQUIRED = {"static": ("balance_rope/s", "balance_rope/r", "balance_rope/phi"),
 #: the most a deflated zip member expands (deflate's own limit is 1032:1), with room to spare
 MAX_DEFLATE_RATIO = 1100
 
+#: what reading a damaged archive can raise (zipfile: BadZipFile, NotImplementedError for an
+#: unknown zip version or method, RuntimeError for an encrypted member; zlib and struct on
+#: garbled bytes; UnicodeDecodeError on a garbled member name)
+READ_ERRORS = (OSError, ValueError, EOFError, KeyError, IndexError, zipfile.BadZipFile,
+               zlib.error, NotImplementedError, RuntimeError, struct.error, OverflowError,
+               UnicodeDecodeError)
+
 
 def _npy_header(f):
-    """(shape, dtype, header bytes) of the .npy stream f (numpy's header readers)."""
+    """(shape, dtype, header bytes) of the .npy stream f (numpy's header readers); ValueError
+    for any header they cannot read (a mangled header's literal raises SyntaxError or a
+    tokenizer error inside numpy)."""
+    import tokenize
     fmt = np.lib.format
-    version = fmt.read_magic(f)
-    if version == (1, 0):
-        shape, _, dtype = fmt.read_array_header_1_0(f)
-    elif version == (2, 0):
-        shape, _, dtype = fmt.read_array_header_2_0(f)
-    else:
-        raise ValueError(f"an .npy header of version {version}")
+    try:
+        version = fmt.read_magic(f)
+        if version == (1, 0):
+            shape, _, dtype = fmt.read_array_header_1_0(f)
+        elif version == (2, 0):
+            shape, _, dtype = fmt.read_array_header_2_0(f)
+        else:
+            raise ValueError(f"an .npy header of version {version}")
+    except (SyntaxError, tokenize.TokenError, TypeError, OverflowError, MemoryError) as exc:
+        raise ValueError(f"an unreadable .npy header ({type(exc).__name__})") from None
     return shape, dtype, f.tell()
 
 
@@ -171,7 +185,7 @@ def read_npz(path) -> dict:
             return {k: z[k] for k in z.files}
     except SolutionFileError:
         raise
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+    except READ_ERRORS as exc:
         if isinstance(exc, OSError) and exc.errno is not None:
             raise SolutionFileError(f"{path}: cannot read it ({exc.strerror})") from None
         if path.stat().st_size == 0:

@@ -13,7 +13,7 @@ import zipfile
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from exuhoist import Scenario
 from exuhoist.errors import SolutionFileError
@@ -163,6 +163,9 @@ def damage(draw, data: bytes):
         parts.pop(key)
     elif kind == "shape":
         shape = draw(st.lists(st.integers(0, 7), min_size=0, max_size=3))
+        # another shape: zeros of the member's own shape make a well-formed file of other
+        # values, which no reader can tell from a real one
+        assume(tuple(shape) != np.load(io.BytesIO(parts[key])).shape)
         parts[key] = npy(np.zeros(shape))
     elif kind == "header":
         shape = draw(st.lists(st.integers(0, 2 ** 40), min_size=1, max_size=3))
