@@ -216,7 +216,7 @@ def _kernel_env() -> dict:
     """The kernel's environment: this one, with the source checkout that holds the running
     exuhoist (if it runs from one) first on PYTHONPATH, so the kernel imports the same code."""
     env = dict(os.environ)
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]
     if (root / "pyproject.toml").is_file() and (root / "exuhoist" / "__init__.py").is_file():
         paths = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
         env["PYTHONPATH"] = os.pathsep.join([str(root)] + paths)

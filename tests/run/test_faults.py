@@ -30,6 +30,10 @@ COARSE = """name = "coarse"
 [mesh]
 element_lengths = [6.4, 3.2, 3.2, 3.2, 0.8, 3.2, 3.2, 3.2, 6.4]
 """
+FINE = """name = "fine"
+[mesh]
+element_lengths = [3.2, 1.6, 1.6, 1.6, 0.4, 1.6, 1.6, 1.6, 3.2]
+"""
 ENV = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
 
 
@@ -102,13 +106,18 @@ def test_ctrl_c_during_the_static_solve(tmp_path, coarse):
     the first static solve is where they compile."""
     from exuhoist.api import solve_static
     from exuhoist.model.scenario import Scenario
-    solve_static(Scenario.from_toml(coarse), backend="exudyn")
+    fine = tmp_path / "fine.toml"                # a static solve of seconds, not one
+    fine.write_text(FINE)
+    solve_static(Scenario.from_toml(fine), backend="exudyn")
     out = tmp_path / "run"
-    cli = Cli("run", coarse, "--t-end", "0.3", "--out", out, cwd=tmp_path)
+    cli = Cli("run", fine, "--t-end", "0.3", "--out", out, cwd=tmp_path)
     cli.wait_for("static equilibrium, then")
-    time.sleep(1.5)                              # the static solve takes several seconds
-    assert cli.p.poll() is None, cli.text
+    time.sleep(0.3)
+    before = cli.text
+    assert cli.p.poll() is None, before
     cli.p.send_signal(signal.SIGINT)
+    assert not re.search(r"t =\s+[0-9.]+ /", before), ("the static solve ended before the "
+                                                        "signal", before)
     assert cli.finish() == 130, cli.text
     assert "interrupted" in cli.text and "Traceback" not in cli.text, cli.text
     left = [n for n in ("solution.npz", "solution.partial.npz", "checkpoint.npz", LOCK_NAME)
