@@ -10,24 +10,43 @@ distance d = |A - B|, normal n = (A - B)/d, gap g = d - D (D the rope diameter: 
 closer than D overlap). Pairs count when their closest points lie more than ``min_arc`` apart
 along the rope (default 1 m: neighbours never touch, a fold of the loop onto itself does; on
 the paper trip the loop folds so that points 3-8 m apart along the rope meet).
-Force on the rope at A (and -F n at B), Kelvin-Voigt and never pulling:
-    F = max(0, k (D - d) - c g_dot),  g_dot = n . (A_dot - B_dot),
-distributed to the four nodes' positions with the chord weights (1-u, u, -(1-w), -w) (the
-chord point's virtual work; the slopes get nothing). Jacobian of the applied nodal forces
-f_i = c_i F n with the closest-point parameters held (standard for segment contact):
-    d f_i / d x_j = c_i c_j [-k n n^T - c n ((I - n n^T) g_rel / d)^T + (F/d)(I - n n^T)],
-    d f_i / d x_dot_j = -c c_i c_j n n^T      (g_rel = A_dot - B_dot; the c terms where F > 0). Defaults: D = 40 mm (the section behind the J_m
-default), k = 1e6 N/m per contact pair (5 mm overlap under 5 kN), c = 5e3 N s/m (about twice
-critical for the 1.3 kg of a 0.2 m loop element: a contact that does not bounce).
+Force on the rope at A (and -F n at B), Kelvin-Voigt and never pulling, with the overlap
+delta = D - d and the smoothing length e (``smoothing``):
+    F = max(0, f_e(delta) - c s(delta) g_dot),  g_dot = n . (A_dot - B_dot),
+    f_e = k delta^2 / (2 e),  s = delta / e      for delta < e,
+    f_e = k (delta - e / 2),  s = 1              for delta >= e,
+(e = 0: f_e = k delta, s = 1, the plain penalty law). The smoothed law is C1 in delta at first
+touch (f_e and its slope k delta / e start from zero) and its damping force starts from zero
+too, so a pair that touches inside a Newton iteration does not switch the stiffness k and
+the damping force c g_dot of sides meeting with speed on and off between iterates (an
+active-set two-cycle of the plain law); beyond e it is the plain law shifted by k e / 2. The force is distributed to the four
+nodes' positions with the chord weights (1-u, u, -(1-w), -w) (the chord point's virtual
+work; the slopes get nothing). Jacobian of the applied nodal forces f_i = c_i F n with the
+closest-point parameters held (standard for segment contact), k_d = d f_e / d delta:
+    d f_i / d x_j = c_i c_j [-(k_d - c g_dot s') n n^T - c s n ((I - n n^T) g_rel / d)^T
+                             + (F/d)(I - n n^T)],
+    d f_i / d x_dot_j = -c s c_i c_j n n^T
+(g_rel = A_dot - B_dot, s' = d s / d delta; the c terms where F > 0). Defaults: D = 40 mm
+(the section behind the J_m default), k = 1e6 N/m per contact pair (5 mm overlap under 5 kN),
+c = 5e3 N s/m (about twice critical for the 1.3 kg of a 0.2 m loop element: a contact that
+does not bounce); e = 0 here, 2 mm in a scenario (``[contact] smoothing``: below the 5 mm
+working overlap).
 Several ropes (a set of balance ropes side by side, exuhoist/model/rope_set.py): one contact over
 the nodes of all ropes, concatenated rope after rope (``starts``: the first node of each rope).
 Pairs within one rope follow the rule above; pairs of segments of different ropes count
 whatever their arc lengths, with the same force law (the ropes' arc coordinates are kept apart
 by more than min_arc, and no segment joins the last node of one rope to the first of the next).
-The broad phase (candidate pairs) is refreshed when a node has moved more than a quarter of
-``margin`` since the last one; its candidates come from a uniform grid over the segments'
-bounding boxes (near_segment_pairs), over the whole rope by default (``height``: only the
-segments within that height of the lowest node)."""
+The broad phase (candidate pairs: closer than D + ``margin``) comes from a uniform grid over
+the segments' bounding boxes (near_segment_pairs), over the whole rope by default
+(``height``: only the segments within that height of the lowest node). It also keeps for each
+segment k its exit bound G_k: the smallest gap beyond D to a segment that may touch it but is
+not a candidate, searched within ``reach`` (G_k >= margin, and = reach with none nearer). A
+pair that is no candidate can touch only after its distance has shrunk by G_k, which needs
+u_k + u_max >= G_k (u_k the largest displacement of segment k's nodes since the broad phase,
+u_max the largest of all nodes: a distance shrinks by at most the two points' displacements,
+and a chord point moves by at most its nodes' largest displacement), so the broad phase is
+rebuilt only then: on the paper trip the branches' nodes flow a few cm per step far from
+everything else, and their bound is the reach, not the margin."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -116,20 +135,62 @@ class ContactParameters:
     """Rope-rope contact parameters (module docstring): diameter D [m], stiffness k [N/m],
     damping c [N s/m], min_arc [m] along the rope, margin [m] of the broad phase, height [m]
     of the searched region above the lowest node (default inf: the whole rope; the broad
-    phase is a grid, near_segment_pairs, so its cost does not grow with the square of it)."""
+    phase is a grid, near_segment_pairs, so its cost does not grow with the square of it),
+    smoothing e [m]: the overlap over which the force law is smoothed (default 0: the plain
+    penalty law; the scenario's ``[contact] smoothing`` is 2 mm), reach [m]: the search
+    distance of the broad phase's exit bound (module docstring; at least the margin)."""
     diameter: float = 0.04
     stiffness: float = 1.0e6
     damping: float = 5.0e3
     min_arc: float = 1.0
     margin: float = 0.5
     height: float = np.inf
+    smoothing: float = 0.0
+    reach: float = 2.0
 
     def __post_init__(self):
         for name in ("diameter", "stiffness", "min_arc", "margin", "height"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"contact {name} must be positive, got {getattr(self, name)!r}")
-        if not self.damping >= 0:
-            raise ValueError(f"contact damping must be >= 0, got {self.damping!r}")
+        if not self.reach >= self.margin:
+            raise ValueError(f"contact reach must be at least the margin ({self.margin!r} m), "
+                             f"got {self.reach!r}")
+        for name in ("damping", "smoothing"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"contact {name} must be >= 0, got {getattr(self, name)!r}")
+        if not self.smoothing < self.diameter:
+            raise ValueError(f"contact smoothing must be below the diameter "
+                             f"({self.diameter!r} m), got {self.smoothing!r}")
+
+    @classmethod
+    def of_scenario(cls, contact):
+        """The parameters of a scenario's ``[contact]`` section (model/scenario.py Contact).
+
+        Parameters
+        ----------
+        contact : Contact
+            The section (diameter, stiffness, damping, min_arc, smoothing).
+
+        Returns
+        -------
+        ContactParameters
+            Those values, the broad-phase settings at their defaults.
+        """
+        return cls(diameter=contact.diameter, stiffness=contact.stiffness,
+                   damping=contact.damping, min_arc=contact.min_arc,
+                   smoothing=contact.smoothing)
+
+    def elastic(self, delta):
+        """(f_e, k_d, s, s'): the elastic force k-law of the overlap delta (array), its
+        derivative, the damping scale and its derivative (module docstring)."""
+        k, e = self.stiffness, self.smoothing
+        if e <= 0:
+            one = np.ones_like(delta)
+            return k * delta, k * one, one, 0.0 * one
+        soft = delta < e
+        return (k * np.where(soft, delta * delta / (2.0 * e), delta - 0.5 * e),
+                k * np.where(soft, delta / e, 1.0), np.where(soft, delta / e, 1.0),
+                np.where(soft, 1.0 / e, 0.0))
 
 
 class RopeContact:
@@ -137,7 +198,9 @@ class RopeContact:
     (module docstring). s (n,) the nodes' arc lengths (set_arc after a remesh); starts: the
     first node of each rope when the n nodes are several ropes one after the other (default:
     one rope). ``forces(R, V)`` gives the applied nodal forces (n, 3) and keeps the active
-    contacts for ``jacobian_blocks``; ``stats`` counts broad phases and the largest overlap."""
+    contacts for ``jacobian_blocks``; ``clearance`` is the smallest gap (beyond the diameter)
+    of the candidate pairs where they were last evaluated (0 touching, inf no pair within the
+    broad phase's margin); ``stats`` counts broad phases and the largest overlap."""
 
     def __init__(self, s, params=None, starts=None):
         self.p = ContactParameters() if params is None else params
@@ -168,74 +231,102 @@ class RopeContact:
         self._segment_ok = self.rope[:-1] == self.rope[1:]
         self._R_bp = None
         self._gap = np.inf
+        self._bound = np.zeros(max(n - 1, 0))
         self._pairs = (np.zeros(0, int), np.zeros(0, int))
         self.active = None
+        self.clearance = np.inf
 
     # ---------------------------------------------------------------- broad phase
     def _broad(self, R):
+        """Candidate pairs, their smallest gap and each segment's exit bound at R."""
         p = self.p
         y0 = R[:, 1].min()
         low = R[:, 1] < y0 + p.height
         seg = np.flatnonzero((low[:-1] | low[1:]) & self._segment_ok)
-        a, b = near_segment_pairs(R[seg], R[seg + 1], 0.5 * (p.diameter + p.margin))
+        a, b = near_segment_pairs(R[seg], R[seg + 1], 0.5 * (p.diameter + p.reach))
         a, b = seg[a], seg[b]
         # may hold points min_arc apart; neighbours (b = a + 1) are closest at their common
         # node, zero arc apart, and never count
         far = (self.s[b + 1] - self.s[a] > p.min_arc) & (b > a + 1)
         a, b = a[far], b[far]
+        # segments outside the searched height keep the margin as their bound; segments
+        # joining two ropes are none
+        bound = np.where(self._segment_ok, p.margin, np.inf)
+        bound[seg] = p.reach
         self._gap = np.inf
         if a.size:
             d, _, _ = segment_distances(R[a], R[a + 1], R[b], R[b + 1])
             keep = d < p.diameter + p.margin
+            g = d[~keep] - p.diameter
+            np.minimum.at(bound, a[~keep], g)
+            np.minimum.at(bound, b[~keep], g)
             a, b, d = a[keep], b[keep], d[keep]
             if d.size:
                 self._gap = float(d.min() - p.diameter)
         self._pairs = (a, b)
+        self._bound = bound
+        self.clearance = max(0.0, self._gap)
         self._R_bp = R.copy()
         self.stats["broad_phases"] += 1
 
     def broad_phase_state(self):
         """The broad phase's cache (candidate pairs, the positions and the gap they were found
-        at): with it a restored run makes the same contact decisions as the uninterrupted one."""
+        at) and the clearance: with it a restored run makes the same contact decisions as the
+        uninterrupted one."""
         return dict(contact_pairs=np.stack([np.asarray(self._pairs[0], int),
                                             np.asarray(self._pairs[1], int)]),
                     contact_positions=(np.zeros((0, 3)) if self._R_bp is None
                                        else np.asarray(self._R_bp, float).copy()),
-                    contact_gap=float(self._gap))
+                    contact_gap=float(self._gap), contact_clearance=float(self.clearance),
+                    contact_bound=np.asarray(self._bound, float).copy())
 
     def set_broad_phase_state(self, state):
-        """Restore a ``broad_phase_state``; without the gap (older checkpoints) the next call
-        runs a fresh broad phase."""
+        """Restore a ``broad_phase_state``; without the gap or the exit bounds (older
+        checkpoints) the next call runs a fresh broad phase."""
         P = np.asarray(state["contact_positions"], float)
         self._pairs = tuple(np.asarray(state["contact_pairs"], int))
-        if "contact_gap" in state and P.size:
+        if "contact_gap" in state and "contact_bound" in state and P.size:
             self._R_bp = P.copy()
             self._gap = float(state["contact_gap"])
+            self._bound = np.asarray(state["contact_bound"], float).copy()
         else:
             self._R_bp = None
             self._gap = np.inf
+        self.clearance = float(state.get("contact_clearance", np.inf))
 
-    def candidates(self, R):
-        """Segment pairs (a, b) that may touch before the next broad phase."""
+    def _moved(self, R):
+        """(displacement of each node since the last broad phase, the largest; None before
+        the first or when the node count changed)."""
         if self._R_bp is None or self._R_bp.shape != R.shape:
-            self._broad(R)
-            return self._pairs
-        moved = np.max(np.abs(R - self._R_bp))
-        if moved > 0.25 * self.p.margin:
+            return None
+        u = R - self._R_bp
+        u = np.sqrt(np.einsum("ij,ij->i", u, u))
+        return u, float(u.max())
+
+    def _must_rebuild(self, moved):
+        """True when a pair that is no candidate may have come closer than D (module
+        docstring: u_k + u_max >= G_k for a segment k)."""
+        if moved is None:
+            return True
+        u, u_max = moved
+        return bool(np.any(np.maximum(u[:-1], u[1:]) + u_max >= self._bound))
+
+    def candidates(self, R, moved=False):
+        """Segment pairs (a, b) that may touch before the next broad phase."""
+        moved = self._moved(R) if moved is False else moved
+        if self._must_rebuild(moved):
             self._broad(R)
         return self._pairs
 
-    def may_touch(self, R):
-        """False when no candidate pair can touch: the closest pair of the last broad phase
-        was ``gap`` apart (beyond the diameter) and no point has moved by gap / (2 sqrt 3)
-        since (the largest coordinate change bounds each point's displacement by sqrt 3 of
-        it, and a distance changes by at most the two points' displacements)."""
-        if self._R_bp is None or self._R_bp.shape != R.shape:
+    def may_touch(self, R, moved=False):
+        """False when no pair can touch: no pair outside the candidates can (the exit
+        bounds), and the closest candidate pair of the last broad phase was ``gap`` apart
+        (beyond the diameter) and no node has moved by gap / 2 since (a distance changes by
+        at most the two points' displacements)."""
+        moved = self._moved(R) if moved is False else moved
+        if self._must_rebuild(moved):
             return True
-        moved = np.max(np.abs(R - self._R_bp))
-        if moved > 0.25 * self.p.margin:
-            return True
-        return 2.0 * np.sqrt(3.0) * moved >= self._gap
+        return 2.0 * moved[1] >= self._gap
 
     # ---------------------------------------------------------------- narrow phase and forces
     def forces(self, R, V=None):
@@ -243,13 +334,15 @@ class RopeContact:
         R = np.asarray(R, float)
         F = np.zeros_like(R)
         self.active = None
-        if not self.may_touch(R):
+        moved = self._moved(R)
+        if not self.may_touch(R, moved):
             return F
-        a, b = self.candidates(R)
+        a, b = self.candidates(R, moved)
         if a.size == 0:
             return F
         p = self.p
         d, u, w = segment_distances(R[a], R[a + 1], R[b], R[b + 1])
+        self.clearance = max(0.0, float(d.min()) - p.diameter)
         on = d < p.diameter
         if not np.any(on):
             return F
@@ -264,23 +357,28 @@ class RopeContact:
         A = (1 - u)[:, None] * R[a] + u[:, None] * R[a + 1]
         B = (1 - w)[:, None] * R[b] + w[:, None] * R[b + 1]
         n = (A - B) / np.maximum(d, 1e-12)[:, None]
-        Fn = p.stiffness * (p.diameter - d)
+        Fn, kd, sc, dsc = p.elastic(p.diameter - d)
         damped = np.zeros(d.size, bool)
         rel = np.zeros_like(n)
+        gd = np.zeros(d.size)
         if V is not None and p.damping > 0:
             V = np.asarray(V, float)
             Ad = (1 - u)[:, None] * V[a] + u[:, None] * V[a + 1]
             Bd = (1 - w)[:, None] * V[b] + w[:, None] * V[b + 1]
             rel = Ad - Bd
             gd = np.einsum("ki,ki->k", n, rel)
-            Fd = Fn - p.damping * gd
+            Fd = Fn - p.damping * sc * gd
             damped = Fd > 0
             Fn = np.maximum(Fd, 0.0)
         nodes = np.stack([a, a + 1, b, b + 1], 1)                       # (m, 4)
         coef = np.stack([1 - u, u, -(1 - w), -w], 1)                     # (m, 4)
         f = coef[..., None] * (Fn[:, None] * n)[:, None, :]             # (m, 4, 3)
         np.add.at(F, nodes.ravel(), f.reshape(-1, 3))
-        self.active = dict(nodes=nodes, coef=coef, n=n, d=d, F=Fn, damped=damped, rel=rel)
+        # kd: dF / d delta; cs: -dF / d g_dot (where damped)
+        self.active = dict(nodes=nodes, coef=coef, n=n, d=d, F=Fn, damped=damped, rel=rel,
+                           kd=np.where(damped, kd - p.damping * gd * dsc, kd),
+                           cs=p.damping * sc)
+        self.clearance = 0.0
         self.stats["contacts"] = int(d.size)
         self.stats["max_overlap"] = max(self.stats["max_overlap"], float(p.diameter - d.min()))
         return F
@@ -318,12 +416,14 @@ class RopeContact:
         I = np.eye(3)
         live = (Fn > 0)[:, None, None]
         di = 1.0 / np.maximum(d, 1e-12)
-        G = -p.stiffness * nn + (Fn * di)[:, None, None] * (I - nn)
-        # damping force -c n.g_dot also turns with n: d(n.rel)/dDelta = (I - n n^T) rel / d
+        kd, cs = act["kd"][:, None, None], act["cs"][:, None, None]
+        G = -kd * nn + (Fn * di)[:, None, None] * (I - nn)
+        # damping force -c s n.g_dot also turns with n: d(n.rel)/dDelta = (I - n n^T) rel / d
         tr = np.einsum("kij,kj->ki", I - nn, act["rel"]) * di[:, None]
-        G = G - np.where(act["damped"][:, None, None], p.damping * n[:, :, None] * tr[:, None, :], 0.0)
+        damped = act["damped"][:, None, None]
+        G = G - np.where(damped, cs * n[:, :, None] * tr[:, None, :], 0.0)
         G = np.where(live, G, 0.0)
-        H = np.where(act["damped"][:, None, None], -p.damping * nn, 0.0)
+        H = np.where(damped, -cs * nn, 0.0)
         cc = act["coef"][:, :, None] * act["coef"][:, None, :]           # (m, 4, 4)
         return (act["nodes"], cc[..., None, None] * G[:, None, None],
                 cc[..., None, None] * H[:, None, None])

@@ -284,6 +284,9 @@ class Contact:
     min_arc: float = _f(1.0, "m", CHOICE + ": the loop folds (points 3-8 m apart along the rope "
                         "meet on the paper trip)", "only rope points farther apart than this "
                         "along the rope can touch", min_open=0)
+    smoothing: float = _f(0.002, "m", CHOICE + ": below the 5 mm working overlap",
+                          "overlap over which the penalty force and its damping rise from "
+                          "zero (C1 at first touch; 0: the plain penalty law)", min=0)
 
 
 TABLE2_LENGTHS = (6.4, 6.4, 6.4, 6.4, 16.0, 6.4, 6.4, 6.4, 905.6)

@@ -456,8 +456,7 @@ def add_hoist(mbs, scenario, static=None, trip=None, balance_rope_options=None, 
     bro = items.balance_rope
     ct = sc.contact
     if ct.enabled:
-        params = ContactParameters(diameter=ct.diameter, stiffness=ct.stiffness,
-                                   damping=ct.damping, min_arc=ct.min_arc)
+        params = ContactParameters.of_scenario(ct)
         # one contact over all ropes: each with itself and with the others (contact.py)
         items.contact = add_rope_contact(mbs, items.balance_ropes if len(views) > 1 else bro,
                                          params)

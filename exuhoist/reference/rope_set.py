@@ -109,9 +109,9 @@ class BalanceRopeSetSystem(HoistSystem):
                        for a, el in zip(off[:-1], self.els)]
         self.i_twist = np.concatenate([[L[0] + 3, R[0] + 3] for L, R in self.i_ends])
         ct = sc.contact
-        self.contact = (RopeContact.of_ropes([m.node_s for m in self.meshes], ContactParameters(
-            diameter=ct.diameter, stiffness=ct.stiffness, damping=ct.damping, min_arc=ct.min_arc))
-            if ct.enabled else None)
+        self.contact = (RopeContact.of_ropes([m.node_s for m in self.meshes],
+                                             ContactParameters.of_scenario(ct))
+                        if ct.enabled else None)
         # constraint matrix B (2 + 6N, n): g1, g3, then left end XYZ, right end XYZ of each rope
         rows, cols = [0, 1], [0, nw]
         for k, (L, R) in enumerate(self.i_ends):

@@ -121,9 +121,8 @@ class HoistSystem:
         self.P = np.zeros(2)
         self._f_grav = self.el.gravity_force()
         ct = sc.contact
-        self.contact = (RopeContact(self.mesh.node_s, ContactParameters(
-            diameter=ct.diameter, stiffness=ct.stiffness, damping=ct.damping, min_arc=ct.min_arc))
-            if ct.enabled else None)
+        self.contact = (RopeContact(self.mesh.node_s, ContactParameters.of_scenario(ct))
+                        if ct.enabled else None)
         self._cache = {}
         self.time_side = 0          # -1: read the trip acceleration as its left limit (run.py)
         # constraint matrix B (8, n): rows g1, g3, left end XYZ, right end XYZ

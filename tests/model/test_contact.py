@@ -34,13 +34,20 @@ def test_segment_distance_closed_form():
     assert np.isclose(np.linalg.norm(P - Q), d)
 
 
-def test_force_law_third_law_and_moments():
-    p = ContactParameters(diameter=0.04, stiffness=1e6, damping=0.0)
-    R, s = crossing_rope(0.031)
+@pytest.mark.parametrize("e, gap, law", [
+    (0.0, 0.031, 1e6 * 0.009),                       # plain: k (D - d)
+    (0.002, 0.031, 1e6 * (0.009 - 0.001)),           # beyond e: k (delta - e / 2)
+    (0.002, 0.0385, 1e6 * 0.0015 ** 2 / 0.004),      # below e: k delta^2 / (2 e)
+])
+def test_force_law_third_law_and_moments(e, gap, law):
+    """The frictionless law's closed form on two crossing chords (module docstring, with the
+    smoothing e), equal and opposite forces along the common normal."""
+    p = ContactParameters(diameter=0.04, stiffness=1e6, damping=0.0, smoothing=e)
+    R, s = crossing_rope(gap)
     c = RopeContact(s, p)
     F = c.forces(R)
     total = np.linalg.norm(F, axis=1).reshape(2, -1).sum(axis=1)
-    assert np.allclose(total, 1e6 * 0.009)                    # k (D - d) on each side
+    assert np.allclose(total, law, rtol=1e-9)
     assert np.allclose(F.sum(0), 0.0, atol=1e-9)              # equal and opposite
     assert np.allclose(np.cross(R, F).sum(0), 0.0, atol=1e-9)  # along the common normal
     assert F[:6, 1].sum() < 0 < F[6:, 1].sum()                # pushes the upper part up
@@ -52,10 +59,24 @@ def test_force_law_third_law_and_moments():
     assert np.any(c3.forces(R))
     with pytest.raises(ValueError, match="stiffness"):
         ContactParameters(stiffness=0.0)
+    with pytest.raises(ValueError, match="smoothing"):
+        ContactParameters(smoothing=0.05)
 
 
-def _independent_forces(R, V, pairs_uv, k, c, D):
-    """Re-implementation of the force law for fixed closest-point parameters."""
+def test_smoothed_law_is_c1_at_first_touch_and_at_e():
+    """f_e and its slope are continuous at delta = 0 (both zero) and at delta = e (k e / 2
+    and k), where the plain law jumps from 0 to k in slope."""
+    p = ContactParameters(stiffness=1e6, smoothing=0.002)
+    eps = 1e-9
+    f, kd, sc, _ = p.elastic(np.array([eps, 0.002 - eps, 0.002 + eps]))
+    assert f[0] < 1e-8 and kd[0] < 1e-6 * 1e6 and sc[0] < 1e-6
+    assert abs(f[2] - f[1]) <= 1.001 * 1e6 * 2 * eps       # no jump beyond the slope's
+    assert np.isclose(f[1], 1e6 * 0.001, rtol=1e-5)
+    assert np.isclose(kd[1], kd[2], rtol=1e-6) and np.isclose(kd[2], 1e6)
+
+
+def _independent_forces(R, V, pairs_uv, k, c, D, e=0.0):
+    """Re-implementation of the force law (smoothing e) for fixed closest-point parameters."""
     F = np.zeros_like(R)
     for (a, b, u, w) in pairs_uv:
         cf = np.array([1 - u, u, -(1 - w), -w])
@@ -63,29 +84,42 @@ def _independent_forces(R, V, pairs_uv, k, c, D):
         delta = cf @ R[idx]
         d = np.linalg.norm(delta)
         n = delta / d
-        Fn = max(0.0, k * (D - d) - c * n @ (cf @ V[idx]))
+        over = D - d
+        if over < e:                                  # the smoothed start
+            fe, scale = k * over ** 2 / (2 * e), over / e
+        else:
+            fe, scale = k * (over - e / 2), 1.0
+        Fn = max(0.0, fe - c * scale * n @ (cf @ V[idx]))
         for ci, i in zip(cf, idx):
             F[i] += ci * Fn * n
     return F
 
 
-def test_jacobian_against_independent_force_law():
-    p = ContactParameters(diameter=0.04, stiffness=1e6, damping=2e3)
-    R, s = crossing_rope(0.031)
+@pytest.mark.parametrize("e, gap", [(0.0, 0.031), (0.002, 0.031), (0.002, 0.0388)],
+                         ids=["plain", "smoothed-beyond-e", "smoothed-below-e"])
+def test_jacobian_against_independent_force_law(e, gap):
+    """The blocks against central differences of the re-implemented law (with damping, every
+    pair pushing), on both branches of the smoothed law."""
+    p = ContactParameters(diameter=0.04, stiffness=1e6, damping=2e3, smoothing=e)
+    R, s = crossing_rope(gap)
     rng = np.random.default_rng(1)
     V = 0.05 * rng.standard_normal(R.shape)
     c = RopeContact(s, p)
     F = c.forces(R, V)
     act = c.active
+    assert np.all(act["F"] > 0) and np.all(act["damped"])
+    if e > 0:
+        assert np.all(p.diameter - act["d"] < e) == (gap > 0.038)
     pairs = [(nd[0], nd[2], cf[1], -cf[3]) for nd, cf in zip(act["nodes"], act["coef"])]
-    assert np.allclose(F, _independent_forces(R, V, pairs, 1e6, 2e3, 0.04), rtol=1e-12, atol=1e-9)
+    law = dict(k=1e6, c=2e3, D=0.04, e=e)
+    assert np.allclose(F, _independent_forces(R, V, pairs, **law), rtol=1e-12, atol=1e-9)
     nodes, Kx, Kv = c.jacobian_blocks()
     n3 = R.size
     Jx = assemble_blocks(nodes, Kx, 3, n3).toarray()
     Jv = assemble_blocks(nodes, Kv, 3, n3).toarray()
     h = 1e-7
-    fx = lambda x: _independent_forces(x.reshape(-1, 3), V, pairs, 1e6, 2e3, 0.04).ravel()
-    fv = lambda v: _independent_forces(R, v.reshape(-1, 3), pairs, 1e6, 2e3, 0.04).ravel()
+    fx = lambda x: _independent_forces(x.reshape(-1, 3), V, pairs, **law).ravel()
+    fv = lambda v: _independent_forces(R, v.reshape(-1, 3), pairs, **law).ravel()
     Ex = np.column_stack([(fx(R.ravel() + e) - fx(R.ravel() - e)) / (2 * h) for e in h * np.eye(n3)])
     Ev = np.column_stack([(fv(V.ravel() + e) - fv(V.ravel() - e)) / (2 * h) for e in h * np.eye(n3)])
     assert np.abs(Jx - Ex).max() < 1e-5 * np.abs(Ex).max()
@@ -151,7 +185,7 @@ def test_reference_hoist_system_applies_the_contact():
     qb[j + 1, 0:3] = qb[i + 1, 0:3] + (0.03, 0.0, 0.0)
     q[S_on.iB] = qb.ravel()
     df = S_on.force(q, v, 0.0) - S_off.force(q, v, 0.0)
-    ker = RopeContact(s, ContactParameters(min_arc=sc.contact.min_arc))
+    ker = RopeContact(s, ContactParameters.of_scenario(sc.contact))
     F = ker.forces(qb[:, 0:3], v[S_on.iB].reshape(nn, 8)[:, 0:3])
     assert np.abs(F).max() > 1e3
     expect = np.zeros((nn, 8))
@@ -196,3 +230,43 @@ def test_contact_high_above_the_loop_is_found():
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(R, axis=0), axis=1))])
     assert RopeContact(s).state(R)[0] > 0
     assert RopeContact(s, ContactParameters(height=60.0)).state(R)[0] == 0
+
+
+def test_exit_bound_finds_every_contact_of_a_full_broad_phase():
+    """The broad phase kept while no segment can have closed its exit bound (module
+    docstring) finds the contacts a fresh broad phase finds at every configuration: hairpins
+    whose branches (0.2 m segments) start 0.1-0.5 m apart, beyond the candidates' margin, and
+    are pushed together block by block (a random stretch of 3-15 nodes of one branch moved
+    by 1-8 cm, mostly towards the other, plus noise), 60 configurations per trial; and it
+    rebuilds less often than once per configuration."""
+    rng = np.random.default_rng(5)
+    p = ContactParameters(diameter=0.04, stiffness=1e6, damping=0.0, margin=0.1, reach=0.6)
+    rebuilds = evaluations = touching = 0
+    for _ in range(10):
+        y = np.arange(0.0, 6.0, 0.2)
+        left = np.stack([np.zeros_like(y), y, np.zeros_like(y)], -1)
+        right = left[::-1] + [rng.uniform(0.1, 0.5), 0.0, 0.0]
+        R = np.concatenate([left, right]) + rng.normal(scale=0.005, size=(2 * y.size, 3))
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(R, axis=0), axis=1))])
+        c = RopeContact(s, p)
+        c.forces(R)
+        n0 = c.stats["broad_phases"]
+        for _ in range(60):
+            k = int(rng.integers(y.size, 2 * y.size - 3))
+            block = slice(k, min(k + int(rng.integers(3, 16)), 2 * y.size))
+            push = rng.uniform(0.01, 0.08) * np.array([-1.0, 0.0, 0.0]) + rng.normal(scale=0.01, size=3)
+            R = R.copy()
+            R[block] += push
+            R += rng.normal(scale=0.001, size=R.shape)
+            F = c.forces(R)
+            fresh = RopeContact(s, p)
+            F_ref = fresh.forces(R)
+            pairs = set() if c.active is None else {tuple(x) for x in c.active["nodes"][:, [0, 2]]}
+            ref = set() if fresh.active is None else {tuple(x) for x in fresh.active["nodes"][:, [0, 2]]}
+            assert pairs == ref
+            assert np.allclose(F, F_ref, rtol=1e-12, atol=1e-9)
+            touching += c.active is not None
+        rebuilds += c.stats["broad_phases"] - n0
+        evaluations += 60
+    assert touching > 0.2 * evaluations                   # contacts come and go
+    assert 0 < rebuilds < 0.8 * evaluations, (rebuilds, evaluations)

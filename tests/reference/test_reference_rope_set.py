@@ -86,8 +86,7 @@ def test_forces_and_jacobians_with_contact_across_ropes(small_static):
     K, C = S.force_jacobians(q, v, t)
     K0, C0 = S_off.force_jacobians(q, v, t)
     ct = sc.contact
-    own = RopeContact.of_ropes([m.node_s for m in S.meshes], ContactParameters(
-        diameter=ct.diameter, stiffness=ct.stiffness, damping=ct.damping, min_arc=ct.min_arc))
+    own = RopeContact.of_ropes([m.node_s for m in S.meshes], ContactParameters.of_scenario(ct))
     XB, VB = q[S.iBB].reshape(-1, 8), v[S.iBB].reshape(-1, 8)
     own.forces(XB[:, :3], VB[:, :3])
     nodes, Kx, Kv = own.jacobian_blocks()
