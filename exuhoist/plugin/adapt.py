@@ -50,10 +50,24 @@ def remesh_loop_following(mbs, items, t, k=None):
                         energy_after=E1, attachment_force_before=F0)
 
 
-def resplit_moving_mesh(mbs, items, t):
+def resplit_moving_mesh(mbs, items, t, accelerations=()):
     """Re-split the axially moving mesh (moving_mesh.resplit) at time t when its transition
     elements have changed by half a coarse element; None or a records.RemeshRecord
-    (k = +1 / -1, s_loop NaN; energy on the mesh at t before and after)."""
+    (k = +1 / -1, s_loop NaN; energy on the mesh at t before and after).
+
+    accelerations: global ODE2 vectors (the solver's q_tt and algorithmic a_alg) whose rope
+    rows are carried to the re-split mesh in place, as the coordinates (mesh.remap: the old
+    cubic field at the new nodes; the pattern's nodes keep theirs), for a restart that
+    continues with them (solver.start_solver(accelerations=...)). Accelerations solved for
+    anew on the re-split mesh are not those of the motion: the remapped state's strain field
+    differs from the old one at the pattern's first element by the remap's interpolation
+    error, and the stiff, light axial and torsion modes answer that with accelerations of
+    1e2-1e3 on the slopes, which generalized-alpha damps only by rho_inf per step and which
+    make the modified Newton of the next steps diverge. At the new node the carried
+    accelerations are the old field's along the mesh there, not its material ones (the
+    velocities are: moving_mesh.resplit), a difference of the order of the convective terms
+    of one node."""
+    from ..model.mesh import remap
     from ..model.moving_mesh import resplit, resplit_due
     br = items.balance_rope
     motion = br.coupling.motion
@@ -67,6 +81,7 @@ def resplit_moving_mesh(mbs, items, t):
     E0 = rope_energy(mbs, items, X, V)
     F0 = attachment_forces(mbs, items)
     new, Xn, Vn = resplit(motion, t, X, V, k)
+    _remap_rope_rows(mbs, items, accelerations, lambda A: remap(m0, A, new.mesh))
     br.coupling.set_motion(new)
     set_moving_mesh(items, new.mesh)
     _write_rope_state(mbs, items, Xn, Vn, assemble=False)
@@ -122,13 +137,8 @@ def switch_chart(mbs, items, t, psi=None, accelerations=()):
     F0 = attachment_forces(mbs, items)
     le = items.mesh.element_lengths
     Xn, Vn = remap_chart(X, V, le, psi0, psi)
-    if len(accelerations):
-        ltg, perm, n = br.ltg(mbs), tc.perm, br.n_nodes
-        for arr in accelerations:               # global vectors, changed in place
-            x = np.asarray(arr, float)[ltg]
-            An = remap_chart_accelerations(X, V, x[perm].reshape(n, 8), le, psi0, psi)
-            x[perm] = An.ravel()
-            arr[ltg] = x
+    _remap_rope_rows(mbs, items, accelerations,
+                     lambda A: remap_chart_accelerations(X, V, A, le, psi0, psi))
     tc.set_chart(psi)
     _write_rope_state(mbs, items, Xn, Vn, assemble=False)
     items.cache["t_energy"] = t
@@ -136,6 +146,17 @@ def switch_chart(mbs, items, t, psi=None, accelerations=()):
     return ChartSwitch(t=float(t), psi_from=float(psi0), psi_to=float(psi), distance_before=d0,
                        distance_after=float(np.min(singular_distance(X[:, 4:7], psi))),
                        energy_before=E0, energy_after=E1, attachment_force_before=F0)
+
+
+def _remap_rope_rows(mbs, items, vectors, remap_nodal):
+    """Replace the balance rope's rows of each global ODE2 vector (in place) by
+    remap_nodal(A) of its nodal (n, 8) array A (exuhoist order)."""
+    br = items.balance_rope
+    ltg, perm, n = br.ltg(mbs), br.coupling.perm, br.n_nodes
+    for arr in vectors:
+        x = np.asarray(arr, float)[ltg]
+        x[perm] = np.asarray(remap_nodal(x[perm].reshape(n, 8)), float).ravel()
+        arr[ltg] = x
 
 
 def _write_rope_state(mbs, items, Xn, Vn, assemble):

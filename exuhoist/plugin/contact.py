@@ -17,14 +17,28 @@ __all__ = ["RopeContactItems", "add_rope_contact"]
 
 @dataclass
 class RopeContactItems:
+    """The contact object's number, its RopeContact and its callbacks."""
     object: int
     contact: RopeContact
+    callbacks: object = None
+
+    def touched(self, reset=True):
+        """True when a force callback found ropes touching since the last reset (the solver's
+        evaluations only: ``RopeContact.state`` of an output does not count)."""
+        cb = self.callbacks
+        if cb is None:
+            return False
+        out = cb.touched
+        if reset:
+            cb.touched = False
+        return out
 
 
 class _Callbacks:
     def __init__(self, contact, ref, nn):
         self.contact, self.ref, self.nn = contact, np.asarray(ref, float), nn
         self.n = 6 * nn
+        self.touched = False
 
     def _state(self, q, q_t):
         x = (np.asarray(q, float) + self.ref).reshape(self.nn, 6)
@@ -33,6 +47,8 @@ class _Callbacks:
 
     def force(self, mbs, t, itemNumber, q, q_t):
         F = self.contact.forces(*self._state(q, q_t))
+        if self.contact.active is not None:
+            self.touched = True
         out = np.zeros((self.nn, 6))
         out[:, :3] = F
         return out.ravel()
@@ -68,7 +84,7 @@ def add_rope_contact(mbs, balance_rope, params=None, **kw):
     Returns
     -------
     RopeContactItems
-        The contact object's number and its RopeContact.
+        The contact object's number, its RopeContact and its callbacks.
     """
     if params is None:
         params = ContactParameters(**kw)
@@ -86,4 +102,4 @@ def add_rope_contact(mbs, balance_rope, params=None, **kw):
     obj = int(mbs.AddObject(eii.ObjectGenericODE2(
         nodeNumbers=[n for b in ropes for n in b.cable.nodes], forceUserFunction=cb.force,
         jacobianUserFunction=cb.jacobian, visualization=eii.VObjectGenericODE2(show=False))))
-    return RopeContactItems(object=obj, contact=contact)
+    return RopeContactItems(object=obj, contact=contact, callbacks=cb)

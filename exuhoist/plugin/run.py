@@ -35,6 +35,7 @@ from ..run.trip_run import Backend
 from .checkpoint import read_checkpoint
 from .hoist import add_hoist
 from .newton import NewtonPolicy
+from .predictor import AccelerationPredictor
 from .solver import hoist_settings
 from .stepper import ExudynStepper
 
@@ -158,11 +159,15 @@ class ExudynBackend(Backend):
                          rho_inf=rho, n_coordinates=int(mbs.systemData.ODE2Size()))
         settings = dict(moving_mesh=moving_mesh, rho_inf=rho,
                         n_coordinates=int(mbs.systemData.ODE2Size()))
+        # each step's Newton iteration starts from the last step's accelerations
+        predictor = AccelerationPredictor(
+            mbs, contact=items.contact.contact if items.contact is not None else None)
         return ExudynStepper(mbs, items, ss, hh, t_end, newton_policy, moving_mesh=moving_mesh,
                              chart_following=self.chart_following,
                              forced_chart=chart_schedule(self.chart_following),
                              loop_following=loop_following, recorder=recorder,
-                             base_info=base_info, settings=settings, SC=SC)
+                             base_info=base_info, settings=settings, SC=SC,
+                             predictor=predictor)
 
 
 def _loop_following(loop_following, items):

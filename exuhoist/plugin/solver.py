@@ -22,7 +22,10 @@ def hoist_settings(scenario, t_end, h=None, rho_inf=None, newton_rtol=None, newt
     iterations; absolute tolerance 1e-4 (an N-scale residual; the scenario's newton_atol is
     the NumPy reference's scaled tolerance); modified Newton with a Jacobian update per step;
     EigenSparse; adaptive step (halved on a Newton failure); RBRSD discontinuous-iteration
-    settings (rbrsd.configure_settings).
+    settings (rbrsd.configure_settings); the relative tolerance judged against the step's
+    first residual only (Exudyn's ``adaptInitialResidual`` off: with it a first iterate whose
+    residual grows, as a Newton start from accelerations of ringing stiff modes can give,
+    raises the reference and accepts an unconverged step).
     Reasons: docs/design.md "Generalized-alpha and Newton".
 
     Parameters
@@ -63,6 +66,7 @@ def hoist_settings(scenario, t_end, h=None, rho_inf=None, newton_rtol=None, newt
     if max_modified_newton_iterations is not None:
         ss.timeIntegration.newton.maxModifiedNewtonIterations = int(max_modified_newton_iterations)
     ss.timeIntegration.adaptiveStep = True        # halve on Newton failure, as Exudyn does
+    ss.timeIntegration.newton.adaptInitialResidual = False
     configure_settings(ss)
     return ss
 

@@ -54,14 +54,17 @@ class ExudynStepper(Stepper):
     cross_acceleration_jump), the outputs read from the system's state, and at an output the
     moving mesh's re-split, chart switches and loop-following remeshes followed by a solver
     restart. ``state``: the RunState the run starts from (its counts, switches and crossed
-    jumps are carried on); ``timers``: Exudyn's timers of the solvers closed so far."""
+    jumps are carried on); ``timers``: Exudyn's timers of the solvers closed so far;
+    ``predictor``: the AccelerationPredictor of the steps' Newton start (plugin/predictor.py)
+    or None; ``cpu``: CPU seconds of the integration so far (advance and adapt: the solver's
+    steps and restarts)."""
 
     label = "exudyn"
     resumable = True
 
     def __init__(self, mbs, items, ss, h, t_end, newton_policy, *, moving_mesh,
                  chart_following, forced_chart, loop_following, recorder, base_info, settings,
-                 SC=None):
+                 SC=None, predictor=None):
         self.SC, self.mbs, self.items, self.ss, self.h, self.t_end = SC, mbs, items, ss, h, t_end
         self.solver, self.newton_policy = None, newton_policy
         self.moving_mesh, self.chart_following = moving_mesh, chart_following
@@ -70,8 +73,10 @@ class ExudynStepper(Stepper):
         self.br = items.balance_rope
         self.devs = (items.rbrsd_left, items.rbrsd_right)
         self.others = items.views[1:]          # ropes 1..N-1 of a set (balance_rope.count)
+        self.predictor = predictor
         self.timers = [0.0] * len(TIMER_FIELDS)
-        self.wall_at_output = []   # (t, integration wall s, Newton its, Jacobians, timers)
+        self.cpu = 0.0
+        self.wall_at_output = []   # (t, integration wall s, Newton its, Jacobians, timers, cpu)
         self._resumed = None
 
     # ---------------------------------------------------------------- the run's start and end
@@ -88,6 +93,7 @@ class ExudynStepper(Stepper):
         self.recorder.restore(state.records, self.items.contact is not None)
         if "newton_policy" in snap:
             self.newton_policy.set_state(json.loads(str(snap["newton_policy"])))
+        self.cpu = float(snap.get("cpu_integration", 0.0))
         # the solver's own clock (steps of h added up), not the output time it ends near
         self.ss.timeIntegration.startTime = float(snap.get("t_solver", state.t))
         self.ss.timeIntegration.numberOfSteps = max(1, int(round((self.t_end - state.t) / self.h)))
@@ -96,9 +102,8 @@ class ExudynStepper(Stepper):
     def begin(self, state):
         """Start the solver at the state's time (a resumed run: with the checkpoint's
         integrator state) and take over the run's counts so far."""
-        self.solver = start_solver(self.mbs, self.items, self.ss, state.t, state=self._resumed,
-                                   h=self.h)
-        self.newton_policy.restarted(self.solver)
+        self._started(start_solver(self.mbs, self.items, self.ss, state.t, state=self._resumed,
+                                   h=self.h))
         self.t_now = float(state.t)
         self.closed = [int(c) for c in state.counts]  # Newton iterations / Jacobians so far
         self.switches_before = int(state.rbrsd_switches)
@@ -110,6 +115,17 @@ class ExudynStepper(Stepper):
 
     def close(self):
         attach_solver(self.mbs, None)        # a later solve of this mbs brings its own solver
+        if self.predictor is not None:
+            self.predictor.attach(None)
+
+    def _started(self, solver):
+        """A new solver runs the steps from here on: the Newton policy's counts and the
+        predictor follow it."""
+        self.solver = solver
+        self.newton_policy.restarted(solver)
+        if self.predictor is not None:
+            self.predictor.attach(solver)
+            self.predictor.enabled = self.newton_policy.predict
 
     def info(self, state):
         """The Solution info entries of this backend (the solver finalised)."""
@@ -122,9 +138,14 @@ class ExudynStepper(Stepper):
         info.update(self.newton_policy.info(self.t_now))
         info.update(remesh_info(self.loop_following or self.moving_mesh, state.remeshes))
         info["moving_mesh"] = self.moving_mesh
-        info["wall_at_output"] = np.array(self.wall_at_output).reshape(-1, 4 + len(TIMER_FIELDS))
+        info["wall_at_output"] = np.array(self.wall_at_output).reshape(-1, 5 + len(TIMER_FIELDS))
         info["wall_at_output_columns"] = ("t wall newton_iterations jacobians "
-                                          + " ".join(TIMER_FIELDS))
+                                          + " ".join(TIMER_FIELDS) + " cpu")
+        info["cpu_time_integration"] = self.cpu
+        if self.items.contact is not None:      # broad phases of this process's integration
+            info["contact_broad_phases"] = int(self.items.contact.contact.stats["broad_phases"])
+        if self.predictor is not None:
+            info["predicted_steps"] = int(self.predictor.steps)
         return info
 
     @property
@@ -147,6 +168,13 @@ class ExudynStepper(Stepper):
             return False, str(exc)
 
     def advance(self, t_target):
+        cpu0 = time.process_time()
+        try:
+            self._advance(t_target)
+        finally:
+            self.cpu += time.process_time() - cpu0
+
+    def _advance(self, t_target):
         mbs, items, ss, hh = self.mbs, self.items, self.ss, self.h
         jumps = self.jumps
         # a jump of the trip's acceleration inside (t_now, t_target]: a step ends on it with
@@ -165,8 +193,7 @@ class ExudynStepper(Stepper):
         if ok and on_jump and self.t_now >= t_seg - eps_t:
             jumps.pop(0)
             self._close()
-            self.solver = cross_acceleration_jump(mbs, items, ss, self.solver, t_seg, hh)
-            self.newton_policy.restarted(self.solver)
+            self._started(cross_acceleration_jump(mbs, items, ss, self.solver, t_seg, hh))
             self.crossed.append(t_seg)
             if t_seg < t_target - eps_t:         # the rest of the output interval
                 ok, reason = self._solve(t_target)
@@ -180,7 +207,10 @@ class ExudynStepper(Stepper):
                 pass
             raise StepFailure(self.t_now, dict(failed=True, t_failed=self.t_now,
                                                error=first_line(reason)), reason)
-        self.newton_policy.after_interval(self.solver, t_target)
+        contact = items.contact is not None and items.contact.touched()
+        self.newton_policy.after_interval(self.solver, t_target, contact=contact)
+        if self.predictor is not None:
+            self.predictor.enabled = self.newton_policy.predict
         if self.moving_mesh:
             for v in items.views:
                 v.mesh = v.balance_rope.coupling.motion.mesh_at(t_target)
@@ -223,49 +253,58 @@ class ExudynStepper(Stepper):
         recorder.append(**row)
 
     def adapt(self, t_target, remesh_due):
+        cpu0 = time.process_time()
+        try:
+            return self._adapt(t_target, remesh_due)
+        finally:
+            self.cpu += time.process_time() - cpu0
+
+    def _adapt(self, t_target, remesh_due):
+        """Re-splits of the moving mesh and chart switches carry the solver's accelerations,
+        algorithmic accelerations and multipliers over to the restart (remapped with the
+        state: adapt.resplit_moving_mesh, adapt.switch_chart); a loop-following remesh
+        restarts from consistent accelerations."""
         mbs, items, ss, hh = self.mbs, self.items, self.ss, self.h
         changed = []
         wall_r = time.perf_counter()
-        resplits = []
+        acc = None
+        if self.moving_mesh or self.chart_following:
+            sd = mbs.systemData
+            acc = (np.array(sd.GetODE2Coordinates_tt(), float),
+                   np.asarray(self.solver.GetAAlgorithmic(), float).copy(),
+                   np.array(sd.GetAECoordinates(), float))
         for j, v in enumerate(items.views if self.moving_mesh else ()):   # each rope's own
-            r = resplit_moving_mesh(mbs, v, t_target)
+            r = resplit_moving_mesh(mbs, v, t_target, accelerations=acc[:2])
             if r is not None:
                 r.rope = j
-                resplits.append(r)
-        acc = None
-        # a chart switch waits for the output after a re-split (which solves for new
-        # initial accelerations) and otherwise carries the accelerations over
-        if self.chart_following and not resplits:
-            acc = (np.array(mbs.systemData.GetODE2Coordinates_tt(), float),
-                   np.asarray(self.solver.GetAAlgorithmic(), float).copy(),
-                   np.array(mbs.systemData.GetAECoordinates(), float))
+                changed.append(r)
+        if self.chart_following:
             psi = self.forced_chart(t_target)      # once per output: for every rope
             for j, v in enumerate(items.views):
                 c = switch_chart(mbs, v, t_target, psi=psi, accelerations=acc[:2])
                 if c is not None:
                     c.rope = j
                     changed.append(c)
-        changed += resplits
+        carried = bool(changed)
         if self.loop_following and remesh_due:
             for j, v in enumerate(items.views):        # each rope of a set on its own
                 r = remesh_loop_following(mbs, v, t_target)
                 if r is not None:
                     r.rope = j
                     changed.append(r)
+                    carried = False
         if changed:
             self._close()
             self.solver.FinalizeSolver(mbs, ss)
             ss.timeIntegration.startTime = t_target
             ss.timeIntegration.numberOfSteps = max(1, int(round((self.t_end - t_target) / hh)))
-            only_charts = all(isinstance(r, ChartSwitch) for r in changed)
-            self.solver = start_solver(mbs, items, ss, t_target, h=hh,
-                                        accelerations=acc if only_charts else None)
-            self.newton_policy.restarted(self.solver)
+            self._started(start_solver(mbs, items, ss, t_target, h=hh,
+                                       accelerations=acc if carried else None))
             F1 = attachment_forces(mbs, items)
             for r in changed:
                 # a restart that carries the multipliers over does not measure them;
                 # wall: remap + Assemble + restart
-                r.restarted(F1, wall=time.perf_counter() - wall_r, measured=not only_charts)
+                r.restarted(F1, wall=time.perf_counter() - wall_r, measured=not carried)
         return changed
 
     def statistics(self):
@@ -281,11 +320,13 @@ class ExudynStepper(Stepper):
         tm = self.solver.timer
         self.wall_at_output.append((state.t, state.wall_integration) + tuple(state.counts)
                                    + tuple(self.timers[j] + getattr(tm, f)
-                                           for j, f in enumerate(TIMER_FIELDS)))
+                                           for j, f in enumerate(TIMER_FIELDS)) + (self.cpu,))
 
     def snapshot(self, state):
-        return snapshot_state(self.mbs, self.items, state.t, state.k_out, self.solver,
-                         self.newton_policy)
+        snap = snapshot_state(self.mbs, self.items, state.t, state.k_out, self.solver,
+                              self.newton_policy)
+        snap["cpu_integration"] = float(self.cpu)
+        return snap
 
     def checkpoint(self, out_dir, state):
         write_checkpoint(out_dir, state.snapshot, state.checkpoint_meta())
