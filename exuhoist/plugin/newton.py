@@ -1,6 +1,6 @@
 """The adaptive choice of the Newton iteration of a run: modified or full Newton, a Jacobian
-kept over steps or one per step, the Newton start from zero or from the last accelerations,
-full Newton while the rope touches itself."""
+kept over steps or one per step, full Newton and Exudyn's zero Newton start while the rope
+touches itself."""
 from __future__ import annotations
 
 __all__ = ["NewtonPolicy", "CheaperChoice"]
@@ -42,9 +42,9 @@ class CheaperChoice:
             self.switches += 1
         self.mode = mode
 
-    def after_interval(self, t, iterations, jacobians, may_probe=True):
-        """Take one interval's counts at its end time t (may_probe False: no probe starts
-        now); returns the mode for the next interval."""
+    def after_interval(self, t, iterations, jacobians):
+        """Take one interval's counts at its end time t; returns the mode for the next
+        interval."""
         if iterations <= 0:
             return self.mode
         cost = (iterations + self.steps) / self.steps + self.ratio * jacobians / self.steps
@@ -68,7 +68,7 @@ class CheaperChoice:
         if self.cost[other] is not None and self.cost[m] > 1.15 * self.cost[other]:
             self._switch(other)
             self.next_probe = t + self.wait
-        elif may_probe and (self.cost[other] is None or t >= self.next_probe - 1e-9):
+        elif self.cost[other] is None or t >= self.next_probe - 1e-9:
             self.probing, self.probe_costs = m, []
             self._switch(other)
         return self.mode
@@ -99,21 +99,17 @@ class NewtonPolicy:
       (``after_interval(contact=True)``) switches to full Newton at once and makes no probe
       until an interval without contact (with the penalty stiffness entering and leaving
       between iterates the modified Newton restarts most steps), and the next interval starts
-      its steps from zero accelerations.
+      its steps from Exudyn's zero accelerations (``predict`` False: the last accelerations of
+      ringing stiff modes are a worse start than zero, plugin/predictor.py).
     * ``jacobian`` (a :class:`CheaperChoice`, while the modified Newton runs): a Jacobian per
       step or one kept over steps (Exudyn's ``modifiedNewtonJacUpdatePerStep``; in quiet
       motion a Jacobian stays good for several steps, where the stiff rope turns quickly at
       the loop one a step old leaves most of the residual).
-    * ``start`` (a :class:`CheaperChoice`): each step's Newton start from the last
-      accelerations (plugin/predictor.py; ``predict``) or from Exudyn's zero; in smooth motion
-      the last accelerations save about an iteration per step, where stiff modes ring (after
-      a contact) they cost more than they save.
 
-    The two choices never probe at once. A switch is written to the solver's own copy of the
-    Newton settings (taken at InitializeSolver; changing ss alone acts only from the next
-    restart) and to ss, which carries it over a restart. Reasons: docs/design.md
-    "Generalized-alpha and Newton". Disabled: the settings stay as they are and every step
-    starts from the last accelerations (``predict`` True)."""
+    A switch is written to the solver's own copy of the Newton settings (taken at
+    InitializeSolver; changing ss alone acts only from the next restart) and to ss, which
+    carries it over a restart. Reasons: docs/design.md "Generalized-alpha and Newton".
+    Disabled: the settings stay as they are and ``predict`` is True."""
 
     def __init__(self, ss, enabled, steps_per_interval, share=0.3, hold=1.0, max_hold=8.0):
         self.ss, self.enabled = ss, bool(enabled)
@@ -127,13 +123,11 @@ class NewtonPolicy:
         per_step = bool(ss.timeIntegration.newton.modifiedNewtonJacUpdatePerStep)
         self.jacobian = (CheaperChoice(("reuse", "per_step"), "per_step" if per_step else "reuse",
                                        steps_per_interval) if self.enabled else None)
-        self.start = (CheaperChoice(("zero", "last"), "last", steps_per_interval)
-                      if self.enabled else None)
 
     @property
     def predict(self):
         """Whether the next interval's steps start from the last accelerations."""
-        return not self.enabled or (not self.touched and self.start.mode == "last")
+        return not (self.enabled and self.touched)
 
     def restarted(self, solver):
         """A new solver: its counts start from zero."""
@@ -167,16 +161,14 @@ class NewtonPolicy:
         its, jacs = counts[0] - self._counts[0], counts[1] - self._counts[1]
         self._counts = counts
         modified = bool(solver.newton.useModifiedNewton)
-        was_touched, self.touched = self.touched, bool(contact)
+        self.touched = bool(contact)
         if contact:
             if self._until is None:
                 self._full(solver, t, 0.0)
             else:
                 self._until, self._probing = max(self._until, t), False
             return
-        if not was_touched:          # an interval that started from the chosen Newton start
-            self.start.after_interval(t, its, jacs, may_probe=self.jacobian.probing is None)
-        if modified and self.start.probing is None:
+        if modified:
             self._set_per_step(solver, self.jacobian.after_interval(t, its, jacs))
         if self._until is not None:                      # full Newton
             if t >= self._until - 1e-9:
@@ -202,8 +194,7 @@ class NewtonPolicy:
                     hold=self.hold, until=self._until, t_full=self._t_full,
                     probing=self._probing, switches=self.switches, full_time=self.full_time,
                     touched=self.touched,
-                    jacobian=None if self.jacobian is None else self.jacobian.state(),
-                    start=None if self.start is None else self.start.state())
+                    jacobian=None if self.jacobian is None else self.jacobian.state())
 
     def set_state(self, st):
         """Take back ``state()`` before the resumed run's solver is initialised (the solver
@@ -214,9 +205,8 @@ class NewtonPolicy:
             newton.useModifiedNewton = bool(st["modified"])
             if "per_step" in st:
                 newton.modifiedNewtonJacUpdatePerStep = bool(st["per_step"])
-            for name in ("jacobian", "start"):
-                if st.get(name) is not None:
-                    getattr(self, name).set_state(st[name])
+            if st.get("jacobian") is not None:
+                self.jacobian.set_state(st["jacobian"])
         self.hold, self._until, self._t_full = float(st["hold"]), st["until"], st["t_full"]
         self._probing, self.switches = bool(st["probing"]), int(st["switches"])
         self.full_time = float(st["full_time"])
@@ -224,11 +214,10 @@ class NewtonPolicy:
 
     def info(self, t):
         """newton_policy, full_newton_switches, full_newton_time [simulated s] up to t, and
-        the switches of the Jacobian and Newton-start choices."""
+        the switches of the Jacobian choice."""
         ongoing = t - self._t_full if self._until is not None else 0.0
         return dict(newton_policy="adaptive" if self.enabled else
                     ("modified" if self.ss.timeIntegration.newton.useModifiedNewton else "full"),
                     full_newton_switches=self.switches, full_newton_time=self.full_time + ongoing,
                     jacobian_choice_switches=0 if self.jacobian is None
-                    else self.jacobian.switches,
-                    newton_start_switches=0 if self.start is None else self.start.switches)
+                    else self.jacobian.switches)

@@ -155,28 +155,6 @@ def test_cheaper_choice_takes_the_cheaper_variant():
         CheaperChoice(("a", "b"), "c", 5)
 
 
-def test_policy_choices_never_probe_at_once():
-    """The Newton start and the Jacobian choice: the start from the last accelerations costs
-    one iteration per step less (predict True after its probe of zero), reuse is cheaper than
-    a Jacobian per step; over 10 s of intervals the two probe in turn, never together."""
-    ss, solver = _fake_counts(per_step=True)
-    pol = _NewtonPolicy(ss, True, 5)
-    pol.restarted(solver)
-
-    def counts(mode, modified):
-        its = 10 + (5 if pol.start.mode == "zero" else 0)
-        return (its + (5 if mode == "per_step" else 0), 5 if mode == "per_step" else 1, 0, False)
-    both = 0
-    t = 0.0
-    for _ in range(200):
-        t, _ = _script(pol, ss, solver, [counts], t0=t)
-        both += pol.start.probing is not None and pol.jacobian.probing is not None
-    assert both == 0
-    assert pol.predict is True and pol.start.mode == "last"
-    assert ss.timeIntegration.newton.modifiedNewtonJacUpdatePerStep is False
-    assert pol.start.switches >= 2 and pol.jacobian.switches >= 2   # each probed and back
-
-
 def test_contact_holds_full_newton_without_probes():
     """An interval with rope-rope contact switches to full Newton at once (no fallback needed)
     and no probe of the modified Newton runs until an interval without contact; the next
@@ -196,7 +174,7 @@ def test_contact_holds_full_newton_without_probes():
     assert pol.jacobian.cost == costs
     t, modes = _script(pol, ss, solver, [quiet, quiet], t0=t)
     assert [m[0] for m in modes] == [True, True]                    # probe, kept
-    assert pol.predict is (pol.start.mode == "last")
+    assert pol.predict is True
     assert pol.info(t)["full_newton_time"] == pytest.approx(3.05)
 
 
