@@ -25,6 +25,30 @@ and the whole run; the plain cable is measured now, from the static state and fr
 checkpoint of a fixed-mesh run at the phase start (``--fixed-run``, else made in --work; the
 swing's only from ``--fixed-run``, a fixed-mesh run to 110 s being long). The whole trip's
 ratio is to the mean of the plain cable's phases.
+
+``--whole`` runs the whole paper trip (moving mesh, the default settings) and measures CPU
+seconds (``time.process_time``, not wall: the machines are shared), in one process:
+
+    python benchmarks/bench_trip.py --whole [--t-end 158] [--window 2] [--work DIR]
+        [--yardstick-dir /work/shared/bench]
+    python benchmarks/bench_trip.py --residual WORK/whole/at_50
+
+1. the yardstick (yardstick.py ``plain_cable_s_per_s``: a plain Exudyn cable of the rope's
+   section refactorised every step, its solve CPU-timed) before and after;
+2. the trip, integrated in segments that end at the window starts (0, 50, 70, 110, 117, 125
+   s): each segment resumes the last one's checkpoint (the same run: tests/plugin/
+   test_resume.py), whose rope state is kept for 3.; the integration's CPU time (the solver's
+   steps and restarts), Newton iterations and Jacobians are read at every output
+   (Solution.info["wall_at_output"]);
+3. the plain cable doing the trip's own motion: the plain cable of ``--from-run`` started in
+   the balance rope's state at each window start, ends moving with the trip, for
+   ``--window`` s (CPU-timed).
+Printed: per window Newton iterations and Jacobians per step, CPU s per simulated s, its
+share of the trip's integration, and its ratios to the yardstick and to the plain cable;
+then the whole trip's ratio to the yardstick (integration CPU / (t_end x yardstick)) and to
+the plain cable (the windows' plain-cable costs weighted by their lengths).
+``--residual RUN_DIR``: the CPU time of one residual evaluation and of its parts (each
+object's force callback alone, Exudyn's own share) one output after that run's checkpoint.
 """
 from __future__ import annotations
 
@@ -176,6 +200,201 @@ def from_run(a):
               f"{jac:.2f} Jacobians/step; {parts}){ratio}")
 
 
+WHOLE_WINDOWS = ((0.0, 50.0), (50.0, 70.0), (70.0, 110.0), (110.0, 117.0), (117.0, 125.0),
+                 (125.0, 158.0))
+
+
+def cpu_timed(module):
+    """A stand-in for ``module.time`` whose perf_counter is the process's CPU clock: the
+    module's own wall timing (yardstick.py, bench_hoist.py) then measures CPU seconds."""
+    import types
+    saved = module.time
+    module.time = types.SimpleNamespace(perf_counter=time.process_time)
+    return saved
+
+
+def yardstick_cpu(directory, runs=1):
+    """CPU s per simulated s of the yardstick (median of ``runs``)."""
+    import sys
+    sys.path.insert(0, str(directory))
+    try:
+        import yardstick
+    except ImportError:
+        raise SystemExit(f"no yardstick.py in {directory} (--yardstick-dir)")
+    saved = cpu_timed(yardstick)
+    try:
+        return float(np.median([yardstick.plain_cable_s_per_s() for _ in range(runs)]))
+    finally:
+        yardstick.time = saved
+
+
+def rope_state(sc, run_dir):
+    """(t, X, V, element lengths) of the balance rope in the checkpoint of a moving-mesh run."""
+    from exuhoist.plugin.checkpoint import restore_state
+    from exuhoist.plugin.run import build_hoist
+    from exuhoist.run.driver import RunState
+    snap, meta, _ = read_checkpoint(run_dir)
+    _, mbs, items = build_hoist(sc, moving_mesh=bool(meta.get("moving_mesh", True)))
+    restore_state(mbs, items, snap, RunState.from_meta(meta, snap))
+    br = items.balance_rope
+    return (float(snap["t"]), br.coordinates(mbs), br.velocities(mbs),
+            np.asarray(snap["element_lengths"], float))
+
+
+def plain_cable_cpu(sc, t0, X, V, le, window):
+    """CPU s per simulated s of the plain cable (bench_hoist.plain_cable_travel) from the rope
+    state X, V at t0."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import bench_hoist as bh
+    saved = cpu_timed(bh)
+    try:
+        return bh.plain_cable_travel(sc, t0, X, V, le, window)[0]
+    finally:
+        bh.time = saved
+
+
+def whole_trip(sc, t_end, work):
+    """The trip 0 -> t_end in segments ending at the window starts (each resumed from the last
+    one's checkpoint; a copy of it kept per window start in work); returns the rows of
+    info["wall_at_output"] of all segments and the checkpoint folders {t0: folder}."""
+    work = Path(work)
+    run = work / "trip"
+    shutil.rmtree(run, ignore_errors=True)
+    static = exuhoist.solve_static(sc, backend="exudyn")
+    stops = sorted({t for t, _ in WHOLE_WINDOWS if 0.0 < t < t_end} | {t_end})
+    rows, folders = [], {}
+    for k, t in enumerate(stops):
+        if k == 0:
+            sol = exuhoist.simulate(sc, t_end=t, out_dir=run, progress=False, static=static,
+                                    save_every=1e9)
+        else:
+            sol = resume(run, t_end=t, progress=False, static=static, save_every=1e9)
+        rows.append(np.asarray(sol.info["wall_at_output"], float))
+        cols = str(sol.info["wall_at_output_columns"]).split()
+        if t < t_end:
+            folders[t] = work / f"at_{t:g}"
+            shutil.rmtree(folders[t], ignore_errors=True)
+            shutil.copytree(run, folders[t])
+        print(f"  trip to {t:g} s integrated", flush=True)
+    return np.concatenate(rows), cols, folders
+
+
+def whole(a):
+    sc = exuhoist.Scenario.paper()
+    t_end = float(a.t_end) if a.t_end else float(sc.t_end)
+    work = Path(a.work) / "whole"
+    work.mkdir(parents=True, exist_ok=True)
+    y0 = yardstick_cpu(a.yardstick_dir)
+    w, cols, folders = whole_trip(sc, t_end, work)
+    y1 = yardstick_cpu(a.yardstick_dir)
+    yard = 0.5 * (y0 + y1)
+    ic = {c: cols.index(c) for c in ("t", "newton_iterations", "jacobians", "cpu")}
+    h = sc.solver.h
+    total = float(w[-1, ic["cpu"]])
+    static = exuhoist.solve_static(sc, backend="exudyn")
+    X0 = np.asarray(static.balance_rope.q, float).reshape(-1, 8)
+    print(f"\nthe paper trip 0-{t_end:g} s (moving mesh, default settings); yardstick "
+          f"{y0:.3f} / {y1:.3f} CPU s per simulated s (before / after)")
+    print(f"  {'window':>11s} {'it/step':>8s} {'Jac/step':>8s} {'CPU s/s':>8s} {'share':>6s} "
+          f"{'/yardstick':>10s} {'/plain cable':>12s}")
+    plain_weighted = 0.0
+    for t0, t1 in WHOLE_WINDOWS:
+        if t0 >= t_end:
+            continue
+        t1 = min(t1, t_end)
+        i0 = np.flatnonzero(w[:, ic["t"]] <= t0 + 1e-9)
+        A = w[i0[-1]] if i0.size else np.zeros(w.shape[1])
+        B = w[np.flatnonzero(w[:, ic["t"]] <= t1 + 1e-9)[-1]]
+        d = B - A
+        steps = (t1 - t0) / h
+        cpu = d[ic["cpu"]] / (t1 - t0)
+        if t0 <= 0:
+            le = exuhoist.balance_rope_mesh(sc).element_lengths
+            plain = plain_cable_cpu(sc, 0.0, X0, np.zeros_like(X0), le, a.window)
+        else:
+            _, X, V, le = rope_state(sc, folders[t0])
+            plain = plain_cable_cpu(sc, t0, X, V, le, a.window)
+        plain_weighted += plain * (t1 - t0)
+        print(f"  {t0:5.0f}-{t1:5.0f} {d[ic['newton_iterations']] / steps:8.2f} "
+              f"{d[ic['jacobians']] / steps:8.2f} {cpu:8.2f} {d[ic['cpu']] / total:6.0%} "
+              f"{cpu / yard:10.2f} {cpu / plain:12.2f}", flush=True)
+    steps = t_end / h
+    print(f"  {'whole trip':>11s} {w[-1, ic['newton_iterations']] / steps:8.2f} "
+          f"{w[-1, ic['jacobians']] / steps:8.2f} {total / t_end:8.2f} {1:6.0%} "
+          f"{total / (t_end * yard):10.2f} {total / plain_weighted:12.2f}")
+    print(f"\nwhole trip: {total / (t_end * yard):.2f} yardstick-trips (integration "
+          f"{total:.0f} CPU s), {total / plain_weighted:.2f} times the plain cable doing the "
+          f"trip's motion")
+
+
+def _cpu_per_call(f, n):
+    f()
+    c0 = time.process_time()
+    for _ in range(n):
+        f()
+    return (time.process_time() - c0) / n
+
+
+def residual_parts(run_dir, n=200):
+    """CPU ms of one residual evaluation (Exudyn's ODE2 right-hand side with every user
+    function) and of each part, at the state one output after the checkpoint of run_dir:
+    each object's force callback called alone with the same arguments, and Exudyn's own share
+    (every force callback replaced by one returning its stored vector)."""
+    import exudyn as exu
+    import exuhoist.plugin.stepper as stepper
+    out = {}
+    advance = stepper.ExudynStepper.advance
+
+    def profiled(self, t_target):
+        advance(self, t_target)
+        if out:
+            return
+        mbs, solver, items = self.mbs, self.solver, self.items
+        sd = mbs.systemData
+        cur = exu.ConfigurationType.Current
+        t = float(solver.it.currentTime)
+        q = np.array(sd.GetODE2Coordinates(configuration=cur))
+        qt = np.array(sd.GetODE2Coordinates_t(configuration=cur))
+        out["t"] = t
+        out["residual (all)"] = _cpu_per_call(lambda: solver.ComputeODE2RHS(mbs), n)
+        objs = {"balance rope": items.balance_rope.torsion_object,
+                "hoisting rope left": items.rope_left.object,
+                "hoisting rope right": items.rope_right.object}
+        if items.contact is not None:
+            objs["rope-rope contact"] = items.contact.object
+            out["touching pairs"] = items.contact.contact.state(
+                items.balance_rope.coordinates(mbs)[:, :3])[0]
+        saved = {}
+        for name, obj in objs.items():
+            F = mbs.GetObjectParameter(obj, "forceUserFunction")["function"]
+            ltg = np.asarray(sd.GetObjectLTGODE2(obj), int)
+            qo, qto = list(q[ltg]), list(qt[ltg])
+            out[name] = _cpu_per_call(lambda: F(mbs, t, obj, qo, qto), n)
+            saved[obj] = (F, np.asarray(F(mbs, t, obj, qo, qto), float).copy())
+        for obj, (F, val) in saved.items():
+            mbs.SetObjectParameter(obj, "forceUserFunction", lambda m, tt, i, a, b, v=val: v)
+        out["Exudyn's own (loads, constraints, lists)"] = _cpu_per_call(
+            lambda: solver.ComputeODE2RHS(mbs), n)
+        for obj, (F, _) in saved.items():
+            mbs.SetObjectParameter(obj, "forceUserFunction", F)
+
+    stepper.ExudynStepper.advance = profiled
+    try:
+        snap, _, _ = read_checkpoint(run_dir)
+        with tempfile.TemporaryDirectory() as tmp:
+            run = Path(tmp) / "run"
+            shutil.copytree(run_dir, run)
+            (run / "run.lock").unlink(missing_ok=True)
+            resume(run, t_end=float(snap["t"]) + 0.05, progress=False)
+    finally:
+        stepper.ExudynStepper.advance = advance
+    print(f"\none residual evaluation at t = {out.pop('t'):.2f} s ({out.pop('touching pairs', 0)} "
+          f"touching pairs), CPU ms:")
+    for k, v in out.items():
+        print(f"  {k:42s} {1e3 * v:7.3f}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--phases", default="start,travel")
@@ -186,7 +405,22 @@ def main(argv=None):
                     help="the phases of a stored trip run (module docstring)")
     ap.add_argument("--fixed-run", default=None, metavar="DIR",
                     help="with --from-run: a fixed-mesh run whose checkpoint is at a phase start")
+    ap.add_argument("--whole", action="store_true",
+                    help="the whole trip's CPU time against the yardstick, per window")
+    ap.add_argument("--t-end", type=float, default=None,
+                    help="with --whole: the trip's end (default: the whole trip)")
+    ap.add_argument("--yardstick-dir", default="/work/shared/bench",
+                    help="with --whole: the folder of yardstick.py")
+    ap.add_argument("--residual", default=None, metavar="RUN_DIR",
+                    help="the CPU time of one residual and of its parts, one output after the "
+                         "checkpoint of RUN_DIR (e.g. WORK/whole/at_50 of --whole)")
     a = ap.parse_args(argv)
+    if a.residual:
+        return residual_parts(a.residual)
+    if a.whole:
+        if a.window == 1.0:
+            a.window = 2.0
+        return whole(a)
     if a.from_run:
         return from_run(a)
     sc = exuhoist.Scenario.paper()
