@@ -34,7 +34,8 @@ seconds (``time.process_time``, not wall: the machines are shared), in one proce
     python benchmarks/bench_trip.py --residual WORK/whole/at_50
 
 1. the yardstick (yardstick.py ``plain_cable_s_per_s``: a plain Exudyn cable of the rope's
-   section refactorised every step, its solve CPU-timed) before and after;
+   section refactorised every step, its solve CPU-timed) before every segment of 2. and after
+   the last: each window is compared with the mean of the yardsticks before and after it;
 2. the trip, integrated in segments that end at the window starts (0, 50, 70, 110, 117, 125
    s): each segment resumes the last one's checkpoint (the same run: tests/plugin/
    test_resume.py), whose rope state is kept for 3.; the integration's CPU time (the solver's
@@ -254,16 +255,18 @@ def plain_cable_cpu(sc, t0, X, V, le, window):
         bh.time = saved
 
 
-def whole_trip(sc, t_end, work):
+def whole_trip(sc, t_end, work, yardstick_dir):
     """The trip 0 -> t_end in segments ending at the window starts (each resumed from the last
-    one's checkpoint; a copy of it kept per window start in work); returns the rows of
-    info["wall_at_output"] of all segments and the checkpoint folders {t0: folder}."""
+    one's checkpoint; a copy of it kept per window start in work), the yardstick measured
+    before every segment and after the last; returns the rows of info["wall_at_output"] of
+    all segments, their column names, the checkpoint folders {t0: folder} and the
+    yardsticks {t: CPU s per simulated s} at the segment ends (0 included)."""
     work = Path(work)
     run = work / "trip"
     shutil.rmtree(run, ignore_errors=True)
     static = exuhoist.solve_static(sc, backend="exudyn")
     stops = sorted({t for t, _ in WHOLE_WINDOWS if 0.0 < t < t_end} | {t_end})
-    rows, folders = [], {}
+    rows, folders, yard = [], {}, {0.0: yardstick_cpu(yardstick_dir)}
     for k, t in enumerate(stops):
         if k == 0:
             sol = exuhoist.simulate(sc, t_end=t, out_dir=run, progress=False, static=static,
@@ -276,8 +279,9 @@ def whole_trip(sc, t_end, work):
             folders[t] = work / f"at_{t:g}"
             shutil.rmtree(folders[t], ignore_errors=True)
             shutil.copytree(run, folders[t])
-        print(f"  trip to {t:g} s integrated", flush=True)
-    return np.concatenate(rows), cols, folders
+        yard[t] = yardstick_cpu(yardstick_dir)
+        print(f"  trip to {t:g} s integrated (yardstick {yard[t]:.3f} CPU s/s)", flush=True)
+    return np.concatenate(rows), cols, folders, yard
 
 
 def whole(a):
@@ -285,20 +289,18 @@ def whole(a):
     t_end = float(a.t_end) if a.t_end else float(sc.t_end)
     work = Path(a.work) / "whole"
     work.mkdir(parents=True, exist_ok=True)
-    y0 = yardstick_cpu(a.yardstick_dir)
-    w, cols, folders = whole_trip(sc, t_end, work)
-    y1 = yardstick_cpu(a.yardstick_dir)
-    yard = 0.5 * (y0 + y1)
+    w, cols, folders, yard = whole_trip(sc, t_end, work, a.yardstick_dir)
     ic = {c: cols.index(c) for c in ("t", "newton_iterations", "jacobians", "cpu")}
     h = sc.solver.h
     total = float(w[-1, ic["cpu"]])
     static = exuhoist.solve_static(sc, backend="exudyn")
     X0 = np.asarray(static.balance_rope.q, float).reshape(-1, 8)
     print(f"\nthe paper trip 0-{t_end:g} s (moving mesh, default settings); yardstick "
-          f"{y0:.3f} / {y1:.3f} CPU s per simulated s (before / after)")
+          f"{min(yard.values()):.3f}-{max(yard.values()):.3f} CPU s per simulated s (each "
+          f"window against the mean of the yardsticks before and after it)")
     print(f"  {'window':>11s} {'it/step':>8s} {'Jac/step':>8s} {'CPU s/s':>8s} {'share':>6s} "
           f"{'/yardstick':>10s} {'/plain cable':>12s}")
-    plain_weighted = 0.0
+    plain_weighted = yard_weighted = 0.0
     for t0, t1 in WHOLE_WINDOWS:
         if t0 >= t_end:
             continue
@@ -315,15 +317,17 @@ def whole(a):
         else:
             _, X, V, le = rope_state(sc, folders[t0])
             plain = plain_cable_cpu(sc, t0, X, V, le, a.window)
+        y = 0.5 * (yard[t0] + yard[t1])
         plain_weighted += plain * (t1 - t0)
-        print(f"  {t0:5.0f}-{t1:5.0f} {d[ic['newton_iterations']] / steps:8.2f} "
+        yard_weighted += y * (t1 - t0)
+        print(f"  {t0:5g}-{t1:<5g} {d[ic['newton_iterations']] / steps:8.2f} "
               f"{d[ic['jacobians']] / steps:8.2f} {cpu:8.2f} {d[ic['cpu']] / total:6.0%} "
-              f"{cpu / yard:10.2f} {cpu / plain:12.2f}", flush=True)
+              f"{cpu / y:10.2f} {cpu / plain:12.2f}", flush=True)
     steps = t_end / h
     print(f"  {'whole trip':>11s} {w[-1, ic['newton_iterations']] / steps:8.2f} "
           f"{w[-1, ic['jacobians']] / steps:8.2f} {total / t_end:8.2f} {1:6.0%} "
-          f"{total / (t_end * yard):10.2f} {total / plain_weighted:12.2f}")
-    print(f"\nwhole trip: {total / (t_end * yard):.2f} yardstick-trips (integration "
+          f"{total / yard_weighted:10.2f} {total / plain_weighted:12.2f}")
+    print(f"\nwhole trip: {total / yard_weighted:.2f} yardstick-trips (integration "
           f"{total:.0f} CPU s), {total / plain_weighted:.2f} times the plain cable doing the "
           f"trip's motion")
 

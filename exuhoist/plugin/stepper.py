@@ -104,6 +104,7 @@ class ExudynStepper(Stepper):
         integrator state) and take over the run's counts so far."""
         self._started(start_solver(self.mbs, self.items, self.ss, state.t, state=self._resumed,
                                    h=self.h))
+        self._forget_touches()
         self.t_now = float(state.t)
         self.closed = [int(c) for c in state.counts]  # Newton iterations / Jacobians so far
         self.switches_before = int(state.rbrsd_switches)
@@ -117,6 +118,13 @@ class ExudynStepper(Stepper):
         attach_solver(self.mbs, None)        # a later solve of this mbs brings its own solver
         if self.predictor is not None:
             self.predictor.attach(None)
+
+    def _forget_touches(self):
+        """The contact seen by a solver start (its initial accelerations) is no interval's:
+        the next interval's Newton choice counts its steps' evaluations only, in a resumed run
+        as in the uninterrupted one."""
+        if self.items.contact is not None:
+            self.items.contact.touched(reset=True)
 
     def _started(self, solver):
         """A new solver runs the steps from here on: the Newton policy's counts and the
@@ -300,6 +308,7 @@ class ExudynStepper(Stepper):
             ss.timeIntegration.numberOfSteps = max(1, int(round((self.t_end - t_target) / hh)))
             self._started(start_solver(mbs, items, ss, t_target, h=hh,
                                        accelerations=acc if carried else None))
+            self._forget_touches()
             F1 = attachment_forces(mbs, items)
             for r in changed:
                 # a restart that carries the multipliers over does not measure them;
