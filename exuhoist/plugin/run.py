@@ -58,9 +58,11 @@ class ExudynBackend(Backend):
         mesh allows it). The two converge to the same motion as the bend is refined
         (docs/mesh.md).
     modified_newton : {True, False, 'adaptive'}, default 'adaptive'
-        True: modified Newton, a Jacobian per step; False: full Newton; 'adaptive'
-        (plugin/newton.py): modified, and full Newton for a while wherever more than 30 % of
-        an output interval's steps had to fall back to it.
+        True: modified Newton, a Jacobian per step (one kept over steps on the moving mesh);
+        False: full Newton; 'adaptive' (plugin/newton.py): modified, and full Newton for a
+        while wherever more than 30 % of an output interval's steps had to fall back to it
+        or the rope touched itself, with a Jacobian per step or one kept over steps, whichever
+        the interval's counts say is cheaper.
     newton_rtol : float, default None
         Relative Newton tolerance (None: scenario.solver.newton_rtol).
     newton_atol : float, default 1e-4
