@@ -36,6 +36,7 @@ from ..run.trip_run import Backend
 from .checkpoint import read_checkpoint
 from .hoist import add_hoist
 from .newton import NewtonPolicy
+from .predictor import AccelerationPredictor
 from .solver import hoist_settings
 from .stepper import ExudynStepper
 
@@ -58,9 +59,11 @@ class ExudynBackend(Backend):
         mesh allows it). The two converge to the same motion as the bend is refined
         (docs/mesh.md).
     modified_newton : {True, False, 'adaptive'}, default 'adaptive'
-        True: modified Newton, a Jacobian per step; False: full Newton; 'adaptive'
-        (plugin/newton.py): modified, and full Newton for a while wherever more than 30 % of
-        an output interval's steps had to fall back to it.
+        True: modified Newton, a Jacobian per step (one kept over steps on the moving mesh);
+        False: full Newton; 'adaptive' (plugin/newton.py): modified, and full Newton for a
+        while wherever more than 30 % of an output interval's steps had to fall back to it
+        or the rope touched itself, with a Jacobian per step or one kept over steps, whichever
+        the interval's counts say is cheaper.
     newton_rtol : float, default None
         Relative Newton tolerance (None: scenario.solver.newton_rtol).
     newton_atol : float, default 1e-4
@@ -159,11 +162,15 @@ class ExudynBackend(Backend):
                          rho_inf=rho, n_coordinates=int(mbs.systemData.ODE2Size()))
         settings = dict(moving_mesh=moving_mesh, rho_inf=rho,
                         n_coordinates=int(mbs.systemData.ODE2Size()))
+        # each step's Newton iteration starts from the last step's accelerations
+        predictor = AccelerationPredictor(
+            mbs, contact=items.contact.contact if items.contact is not None else None)
         stepper = ExudynStepper(mbs, items, ss, hh, t_end, newton_policy, moving_mesh=moving_mesh,
                                 chart_following=self.chart_following,
                                 forced_chart=chart_schedule(self.chart_following),
                                 loop_following=loop_following, recorder=recorder,
-                                base_info=base_info, settings=settings, SC=SC)
+                                base_info=base_info, settings=settings, SC=SC,
+                                predictor=predictor)
         stepper.static = items.static           # a checkpoint keeps it (no solve on resume)
         return stepper
 
