@@ -6,11 +6,12 @@ from .api import solve_static, simulate, resume
 from .errors import NotBuiltError, ScenarioError, SimulationError, StaticSolveError
 from .results.solution import StaticSolution, Solution, load
 from .studies.sweeps import sweep
+from .studies.identify import identify
 
 __version__ = "0.1.0"
 __all__ = ["Scenario", "ScenarioError", "balance_rope_mesh", "BalanceRopeMesh", "Trip",
            "solve_static", "simulate", "resume", "NotBuiltError", "StaticSolution", "Solution",
-           "load", "sweep", "SimulationError", "StaticSolveError", "ExudynBackend",
+           "load", "sweep", "identify", "SimulationError", "StaticSolveError", "ExudynBackend",
            "NumpyBackend"]
 
 #: the backend classes, imported on first use (the Exudyn one imports exudyn)

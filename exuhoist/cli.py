@@ -1,4 +1,5 @@
-"""The ``exuhoist`` command: info, static, run, sweep, export, compare, modes, render, rope, validate."""
+"""The ``exuhoist`` command: info, static, run, sweep, identify, export, compare, modes, render,
+rope, validate."""
 from __future__ import annotations
 
 import argparse
@@ -313,6 +314,91 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def identify_arguments(a):
+    """The arguments of ``exuhoist identify``."""
+    a.add_argument("scenario", metavar="SCENARIO", help="scenario file, or 'paper'")
+    a.add_argument("measured", metavar="MEASURED", help="record: CSV (time [s], then channels "
+                   "named as 'exuhoist export --format csv' names them, each with its unit in "
+                   "brackets, e.g. 'sheave_tension_right [kN]') or netCDF")
+    a.add_argument("--params", required=True, help="comma-separated scenario keys to fit, e.g. "
+                   "sheave.A0,hoisting_ropes.zeta_v")
+    a.add_argument("--bounds", action="append", default=[], metavar="KEY=LO:HI",
+                   help="a parameter's range in the scenario's units (default: the field's "
+                        "minimum to 4 times its value); repeatable or comma-separated")
+    a.add_argument("--window", default=None, metavar="T0:T1",
+                   help="fit the samples in this trip-time window [s] (default: the whole record)")
+    a.add_argument("--noise", action="append", default=[], metavar="CHANNEL=SIGMA",
+                   help="a channel's noise (standard deviation), a number in the model's unit "
+                        "or with its own (\"sheave_tension_right=0.2 kN\"); default: estimated "
+                        "from the record; repeatable")
+    a.add_argument("--start", action="append", default=[], metavar="KEY=VALUE",
+                   help="the first starting point (default: the scenario's values); repeatable")
+    a.add_argument("--starts", type=_positive_int, default=1, help="starting points "
+                   "(multi-start; the others are Halton points of the bounds; default 1)")
+    a.add_argument("--out", default="exuhoist-identify", help="the fit's folder: runs, results, "
+                   "figure, fitted scenario (default: %(default)s); the same command again "
+                   "reuses its runs")
+    a.add_argument("--backend", choices=BACKENDS, default="exudyn", help="default: %(default)s")
+    a.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an existing Dask scheduler (as for sweep)")
+    a.add_argument("--workers", type=int, default=None, help="workers of the local cluster "
+                   "(default: the core count)")
+    a.add_argument("--diff-step", type=float, default=1e-3, help="Jacobian's difference step, a "
+                   "fraction of each range (default: %(default)g)")
+    a.add_argument("--max-runs", type=_positive_int, default=40, help="residual evaluations per "
+                   "start, the Jacobian's runs not counted (default: %(default)s)")
+    a.add_argument("--force", action="store_true", help="replace another fit's results in the "
+                   "folder (its runs are kept and reused)")
+
+
+def cmd_identify(args) -> int:
+    import warnings
+    from .errors import IdentifiabilityWarning, IdentificationError
+    from .studies.identify import identify, parse_bounds
+    from .studies.sweeps import parse_set
+    window = None
+    if args.window is not None:
+        t0, sep, t1 = args.window.partition(":")
+        try:
+            window = (float(t0), float(t1))
+            if not sep:
+                raise ValueError
+        except ValueError:
+            raise ScenarioError(f"--window {args.window!r}: expected T0:T1 in seconds, e.g. "
+                                f"0:70") from None
+    noise = {k: (str(v) if not isinstance(v, (int, float)) else float(v))
+             for k, v in parse_set(args.noise).items()}
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    old = signal.signal(signal.SIGTERM, stop)       # a kill closes the cluster as Ctrl-C does
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IdentifiabilityWarning)    # in the table below
+            res = identify(args.scenario,
+                           args.measured, args.params, bounds=parse_bounds(args.bounds),
+                           window=window, noise=noise, start=parse_set(args.start),
+                           starts=args.starts, out_dir=args.out, backend=args.backend,
+                           scheduler=args.scheduler, workers=args.workers,
+                           diff_step=args.diff_step, max_runs=args.max_runs, force=args.force)
+    except IdentificationError as exc:
+        print(f"exuhoist: cannot identify: {exc}", file=sys.stderr)
+        return 4
+    except KeyboardInterrupt:
+        print(f"exuhoist: identification interrupted; finished runs are kept in "
+              f"{args.out}/cases, running ones continue from their checkpoints when the same "
+              f"command is started again", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    print(res.table())
+    out = Path(args.out)
+    print(f"wrote {out / 'result.json'}, {out / 'fit.png'}, {out / 'evaluations.csv'} and "
+          f"{out / 'fitted_scenario.toml'} (exuhoist run {out / 'fitted_scenario.toml'})")
+    return 0
+
+
 def report(sol, out: Path, solution_name="solution.npz"):
     """Summary (JSON + printed table) and the paper's figures of a solution, into ``out``."""
     from .results.analysis import format_summary, summary
@@ -609,6 +695,10 @@ def main(argv=None) -> int:
                    help="replace (or add) one grid entry, e.g. \"trip.v_max=[4.0, 7.0]\"; "
                         "repeatable")
     a.set_defaults(func=cmd_sweep)
+    a = sub.add_parser("identify", help="fit scenario parameters (A0, damping, friction) to a "
+                       "measured record, with standard errors and an identifiability check")
+    identify_arguments(a)
+    a.set_defaults(func=cmd_identify)
     a = sub.add_parser("modes", help="natural frequencies and mode shapes about the static state "
                        "(the paper's Fig. 3)")
     modes_arguments(a)

@@ -8,7 +8,8 @@ from __future__ import annotations
 __all__ = ["ScenarioError", "ConstructionError", "ResourceError", "RunFolderError",
            "SolutionFileError", "NotBuiltError", "StaticSolveError", "SimulationError",
            "MassBaseError", "NewtonFailure", "StepFailure", "TimeGridWarning",
-           "InconsistentStartWarning"]
+           "InconsistentStartWarning", "RecordError", "IdentificationError",
+           "IdentifiabilityWarning"]
 
 
 # ------------------------------------------------------------------------------ input
@@ -34,6 +35,11 @@ class SolutionFileError(ValueError):
     format version)."""
 
 
+class RecordError(ValueError):
+    """A measured record that cannot be used: unreadable, a channel the model does not
+    produce, a unit that does not convert, a time range the run does not cover."""
+
+
 class NotBuiltError(NotImplementedError):
     """A backend (or a part of one) that does not exist yet."""
 
@@ -52,6 +58,11 @@ class SimulationError(RuntimeError):
     def __init__(self, message, t_failed, t_kept, partial):
         super().__init__(message)
         self.t_failed, self.t_kept, self.partial = t_failed, t_kept, partial
+
+
+class IdentificationError(RuntimeError):
+    """A fit that could not start: the run at every starting point failed (the message has
+    their reasons)."""
 
 
 class MassBaseError(RuntimeError):
@@ -87,3 +98,8 @@ class TimeGridWarning(UserWarning):
 
 class InconsistentStartWarning(UserWarning):
     """A run with rho_inf = 1 starts from coordinates or velocities that violate a constraint."""
+
+
+class IdentifiabilityWarning(UserWarning):
+    """A fit whose data cannot separate a combination of the fitted parameters (the scaled
+    Jacobian is near singular, or leaves the combination uncertain over its whole range)."""
