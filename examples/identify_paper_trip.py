@@ -11,16 +11,20 @@ output interval (20 Hz) with white noise of NOISE m/s^2 added (seed SEED). Then
    series of end times: how the confidence narrows as the record takes in the right
    conveyance's resonance (near 60 s);
 2. the fit: ``exuhoist.identify`` of sheave.A0 and hoisting_ropes.zeta_v from the project's
-   defaults (0.01 m, 0.005 s) on the record's first FIT_WINDOW seconds (default 10).
+   defaults (0.01 m, 0.005 s) on the record's first FIT_WINDOW seconds (default 10);
+3. the fit over the whole record from those estimates, and its standard errors with the
+   record cut at the same end times.
 
     python examples/identify_paper_trip.py --out identify-paper-trip
 
-(``--part information`` and ``--part fit`` run one part each; the two can run at the same
-time, the fit then making its own run at the true values to the end of its window.)
+(``--part information|fit|whole`` runs one part; information and fit can run at the same
+time, the fit then making its own run at the true values to the end of its window; whole
+needs both.)
 
 Everything lands in OUT: ``information/`` (a fit folder: the run behind the record in its
-``cases/``, the Jacobian runs, result.json), ``record.csv``, ``fit/`` (the fit's folder:
-runs, result.json, fit.png, fitted_scenario.toml), ``study.json`` and ``narrowing.png``.
+``cases/``, the Jacobian runs, result.json), ``record.csv``, ``fit/`` and ``fit_whole/`` (the
+fits' folders: runs, result.json, fit.png, fitted_scenario.toml), ``study.json`` and
+``narrowing.png``.
 Started again, it reuses every finished run.
 """
 from __future__ import annotations
@@ -137,6 +141,22 @@ def fit(args, out, common):
                                              for k, v in TRUTH.items()}}
 
 
+def whole(args, out, common):
+    """Part 3: the fit over the whole record, from the short window's estimates (a shorter
+    window first: its runs are cheap, and the long fit then needs few steps), and the standard
+    errors with the record cut at ENDS, at this fit's optimum."""
+    import exuhoist
+    short = json.loads((out / "fit" / "result.json").read_text())["estimates"]
+    res = exuhoist.identify(exuhoist.Scenario.paper(), out / "record.csv", list(TRUTH),
+                            start=short, out_dir=out / "fit_whole", **common)
+    print(res.table())
+    ends = [e for e in ENDS if e <= args.t_end]
+    se = res.standard_errors_until(ends)
+    return {"fit_whole": res.to_dict(), "standard_errors_until_whole": se,
+            "deviation_in_standard_errors_whole": {
+                k: (res.estimates[k] - v) / res.standard_errors[k] for k, v in TRUTH.items()}}
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="identify-paper-trip")
@@ -144,8 +164,9 @@ def main(argv=None):
     p.add_argument("--fit-window", type=float, default=10.0, help="the fit's record 0..this [s]")
     p.add_argument("--noise", type=float, default=0.02, help="accelerometer noise [m/s^2]")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--part", choices=("all", "information", "fit"), default="all",
-                   help="both parts (default), or one (the two can run at the same time)")
+    p.add_argument("--part", choices=("all", "information", "fit", "whole"), default="all",
+                   help="every part in turn (default), or one: information and fit can run at "
+                        "the same time, whole needs both")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--scheduler", default=None)
     args = p.parse_args(argv)
@@ -160,11 +181,13 @@ def main(argv=None):
         study.update(information(args, out, common))
     if args.part in ("all", "fit"):
         study.update(fit(args, out, common))
+    if args.part in ("all", "whole"):
+        study.update(whole(args, out, common))
     study["wall_s"] = time.perf_counter() - w0
     name = "study.json" if args.part == "all" else f"study_{args.part}.json"
     (out / name).write_text(json.dumps(study, indent=2, allow_nan=True))
-    print(json.dumps({k: v for k, v in study.items() if k not in ("information", "fit")},
-                     indent=2))
+    print(json.dumps({k: v for k, v in study.items()
+                      if k not in ("information", "fit", "fit_whole")}, indent=2))
     return 0
 
 

@@ -645,21 +645,10 @@ def identify(scenario, measured, params, *, bounds=None, window=None, noise=None
     wall0 = time.perf_counter()
     if out_dir is None:
         raise ValueError("out_dir: a fit keeps every run in a folder under it; give one")
-    if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
-        raise ValueError(f"starts = {starts!r}: expected a positive whole number")
     if not (0.0 < float(diff_step) < 0.5):
         raise ValueError(f"diff_step = {diff_step!r}: expected a fraction of the range in (0, 0.5)")
-    sc = _scenario_arg(scenario)
-    keys = parse_params(params)
-    plist = _parameters(sc, keys, bounds)
-    record = (set_noise(measured, noise) if isinstance(measured, Record)
-              else read_record(measured, noise=noise))
-    win = _window(record, sc, window)
-    residual = _Residual(record, win)
-    if residual.m <= len(plist):
-        raise RecordError(f"{residual.m} samples in the window for {len(plist)} parameters")
-    t_end = _run_end(sc, float(residual.times.max()))
-    z_starts = _starts(plist, sc, start, starts, seed)
+    sc, plist, record, win, residual, t_end, z_starts = _inputs(
+        scenario, measured, params, bounds, window, noise, start, starts, seed)
     definition = {"scenario": sc.to_toml(), "params": [[p.key, p.lo, p.hi] for p in plist],
                   "starts": [[float(x) for x in z] for z in z_starts], "window": list(win),
                   "t_end": t_end, "backend": backend, "record": record.digest(),
@@ -684,6 +673,27 @@ def identify(scenario, measured, params, *, bounds=None, window=None, noise=None
         warnings.warn(w["message"], IdentifiabilityWarning, stacklevel=2)
     _write_outputs(result, out, record, win, runs, best, first, plot)
     return result
+
+
+def _inputs(scenario, measured, params, bounds, window, noise, start, starts, seed):
+    """The checked inputs of a fit, before any run: the scenario, parameters, record, window,
+    residual, the runs' end time and the scaled starting points."""
+    if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
+        raise ValueError(f"starts = {starts!r}: expected a positive whole number")
+    sc = _scenario_arg(scenario)
+    plist = _parameters(sc, parse_params(params), bounds)
+    if isinstance(measured, Record):        # its stated noise kept unless given again
+        stated = {c: v for c, v in measured.noise.items()
+                  if measured.noise_source.get(c) == "stated"}
+        record = set_noise(measured, {**stated, **(noise or {})})
+    else:
+        record = read_record(measured, noise=noise)
+    win = _window(record, sc, window)
+    residual = _Residual(record, win)
+    if residual.m <= len(plist):
+        raise RecordError(f"{residual.m} samples in the window for {len(plist)} parameters")
+    t_end = _run_end(sc, float(residual.times.max()))
+    return sc, plist, record, win, residual, t_end, _starts(plist, sc, start, starts, seed)
 
 
 def _fit_starts(runs, residual, plist, z_starts, log, diff_step, speculate, stop_chi2,

@@ -24,8 +24,8 @@ import numpy as np
 
 from ..errors import RecordError
 
-__all__ = ["Record", "read_record", "estimate_noise", "model_channels", "to_model_unit",
-           "NOISE_ORDER"]
+__all__ = ["Record", "read_record", "set_noise", "estimate_noise", "model_channels",
+           "to_model_unit", "NOISE_ORDER"]
 
 _UNIT = re.compile(r"^(.*?)\s*\[([^\]]*)\]\s*$")
 #: divided-difference order of the noise estimate: it annihilates every cubic in time

@@ -160,6 +160,7 @@ def test_the_cli_replays_the_fit_from_its_folder(noisy, client, tmp_path, capsys
 
 def test_without_noise_the_parameters_come_back_within_1e_3_of_the_range(truth, client,
                                                                          tmp_path):
+    """From the scenario's values, an eighth and a twentieth of the ranges off."""
     path = tmp_path / "exact.csv"
     make_record(truth, 0.0).to_csv(path, index=False, float_format="%.17g")
     fit = exuhoist.identify(base(), path, list(TRUTH), bounds=BOUNDS,
@@ -172,7 +173,8 @@ def test_without_noise_the_parameters_come_back_within_1e_3_of_the_range(truth, 
 
 def test_a_parameter_the_channels_cannot_see_is_flagged(noisy, client, tmp_path):
     """rbrsd.mu in 0.3..1 over the first second: the swivels stick throughout (checked on the
-    runs), so the conveyance accelerations do not depend on mu at all."""
+    runs), so mu reaches the conveyance accelerations only through the static solve's
+    convergence (1e-8 m/s^2, a millionth of the noise): the data leave it undetermined."""
     _, path, _ = noisy
     rec = pd.read_csv(path)
     rec = rec[[c for c in rec.columns if not c.startswith(TENSION)]]
@@ -184,13 +186,14 @@ def test_a_parameter_the_channels_cannot_see_is_flagged(noisy, client, tmp_path)
                                 noise={c: NOISE[c] for c in ACC}, out_dir=tmp_path / "fit",
                                 client=client, progress=False)
     assert [w["parameters"] for w in fit.identifiability] == [["rbrsd.mu"]]
-    assert "do not change" in fit.identifiability[0]["message"]
-    assert math.isinf(fit.standard_errors["rbrsd.mu"])
+    assert fit.identifiability[0]["spread"] > 1.0            # more than the whole range
+    assert fit.standard_errors["rbrsd.mu"] > 0.7             # the range
     sols = [exuhoist.load(p) for p in sorted((tmp_path / "fit" / "cases").glob("*/solution.npz"))]
-    assert len(sols) == 2
+    assert len(sols) == 2                  # the start and its Jacobian run: nothing to gain
     for s in sols:
         assert not s.rbrsd_slip.any()
-    assert np.array_equal(sols[0].conveyance_acceleration, sols[1].conveyance_acceleration)
+    d = np.abs(sols[0].conveyance_acceleration - sols[1].conveyance_acceleration).max()
+    assert d < 1e-6 * NOISE[ACC[0]], d
 
 
 # -- the fit's machinery on a model linear in its parameters ----------------------------------
@@ -280,6 +283,8 @@ def test_covariance_is_the_inverse_normal_matrix_and_inf_for_a_blind_parameter()
     J[:, 1] = 0.0
     cov, se, _ = covariance(J, 1.7, [1.0, 2.0, 0.5])
     assert math.isinf(se[1]) and np.all(np.isfinite(se[[0, 2]]))
+    [blind] = identifiability(J, 1.7, [1.0, 2.0, 0.5], ["a", "b", "c"])
+    assert blind["parameters"] == ["b"] and "do not change with it at all" in blind["message"]
     ref = 1.7 * np.linalg.inv(J[:, [0, 2]].T @ J[:, [0, 2]])
     assert np.allclose(cov[np.ix_([0, 2], [0, 2])], ref)
 
@@ -373,3 +378,17 @@ def test_bad_input_is_refused_before_any_run(tmp_path, kw, words):
         exuhoist.identify(base(), p, args.pop("params"), out_dir=tmp_path / "fit",
                           progress=False, **args)
     assert not (tmp_path / "fit").exists()
+
+
+def test_a_netcdf_record_in_the_project_layout_is_read(truth, tmp_path):
+    """exuhoist's own solution.nc (variables over time and side): its channels come back as
+    to_dataframe names them, in the model's units."""
+    from exuhoist.results.channels import write_netcdf
+    path = write_netcdf(truth, tmp_path / "run.nc")
+    rec = read_record(path, channels=[ACC[1], TENSION], noise={ACC[1]: 1e-3, TENSION: 10.0})
+    df = truth.to_dataframe()
+    assert rec.channels == [ACC[1], TENSION]
+    assert np.array_equal(rec.t, df.index.to_numpy())
+    for c in rec.channels:
+        assert np.array_equal(rec.values[c], df[c].to_numpy())
+    assert rec.units_given == {ACC[1]: "m/s^2", TENSION: "N"}
