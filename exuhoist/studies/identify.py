@@ -442,8 +442,8 @@ def _prepare(out, definition, force):
     manifest = out / MANIFEST
     if out.exists() and not out.is_dir():
         raise RecordError(f"--out {out}: not a folder")
-    if out.is_dir() and any(out.iterdir()):
-        if not manifest.exists():
+    if out.is_dir() and any(p.name != "cases" for p in out.iterdir()):   # cases/ alone: runs
+        if not manifest.exists():                                          # put in (run_folder)
             raise RecordError(f"--out {out}: the folder is not empty and holds no "
                               f"identification ({MANIFEST} is missing): choose a new or empty "
                               f"folder")

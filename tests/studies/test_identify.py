@@ -158,9 +158,11 @@ def test_the_cli_replays_the_fit_from_its_folder(noisy, client, tmp_path, capsys
     assert "sheave.A0" in text and "fitted_scenario.toml" in text
 
 
+@pytest.mark.slow
 def test_without_noise_the_parameters_come_back_within_1e_3_of_the_range(truth, client,
                                                                          tmp_path):
-    """From the scenario's values, an eighth and a twentieth of the ranges off."""
+    """From the scenario's values, an eighth and a twentieth of the ranges off (9 runs, as
+    the noisy record's fit: 20-30 CPU s with the cluster's start)."""
     path = tmp_path / "exact.csv"
     make_record(truth, 0.0).to_csv(path, index=False, float_format="%.17g")
     fit = exuhoist.identify(base(), path, list(TRUTH), bounds=BOUNDS,
@@ -174,7 +176,8 @@ def test_without_noise_the_parameters_come_back_within_1e_3_of_the_range(truth, 
 def test_a_parameter_the_channels_cannot_see_is_flagged(noisy, client, tmp_path):
     """rbrsd.mu in 0.3..1 over the first second: the swivels stick throughout (checked on the
     runs), so mu reaches the conveyance accelerations only through the static solve's
-    convergence (1e-8 m/s^2, a millionth of the noise): the data leave it undetermined."""
+    convergence (1e-8 m/s^2, a millionth of the noise): the data leave it undetermined. One
+    evaluation (the start and its Jacobian run): a fit would only chase that round-off."""
     _, path, _ = noisy
     rec = pd.read_csv(path)
     rec = rec[[c for c in rec.columns if not c.startswith(TENSION)]]
@@ -183,13 +186,14 @@ def test_a_parameter_the_channels_cannot_see_is_flagged(noisy, client, tmp_path)
     with pytest.warns(IdentifiabilityWarning, match="rbrsd.mu"):
         fit = exuhoist.identify(base().with_updates(TRUTH), rec_path, ["rbrsd.mu"],
                                 bounds={"rbrsd.mu": (0.3, 1.0)}, start={"rbrsd.mu": 0.5},
+                                max_runs=1,
                                 noise={c: NOISE[c] for c in ACC}, out_dir=tmp_path / "fit",
                                 client=client, progress=False)
     assert [w["parameters"] for w in fit.identifiability] == [["rbrsd.mu"]]
     assert fit.identifiability[0]["spread"] > 1.0            # more than the whole range
     assert fit.standard_errors["rbrsd.mu"] > 0.7             # the range
     sols = [exuhoist.load(p) for p in sorted((tmp_path / "fit" / "cases").glob("*/solution.npz"))]
-    assert len(sols) == 2                  # the start and its Jacobian run: nothing to gain
+    assert len(sols) == 2
     for s in sols:
         assert not s.rbrsd_slip.any()
     d = np.abs(sols[0].conveyance_acceleration - sols[1].conveyance_acceleration).max()
@@ -392,3 +396,13 @@ def test_a_netcdf_record_in_the_project_layout_is_read(truth, tmp_path):
     for c in rec.channels:
         assert np.array_equal(rec.values[c], df[c].to_numpy())
     assert rec.units_given == {ACC[1]: "m/s^2", TENSION: "N"}
+
+
+def test_a_folder_of_something_else_is_refused(tmp_path):
+    p = _csv(tmp_path, "time [s],sheave_tension_right [N]\n0,2\n0.2,2.5\n0.3,3\n1,3\n2,4\n")
+    (tmp_path / "fit").mkdir()
+    (tmp_path / "fit" / "notes.txt").write_text("mine")
+    with pytest.raises(RecordError, match="holds no identification"):
+        exuhoist.identify(base(), p, "sheave.A0", noise={"sheave_tension_right": 1.0},
+                          out_dir=tmp_path / "fit", progress=False)
+    assert sorted(x.name for x in (tmp_path / "fit").iterdir()) == ["notes.txt"]
