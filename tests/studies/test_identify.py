@@ -176,7 +176,7 @@ def test_without_noise_the_parameters_come_back_within_1e_3_of_the_range(truth, 
 def test_a_parameter_the_channels_cannot_see_is_flagged(noisy, client, tmp_path):
     """rbrsd.mu in 0.3..1 over the first second: the swivels stick throughout (checked on the
     runs), so mu reaches the conveyance accelerations only through the static solve's
-    convergence (1e-8 m/s^2, a millionth of the noise): the data leave it undetermined. One
+    convergence (1e-8 m/s^2, 5e-6 of the noise): the data leave it undetermined. One
     evaluation (the start and its Jacobian run): a fit would only chase that round-off."""
     _, path, _ = noisy
     rec = pd.read_csv(path)
@@ -197,7 +197,7 @@ def test_a_parameter_the_channels_cannot_see_is_flagged(noisy, client, tmp_path)
     for s in sols:
         assert not s.rbrsd_slip.any()
     d = np.abs(sols[0].conveyance_acceleration - sols[1].conveyance_acceleration).max()
-    assert d < 1e-6 * NOISE[ACC[0]], d
+    assert d < 2e-5 * NOISE[ACC[0]], d
 
 
 # -- the fit's machinery on a model linear in its parameters ----------------------------------
