@@ -48,8 +48,8 @@ from .measured import Record, read_record, set_noise
 from .sweeps import (CHECKPOINT_EVERY, Case, _client, _finished_solution, _scenario_arg,
                      _setup_case, _write_json, run_case)
 
-__all__ = ["identify", "run_folder", "parse_params", "parse_bounds", "DIFF_STEP", "STOP_CHI2", "FAILED_RESIDUAL",
-           "SIGNIFICANT", "MANIFEST"]
+__all__ = ["identify", "run_folder", "parse_params", "parse_bounds", "DIFF_STEP", "STOP_CHI2",
+           "FAILED_RESIDUAL", "SIGNIFICANT", "MANIFEST"]
 
 #: forward-difference step of the Jacobian, a fraction of each parameter's range
 DIFF_STEP = 1e-3
@@ -411,17 +411,16 @@ class _Log:
                "reused": run.reused, "wall_s": run.wall_s, "cpu_s": run.cpu_s,
                "message": run.message}
         self.rows.append(row)
+        vals = ", ".join(f"{p.key} = {p.value(zi):.6g}" for p, zi in zip(self.params, z))
         if run.status != "ok" and run.case not in self.seen:
-            self.note(f"run {run.case} ({', '.join(f'{p.key} = {p.value(zi):.6g}' for p, zi in zip(self.params, z))}) "
-                      f"failed and counts as a residual of {FAILED_RESIDUAL:g} noise levels "
-                      f"per sample: {run.message}")
+            self.note(f"run {run.case} ({vals}) failed and counts as a residual of "
+                      f"{FAILED_RESIDUAL:g} noise levels per sample: {run.message}")
         self.seen.add(run.case)
         import pandas as pd
         tmp = self.path.with_name(self.path.name + ".tmp")
         pd.DataFrame(self.rows).to_csv(tmp, index=False)
         tmp.replace(self.path)
         if self.progress:
-            vals = ", ".join(f"{p.key} = {p.value(zi):.6g}" for p, zi in zip(self.params, z))
             what = f"cost {cost:.6g}" if r is not None else run.status
             sys.stderr.write(f"[identify] {row['evaluation']:3d} start {start + 1} {role}: "
                              f"{vals}: {what}{' (reused)' if run.reused else ''}\n")
@@ -567,8 +566,8 @@ def _solve(problem, z0, xtol, ftol, gtol, max_runs):
 def identify(scenario, measured, params, *, bounds=None, window=None, noise=None, start=None,
              starts=1, out_dir=None, backend="exudyn", client=None, scheduler=None,
              workers=None, diff_step=DIFF_STEP, stop_chi2=STOP_CHI2, xtol=1e-5, ftol=1e-6,
-             gtol=1e-8, max_runs=40, seed=0, checkpoint_every=CHECKPOINT_EVERY, force=False, progress=True,
-             plot=True) -> Identification:
+             gtol=1e-8, max_runs=40, seed=0, checkpoint_every=CHECKPOINT_EVERY, force=False,
+             progress=True, plot=True) -> Identification:
     """Fit scenario parameters to a measured record (module docstring).
 
     Parameters

@@ -190,8 +190,9 @@ def _table(source):
         bad = np.isnan(vals) & col.notna().to_numpy() & (col.astype(str).str.strip().str.lower()
                                                          != "nan").to_numpy()
         if bad.any():
-            raise RecordError(f"column {name!r}: non-numeric value {col.iloc[int(np.argmax(bad))]!r} "
-                              f"in data row {int(np.argmax(bad)) + 1}")
+            row = int(np.argmax(bad))
+            raise RecordError(f"column {name!r}: non-numeric value {col.iloc[row]!r} in data "
+                              f"row {row + 1}")
         data[name] = vals
     return names, data
 
