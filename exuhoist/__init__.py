@@ -8,13 +8,15 @@ from .model.mesh import balance_rope_mesh, BalanceRopeMesh
 from .model.ropes import costello
 from .model.trip import Trip
 from .api import solve_static, simulate, resume
-from .errors import (ConstructionError, InconsistentStartWarning, MassBaseError, NotBuiltError,
+from .errors import (ConstructionError, IdentifiabilityWarning, IdentificationError,
+                     InconsistentStartWarning, MassBaseError, NotBuiltError, RecordError,
                      ResourceError, RunFolderError, ScenarioError, SimulationError,
                      SolutionFileError, StaticSolveError, TimeGridWarning)
 from .results.compare import compare
 from .results.export import export
 from .results.solution import StaticSolution, Solution, load
 from .studies.sweeps import sweep
+from .studies.identify import identify
 
 __version__ = "0.1.0"
 __all__ = [
@@ -25,11 +27,12 @@ __all__ = [
     # results
     "Solution", "StaticSolution", "load", "export", "compare",
     # parameter studies
-    "sweep",
+    "sweep", "identify",
     # errors and warnings
     "ScenarioError", "ConstructionError", "ResourceError", "RunFolderError",
     "SolutionFileError", "NotBuiltError", "StaticSolveError", "SimulationError",
-    "MassBaseError", "TimeGridWarning", "InconsistentStartWarning",
+    "MassBaseError", "RecordError", "IdentificationError", "TimeGridWarning",
+    "InconsistentStartWarning", "IdentifiabilityWarning",
 ]
 
 #: the backend classes, imported on first use (the Exudyn one imports exudyn)

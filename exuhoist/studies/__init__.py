@@ -1,9 +1,11 @@
-"""Parameter studies on Dask (sweeps.py): many runs of the public API, one folder and one
-table row each, with maps of the results; ``exuhoist sweep`` on the command line."""
+"""Studies made of many runs of the public API on Dask: parameter sweeps (sweeps.py, with maps
+of the results; ``exuhoist sweep``) and the identification of scenario parameters from measured
+records (identify.py, measured.py, identification.py; ``exuhoist identify``)."""
+from .identify import identify
 from .sweeps import (METRICS, STATUSES, Case, SweepSpec, case_metrics, expand_cases,
                      load_results, make_spec, parse_set, plot_maps, read_sweep, run_case,
                      run_spec, sweep)
 
-__all__ = ["sweep", "read_sweep", "make_spec", "run_spec", "SweepSpec", "expand_cases", "Case",
-           "run_case", "case_metrics", "load_results", "plot_maps", "parse_set", "METRICS",
-           "STATUSES"]
+__all__ = ["sweep", "identify", "read_sweep", "make_spec", "run_spec", "SweepSpec",
+           "expand_cases", "Case", "run_case", "case_metrics", "load_results", "plot_maps",
+           "parse_set", "METRICS", "STATUSES"]
