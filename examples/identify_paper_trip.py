@@ -46,7 +46,7 @@ def truth_run(folder, t_end):
     """The run at TRUTH to t_end in ``folder`` (reused when it is there); returns it and its
     cost {cpu_s, wall_s} (None when reused)."""
     import exuhoist
-    from exuhoist.results.solution import load
+    from exuhoist import load
     sc = exuhoist.Scenario.paper().with_updates(TRUTH)
     if (folder / "solution.npz").exists():
         sol = load(folder / "solution.npz")
@@ -101,8 +101,8 @@ def information(args, out, common):
     """Part 1: the Jacobian at the true values over the whole record, and the standard errors
     with the record cut at ENDS."""
     import exuhoist
-    from exuhoist.studies.identify import run_folder
-    from exuhoist.studies.measured import estimate_noise, read_record
+    from exuhoist.studies import run_folder
+    from exuhoist.studies import estimate_noise, read_record
     sc = exuhoist.Scenario.paper()
     sol, cost = truth_run(run_folder(out / "information", sc.with_updates(TRUTH)), args.t_end)
     if cost is not None:
@@ -124,11 +124,11 @@ def fit(args, out, common):
     """Part 2: the fit from the project's defaults on the record's first fit_window seconds
     (the run at the true values to that time made here when the whole record is not there)."""
     import exuhoist
-    from exuhoist.studies.identify import run_folder
+    from exuhoist.studies import run_folder
     sc = exuhoist.Scenario.paper()
     long_run = run_folder(out / "information", sc.with_updates(TRUTH)) / "solution.npz"
     if long_run.exists():
-        from exuhoist.results.solution import load
+        from exuhoist import load
         sol, cost = load(long_run), None
     else:
         sol, cost = truth_run(out / "truth_fit_window", args.fit_window)

@@ -1,11 +1,13 @@
 """Studies made of many runs of the public API on Dask: parameter sweeps (sweeps.py, with maps
 of the results; ``exuhoist sweep``) and the identification of scenario parameters from measured
 records (identify.py, measured.py, identification.py; ``exuhoist identify``)."""
-from .identify import identify
+from .identify import identify, run_folder
+from .measured import Record, estimate_noise, read_record
 from .sweeps import (METRICS, STATUSES, Case, SweepSpec, case_metrics, expand_cases,
                      load_results, make_spec, parse_set, plot_maps, read_sweep, run_case,
                      run_spec, sweep)
 
-__all__ = ["sweep", "identify", "read_sweep", "make_spec", "run_spec", "SweepSpec",
+__all__ = ["sweep", "identify", "run_folder", "Record", "read_record", "estimate_noise",
+           "read_sweep", "make_spec", "run_spec", "SweepSpec",
            "expand_cases", "Case", "run_case", "case_metrics", "load_results", "plot_maps",
            "parse_set", "METRICS", "STATUSES"]

@@ -303,7 +303,22 @@ def run_folder(out_dir, scenario, backend="exudyn") -> Path:
     """The folder ``out_dir/cases/<id>`` of a scenario's run in a fit's folder, ``<id>`` the
     hash of the scenario and the backend: a run of that scenario made elsewhere (say, the run
     behind a synthetic record, by ``exuhoist.simulate(..., out_dir=run_folder(...))``) is
-    reused by every fit in ``out_dir`` that needs it."""
+    reused by every fit in ``out_dir`` that needs it.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        The fit's folder (``identify(..., out_dir=...)``).
+    scenario : Scenario
+        The scenario of the run.
+    backend : str, default 'exudyn'
+        The backend the run uses.
+
+    Returns
+    -------
+    pathlib.Path
+        The run's folder (not created here).
+    """
     text = json.dumps({"scenario": scenario.to_toml(), "backend": str(backend)}, sort_keys=True)
     return Path(out_dir) / "cases" / ("r" + hashlib.sha256(text.encode()).hexdigest()[:16])
 
