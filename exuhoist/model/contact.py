@@ -410,7 +410,6 @@ class RopeContact:
         act = self.active
         if act is None:
             return None
-        p = self.p
         n, d, Fn = act["n"], act["d"], act["F"]
         nn = n[:, :, None] * n[:, None, :]
         I = np.eye(3)

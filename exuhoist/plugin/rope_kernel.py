@@ -270,7 +270,6 @@ def _bending_point(o, od, moving, EI, dB, f, K, Dm, J, H, m, kd, jac):
     kap = (f0 * ig, f1 * ig, f2 * ig)
     ff = (f0, f1, f2)
     # J (3 x 6): d kappa / d r' = (-[c]x - 2 kappa a^T)/g ... written as -[c]x/g - 2 kappa a^T/g
-    cc = (c0, c1, c2)
     aa = (a0, a1, a2)
     # [v]x = [[0, -v2, v1], [v2, 0, -v0], [-v1, v0, 0]]
     Sc = ((0.0, -c2, c1), (c2, 0.0, -c0), (-c1, c0, 0.0))

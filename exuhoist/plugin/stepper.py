@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import StepFailure
 from ..model.clearance import set_clearance, set_linking
 from ..model.kinematics import twist_in_chart
-from ..results.records import ChartSwitch, remesh_info
+from ..results.records import remesh_info
 from ..run.driver import Stepper, write_checkpoint
 from ..run.progress import CHECKPOINT_NAME, PARTIAL_NAME
 from .adapt import remesh_loop_following, resplit_moving_mesh, switch_chart

@@ -297,21 +297,24 @@ def test_cross_check_reference_engineering(cross, mu):
     assert abs(np.trapezoid(ex.phi, ex.s)) < 1e-9 * ex.s[-1]
 
 
-def test_cross_check_paper_numbers_green(cross):
-    """Against the reference's Green-strain numbers (brief): the conjugate axial force of the
-    Green strain differs from the true tension by the factor |r'| = 1 + eps (eps <= 5.4e-4),
-    so the twist driven by the coupling differs by ~eps_mean * 25.9 rad ~ 1e-2 rad; positions
-    differ by int eps^2/2 dx plus that, < 1 mm."""
-    ex0 = cross(0.0, backends=("exudyn",))[0]
-    s_low, r_low = ex0.balance_rope.lowest_point()
-    assert np.isclose(s_low, 33.8) and abs(r_low[0] - 1.2800) < 1e-3 and abs(r_low[1] + 33.1816) < 1e-3
-    assert abs(np.abs(ex0.balance_rope.r[:, 2]).max() - 2.26e-3) < 1e-4
-    assert abs(ex0.info["relative_end_twist_free"] + 25.90) < 0.02
-    ex1 = cross(0.1, backends=("exudyn",))[0]
-    assert ex1.info["rbrsd_left"] == ex1.info["rbrsd_right"] == "slip"
-    assert np.isclose(ex1.info["end_torque_left"], -4.0) and np.isclose(ex1.info["end_torque_right"], 4.0)
-    assert abs(np.abs(ex1.balance_rope.r[:, 2]).max() - 0.287) < 2e-3
-    assert abs(ex1.balance_rope.r[:, 1].min() + 33.1806) < 1e-3
+def test_cross_check_reference_green(cross):
+    """Against the reference solved with the Green strain (a second strain measure): its
+    conjugate axial force differs from the true tension by the factor |r'| = 1 + eps
+    (eps <= 5.4e-4), so the twist driven by the coupling differs by ~eps_mean * 25.9 rad ~
+    1e-2 rad, and positions by int eps^2/2 dx plus that, < 1 mm. In slip the end torques are
+    the friction limit mu |T_m| = 4 N m (closed form)."""
+    from exuhoist.reference.static import solve_static as ref_static
+    for mu in (0.0, 0.1):
+        ex = cross(mu, backends=("exudyn",))[0]
+        nu = ref_static(Scenario.paper().with_updates({"rbrsd.mu": mu}), axial="green")
+        (s_ex, r_ex), (s_nu, r_nu) = ex.balance_rope.lowest_point(), nu.balance_rope.lowest_point()
+        assert np.isclose(s_ex, s_nu) and np.abs(r_ex[:2] - r_nu[:2]).max() < 1e-3
+        assert np.abs(ex.balance_rope.r - nu.balance_rope.r).max() < 1e-3
+        assert abs(ex.info["relative_end_twist_free"] - nu.info["relative_end_twist_free"]) < 0.02
+        assert (ex.info["rbrsd_left"], ex.info["rbrsd_right"]) == (nu.info["rbrsd_left"],
+                                                                 nu.info["rbrsd_right"])
+    assert ex.info["rbrsd_left"] == "slip"
+    assert np.isclose(ex.info["end_torque_left"], -4.0) and np.isclose(ex.info["end_torque_right"], 4.0)
 
 
 @pytest.mark.slow
