@@ -110,8 +110,13 @@ def test_modes_and_studies_export_no_internals():
                 "rows_to_csr"} & set(modes.__all__)
     assert not [n for n in (*modes.__all__, *studies.__all__) if n.startswith("_")]
     assert studies.sweep is exuhoist.sweep
-    from exuhoist.studies import sweeps
-    assert set(studies.__all__) == set(sweeps.__all__)
+    import importlib
+    from exuhoist.studies import measured, sweeps
+    identify = importlib.import_module("exuhoist.studies.identify")   # the name is the function
+    assert set(studies.__all__) == set(sweeps.__all__) | {"identify", "run_folder", "Record",
+                                                           "read_record", "estimate_noise"}
+    assert {"identify", "run_folder"} <= set(identify.__all__)
+    assert {"Record", "read_record", "estimate_noise"} <= set(measured.__all__)
 
 
 def test_each_backend_simulate_takes_only_its_own_backend():

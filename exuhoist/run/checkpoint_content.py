@@ -28,7 +28,8 @@ __all__ = ["identity", "options_sha256", "check_identity", "check_options", "che
 #: prefix of the static state's arrays in a checkpoint
 STATIC_PREFIX = "static/"
 #: checkpoint arrays that may hold inf (the contact's gap before its first broad phase)
-_MAY_BE_INFINITE = ("contact_gap",)
+#: distances that are +inf while no pair of rope segments is a contact candidate
+_MAY_BE_INFINITE = ("contact_gap", "contact_clearance")
 _STATIC_FIELDS = ("s", "r", "phi", "q", "axial_force", "twisting_moment")
 
 
@@ -146,8 +147,8 @@ def check_integrity(snap, meta, same_size=()):
             raise ValueError(f"{name} has {a.size} values, the run {int(n)} coordinates")
     for name, v in snap.items():
         a = np.asarray(v)
-        if a.dtype.kind == "f" and name not in _MAY_BE_INFINITE:
-            _finite(name, a)
+        if a.dtype.kind == "f":
+            _finite(name, np.where(a == np.inf, 0.0, a) if name in _MAY_BE_INFINITE else a)
     static = {k: np.asarray(v) for k, v in snap.items() if k.startswith(STATIC_PREFIX)}
     if static:
         for name, a in static.items():

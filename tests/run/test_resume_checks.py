@@ -229,3 +229,17 @@ def test_random_damage_to_a_checkpoint_is_refused_or_changes_nothing(run_a, data
     for k, v in ref_snap.items():
         a, b = np.asarray(snap[k]), np.asarray(v)
         assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), k
+
+
+def test_integrity_takes_an_open_contact_distance_and_refuses_nan():
+    """A contact with no candidate pair stores its gap and clearance as +inf, a state a
+    resume must take; NaN anywhere, or -inf, is damage."""
+    import numpy as np
+    from exuhoist.run.checkpoint_content import check_integrity
+    good = {"t": 1.0, "k_out": 3, "q": np.zeros(4), "contact_gap": np.float64(np.inf),
+            "contact_clearance": np.float64(np.inf)}
+    check_integrity(dict(good), {"n_coordinates": 4}, same_size=("q",))
+    for name, bad in (("contact_clearance", np.nan), ("contact_gap", -np.inf),
+                      ("q", np.array([0.0, np.inf, 0.0, 0.0]))):
+        with pytest.raises(ValueError, match=name):
+            check_integrity(dict(good, **{name: bad}), {"n_coordinates": 4}, same_size=("q",))
