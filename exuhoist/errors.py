@@ -9,7 +9,7 @@ __all__ = ["ScenarioError", "ConstructionError", "ResourceError", "RunFolderErro
            "SolutionFileError", "NotBuiltError", "StaticSolveError", "SimulationError",
            "MassBaseError", "NewtonFailure", "StepFailure", "TimeGridWarning",
            "InconsistentStartWarning", "ScenarioNote", "RecordError",
-           "IdentificationError", "IdentifiabilityWarning"]
+           "IdentificationError", "IdentifiabilityWarning", "UserLoadError"]
 
 
 # ------------------------------------------------------------------------------ input
@@ -38,6 +38,11 @@ class SolutionFileError(ValueError):
 class RecordError(ValueError):
     """A measured record that cannot be used: unreadable, a channel the model does not
     produce, a unit that does not convert, a time range the run does not cover."""
+
+
+class UserLoadError(ValueError):
+    """A load a user added on the hoist's items that its static start does not include (the
+    message names the load and the argument or function that takes it)."""
 
 
 class NotBuiltError(NotImplementedError):

@@ -26,12 +26,17 @@ class ConveyanceItems:
     mass: float = 0.0
     g: float = 9.81
     transport_acceleration: Optional[Callable] = None   # t -> a(t); read at every load call
+    #: (mbs, t) -> None, called at each load evaluation until it returns without raising
+    #: (add_hoist: the start check of the user's loads, plugin/user_loads.py)
+    start_check: Optional[Callable] = None
 
 
 def add_conveyance(mbs, mass, g=9.81, transport_acceleration=None, q0=0.0, v0=0.0, name=""):
     """Add a conveyance of mass M_C with coordinate q_C (positive down) to mbs.
 
     The load M_C (g - a(t)) is evaluated through items.transport_acceleration at call time.
+    A force of one's own on the conveyance is a LoadCoordinate on ``items.marker`` (along q_C,
+    positive down); LoadForceVector cannot act on it (its node is 1-D).
 
     Parameters
     ----------
@@ -65,6 +70,8 @@ def add_conveyance(mbs, mass, g=9.81, transport_acceleration=None, q0=0.0, v0=0.
                             transport_acceleration)
 
     def load_uf(mbs, t, load):
+        if items.start_check is not None:
+            items.start_check(mbs, t)
         acc = items.transport_acceleration
         return items.mass * (items.g - (acc(t) if acc is not None else 0.0))
 

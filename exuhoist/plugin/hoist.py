@@ -123,6 +123,43 @@ class HoistItems:
     #: the HoistingRopeItems of ropes 0..N-1 (exuhoist/model/hoisting_rope_set.py); None: one
     #: equivalent rope per side (rope_left, rope_right)
     hoisting_rope_set: list | None = None
+    #: (2,) the static conveyance loads [N] of the user's items the start is stretched under
+    conveyance_loads: np.ndarray = None
+    #: add_hoist(conveyance_loads=...) as given (None: collected at the start, user_loads.py)
+    declared_loads: np.ndarray | None = None
+    #: ((loads, nodes, objects) before add_hoist, the same after): the hoist's own items
+    own_items: tuple = ((0, 0, 0), (0, 0, 0))
+    #: per side: end load [N] -> (the static w of each of its hoisting ropes, q_C)
+    stretch: list = field(default_factory=list)
+    #: (2,) the end loads [N] of the start without the user's: M_C g + P
+    base_end_loads: np.ndarray = None
+
+    def set_conveyance_loads(self, mbs, loads):
+        """Re-stretch the start for the user's static conveyance loads (2,) [N] (positive
+        down): the hoisting ropes' and conveyances' static w under M_C g + P + loads, written
+        to the nodes' initial coordinates and to the Initial configuration of an assembled
+        mbs; q_C0 (which the attachments read) follows. For a start at t = 0."""
+        loads = np.asarray(loads, float).reshape(2)
+        sd = mbs.systemData
+        ini = exu.ConfigurationType.Initial
+        q = np.array(sd.GetODE2Coordinates(configuration=ini), float) \
+            if mbs.systemIsConsistent else None
+        convs = (self.conveyance_left, self.conveyance_right)
+        for k, ropes in enumerate(self.hoisting_ropes):
+            ws, qC = self.stretch[k](self.base_end_loads[k] + loads[k])
+            for rope, w in zip(ropes, ws):
+                mbs.SetNodeParameter(rope.node, "initialCoordinates", list(w[:-1]))
+                if q is not None:
+                    i = mbs.GetNodeODE2Index(rope.node)
+                    q[i:i + len(w) - 1] = w[:-1]
+            mbs.SetNodeParameter(convs[k].node, "initialCoordinates", [float(qC)])
+            if q is not None:
+                q[mbs.GetNodeODE2Index(convs[k].node)] = qC
+            self.q_C0[k] = qC
+        if q is not None:
+            sd.SetODE2Coordinates(q, configuration=ini)
+        self.conveyance_loads = loads.copy()
+        self.cache.pop("loads_checked", None)
 
     @property
     def hoisting_ropes(self) -> list:
@@ -267,7 +304,7 @@ def static_rope_set_displacement(rods, lengths, e0, offsets, end_load):
 
 def _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin, exc, e0, end_load, mass):
     """Conveyance and N separate hoisting ropes of one side (exuhoist/model/hoisting_rope_set.py);
-    returns (ropes, conveyance, static q_C)."""
+    returns (ropes, conveyance, static q_C, end load [N] -> (each rope's static w, q_C))."""
     from ..model.hoisting_rope_set import length_offset_function, rope_count
     hr = sc.hoisting_ropes
     N = rope_count(sc)
@@ -275,8 +312,9 @@ def _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin, exc, e0, end_load, mass):
     lfs = [(lambda t, d=d: tuple(x + y for x, y in zip(lf(t), d(t)))) for d in offs]
     rods = [VariableLengthRod(Qa / N, rho / N, hr.zeta_v, hr.n_elements, sc.g)
             for _ in range(N)]
-    w0s, qC = static_rope_set_displacement(rods, [f(0.0)[0] for f in lfs], e0,
-                                           [d(0.0)[0] for d in offs], end_load)
+    lengths0, offsets0 = [f(0.0)[0] for f in lfs], [d(0.0)[0] for d in offs]
+    stretch = lambda load: static_rope_set_displacement(rods, lengths0, e0, offsets0, load)
+    w0s, qC = stretch(end_load)
     nm = "L" if side == "left" else "R"
     conv = add_conveyance(mbs, M, sc.g, transport_acceleration=lambda t: lf(t)[2],
                           name=f"conveyance{nm}")
@@ -285,7 +323,7 @@ def _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin, exc, e0, end_load, mass):
                                mass=mass, name=f"hoistingRope{nm}{k if k else ''}",
                                end_offset=offs[k])
              for k in range(N)]
-    return ropes, conv, qC
+    return ropes, conv, qC, stretch
 
 
 #: the backends whose StaticSolution add_hoist starts from: its own, and the NumPy
@@ -296,7 +334,7 @@ STATIC_BACKENDS = ("exudyn", "numpy")
 
 def add_hoist(mbs, scenario, static, trip=None, balance_rope_options=None, show=True,
               rbrsd_stick_level="velocity", mass="split", moving_mesh=False,
-              conveyance_loads=(0.0, 0.0)):
+              conveyance_loads=None):
     """Add the coupled hoist of ``scenario`` to ``mbs``, started in the static state
     ``static`` (module docstring).
 
@@ -334,11 +372,16 @@ def add_hoist(mbs, scenario, static, trip=None, balance_rope_options=None, show=
         pattern's nodes move with the travel s(t) of ``trip``; the whole rope in one object,
         add_balance_rope(element="kernel")); items.balance_rope.coupling.motion is the
         MeshMotion.
-    conveyance_loads : (float, float), default (0.0, 0.0)
-        (left, right) static downward loads [N] that the user's own items put on the
-        conveyances (e.g. the weight of a mass hung from one): the hoisting ropes start
-        stretched under M_C g + P + these, so that the start is the static equilibrium of the
-        composed system (the user's items start in their own static state).
+    conveyance_loads : (float, float), default None
+        (left, right) total static downward loads [N] that the user's own items put on the
+        conveyances (e.g. the weight of a mass hung from one on a spring, and any LoadCoordinate
+        on a conveyance): the hoisting ropes start stretched under M_C g + P + these, so that
+        the start is the static equilibrium of the composed system (the user's items start in
+        their own static state). None: the LoadCoordinates the user adds on the conveyance
+        coordinates (``items.conveyance_left.marker``, ``.conveyance_right.marker``; positive
+        down), collected at the solver start by ``plugin.solve_dynamic``. A conveyance is a
+        1-D node: a force on it is a LoadCoordinate (LoadForceVector cannot act on it); a load
+        on another item of the hoist is refused at the start (plugin/user_loads.py).
 
     Returns
     -------
@@ -350,7 +393,7 @@ def add_hoist(mbs, scenario, static, trip=None, balance_rope_options=None, show=
     TypeError
         When static is not a StaticSolution (None included: solve it first).
     ValueError
-        When conveyance_loads is not two finite loads, or the static state is of another
+        When conveyance_loads is not two finite loads (or None), or the static state is of another
         backend (not in STATIC_BACKENDS) or of another hoist: other attachments (geometry),
         gravity, or balance-rope nodes (count or arc lengths) than the scenario's mesh.
 
@@ -361,16 +404,14 @@ def add_hoist(mbs, scenario, static, trip=None, balance_rope_options=None, show=
         overlap (centrelines closer than contact.diameter; rope_set.static_overlap_message).
     """
     sc = scenario
-    extra = np.asarray(conveyance_loads, float).reshape(-1)
-    if extra.shape != (2,) or not np.all(np.isfinite(extra)):
-        raise ValueError(f"conveyance_loads = {conveyance_loads!r}: two finite loads [N] "
-                         "(left, right), positive down")
+    extra = _conveyance_loads(conveyance_loads)
+    before = _item_counts(mbs)
     states = _static_states(static, sc)
     # all ropes hang on both conveyances
     P = np.sum([st.support[0] for st in states], axis=0)
     tr = Trip(sc) if trip is None else trip
     kin = TripClock(tr)
-    ropes, convs, q_C0, rope_set = _add_hoisting_ropes(mbs, sc, kin, P, extra, mass)
+    ropes, convs, q_C0, rope_set, stretch = _add_hoisting_ropes(mbs, sc, kin, P, extra, mass)
     views = []
     for j, st in enumerate(states):
         view = HoistItems(
@@ -393,7 +434,42 @@ def add_hoist(mbs, scenario, static, trip=None, balance_rope_options=None, show=
         # one contact over all ropes: each with itself and with the others (contact.py)
         items.contact = add_rope_contact(
             mbs, items.balance_ropes if len(views) > 1 else items.balance_rope, params)
+    _record_start(mbs, items, conveyance_loads, extra, stretch, before)
     return items
+
+
+def _conveyance_loads(conveyance_loads):
+    """add_hoist's conveyance_loads as (2,) [N] (zeros for None); ValueError unless two finite
+    loads."""
+    if conveyance_loads is None:
+        return np.zeros(2)
+    extra = np.asarray(conveyance_loads, float).reshape(-1)
+    if extra.shape != (2,) or not np.all(np.isfinite(extra)):
+        raise ValueError(f"conveyance_loads = {conveyance_loads!r}: two finite loads [N] "
+                         "(left, right), positive down, or None")
+    return extra
+
+
+def _item_counts(mbs):
+    """(loads, nodes, objects) in mbs."""
+    sd = mbs.systemData
+    return int(sd.NumberOfLoads()), int(sd.NumberOfNodes()), int(sd.NumberOfObjects())
+
+
+def _record_start(mbs, items, conveyance_loads, extra, stretch, before):
+    """What the start check needs (user_loads.py): the loads the start includes, the declared
+    ones, the hoist's own item ranges, each side's static stretch and its base end load; the
+    conveyances check the user's loads at their first evaluation."""
+    from .user_loads import check_start_loads
+    sc = items.scenario
+    items.conveyance_loads = extra.copy()
+    items.declared_loads = None if conveyance_loads is None else extra.copy()
+    items.own_items = (before, _item_counts(mbs))
+    items.stretch = stretch
+    items.base_end_loads = np.array([sc.conveyances.M_left * sc.g + items.P[0],
+                                     sc.conveyances.M_right * sc.g + items.P[1]])
+    for conv in (items.conveyance_left, items.conveyance_right):
+        conv.start_check = lambda mbs_, t: check_start_loads(mbs_, items, t)
 
 
 @dataclass
@@ -461,9 +537,10 @@ def _check_static(static, sc):
 
 def _add_hoisting_ropes(mbs, sc, kin, P, extra, mass):
     """Both sides' conveyance and hoisting rope(s), statically stretched under M_C g + P +
-    extra, the downward loads (2,) [N] of the balance ropes and of the user's items: returns ([left rope,
-    right rope] (rope 0 of each side), [left, right conveyance], q_C0 (2,) static conveyance
-    displacements, the per-side rope lists of a set without tension balancing or None)."""
+    extra, the downward loads (2,) [N] of the balance ropes and of the user's items: returns
+    ([left rope, right rope] (rope 0 of each side), [left, right conveyance], q_C0 (2,) static
+    conveyance displacements, the per-side rope lists of a set without tension balancing or
+    None, per side the static stretch: end load [N] -> (each rope's w, q_C))."""
     hr, cv, sp = sc.hoisting_ropes, sc.conveyances, sc.trip
     s_ = lambda t: kin(t)[0]
     v_ = lambda t: kin(t)[1]
@@ -474,28 +551,31 @@ def _add_hoisting_ropes(mbs, sc, kin, P, extra, mass):
     sides = (("left", hr.Q_a_left, hr.rho_left, cv.M_left, len_L),
              ("right", hr.Q_a_right, hr.rho_right, cv.M_right, len_R))
     e0 = exc(0.0)[0]
-    ropes, convs, q_C0 = [], [], np.zeros(2)
+    ropes, convs, q_C0, stretch = [], [], np.zeros(2), []
     if not hr.tension_balancing:           # each rope its own rod (hoisting_rope_set.py)
         rope_set = []
         kin3 = lambda t: kin(t)[:3]
         for k, (side, Qa, rho, M, lf) in enumerate(sides):
-            rs, conv, q_C0[k] = _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin3, exc, e0,
-                                              M * sc.g + P[k] + extra[k], mass)
+            rs, conv, q_C0[k], st = _add_rope_set(mbs, sc, side, Qa, rho, M, lf, kin3, exc,
+                                                  e0, M * sc.g + P[k] + extra[k], mass)
             rope_set.append(rs)
             ropes.append(rs[0])
             convs.append(conv)
-        return ropes, convs, q_C0, rope_set
+            stretch.append(st)
+        return ropes, convs, q_C0, rope_set, stretch
     for k, (side, Qa, rho, M, lf) in enumerate(sides):
         nm = "L" if side == "left" else "R"
         rod = VariableLengthRod(Qa, rho, hr.zeta_v, hr.n_elements, sc.g)
-        w0 = static_rope_displacement(rod, lf(0.0)[0], e0, M * sc.g + P[k] + extra[k])
-        q_C0[k] = w0[-1]
+        st = (lambda load, rod=rod, l0=lf(0.0)[0]:
+              (lambda w: ([w], w[-1]))(static_rope_displacement(rod, l0, e0, load)))
+        stretch.append(st)
+        (w0,), q_C0[k] = st(M * sc.g + P[k] + extra[k])
         conv = add_conveyance(mbs, M, sc.g, name=f"conveyance{nm}")
         ropes.append(add_hoisting_rope(mbs, Qa, rho, hr.zeta_v, hr.n_elements, lf, sc.g,
                                        top_excitation=exc, conveyance=conv, initial_w=w0,
                                        mass=mass, name=f"hoistingRope{nm}"))
         convs.append(conv)
-    return ropes, convs, q_C0, None
+    return ropes, convs, q_C0, None, stretch
 
 
 def _add_balance_rope_view(mbs, view, st, j, n_ropes, balance_rope_options, show,
@@ -505,7 +585,7 @@ def _add_balance_rope_view(mbs, view, st, j, n_ropes, balance_rope_options, show
     kin, sc_j, mesh_j = view.clock, st.scenario, st.mesh
     s_ = lambda t: kin(t)[0]
     v_ = lambda t: kin(t)[1]
-    qL0, qR0 = float(view.q_C0[0]), float(view.q_C0[1])
+    q0 = view.q_C0      # read at call time: set_conveyance_loads may re-stretch the start
     T_end, modes = rope_static_info(view.static, j, n_ropes)
     view.end_torques = np.where(np.isfinite(T_end), T_end, st.support[1])
     opts = dict(dict(mass=mass), **(balance_rope_options or {}))
@@ -518,10 +598,10 @@ def _add_balance_rope_view(mbs, view, st, j, n_ropes, balance_rope_options, show
     view.balance_rope = bro
     # attachments: displacement of the end node from its (static) reference position
     view.attachment_left = attach_cable_end(
-        mbs, bro.cable, 0, lambda t: (0.0, s_(t) + qL0, 0.0), lambda t: (0.0, v_(t), 0.0),
+        mbs, bro.cable, 0, lambda t: (0.0, s_(t) + float(q0[0]), 0.0), lambda t: (0.0, v_(t), 0.0),
         coupling_marker=view.conveyance_left.marker)
     view.attachment_right = attach_cable_end(
-        mbs, bro.cable, -1, lambda t: (0.0, -s_(t) + qR0, 0.0), lambda t: (0.0, -v_(t), 0.0),
+        mbs, bro.cable, -1, lambda t: (0.0, -s_(t) + float(q0[1]), 0.0), lambda t: (0.0, -v_(t), 0.0),
         coupling_marker=view.conveyance_right.marker)
     limit = sc_j.rbrsd.mu * abs(sc_j.rbrsd.T_m)
     if limit > 0:
