@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import math
 import signal
 import sys
@@ -204,14 +203,15 @@ def cmd_validate(args) -> int:
 def cmd_static(args) -> int:
     from .api import solve_static
     from .run.resources import check_run
-    from .files import atomic_write_text
+    from .files import write_json
+    from .results.units import units_of
     sc = _scenario(args.scenario)
     check_run(sc, dynamic=False)
     with _output_folder(args.out, sc, force=args.force) as out:
         sol = solve_static(sc, backend=args.backend)
         sol.save(out / "static.npz")
         summary = sol.summary()
-        atomic_write_text(out / "static_summary.json", json.dumps(summary, indent=2))
+        write_json(out / "static_summary.json", summary, units=units_of(summary))
         sol.plot(out / "fig2_static.png")
     for k, v in summary.items():
         print(f"  {k:28s} {v}")
@@ -440,8 +440,9 @@ def report(sol, out: Path, solution_name="solution.npz"):
     summ = summary(sol)
     if sol.info.get("failed"):
         summ.update(failed=True, t_failed=sol.info.get("t_failed"), error=sol.info.get("error"))
-    from .files import atomic_write_text
-    atomic_write_text(out / "summary.json", json.dumps(summ, indent=2, default=float))
+    from .files import write_json
+    from .results.units import units_of
+    write_json(out / "summary.json", summ, units=units_of(summ))
     print(format_summary(summ))
     paths = plot_all(sol, out)
     print(f"wrote {out / solution_name}, {out / 'summary.json'} and {len(paths)} figures in {out}")
@@ -527,7 +528,8 @@ def cmd_modes(args) -> int:
           f"{summ['excitation_2omega_Hz']:.4f} Hz")
     if out is not None:
         m.save(out / "modes.npz")
-        (out / "modes_summary.json").write_text(json.dumps(summ, indent=2, default=float))
+        from .files import write_json
+        write_json(out / "modes_summary.json", summ)      # units in the keys (_Hz)
         print(f"wrote {out / 'modes.npz'}, {out / 'modes_summary.json'}")
     return 0
 

@@ -9,6 +9,9 @@ a file a user gives as input.
   whole run (the kernel releases it when the process dies, even by SIGKILL; a lock file left
   behind by a killed run is taken over, with the temporary files of a write it was killed in).
   It is re-entrant within one process, so the CLI and the ``simulate`` it calls share it.
+* **strict JSON** (:func:`write_json`): every JSON file the project writes goes through one
+  writer: NaN and infinities as ``null`` (RFC 8259 has no NaN; jq and browsers reject it),
+  NumPy scalars and arrays as numbers and lists, and a ``units`` map beside the values;
 * **input files** (:func:`input_file_problem`): a scenario, trip table or rope construction is
   read whole, so it must be a regular file of a bounded size: a FIFO would block the read
   forever, a device (``/dev/zero``) would never end.
@@ -30,7 +33,8 @@ from pathlib import Path
 
 from .errors import RunFolderError
 
-__all__ = ["atomic_write", "atomic_write_text", "run_lock", "locked", "input_file_problem",
+__all__ = ["atomic_write", "atomic_write_text", "write_json", "json_text", "strict_json_data",
+           "run_lock", "locked", "input_file_problem",
            "LOCK_NAME"]
 
 LOCK_NAME = "run.lock"
@@ -164,6 +168,80 @@ def atomic_write(path, write):
 def atomic_write_text(path, text: str):
     """atomic_write of a UTF-8 text."""
     atomic_write(path, lambda f: f.write(text.encode("utf-8")))
+
+
+# ------------------------------------------------------------------------------ strict JSON
+def strict_json_data(x):
+    """``x`` as plain JSON data: NaN and +-inf as None, NumPy scalars and arrays as Python
+    numbers and lists, tuples as lists, paths as strings, mapping keys as strings."""
+    import math
+    if isinstance(x, dict):
+        return {str(k): strict_json_data(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [strict_json_data(v) for v in x]
+    if isinstance(x, (str, bool)) or x is None:
+        return x
+    if isinstance(x, Path):
+        return str(x)
+    item = getattr(x, "tolist", None)            # NumPy scalars and arrays
+    if item is not None and type(x).__module__ == "numpy":
+        return strict_json_data(x.tolist())
+    if isinstance(x, int):
+        return int(x)
+    if isinstance(x, float):
+        return float(x) if math.isfinite(x) else None
+    raise TypeError(f"not JSON data: {type(x).__name__}")
+
+
+def json_text(data, units=None, indent=2) -> str:
+    """Strict JSON text of ``data`` (strict_json_data; ``json.dumps(allow_nan=False)``), with
+    ``units`` ({key: unit}) as its "units" entry when given.
+
+    Parameters
+    ----------
+    data : dict or list
+        The values.
+    units : dict, default None
+        {key of data: unit string} ("-" dimensionless); only with a dict ``data``.
+    indent : int or None, default 2
+        json.dumps's indent.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    TypeError
+        A value that is not JSON data, or units with a non-dict ``data``.
+    """
+    if units is not None:
+        if not isinstance(data, dict):
+            raise TypeError("units need a dict of values")
+        data = {**data, "units": dict(units)}
+    return json.dumps(strict_json_data(data), indent=indent, allow_nan=False)
+
+
+def write_json(path, data, units=None, indent=2):
+    """Write ``data`` as strict JSON (json_text) atomically (atomic_write); returns the path.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    data : dict or list
+        The values.
+    units : dict, default None
+        {key: unit} written as the "units" entry.
+    indent : int or None, default 2
+        json.dumps's indent.
+
+    Returns
+    -------
+    Path
+    """
+    atomic_write_text(path, json_text(data, units, indent) + "\n")
+    return Path(path)
 
 
 # ------------------------------------------------------------------------------ input files

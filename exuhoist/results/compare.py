@@ -44,7 +44,6 @@ the common window.
 from __future__ import annotations
 
 import functools
-import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -127,7 +126,8 @@ class Comparison:
         return dict(window=list(self.window), passed=self.passed, rows=self.rows)
 
     def save(self, path):
-        Path(path).write_text(json.dumps(self.to_dict(), indent=2))
+        from ..files import write_json
+        write_json(path, self.to_dict())
 
 
 def _common(t_run, t_ref, t_max):

@@ -19,7 +19,6 @@ standard errors).
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -230,11 +229,8 @@ class Identification:
 
     def save(self, path):
         """Write :meth:`to_dict` as JSON (atomically); returns the path."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=2, allow_nan=True))
-        tmp.replace(path)
-        return path
+        from ..files import write_json
+        return write_json(path, self.to_dict())
 
 
 def _listed(a):

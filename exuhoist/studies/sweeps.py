@@ -377,22 +377,11 @@ def parse_set(items):
 
 
 # -- one case, on a worker --------------------------------------------------------------------
-def _write_json(path, data):
-    """Atomic JSON write (a kill never leaves half a record)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=_json_default, allow_nan=True))
-    tmp.replace(path)
-
-
-def _json_default(x):
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, tuple):
-        return list(x)
-    raise TypeError(f"not JSON serialisable: {type(x)}")
+def _write_json(path, data, units=None):
+    """Atomic strict JSON write (files.write_json: a kill never leaves half a record; NaN as
+    null)."""
+    from ..files import write_json
+    write_json(path, data, units=units)
 
 
 def _num(x):
@@ -494,6 +483,7 @@ def run_case(case_dir, case_id, updates, t_end, backend,
     """
     import exuhoist
     from ..results.analysis import summary
+    from ..results.units import units_of
     case_dir = Path(case_dir)
     wall0 = time.perf_counter()
     row = {"case": case_id, **updates, "status": "failed", "wall_s": math.nan,
@@ -531,7 +521,7 @@ def run_case(case_dir, case_id, updates, t_end, backend,
                     "newton_iterations_per_step", "wall_time") if k in info))
                 summ = summary(sol)
                 metrics = case_metrics(sol, summ)
-            _write_json(case_dir / "summary.json", summ)
+            _write_json(case_dir / "summary.json", summ, units=units_of(summ))
             row.update(metrics, status="ok")
             record.update(status="ok", metrics=metrics,
                           resumed_from=sol.info.get("resumed_from"))

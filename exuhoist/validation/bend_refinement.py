@@ -17,7 +17,6 @@ loop-following run. Runs are kept in DIR and not repeated.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
@@ -84,7 +83,8 @@ def main(argv=None):
             result[f"{name}/{desc} - {ref[0]}/{ref[1]}"] = d
             print(f"  {name:10s} {desc:15s} " + " ".join(f"{1e3 * x:6.2f}" for x in d))
     out.mkdir(parents=True, exist_ok=True)
-    (out / "bend_refinement.json").write_text(json.dumps(result, indent=2))
+    from ..files import write_json
+    write_json(out / "bend_refinement.json", result)
     return 0
 
 

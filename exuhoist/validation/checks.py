@@ -40,9 +40,8 @@ class Checks:
         return passed
 
     def _write(self):
-        tmp = self.path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(self.records, indent=1))
-        tmp.replace(self.path)
+        from ..files import write_json
+        write_json(self.path, self.records, indent=1)
 
 
 def load(out) -> list[dict]:

@@ -17,7 +17,6 @@ Each run measures from its own static equilibrium. Both runs are resumable (out/
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
@@ -150,8 +149,8 @@ def main(argv=None):
                                            "remesh_count", "remesh_max_energy_jump",
                                            "remesh_max_force_jump")} for n, s in sols.items()}
     out.mkdir(parents=True, exist_ok=True)
-    (out / "mesh_convergence.json").write_text(json.dumps(dict(t_end=a.t_end, comparisons=result,
-                                                               runs=info), indent=2))
+    from ..files import write_json
+    write_json(out / "mesh_convergence.json", dict(t_end=a.t_end, comparisons=result, runs=info))
     _plot(sols, out / "mesh_convergence.png")
     return 0 if ok_all else 1
 

@@ -244,7 +244,8 @@ def run_case(case, t_end=20.0, out=Path("exuhoist-validation/rope_construction")
     s = _extremes(sol)
     s.update(wall_s=time.time() - t0, t_end=t_end,
              coefficients={k: getattr(sc.balance_rope, k) for k in PAPER})
-    (out / f"{case}.json").write_text(json.dumps(s, indent=2, default=float))
+    from ..files import write_json
+    write_json(out / f"{case}.json", s)
     print(f"{case}: {s['wall_s']:.0f} s wall")
     return s
 
@@ -261,8 +262,8 @@ def compare(out=Path("exuhoist-validation/rope_construction")):
         table.append((k, a, b, rel))
         print(f"  {k:26s} Table 1 {a:+.4g}   fitted {b:+.4g}   |fitted|/|Table 1| - 1 "
               f"{100 * rel:+.1f} %")
-    (out / "comparison.json").write_text(json.dumps(dict(runs=res, table=table), indent=2,
-                                                    default=float))
+    from ..files import write_json
+    write_json(out / "comparison.json", dict(runs=res, table=table))
     return table
 
 

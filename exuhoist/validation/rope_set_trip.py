@@ -24,7 +24,6 @@ first contact, oblique and from the side (``<case>_first_contact_loop_3d_0000.pn
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -125,7 +124,8 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     results = study(sol, a.spacing)
     summary = {k: s for k, (_, s) in results.items()}
-    (out / "rope_set_trip.json").write_text(json.dumps(summary, indent=1, default=float))
+    from ..files import write_json
+    write_json(out / "rope_set_trip.json", summary, indent=1)
     plot_overview(results, out / "rope_set_trip.png")
     for name, (s, summ) in results.items():
         plot_rope_set(s, out / f"{name}.png")

@@ -62,6 +62,20 @@ def study(client, tmp_path_factory):
     return df, out
 
 
+def test_every_json_of_a_sweep_is_strict(study):
+    """sweep.json, each case's case.json and summary.json: strict JSON (a NaN of a short case
+    written as null), the case summary with its units map."""
+    _, out = study
+    def refuse(name):
+        raise ValueError(f"not strict JSON: {name}")
+    files = sorted(out.rglob("*.json"))
+    assert len(files) >= 1 + 2 * 4
+    for p in files:
+        json.loads(p.read_text(), parse_constant=refuse)
+    summ = json.loads((out / "cases" / "c001" / "summary.json").read_text())
+    assert summ["units"]["resonance_time_left"] == "s"
+
+
 def test_grid_sweep_gives_one_ok_row_per_case(study):
     df, out = study
     assert list(df["case"]) == ["c001", "c002", "c003", "c004"]
