@@ -48,7 +48,7 @@ __all__ = [
     "end_mass_rope_roots", "rope_end_mass_omega", "hoisting_rope_omega",
     "balance_rope_branch_lengths", "branch_lengths", "balance_rope_omega", "excitation_omega",
     "resonance_crossings", "Campbell", "campbell",
-    "moving_average", "highpass", "envelope", "resonance_time",
+    "moving_average", "highpass", "envelope", "resonance_time", "resonance_peak",
     "static_reference", "observation_height", "ObservationPoints", "observation_points",
     "LateralExtremes", "lateral_extremes", "LOOP_SPACING", "loop_displacements", "bend_top",
     "section_summary",
@@ -346,6 +346,13 @@ def resonance_time(t, x, window=None, detrend=8.0, smooth=1.0):
     The first and last detrend/2 + smooth seconds of the record (where the high-pass and the
     Hilbert transform have edge effects of up to ~5 %) are not searched unless nothing else is
     left."""
+    tu, env, i, _ = _envelope_peak(t, x, window, detrend, smooth)
+    return float(tu[i]), float(env[i])
+
+
+def _envelope_peak(t, x, window, detrend, smooth):
+    """(uniform times, envelope, index of its peak in the searched samples, (first, last)
+    searched index) of resonance_time."""
     t = np.asarray(t, float)
     tu, _ = _uniform(t, x)
     env = envelope(t, x, detrend=detrend, smooth=smooth)
@@ -356,8 +363,42 @@ def resonance_time(t, x, window=None, detrend=8.0, smooth=1.0):
         sel = inner
     if not sel.any():
         sel[:] = True
-    i = np.flatnonzero(sel)[np.argmax(env[sel])]
-    return float(tu[i]), float(env[i])
+    idx = np.flatnonzero(sel)
+    i = idx[np.argmax(env[sel])]
+    return tu, env, int(i), (int(idx[0]), int(idx[-1]))
+
+
+def resonance_peak(t, x, window=None, detrend=8.0, smooth=1.0):
+    """resonance_time, with a peak on the edge of the searched samples reported as none.
+
+    An envelope that is largest at the first or the last searched sample (a run shorter than
+    the cruise phase, a window's end) has no peak inside the window: the time is NaN and the
+    note says where the largest value was.
+
+    Parameters
+    ----------
+    t, x : array_like
+        Times [s] and the signal.
+    window : (float, float), default None
+        The searched times [s] (None: the whole record).
+    detrend, smooth : float
+        As resonance_time.
+
+    Returns
+    -------
+    (float, float, str)
+        Time [s] and envelope value of the peak (NaN, NaN at an edge), and the note ("" for a
+        peak inside the window).
+    """
+    tu, env, i, (first, last) = _envelope_peak(t, x, window, detrend, smooth)
+    if i not in (first, last):
+        return float(tu[i]), float(env[i]), ""
+    where = "start" if i == first else "end"
+    run_end = " (the run's first output)" if i == 0 else \
+        " (the run's last output)" if i == tu.size - 1 else ""
+    return float("nan"), float("nan"), (
+        f"no resonance peak inside the searched window {tu[first]:.6g}-{tu[last]:.6g} s: the "
+        f"envelope is largest at its {where}, t = {tu[i]:.6g} s{run_end}")
 
 
 def time_frequency(t, x, window=20.0, overlap=0.9, fmax=2.0, nfft=None):
@@ -808,7 +849,9 @@ def summary(solution, swing_half_window=10.0, static=None, contact_distance=None
     """Key results of a run (MODEL.md s.8) as a flat dict of floats/strings.
 
     Resonance times: peak of the (8 s high-passed, 1 s-smoothed) Hilbert envelope of q_C within
-    the cruise phase less 8 s at each end (acceleration steps excluded); predicted ones: first-mode crossings of
+    the cruise phase less 8 s at each end (acceleration steps excluded); a peak on the edge of
+    the searched samples is none (NaN, and ``resonance_left_note`` / ``_right_note`` say why:
+    resonance_peak); predicted ones: first-mode crossings of
     the k v / R line in the cruise phase (M_C alone, and with the balance-rope branch mass).
     Peak conveyance displacement: the largest high-passed (dynamic) q_C; "change": the largest
     q_C - q_C0 (includes the quasi-static drift of the rope stretch). Twist-rate resonance: the same envelope peak of the end twist rates. Swing: extremes of
@@ -836,9 +879,11 @@ def summary(solution, swing_half_window=10.0, static=None, contact_distance=None
           if cw[0] <= c["t"] <= cw[1]]
     for j, side in enumerate(("left", "right")):
         q = solution.conveyance[:, j]
-        tr, amp = resonance_time(t, q, window=win)
+        tr, amp, note = resonance_peak(t, q, window=win)
         out[f"resonance_time_{side}"] = tr
         out[f"resonance_amplitude_{side}"] = amp
+        if note:
+            out[f"resonance_{side}_note"] = note
         for suffix in ("", "+branch"):
             pred = [c["t"] for c in cr if c["rope"] == f"hoisting_{side}{suffix}"]
             out[f"predicted_resonance_{side}{suffix.replace('+', '_')}"] = (
@@ -855,7 +900,10 @@ def summary(solution, swing_half_window=10.0, static=None, contact_distance=None
         i = int(np.nanargmax(np.abs(w)))
         out[f"peak_twist_rate_{side}"] = float(w[i])
         out[f"t_peak_twist_rate_{side}"] = float(t[i])
-        out[f"resonance_time_twist_rate_{side}"] = resonance_time(t, w, window=win)[0]
+        tr, _, note = resonance_peak(t, w, window=win)
+        out[f"resonance_time_twist_rate_{side}"] = tr
+        if note:
+            out[f"resonance_twist_rate_{side}_note"] = note
     ext = lateral_extremes(solution, static=static) if extremes is None else extremes
     for key, a, b in (("inplane", ext.x_right, ext.x_left),
                       ("outofplane", ext.z_front, ext.z_back)):
@@ -1008,34 +1056,8 @@ def rbrsd_slip_fraction(solution):
 
 
 def _unit(key):
-    if key.startswith(("t_", "predicted_resonance", "resonance_time", "swing_window")) or \
-            key == "emergency_stop_time":
-        return "s"
-    if "tension_spread" in key:
-        return "-"
-    if key.startswith("s_") and ("_force" in key or "moment" in key or "curvature" in key):
-        return "m"
-    if "tension" in key or "attachment_force" in key or "axial_force" in key:
-        return "N"
-    if "bending_moment" in key or "twisting_moment" in key:
-        return "N m"
-    if "curvature" in key:
-        return "1/m"
-    if "acceleration" in key or "deceleration" in key:
-        return "m/s^2"
-    if "margin" in key:
-        return "-"
-    if key.startswith(("s_", "y_")) or "clearance" in key or "overlap" in key:
-        return "m"
-    if key == "max_contact_force":
-        return "N"
-    if key in ("contact_outputs", "chart_switches"):
-        return "-"
-    for part, unit in (("twist_rate", "rad/s"), ("frequency", "Hz"), ("twist", "rad"),
-                       ("amplitude", "m"), ("conveyance", "m"), ("swing", "m"), ("obs_", "m")):
-        if part in key:
-            return unit
-    return "-" if key in ("mu", "k") else ""
+    from .units import unit_of
+    return unit_of(key)
 
 
 def format_summary(summ):

@@ -101,6 +101,22 @@ def test_envelope_and_resonance_time_gaussian():
     assert np.max(em) == pytest.approx(a, rel=0.03)
 
 
+def test_a_peak_on_the_window_edge_is_no_resonance():
+    """The Gaussian-modulated tone peaks at 83 s: searched over the whole record it is found
+    there; searched up to 60 s the envelope is largest at the window's end (still rising), which
+    is no peak: NaN with a note naming the edge; a record that ends at 70 s while the envelope
+    still rises likewise (searched up to 65 s: the high-pass's edge, 5 s, is left out)."""
+    t = np.arange(0, 150, 0.05)
+    x = 0.04 * np.exp(-0.5 * ((t - 83.0) / 9.0) ** 2) * np.sin(2 * np.pi * 0.76 * t)
+    tr, amp, note = A.resonance_peak(t, x)
+    assert tr == pytest.approx(83.0, abs=0.5) and note == ""
+    tr, amp, note = A.resonance_peak(t, x, window=(0, 60))
+    assert np.isnan(tr) and np.isnan(amp) and "largest at its end, t = 60 s" in note
+    short = t <= 70.0
+    tr, _, note = A.resonance_peak(t[short], x[short])
+    assert np.isnan(tr) and "largest at its end, t = 65 s" in note
+
+
 def test_highpass_keeps_vibration_removes_drift_and_skips_steps():
     t = np.arange(0, 158, 0.05)
     tone = 0.01 * np.sin(2 * np.pi * 0.38 * t + 0.3)
