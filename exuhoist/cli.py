@@ -83,8 +83,11 @@ def cmd_info(args) -> int:
     print(f"  loop's lowest point estimated at s = {loop_position_estimate(sc):g} m")
     print("\ntrip")
     travel = float(trip.s(trip.duration))          # the profile's own (a stop, a table)
-    print(f"  acceleration {ph.t_acc:g} s, cruise {ph.t_cruise:g} s, deceleration {ph.t_dec:g} s: "
-          f"{ph.duration:g} s for {travel:g} m at up to {ph.v_peak:g} m/s")
+    print(f"  acceleration {ph.t_acc:.4g} s, cruise {ph.t_cruise:.4g} s, deceleration "
+          f"{ph.t_dec:.4g} s: {ph.duration:g} s for {travel:g} m at up to {ph.v_peak:.4g} m/s"
+          + (" (the cruise read from the table)" if trip.planned_profile.endswith("table")
+             else ""))
+    print(f"  profile {trip.profile_name}; {trip.stop}")
     print(f"  left rope {sc.trip.l_left_0:g} -> {sc.trip.l_left_0 - travel:g} m, right rope "
           f"{sc.trip.l_right_0:g} -> {sc.trip.l_right_0 + travel:g} m")
     print("  " + format_profile(trip).replace("\n", "\n  "))

@@ -269,12 +269,15 @@ def plan_profile(spec, table=None) -> Profile:
     else:
         raise ScenarioError(f"invalid scenario: trip.profile = {profile!r}: allowed values are "
                             f"{', '.join(map(repr, PROFILES))}")
+    planned = prof
     stop = getattr(spec, "emergency_stop", None)
     if stop is not None:
         prof = _with_emergency_stop(prof, float(stop.time), float(stop.deceleration))
     if profile == "table":
         _check_table_travel(prof, spec)
     _check_duration(prof, profile)
+    if profile == "table":
+        _check_table_matches_travel(planned, spec)
     return prof
 
 
@@ -303,6 +306,25 @@ def _travel_range(prof):
     for row in c:                                   # Horner over the powers, highest first
         s = s * u + row[None, :]
     return float(s.min()), float(s.max())
+
+
+#: how far a table's travel may differ from trip.travel: 0.1 % (at least 1 cm), the size of a
+#: record's sampling error, far below what changes the rope lengths
+TABLE_TRAVEL_RTOL, TABLE_TRAVEL_ATOL = 1e-3, 0.01
+
+
+def _check_table_matches_travel(prof, spec):
+    """A table travels trip.travel (within TABLE_TRAVEL_RTOL / _ATOL): the scenario's checks
+    (rope lengths, the balance rope reaching the attachments) use trip.travel, so a table that
+    travels otherwise is refused, naming the value to set."""
+    from ..errors import ScenarioError
+    s_end = float(_evaluate(prof, prof.duration)[0])
+    D = float(spec.travel)
+    if abs(s_end - D) > max(TABLE_TRAVEL_RTOL * abs(D), TABLE_TRAVEL_ATOL):
+        raise ScenarioError(f"invalid scenario: trip.table = {str(getattr(spec, 'table', ''))!r} "
+                            f"travels {s_end:.6g} m, but trip.travel = {D:g} m: the scenario's "
+                            f"rope-length and attachment checks use trip.travel, so they must "
+                            f"agree (set trip.travel = {s_end:.6g}, or correct the table)")
 
 
 def _check_table_travel(prof, spec):
@@ -515,14 +537,32 @@ def _evaluate(prof, t, nu=0):
     return pp(np.atleast_1d(np.clip(t, prof.breaks[0], prof.breaks[-1])), nu)
 
 
+def longest_cruise(tt, v, a):
+    """(t0, t1) of the longest span of the times ``tt`` where |a| < 1 mm/s^2 at more than half
+    the peak speed (``v``, ``a``: t -> speed, acceleration): a table's cruise; None if none."""
+    v, a = np.abs(v(tt)), np.abs(a(tt))
+    ok = (a < 1e-3) & (v > 0.5 * v.max())
+    if not ok.any():
+        return None
+    d = np.diff(np.concatenate([[0], ok.astype(int), [0]]))
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
+    k = int(np.argmax(tt[ends] - tt[starts]))
+    return float(tt[starts[k]]), float(tt[ends[k]])
+
+
 def _phases_of(prof) -> TripPhases:
-    """TripPhases: t_acc = start of the cruise, t_cruise its length, t_dec = the rest; for a
-    profile without a cruise phase the time of the peak speed splits it."""
+    """TripPhases: t_acc = start of the cruise, t_cruise its length, t_dec = the rest (a table's
+    cruise read from it: longest_cruise); for a profile without a cruise phase the time of the
+    peak speed splits it."""
     T = prof.duration
     cr = [(a, b) for n, a, b in prof.phases if n == "cruise"]
     tt = np.linspace(0.0, T, 4001)
     v = _evaluate(prof, tt, 1) if T > 0 else np.zeros(1)
     vp = float(np.max(np.abs(v))) if v.size else 0.0
+    if not cr and prof.source.get("profile") == "table" and T > 0:
+        w = longest_cruise(np.linspace(0.0, T, 20001), lambda t: _evaluate(prof, t, 1),
+                           lambda t: _evaluate(prof, t, 2))
+        cr = [w] if w is not None else []
     if cr:
         a, b = cr[0]
         vp = float(abs(_evaluate(prof, 0.5 * (a + b), 1)[0]))
@@ -606,15 +646,7 @@ class Trip:
             return cr[0]
         if self.profile.source.get("profile") != "table" or self._T <= 0:
             return None
-        tt = np.linspace(0.0, self._T, 20001)
-        v, a = np.abs(self.v(tt)), np.abs(self.a(tt))
-        ok = (a < 1e-3) & (v > 0.5 * v.max())
-        if not ok.any():
-            return None
-        d = np.diff(np.concatenate([[0], ok.astype(int), [0]]))
-        starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
-        k = int(np.argmax(tt[ends] - tt[starts]))
-        return float(tt[starts[k]]), float(tt[ends[k]])
+        return longest_cruise(np.linspace(0.0, self._T, 20001), self.v, self.a)
 
     def acceleration_jumps(self, t_end=None, tol=1e-9):
         """Times in (0, t_end) where a(t) jumps (phase boundaries of a trapezoid, the start of
@@ -631,6 +663,34 @@ class Trip:
         jumps = x[np.abs(a_r - a_l) > tol * scale]
         t_end = np.inf if t_end is None else float(t_end)
         return sorted(float(t) for t in jumps if 0.0 < t < t_end)
+
+    @property
+    def profile_name(self) -> str:
+        """What the trip is, for reports: the planned profile ("trapezoid", "s_curve", "speed
+        table", "position table", "arrays" for a Trip of no scenario's), and "emergency_stop"
+        when a stop cuts it (the planned one: ``planned_profile``)."""
+        if "emergency_stop_time" in self.profile.source:
+            return "emergency_stop"
+        return self.planned_profile
+
+    @property
+    def planned_profile(self) -> str:
+        """The profile the trip was planned with (trip.profile; a table's kind)."""
+        src = self.profile.source
+        name = str(src.get("profile", ""))
+        if name == "table" and src.get("table_kind"):
+            return f"{src['table_kind']} table"
+        return name
+
+    @property
+    def stop(self) -> str:
+        """How the trip ends: "emergency stop at T s, D m/s^2, at rest at T1 s", or "at rest
+        at T1 s (end of the profile)"."""
+        src = self.profile.source
+        if "emergency_stop_time" in src:
+            return (f"emergency stop at {src['emergency_stop_time']:g} s, "
+                    f"{src['emergency_stop_deceleration']:g} m/s^2, at rest at {self._T:g} s")
+        return f"at rest at {self._T:g} s (end of the profile)"
 
     def speed_table(self, n=12):
         """[(t, s, v, a)] at the phase boundaries (and ``n`` evenly spaced times for a table):

@@ -968,14 +968,16 @@ def min_slip_margin(solution):
 
 
 def load_summary(solution) -> dict:
-    """The engineer's channels in the summary: trip profile (and emergency stop), largest and
+    """The engineer's channels in the summary: trip profile ("emergency_stop" when a stop cut
+    the planned one, trip_planned_profile) and how it ends (trip_stop), largest and
     smallest hoisting-rope tension at the sheave and at the conveyances per side (with times),
     the smallest sheave slip margin and when, the largest conveyance acceleration |a| (what the
     payload feels), the largest pull of the balance rope on each conveyance (|F|). Empty
     entries for a file written without these channels."""
     t = np.asarray(solution.t, float)
     tr = solution.trip
-    out = {"trip_profile": str(tr.profile.source.get("profile", ""))}
+    out = {"trip_profile": tr.profile_name, "trip_planned_profile": tr.planned_profile,
+           "trip_stop": tr.stop}
     if "emergency_stop_time" in tr.profile.source:
         out["emergency_stop_time"] = float(tr.profile.source["emergency_stop_time"])
         out["emergency_stop_deceleration"] = float(tr.profile.source["emergency_stop_deceleration"])

@@ -192,7 +192,7 @@ def _attrs(sol) -> dict:
              "exudyn_version": str(ver.get("exudyn", "unknown")),
              "numpy_version": str(ver.get("numpy", "unknown")),
              "exuhoist_format_version": int(FORMAT_VERSION),
-             "trip_profile": str(sol.trip.profile.source.get("profile", "")),
+             "trip_profile": str(getattr(sol.trip, "profile_name", "")),
              "conventions": "SI units; X horizontal from the left to the right balance-rope "
                             "attachment, Y up, Z = X x Y, origin at the left attachment at t = 0 "
                             "(docs/CONVENTIONS.md); hoisting-rope and conveyance displacements "

@@ -119,7 +119,8 @@ def test_a_table_is_checked_against_the_ropes(tmp_path):
     ok = tmp_path / "ok.csv"
     t, v = [0.0, 10.0, 100.0, 110.0], [0.0, 1.0, 1.0, 0.0]
     ok.write_text("time [s],speed [m/s]\n" + "".join(f"{a},{b}\n" for a, b in zip(t, v)))
-    s_min, s_max = _travel_range(Trip(table(**{"trip.table": str(ok)})).profile)
+    s_min, s_max = _travel_range(Trip(table(**{"trip.table": str(ok),
+                                                "trip.travel": GOOD_TRAVEL})).profile)
     from scipy.integrate import quad
     from scipy.interpolate import PchipInterpolator
     travel = quad(PchipInterpolator(t, v), 0.0, 110.0, points=t[1:-1])[0]   # scipy's own
@@ -162,6 +163,8 @@ def test_an_emergency_stop_after_the_trip_is_noted():
 HYPO = settings(max_examples=150, deadline=None, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 GOOD = b"time [s],speed [m/s]\n0,0\n10,1\n100,1\n110,0\n"
+#: its travel (the PCHIP's integral, scipy's quad in test_a_table_is_checked_against_the_ropes)
+GOOD_TRAVEL = 101.83333333333334
 CELLS = st.sampled_from(["0", "1", "-1", "nan", "inf", "1e308", "1e-320", "x", "", " ", "1,2",
                          "\"3\"", "0x10", "1e999", "5e8", "-0"])
 
@@ -197,14 +200,14 @@ def test_damaged_tables_are_refused_or_give_a_sound_profile(tmp_path, data):
     from exuhoist.model.scenario.limits import MAX_TRIP_DURATION
     p = tmp_path / "trip.csv"
     p.write_bytes(data)
-    spec = table(**{"trip.table": str(p)}).trip
+    spec = table(**{"trip.table": str(p), "trip.travel": GOOD_TRAVEL}).trip
     try:
         prof = plan_profile(spec)
     except ScenarioError as exc:
         assert "trip.table" in str(exc) or "the trip takes" in str(exc), str(exc)
         assert "\n" not in str(exc)
         return
-    tr = Trip(table(**{"trip.table": str(p)}), profile=prof)
+    tr = Trip(table(**{"trip.table": str(p), "trip.travel": GOOD_TRAVEL}), profile=prof)
     assert 0.0 < tr.duration <= MAX_TRIP_DURATION
     t = np.linspace(0.0, tr.duration, 20001)
     s = np.asarray(tr.s(t))

@@ -122,7 +122,7 @@ def test_speed_table_pchip(tmp_path):
     t = np.linspace(0.0, T, 81)
     v = V * np.sin(np.pi * t / T) ** 2
     f = _write(tmp_path / "drive.csv", "# a drive record\ntime [s],speed [m/s]", t, v)
-    tr = Trip(paper(**{"trip.profile": "table", "trip.table": str(f)}))
+    tr = Trip(paper(**{"trip.profile": "table", "trip.table": str(f), "trip.travel": V * T / 2}))
     assert tr.duration == pytest.approx(T)
     # exact integral V T / 2; PCHIP's speed error is O(dt^3) per interval -> 1e-3 m here
     assert float(tr.s(T)) == pytest.approx(V * T / 2, abs=5e-3)
@@ -143,7 +143,7 @@ def test_position_table_c2_spline(tmp_path):
     t = np.linspace(0.0, T, 41)
     s = V / 2 * (t - T / (2 * np.pi) * np.sin(2 * np.pi * t / T)) + 100.0   # offset: removed
     f = _write(tmp_path / "pos.csv", "t,position [m]", t, s)
-    tr = Trip(paper(**{"trip.profile": "table", "trip.table": str(f)}))
+    tr = Trip(paper(**{"trip.profile": "table", "trip.table": str(f), "trip.travel": V * T / 2}))
     np.testing.assert_allclose(tr.s(t), s - 100.0, atol=1e-9)   # positions met exactly
     tt = np.linspace(0, T, 20001)
     assert np.max(np.abs(tr.v(tt) - V * np.sin(np.pi * tt / T) ** 2)) < 0.01 * V
@@ -176,10 +176,64 @@ def test_table_errors(tmp_path):
 def test_table_path_relative_to_the_scenario_file(tmp_path):
     t = np.linspace(0, 10, 11)
     _write(tmp_path / "rec.csv", "time,speed", t, np.sin(np.pi * t / 10) ** 2)
-    (tmp_path / "case.toml").write_text('[trip]\nprofile = "table"\ntable = "rec.csv"\n')
+    (tmp_path / "case.toml").write_text('[trip]\nprofile = "table"\ntable = "rec.csv"\n'
+                                        'travel = 5.0\n')
     sc = Scenario.from_toml(tmp_path / "case.toml")
     assert Trip(sc).duration == pytest.approx(10.0)
     assert sc.t_end == pytest.approx(10.0)
+
+
+#: a drive's record: 0 -> 6 m/s in 10 s, cruise to 140 s, to rest at 158 s (travel 864 m)
+_RAMP = (np.array([0.0, 10.0, 140.0, 158.0]), np.array([0.0, 6.0, 6.0, 0.0]))
+
+
+def _ramp_table(tmp_path):
+    t = np.arange(0.0, 158.5, 1.0)
+    return _write(tmp_path / "drive.csv", "time [s],speed [m/s]", t, np.interp(t, *_RAMP))
+
+
+def test_a_speed_table_is_described_by_its_phases(tmp_path, capsys):
+    """The table's cruise (10-140 s) read from it: acceleration 10 s, cruise 130 s,
+    deceleration 18 s (to the sampling of the search, 158 s / 20000), in Trip.phases and in
+    ``exuhoist info``."""
+    from exuhoist import cli
+    f = _ramp_table(tmp_path)
+    ph = Trip(paper(**{"trip.profile": "table", "trip.table": str(f),
+                       "trip.travel": 864.0})).phases
+    assert (ph.t_acc, ph.t_cruise, ph.t_dec) == pytest.approx((10.0, 130.0, 18.0), abs=0.02)
+    assert ph.v_peak == pytest.approx(6.0)
+    p = tmp_path / "case.toml"
+    p.write_text('[trip]\nprofile = "table"\ntable = "drive.csv"\ntravel = 864.0\n')
+    assert cli.main(["info", str(p)]) == 0
+    out = capsys.readouterr().out
+    assert "acceleration 10 s, cruise 130 s, deceleration 18 s" in out
+
+
+def test_a_table_must_travel_trip_travel(tmp_path):
+    """The scenario's rope-length checks use trip.travel: a table travelling 864 m with
+    trip.travel = 900 m is refused, naming both and the value to set; within 0.1 % it is
+    accepted."""
+    f = _ramp_table(tmp_path)
+    with pytest.raises(ScenarioError, match=r"trip.table = .*drive.csv.* travels 864.* "
+                                            r"trip.travel = 900 m.*set trip.travel = 864"):
+        Trip(paper(**{"trip.profile": "table", "trip.table": str(f)}))
+    assert float(Trip(paper(**{"trip.profile": "table", "trip.table": str(f),
+                               "trip.travel": 864.5})).s(200.0)) == pytest.approx(864.0, abs=0.2)
+
+
+def test_the_summary_names_the_profile_and_the_stop():
+    """An emergency-stop run's summary says emergency_stop (the planned trapezoid as
+    trip_planned_profile) and when and how it stopped; a plain trip ends at rest."""
+    from types import SimpleNamespace
+    from exuhoist.results.analysis import load_summary
+    sc = paper(**{"trip.emergency_stop": {"time": 30.0, "deceleration": 2.5}})
+    tr = Trip(sc)
+    s = load_summary(SimpleNamespace(t=np.array([0.0, 1.0]), trip=tr, sheave_tension=None))
+    assert s["trip_profile"] == "emergency_stop" and s["trip_planned_profile"] == "trapezoid"
+    assert s["trip_stop"] == f"emergency stop at 30 s, 2.5 m/s^2, at rest at {tr.duration:g} s"
+    s = load_summary(SimpleNamespace(t=np.array([0.0, 1.0]), trip=Trip(paper()),
+                                     sheave_tension=None))
+    assert s["trip_profile"] == "trapezoid" and s["trip_stop"].endswith("(end of the profile)")
 
 
 def test_stored_trip_round_trip_and_events():
