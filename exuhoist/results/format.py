@@ -41,17 +41,18 @@ def versions() -> dict:
 def write(path, sol):
     """Write the Solution or StaticSolution ``sol`` to ``path`` atomically (files.atomic_write)."""
     path = Path(path)
-    data = entries(sol)
+    data = entries(sol, folder=path.parent)
     from ..files import atomic_write
     # a uniquely named temporary file, then os.replace: a crash never leaves half a file and
     # two writers never share a temporary file
     atomic_write(path, lambda f: np.savez_compressed(f, **data))
 
 
-def entries(sol) -> dict:
-    """{key: array} of the file's entries (the table of keys: results/solution.py)."""
+def entries(sol, folder=None) -> dict:
+    """{key: array} of the file's entries (the table of keys: results/solution.py); ``folder``:
+    the file's, a trip table in it named relative to it (Scenario.to_toml(relative_to=))."""
     data = {"kind": np.array(sol.kind), "backend": np.array(sol.backend),
-            "scenario_toml": np.array(sol.scenario.to_toml())}
+            "scenario_toml": np.array(sol.scenario.to_toml(relative_to=folder))}
     br = sol.balance_rope
     for name in ROPE_FIELDS:
         v = getattr(br, name, None)

@@ -290,7 +290,9 @@ def _from_entries(d, path):
     if why:
         raise SolutionFileError(f"{path}: damaged: {why}")
     try:
-        scenario = Scenario.from_stored(tomllib.loads(str(d["scenario_toml"])))
+        from pathlib import Path as _P
+        scenario = Scenario.from_stored(tomllib.loads(str(d["scenario_toml"])),
+                                        base=_P(path).parent)
     except (tomllib.TOMLDecodeError, ScenarioError) as exc:
         raise SolutionFileError(f"{path}: its stored scenario cannot be read: {exc}") from None
     info = {k[5:]: (d[k].item() if d[k].ndim == 0 else d[k].tolist())

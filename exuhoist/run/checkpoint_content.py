@@ -20,6 +20,7 @@ import hashlib
 import json
 
 import numpy as np
+from pathlib import Path
 
 __all__ = ["identity", "options_sha256", "check_identity", "check_options", "check_integrity",
            "array_shapes", "static_arrays",
@@ -43,10 +44,11 @@ def options_sha256(backend) -> str:
     return _sha256(json.dumps(opts, sort_keys=True, default=lambda o: type(o).__name__))
 
 
-def identity(scenario, backend) -> dict:
+def identity(scenario, backend, folder=None) -> dict:
     """The checkpoint meta entries naming the run: scenario_sha256, scenario_toml,
-    options_sha256 and state_options (the option values hashed, for the message)."""
-    text = scenario.to_toml()
+    options_sha256 and state_options (the option values hashed, for the message); ``folder``:
+    the run folder (a trip table in it named relative to it: Scenario.to_toml)."""
+    text = scenario.to_toml(relative_to=folder)
     return dict(scenario_sha256=_sha256(text), scenario_toml=text,
                 options_sha256=options_sha256(backend),
                 state_options={k: getattr(backend, k) for k in backend.state_options
@@ -80,9 +82,10 @@ def check_identity(meta, scenario, path, solution_name):
     if "scenario_sha256" not in meta or "scenario_toml" not in meta:
         raise ValueError(f"{path} does not record which scenario wrote it, so it cannot be "
                          f"checked against {solution_name}: start the run again")
-    if meta["scenario_sha256"] != _sha256(scenario.to_toml()):
+    folder = Path(path).parent
+    if meta["scenario_sha256"] != _sha256(scenario.to_toml(relative_to=folder)):
         try:
-            theirs = Scenario.from_stored(tomllib.loads(str(meta["scenario_toml"])))
+            theirs = Scenario.from_stored(tomllib.loads(str(meta["scenario_toml"])), base=folder)
         except (tomllib.TOMLDecodeError, ValueError) as exc:
             raise ValueError(f"{path} is damaged (its scenario cannot be read: {exc})") from None
         if theirs != scenario:

@@ -11,6 +11,8 @@ one folder. Four rules keep those results from being lost or mixed up:
   stored in ``solution.npz``, ``solution.partial.npz`` or ``static.npz``) is refused; with
   ``force`` those results (the files of :data:`RESULT_NAMES`) are removed first, so a folder
   never holds the results of two scenarios and ``render`` cannot serve a leftover;
+* **self-contained** (:func:`keep_table`): a trip table is copied into the folder and the
+  stored scenario names it relative to the folder, so the folder can be moved and resumed;
 * **one writer** (files.run_lock): ``run.lock`` in the folder, held for the whole run;
 * **atomic files** (files.atomic_write): a reader sees the old file or the new one, never half
   of one.
@@ -93,9 +95,42 @@ def stored_scenario(path):
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise ValueError(f"{path}: not a readable exuhoist result file ({exc})") from None
     try:
-        return Scenario.from_dict(tomllib.loads(text))
+        from ..model.scenario.toml_io import resolve_table
+        return Scenario.from_dict(resolve_table(tomllib.loads(text), Path(path).parent))
     except (tomllib.TOMLDecodeError, ValueError) as exc:
         raise ValueError(f"{path}: its stored scenario cannot be read ({exc})") from None
+
+
+def keep_table(path, scenario):
+    """The scenario of a run in the folder ``path`` with its trip table kept there: a table
+    outside the folder is copied into it (atomically, under its own name) and the scenario
+    names the copy, so that the stored scenario (which names it relative to the folder,
+    Scenario.to_toml(relative_to=)) and the folder hold the whole run wherever the folder goes.
+    Other scenarios are returned as they are.
+
+    Parameters
+    ----------
+    path : str or Path
+        The run folder.
+    scenario : Scenario
+        The run's scenario.
+
+    Returns
+    -------
+    Scenario
+    """
+    table = scenario.trip.table if scenario.trip.profile == "table" else ""
+    if not table:
+        return scenario
+    src, folder = Path(table).resolve(), Path(path).resolve()
+    if src.parent == folder:
+        return scenario
+    from ..files import atomic_write
+    dst = folder / src.name
+    data = src.read_bytes()
+    if not (dst.is_file() and dst.read_bytes() == data):
+        atomic_write(dst, lambda f: f.write(data))
+    return scenario.with_updates({"trip.table": str(dst)})
 
 
 def claim(path, scenario, force: bool = False) -> list[str]:

@@ -146,6 +146,7 @@ class Backend:
         runfolder.prepare(out_dir, need_bytes=disk_bytes(scenario, grid.t_end,
                                                           grid.output_interval))
         with run_lock(out_dir):
+            scenario = runfolder.keep_table(out_dir, scenario)
             runfolder.claim(out_dir, scenario, force=force)
             for name in (CHECKPOINT_NAME, PARTIAL_NAME):   # of an earlier run: this one
                 stale = Path(out_dir) / name                # starts again from t = 0
@@ -220,7 +221,7 @@ class Backend:
                               chart_following=self.chart_following,
                               backend_options=self.options(),
                               backend_options_complete=self.options_complete(),
-                              **checkpoint_content.identity(scenario, self),
+                              **checkpoint_content.identity(scenario, self, out_dir),
                               **checkpoint_content.static_meta(static_used),
                               **stepper.settings())
         stepper.begin(state)

@@ -30,7 +30,7 @@ from .sections import (CHOICE, RBRSD, SECTIONS, BalanceRope, Contact, Conveyance
                        Geometry, HoistingRopeOverride, HoistingRopes, MeshSpec, OutputSettings,
                        RopeOverride, Sheave, SolverSettings, TripSpec, _f, get_type_hints,
                        iter_fields)
-from .toml_io import _read_scenario_toml, _toml_text
+from .toml_io import _read_scenario_toml, _toml_text, relative_table, resolve_table
 from .toml_io import _toml_string as _toml_string   # re-exported: the tests check it
 
 __all__ = [
@@ -94,10 +94,14 @@ class Scenario:
         return cls(**kwargs)
 
     @classmethod
-    def from_stored(cls, data: dict) -> "Scenario":
+    def from_stored(cls, data: dict, base=None) -> "Scenario":
         """``from_dict`` for a scenario stored with results: when its balance rope's
         construction no longer gives the stored coefficients (the file moved or changed), the
-        stored coefficients, which the run used, are kept (construction cleared, a warning)."""
+        stored coefficients, which the run used, are kept (construction cleared, a warning).
+        ``base``: the folder of the file it was stored in; a trip table named relative to it
+        (``to_toml(relative_to=...)``) is made absolute."""
+        if base is not None and isinstance(data, dict):
+            data = resolve_table(data, base)
         try:
             return cls.from_dict(data)
         except ScenarioError as exc:
@@ -126,9 +130,14 @@ class Scenario:
                            if dataclasses.is_dataclass(v) else _plain(v))
         return out
 
-    def to_toml(self, path=None) -> str:
-        """Write (if ``path``) and return the TOML text; ``from_toml`` reads it back exactly."""
-        text = _toml_text(self.to_dict())
+    def to_toml(self, path=None, relative_to=None) -> str:
+        """Write (if ``path``) and return the TOML text; ``from_toml`` reads it back exactly.
+        ``relative_to``: a folder; a trip table inside it is named relative to it (a run
+        folder's stored scenario, read back by ``from_stored(base=...)``)."""
+        data = self.to_dict()
+        if relative_to is not None:
+            data = relative_table(data, relative_to)
+        text = _toml_text(data)
         if path is not None:
             Path(path).write_text(text)
         return text

@@ -57,9 +57,28 @@ def _read_scenario_toml(path) -> dict:
     br = data.get("balance_rope")
     if isinstance(br, dict) and isinstance(br.get("construction"), str):
         br["construction"] = _construction_path(br["construction"], path.parent)
+    return resolve_table(data, path.parent)
+
+
+def resolve_table(data, base) -> dict:
+    """``data`` (a parsed scenario) with a trip table named relative to the folder ``base``
+    (the scenario file's, or a run folder's for a stored scenario) made absolute."""
     table = data.get("trip", {}).get("table") if isinstance(data.get("trip"), dict) else None
     if isinstance(table, str) and table and not Path(table).is_absolute():
-        data["trip"]["table"] = str((path.parent / table).resolve())   # next to the file
+        data["trip"]["table"] = str((Path(base) / table).resolve())   # next to the file
+    return data
+
+
+def relative_table(data, folder) -> dict:
+    """``data`` (Scenario.to_dict) with a trip table inside ``folder`` named relative to it,
+    so that a scenario stored there (a run folder) finds its table wherever the folder goes."""
+    table = data.get("trip", {}).get("table")
+    if table:
+        try:
+            rel = Path(table).resolve().relative_to(Path(folder).resolve())
+        except ValueError:
+            return data                     # outside the folder: kept absolute
+        data["trip"]["table"] = rel.as_posix()
     return data
 
 
