@@ -696,6 +696,11 @@ def main(argv=None) -> int:
                                 "reference). SCENARIO is a TOML file; without it: the paper's case.")
     from . import __version__
     p.add_argument("--version", action="version", version=f"exuhoist {__version__}")
+    loud = p.add_mutually_exclusive_group()
+    loud.add_argument("-v", "--verbose", action="store_const", const=1, default=0,
+                      dest="verbosity", help="say more (the library's debug messages)")
+    loud.add_argument("-q", "--quiet", action="store_const", const=-1, dest="verbosity",
+                      help="say only warnings and errors")
     sub = p.add_subparsers(dest="command", required=True)
     a = sub.add_parser("info", help="summary of a scenario: DOFs, mesh, trip, parameter sources")
     a.add_argument("scenario", nargs="?")
@@ -788,6 +793,8 @@ def main(argv=None) -> int:
     validation_run.add_arguments(a)
     a.set_defaults(func=cmd_validate)
     args = p.parse_args(argv)
+    from .log import configure
+    configure(args.verbosity)            # the library's messages (logger "exuhoist") on stderr
     return _run_command(args, as_command=argv is None)
 
 

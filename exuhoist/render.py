@@ -41,6 +41,7 @@ Exudyn's OpenGL window on the same view presets (plugin/graphics.py: start_rende
 """
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -381,6 +382,9 @@ def render_solution(solution, out, view="loop", times=None, t_start=None, t_end=
     prefix = prefix or view
     paths, imgs, ts = [], [], []
     wall0 = time.perf_counter()
+    from tqdm import tqdm
+    bar = tqdm(total=len(idx), desc="  frames", unit="frame", file=sys.stderr,
+               disable=not progress, leave=True, mininterval=0.5)
     for k, i in enumerate(idx):
         img = rp.image(i)
         p = out / f"{prefix}_{k:04d}.png"
@@ -389,10 +393,9 @@ def render_solution(solution, out, view="loop", times=None, t_start=None, t_end=
         ts.append(float(rp.t[i]))
         if gif:
             imgs.append(img)
-        if progress:
-            print(f"\r  frame {k + 1}/{len(idx)}  t = {rp.t[i]:.2f} s", end="", flush=True)
-    if progress:
-        print()
+        bar.set_postfix_str(f"t = {rp.t[i]:.2f} s", refresh=False)
+        bar.update(1)
+    bar.close()
     wall = (time.perf_counter() - wall0) / max(1, len(idx))
     (out / f"{prefix}_frames.csv").write_text(
         "frame,t,file\n" + "".join(f"{k},{t:.6g},{p.name}\n" for k, (t, p) in

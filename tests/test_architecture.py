@@ -83,7 +83,7 @@ def test_no_import_cycles():
     assert cycles(import_graph()) == []
 
 
-#: what a layer may import (besides itself, errors and files); "exuhoist" is the package's
+#: what a layer may import (besides itself, errors, files and log); "exuhoist" is the package's
 #: __init__ (its __version__)
 LAYERS = {
     "exuhoist.model": {"exuhoist.model"},
@@ -93,7 +93,7 @@ LAYERS = {
     "exuhoist.reference": {"exuhoist.model", "exuhoist.results", "exuhoist.run",
                            "exuhoist.reference"},
 }
-ANYWHERE = {"exuhoist.errors", "exuhoist.files"}
+ANYWHERE = {"exuhoist.errors", "exuhoist.files", "exuhoist.log"}
 
 
 def _layer_of(module):

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ScenarioError
+from ..log import progress_line
 from .freeze import trip_state
 from .search import natural_frequencies
 
@@ -178,8 +179,8 @@ def frequency_table(scenario, H_values=None, t_values=None, backend="exudyn", en
         if keep_modes:
             kept.append(m)
         if progress:
-            print(f"  H = {s.H:8.2f} m: hoist L {L[0]:.4f}, R {R[0]:.4f}, balance "
-                  f"{B[0]:.4f} / {B[1]:.4f} Hz ({m.info['wall_time']:.1f} s)", flush=True)
+            progress_line(f"  H = {s.H:8.2f} m: hoist L {L[0]:.4f}, R {R[0]:.4f}, balance "
+                          f"{B[0]:.4f} / {B[1]:.4f} Hz ({m.info['wall_time']:.1f} s)")
         ends_used = m.ends
     a = {k: np.array(v, float) for k, v in rows.items()}
     return FrequencyTable(H=a["H"], t=a["t"], s=a["s"], l_left=a["l_left"], l_right=a["l_right"],

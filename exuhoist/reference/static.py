@@ -36,6 +36,7 @@ __all__ = ["solve_static", "equilibrium", "u_loop_guess", "balance_rope_elements
 
 import os
 from ..errors import StaticSolveError
+from ..log import get_logger
 _DEBUG = bool(os.environ.get("EXUHOIST_DEBUG"))
 
 
@@ -138,7 +139,9 @@ def _newton(el, q, free, f_ext, M0, tol, max_iter, label, sigma0=1.0):
             raise StaticSolveError(f"{label}: no acceptable step at iteration {it} (residual "
                                    f"{rn / scale:.2e} of the load)")
         if _DEBUG:
-            print(f"{label} it {it}: res {rn / scale:.3e} sigma {sigma:.2e} ratio {ratio:.3g} |dq| {np.abs(dq).max():.3e}")
+            get_logger("reference").debug(f"{label} it {it}: res {rn / scale:.3e} sigma "
+                                          f"{sigma:.2e} ratio {ratio:.3g} |dq| "
+                                          f"{np.abs(dq).max():.3e}")
     raise StaticSolveError(f"{label}: no convergence in {max_iter} iterations (residual "
                            f"{rn / scale:.2e} of the load; tolerance {tol:.0e}); try more "
                            f"solver.static_load_steps (smaller continuation steps)")

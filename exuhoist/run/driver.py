@@ -24,7 +24,6 @@ ropes of a set and their clearance).
 """
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,6 +37,7 @@ from ..results.records import ChartSwitch, RemeshRecord
 from ..results.records import chart_info, contact_info, node_s_history
 from ..results.solution import BalanceRopeHistory, Solution
 from ..errors import StepFailure
+from ..log import get_logger
 
 __all__ = ["RunState", "Recorder", "Stepper", "StepFailure", "StopRequest", "drive",
            "CHANNELS", "ROPE_CHANNELS", "write_checkpoint", "read_checkpoint", "checkpoint_backend",
@@ -492,8 +492,8 @@ class StopRequest:
             self.restore()
             raise KeyboardInterrupt(f"signal {signum}")
         self.requested = f"signal {signal.Signals(signum).name}"
-        sys.stderr.write(f"\n[{self.label}] {self.requested}: stopping after this output "
-                         f"interval (again to stop at once)\n")
+        get_logger("run").warning(f"[{self.label}] {self.requested}: stopping after this "
+                                  f"output interval (again to stop at once)")
 
     def restore(self):
         import signal
@@ -595,9 +595,9 @@ def drive(stepper, recorder, times, state, *, saves, progress, out_dir=None, bas
             save_partial(interrupted=True)
             if stepper.resumable:
                 getattr(progress, "end_line", lambda: None)()
-                sys.stderr.write(f"[{stepper.label}] interrupted at t = {state.t:g} s: kept "
-                                 f"in {out_dir} (continue with: exuhoist run --resume "
-                                 f"{out_dir})\n")
+                get_logger("run").warning(
+                    f"[{stepper.label}] interrupted at t = {state.t:g} s: kept in {out_dir} "
+                    f"(continue with: exuhoist run --resume {out_dir})")
         raise
     except SimulationError:
         raise

@@ -1,7 +1,8 @@
 """What a long run shows and keeps while it runs, the same for both backends.
 
-- :class:`Progress`: one line on stderr with the simulated time, the wall time and the ETA,
-  redrawn at most once per ``interval`` wall seconds (and always at the end).
+- :class:`Progress`: the simulated time, the wall time and the ETA through tqdm, updated at
+  most once per ``interval`` wall seconds (and always at the end): a bar on a terminal, one
+  line per update otherwise (a log file).
 - :class:`SavePolicy`: when the partial solution (``solution.partial.npz``) and the
   checkpoint (``checkpoint.npz``) are written: at the first output (so that a run killed
   early keeps its static state and its start), then at the first output at or after every
@@ -20,6 +21,7 @@ import math
 import sys
 import time
 from ..errors import SimulationError
+from ..log import is_terminal, progress_line
 
 __all__ = ["Progress", "SavePolicy", "SimulationError", "SAVE_EVERY", "SAVE_EVERY_WALL",
            "PARTIAL_NAME", "CHECKPOINT_NAME", "check_save_every"]
@@ -35,24 +37,24 @@ CHECKPOINT_NAME = "checkpoint.npz"
 
 
 class Progress:
-    """One line on stderr: ``[label] t = ... / t_end s | wall ... s | ETA ... s``.
+    """The run's progress: ``[label] t = ... / t_end s | wall ... s | ETA ... s``, through tqdm
+    (log.py): on a terminal one bar redrawn in place, otherwise one line per update.
 
     t_start: the simulated time the run starts from (a resumed run's ETA counts from where
-    it resumed); interval: wall seconds between redraws (the last time, t >= t_end, is always
-    drawn and ends the line)."""
+    it resumed); interval: wall seconds between updates (the last time, t >= t_end, is always
+    shown and ends the bar)."""
 
     def __init__(self, enabled=True, label="exuhoist", t_start=0.0, interval=1.0):
         self.enabled, self.label = bool(enabled), str(label)
         self.t_start, self.interval = float(t_start), float(interval)
         self._last = None
-        self._open = False              # a line is drawn and not ended
+        self._bar = None                # the open tqdm bar (a terminal)
 
     def end_line(self):
-        """End a drawn line (the run stopped before t_end: what follows gets its own line)."""
-        if self._open:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
-            self._open = False
+        """Close an open bar (the run stopped before t_end: what follows gets its own line)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
     def __call__(self, t, t_end, wall, extra=""):
         """Report simulated time t of t_end after ``wall`` seconds since t_start."""
@@ -65,12 +67,21 @@ class Progress:
             return
         self._last = now
         eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
-        sys.stderr.write(f"\r[{self.label}] t = {t:8.3f} / {t_end:g} s | wall {wall:8.1f} s | "
-                         f"ETA {eta:8.1f} s {extra}")
-        self._open = frac < 1.0
+        head = f"[{self.label}] t = {t:8.3f} / {t_end:g} s"
+        tail = f"wall {wall:8.1f} s | ETA {eta:8.1f} s {extra}".rstrip()
+        if not is_terminal():
+            progress_line(f"{head} | {tail}")
+            return
+        from tqdm import tqdm
+        if self._bar is None:
+            self._bar = tqdm(total=1000, file=sys.stderr, leave=True, dynamic_ncols=True,
+                             mininterval=0.0, bar_format="{desc} |{bar}| {postfix}")
+        self._bar.set_description_str(head, refresh=False)
+        self._bar.set_postfix_str(tail, refresh=False)
+        self._bar.n = int(round(1000 * frac))
+        self._bar.refresh()
         if frac >= 1.0:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+            self.end_line()
 
 
 class SavePolicy:

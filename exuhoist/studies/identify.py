@@ -33,7 +33,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import sys
 import time
 import warnings
 from dataclasses import dataclass
@@ -42,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import IdentifiabilityWarning, IdentificationError, RecordError
+from ..log import progress_line
 from ..model.scenario import ScenarioError, iter_fields
 from .identification import Identification, covariance, identifiability, plot_fit
 from .measured import Record, read_record, set_noise
@@ -437,9 +437,8 @@ class _Log:
         tmp.replace(self.path)
         if self.progress:
             what = f"cost {cost:.6g}" if r is not None else run.status
-            sys.stderr.write(f"[identify] {row['evaluation']:3d} start {start + 1} {role}: "
-                             f"{vals}: {what}{' (reused)' if run.reused else ''}\n")
-            sys.stderr.flush()
+            progress_line(f"[identify] {row['evaluation']:3d} start {start + 1} {role}: "
+                          f"{vals}: {what}{' (reused)' if run.reused else ''}")
 
     def note(self, text):
         if text not in self.notes:

@@ -55,6 +55,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..log import get_logger, is_terminal, progress_line
 from ..model.scenario import Scenario, ScenarioError
 
 __all__ = ["sweep", "read_sweep", "make_spec", "run_spec", "SweepSpec", "expand_cases", "Case",
@@ -653,10 +654,12 @@ def load_results(out_dir):
 
 # -- progress ---------------------------------------------------------------------------------
 class _Progress:
-    """A progress bar over the cases on stderr: done / total, status counts, wall time, ETA."""
+    """The progress over the cases through tqdm (log.py): done / total, status counts, wall
+    time, ETA; a bar on a terminal, one line per update otherwise."""
 
     def __init__(self, total, skipped, enabled, width=30):
         self.total, self.skipped, self.enabled, self.width = total, skipped, enabled, width
+        self._bar = None
         self.counts = {s: 0 for s in STATUSES}
         self.done, self.t0 = 0, time.perf_counter()
         self.walls, self.workers = [], 1
@@ -671,8 +674,6 @@ class _Progress:
     def show(self):
         if not self.enabled:
             return
-        frac = self.done / self.total if self.total else 1.0
-        n = int(round(self.width * frac))
         wall = time.perf_counter() - self.t0
         left = self.total - self.done
         # ETA: the mean wall time of the cases finished so far, spread over the workers
@@ -680,12 +681,22 @@ class _Progress:
                if self.walls and left else ("      0 s" if not left else "      ? s"))
         counts = ", ".join(f"{k} {v}" for k, v in self.counts.items() if v)
         skipped = f", {self.skipped} from an earlier start" if self.skipped else ""
-        sys.stderr.write(f"\r[sweep] |{'#' * n}{'.' * (self.width - n)}| {self.done}/{self.total} "
-                         f"cases ({counts or 'none yet'}{skipped}) | wall {wall:7.0f} s | "
-                         f"ETA {eta} ")
+        text = (f"{self.done}/{self.total} cases ({counts or 'none yet'}{skipped}) | wall "
+                f"{wall:7.0f} s | ETA {eta}")
+        if not is_terminal():
+            progress_line(f"[sweep] {text}")
+            return
+        from tqdm import tqdm
+        if self._bar is None:
+            self._bar = tqdm(total=max(1, self.total), file=sys.stderr, leave=True,
+                             dynamic_ncols=True, mininterval=0.0,
+                             bar_format="[sweep] |{bar}| {postfix}")
+        self._bar.set_postfix_str(text, refresh=False)
+        self._bar.n = self.done
+        self._bar.refresh()
         if self.done >= self.total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+            self._bar.close()
+            self._bar = None
 
 
 def _default_workers():
@@ -823,8 +834,9 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
             n_workers = len(c.scheduler_info().get("workers", {}))
             if progress:
                 bar.workers = max(1, n_workers)
-                sys.stderr.write(f"[sweep] {len(all_cases)} cases, {len(todo)} to run on "
-                                 f"{n_workers} Dask workers; dashboard: {c.dashboard_link}\n")
+                get_logger("sweep").info(f"[sweep] {len(all_cases)} cases, {len(todo)} to run "
+                                         f"on {n_workers} Dask workers; dashboard: "
+                                         f"{c.dashboard_link}")
             bar.t0 = time.perf_counter()
             bar.show()
             tag = f"{spec.digest()[:8]}-{time.time_ns()}"

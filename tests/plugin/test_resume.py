@@ -167,6 +167,8 @@ def test_resume_continues_the_same_run(tmp_path, paper_static, uninterrupted):
 
 RUNNER = """
 import pickle, sys
+from exuhoist.log import configure
+configure()                      # the library's messages (logger "exuhoist") on stderr
 from exuhoist.model.scenario import Scenario
 from exuhoist import ExudynBackend
 from exuhoist.plugin.run import simulate

@@ -102,6 +102,27 @@ def test_progress_line_is_throttled_and_ends(capsys, monkeypatch):
     assert capsys.readouterr().err == ""
 
 
+def test_progress_is_one_line_per_update_off_a_terminal_and_a_bar_on_one(capsys, monkeypatch):
+    """Piped into a log file: each update its own line (no carriage return); on a terminal a
+    tqdm bar redrawn in place, closed at the end."""
+    clock = [0.0]
+    monkeypatch.setattr("exuhoist.run.progress.time.perf_counter", lambda: clock[0])
+    p = Progress(True, "exudyn", interval=1.0)
+    for k in range(1, 5):
+        clock[0] = 2.0 * k
+        p(0.25 * k, 1.0, 2.0 * k)
+    err = capsys.readouterr().err
+    assert "\r" not in err and err.count("\n") == 4 and err.count("[exudyn] t =") == 4
+    monkeypatch.setattr("exuhoist.run.progress.is_terminal", lambda: True)
+    p = Progress(True, "exudyn", interval=1.0)
+    for k in range(1, 5):
+        clock[0] = 2.0 * k
+        p(0.25 * k, 1.0, 2.0 * k)
+    err = capsys.readouterr().err
+    assert "\r" in err and "[exudyn] t =    1.000 / 1 s" in err and err.endswith("\n")
+    assert p._bar is None                                       # closed at t_end
+
+
 def test_reference_saves_on_simulated_time(tmp_path, monkeypatch):
     """The NumPy reference writes solution.partial.npz at the first output and the first
     outputs after 0.15 and 0.3 simulated s (output interval 0.05 s), then solution.npz."""

@@ -144,15 +144,15 @@ def test_other_errors_keep_the_partial_and_propagate(tmp_path):
     assert part.t[-1] == pytest.approx(0.3) and part.info["failed"] is True
 
 
-def test_interrupt_writes_checkpoint_and_resume_repeats_the_run(tmp_path, capsys):
+def test_interrupt_writes_checkpoint_and_resume_repeats_the_run(tmp_path, caplog):
     """A KeyboardInterrupt after t = 0.45 writes the partial solution (interrupted) and the
     checkpoint at 0.4 and propagates; RunState.from_meta of that checkpoint (JSON) continues
     to the end: outputs, counts, save times and remesh records equal the run done in one go."""
     whole_state, whole = run(Oscillator(remesh=True), remesh_every=0.3)
     st = Oscillator(stop_at=0.45, remesh=True)
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(KeyboardInterrupt), caplog.at_level("WARNING", logger="exuhoist"):
         run(st, out_dir=tmp_path, remesh_every=0.3)
-    assert "interrupted at t = 0.4 s" in capsys.readouterr().err
+    assert "interrupted at t = 0.4 s" in caplog.text          # the exuhoist.run logger
     part = load(tmp_path / PARTIAL_NAME)
     assert part.info["interrupted"] is True and part.t[-1] == pytest.approx(0.4)
     ck = json.loads((tmp_path / CHECKPOINT_NAME).read_text())
