@@ -103,7 +103,7 @@ def test_emergency_stop_input_errors():
         paper(**{"trip.emergency_stop": {"time": 145.0, "deceleration": 0.1}})
     sc = paper(**{"trip.emergency_stop": {"time": 60.0, "deceleration": 3.0}})
     text = sc.to_toml()
-    assert "emergency_stop = {time = 60.0, deceleration = 3.0}" in text
+    assert "[trip.emergency_stop]\ntime = 60.0\ndeceleration = 3.0" in text   # tomli-w's table
     import tomllib
     assert Scenario.from_dict(tomllib.loads(text)) == sc
     assert "emergency_stop" not in Scenario.paper().to_toml()   # none: left out

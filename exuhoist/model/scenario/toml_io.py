@@ -94,53 +94,19 @@ def _construction_path(c: str, base: Path) -> str:
     return str((base / p).resolve())
 
 
-_TOML_ESCAPES = {"\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r", '"': '\\"',
-                 "\\": "\\\\"}
-
-
 def _toml_string(v: str) -> str:
-    """A TOML basic string: quote, backslash and the control characters U+0000-U+001F and
-    U+007F escaped (TOML 1.0 "String"; the short escapes where TOML has one, else \\uXXXX)."""
-    out = []
-    for ch in v:
-        if ch in _TOML_ESCAPES:
-            out.append(_TOML_ESCAPES[ch])
-        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
-            out.append(f"\\u{ord(ch):04X}")
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'
-
-
-def _toml_value(v) -> str:
-    """One value as TOML: a bool, number, string, array or inline table."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return repr(float(v))
-    if isinstance(v, str):
-        return _toml_string(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
-    raise TypeError(f"cannot write {v!r} to TOML")
+    """A TOML basic string of ``v`` (tomli-w's: quote, backslash and the control characters
+    escaped, TOML 1.0 "String")."""
+    import tomli_w
+    return tomli_w.dumps({"x": str(v)})[len("x = "):].rstrip("\n")
 
 
 def _toml_text(data: dict) -> str:
-    """The TOML text of a scenario's ``to_dict``: the top-level fields, then one table per
-    section; an optional inline table that is None (the default) is left out."""
-    lines = ["# exuhoist scenario (units SI; see `exuhoist info` for where defaults come from)"]
-    for k, v in data.items():
-        if k not in SECTIONS:
-            lines.append(f"{k} = {_toml_value(v)}")
-    for k, v in data.items():
-        if k in SECTIONS:
-            lines.append(f"\n[{k}]")
-            for name, value in v.items():
-                if value is None:
-                    continue                    # an optional table left out (default)
-                lines.append(f"{name} = {_toml_value(value)}")
-    return "\n".join(lines) + "\n"
+    """The TOML text of a scenario's ``to_dict`` (written by tomli-w): the top-level fields,
+    then one table per section; an optional inline table that is None (the default) is left
+    out."""
+    import tomli_w
+    clean = {k: ({n: x for n, x in v.items() if x is not None} if k in SECTIONS else v)
+             for k, v in data.items() if v is not None}
+    return ("# exuhoist scenario (units SI; see `exuhoist info` for where defaults come from)\n"
+            + tomli_w.dumps(clean))
