@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .backends import BACKENDS
-from .errors import NotBuiltError, StaticSolveError
+from .errors import MissingExtraError, NotBuiltError, StaticSolveError
 from .run.progress import SAVE_EVERY, SAVE_EVERY_WALL, check_save_every
 from .results.compare import CHANNEL_TOLERANCES
 from .model.scenario import Scenario, ScenarioError, derived_sources, iter_fields
@@ -834,6 +834,9 @@ def _run_command(args, as_command) -> int:
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return 141
         except ScenarioError as exc:
+            print(f"exuhoist: {exc}", file=sys.stderr)
+            return 2
+        except MissingExtraError as exc:     # an optional part of the install: which extra
             print(f"exuhoist: {exc}", file=sys.stderr)
             return 2
         except NotBuiltError as exc:

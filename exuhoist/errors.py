@@ -9,7 +9,8 @@ __all__ = ["ScenarioError", "ConstructionError", "ResourceError", "RunFolderErro
            "SolutionFileError", "NotBuiltError", "StaticSolveError", "SimulationError",
            "MassBaseError", "NewtonFailure", "StepFailure", "TimeGridWarning",
            "InconsistentStartWarning", "ScenarioNote", "RecordError",
-           "IdentificationError", "IdentifiabilityWarning", "UserLoadError"]
+           "IdentificationError", "IdentifiabilityWarning", "UserLoadError",
+           "MissingExtraError"]
 
 
 # ------------------------------------------------------------------------------ input
@@ -43,6 +44,11 @@ class RecordError(ValueError):
 class UserLoadError(ValueError):
     """A load a user added on the hoist's items that its static start does not include (the
     message names the load and the argument or function that takes it)."""
+
+
+class MissingExtraError(ImportError):
+    """A command needs an optional part of the install that is missing (the message names the
+    extra: ``pip install 'exuhoist[studies]'``)."""
 
 
 class NotBuiltError(NotImplementedError):

@@ -93,7 +93,7 @@ LAYERS = {
     "exuhoist.reference": {"exuhoist.model", "exuhoist.results", "exuhoist.run",
                            "exuhoist.reference"},
 }
-ANYWHERE = {"exuhoist.errors", "exuhoist.files", "exuhoist.log"}
+ANYWHERE = {"exuhoist.errors", "exuhoist.files", "exuhoist.log", "exuhoist.extras"}
 
 
 def _layer_of(module):

@@ -212,6 +212,8 @@ def _attrs(sol) -> dict:
 def to_xarray(sol):
     """xarray.Dataset of a Solution (module docstring): every variable with ``units`` and
     ``long_name``, the scenario TOML and the versions in the attributes."""
+    from ..extras import require
+    require("the netCDF channels", "xarray")
     import xarray as xr
     arrays = _arrays(sol)
     t = np.asarray(sol.t, float)
@@ -243,6 +245,8 @@ def to_dataframe(sol):
     """pandas.DataFrame of the scalar channels (one value per time, side and component),
     indexed by time [s]; columns ``<variable>[_<side>][_<component>]``; ``df.attrs["units"]``
     and ``df.attrs["long_names"]`` map each column to its unit and meaning."""
+    from ..extras import require
+    require("the CSV channels", "pandas")
     import pandas as pd
     arrays = _arrays(sol)
     cols, units, names = {}, {}, {}
@@ -284,6 +288,8 @@ def write_netcdf(sol, path):
     Path
         ``path``.
     """
+    from ..extras import require
+    require("the netCDF export", "xarray", "h5netcdf")
     import xarray as xr
     from .format import entries
     path = Path(path)

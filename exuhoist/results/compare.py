@@ -272,6 +272,8 @@ def read_channels(path):
     :func:`compare_table`). Comment lines start with ``#``. A column of another name, a time
     unit that is not one, non-numeric values or times that do not increase raise
     ValueError."""
+    from ..extras import require
+    require("reading a CSV of channels", "pandas")
     import pandas as pd
     path = Path(path)
     try:

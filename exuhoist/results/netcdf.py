@@ -40,6 +40,8 @@ def read_netcdf(path) -> dict:
     SolutionFileError
         The file is a folder, not readable as netCDF-4, or lacks the solution group.
     """
+    from ..extras import require
+    require("reading a netCDF solution", "xarray", "h5netcdf")
     import xarray as xr
     path = Path(path)
     if path.is_dir():

@@ -655,6 +655,8 @@ def identify(scenario, measured, params, *, bounds=None, window=None, noise=None
     IdentifiabilityWarning
         For each combination of parameters the data cannot separate.
     """
+    from ..extras import require
+    require("exuhoist identify", "distributed", "pandas")
     wall0 = time.perf_counter()
     if out_dir is None:
         raise ValueError("out_dir: a fit keeps every run in a folder under it; give one")

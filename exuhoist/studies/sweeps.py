@@ -811,6 +811,8 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
     ScenarioError, ValueError
         As sweep.
     """
+    from ..extras import require
+    require("exuhoist sweep", "distributed", "pandas")
     all_cases = expand_cases(spec)      # a bad [run] or base scenario raises before any file
     out = _prepare_folder(Path(out_dir).resolve(), spec, force)
     keys = spec.keys()
