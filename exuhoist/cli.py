@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import math
 import signal
 import sys
@@ -13,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .backends import BACKENDS
-from .errors import NotBuiltError, StaticSolveError
+from .errors import MissingExtraError, NotBuiltError, StaticSolveError
 from .run.progress import SAVE_EVERY, SAVE_EVERY_WALL, check_save_every
 from .results.compare import CHANNEL_TOLERANCES
 from .model.scenario import Scenario, ScenarioError, derived_sources, iter_fields
@@ -84,8 +83,11 @@ def cmd_info(args) -> int:
     print(f"  loop's lowest point estimated at s = {loop_position_estimate(sc):g} m")
     print("\ntrip")
     travel = float(trip.s(trip.duration))          # the profile's own (a stop, a table)
-    print(f"  acceleration {ph.t_acc:g} s, cruise {ph.t_cruise:g} s, deceleration {ph.t_dec:g} s: "
-          f"{ph.duration:g} s for {travel:g} m at up to {ph.v_peak:g} m/s")
+    print(f"  acceleration {ph.t_acc:.4g} s, cruise {ph.t_cruise:.4g} s, deceleration "
+          f"{ph.t_dec:.4g} s: {ph.duration:g} s for {travel:g} m at up to {ph.v_peak:.4g} m/s"
+          + (" (the cruise read from the table)" if trip.planned_profile.endswith("table")
+             else ""))
+    print(f"  profile {trip.profile_name}; {trip.stop}")
     print(f"  left rope {sc.trip.l_left_0:g} -> {sc.trip.l_left_0 - travel:g} m, right rope "
           f"{sc.trip.l_right_0:g} -> {sc.trip.l_right_0 + travel:g} m")
     print("  " + format_profile(trip).replace("\n", "\n  "))
@@ -204,14 +206,15 @@ def cmd_validate(args) -> int:
 def cmd_static(args) -> int:
     from .api import solve_static
     from .run.resources import check_run
-    from .files import atomic_write_text
+    from .files import write_json
+    from .results.units import units_of
     sc = _scenario(args.scenario)
     check_run(sc, dynamic=False)
     with _output_folder(args.out, sc, force=args.force) as out:
         sol = solve_static(sc, backend=args.backend)
         sol.save(out / "static.npz")
         summary = sol.summary()
-        atomic_write_text(out / "static_summary.json", json.dumps(summary, indent=2))
+        write_json(out / "static_summary.json", summary, units=units_of(summary))
         sol.plot(out / "fig2_static.png")
     for k, v in summary.items():
         print(f"  {k:28s} {v}")
@@ -440,8 +443,9 @@ def report(sol, out: Path, solution_name="solution.npz"):
     summ = summary(sol)
     if sol.info.get("failed"):
         summ.update(failed=True, t_failed=sol.info.get("t_failed"), error=sol.info.get("error"))
-    from .files import atomic_write_text
-    atomic_write_text(out / "summary.json", json.dumps(summ, indent=2, default=float))
+    from .files import write_json
+    from .results.units import units_of
+    write_json(out / "summary.json", summ, units=units_of(summ))
     print(format_summary(summ))
     paths = plot_all(sol, out)
     print(f"wrote {out / solution_name}, {out / 'summary.json'} and {len(paths)} figures in {out}")
@@ -527,7 +531,8 @@ def cmd_modes(args) -> int:
           f"{summ['excitation_2omega_Hz']:.4f} Hz")
     if out is not None:
         m.save(out / "modes.npz")
-        (out / "modes_summary.json").write_text(json.dumps(summ, indent=2, default=float))
+        from .files import write_json
+        write_json(out / "modes_summary.json", summ)      # units in the keys (_Hz)
         print(f"wrote {out / 'modes.npz'}, {out / 'modes_summary.json'}")
     return 0
 
@@ -691,6 +696,11 @@ def main(argv=None) -> int:
                                 "reference). SCENARIO is a TOML file; without it: the paper's case.")
     from . import __version__
     p.add_argument("--version", action="version", version=f"exuhoist {__version__}")
+    loud = p.add_mutually_exclusive_group()
+    loud.add_argument("-v", "--verbose", action="store_const", const=1, default=0,
+                      dest="verbosity", help="say more (the library's debug messages)")
+    loud.add_argument("-q", "--quiet", action="store_const", const=-1, dest="verbosity",
+                      help="say only warnings and errors")
     sub = p.add_subparsers(dest="command", required=True)
     a = sub.add_parser("info", help="summary of a scenario: DOFs, mesh, trip, parameter sources")
     a.add_argument("scenario", nargs="?")
@@ -783,6 +793,8 @@ def main(argv=None) -> int:
     validation_run.add_arguments(a)
     a.set_defaults(func=cmd_validate)
     args = p.parse_args(argv)
+    from .log import configure
+    configure(args.verbosity)            # the library's messages (logger "exuhoist") on stderr
     return _run_command(args, as_command=argv is None)
 
 
@@ -822,6 +834,9 @@ def _run_command(args, as_command) -> int:
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return 141
         except ScenarioError as exc:
+            print(f"exuhoist: {exc}", file=sys.stderr)
+            return 2
+        except MissingExtraError as exc:     # an optional part of the install: which extra
             print(f"exuhoist: {exc}", file=sys.stderr)
             return 2
         except NotBuiltError as exc:

@@ -9,7 +9,8 @@ __all__ = ["ScenarioError", "ConstructionError", "ResourceError", "RunFolderErro
            "SolutionFileError", "NotBuiltError", "StaticSolveError", "SimulationError",
            "MassBaseError", "NewtonFailure", "StepFailure", "TimeGridWarning",
            "InconsistentStartWarning", "ScenarioNote", "RecordError",
-           "IdentificationError", "IdentifiabilityWarning"]
+           "IdentificationError", "IdentifiabilityWarning", "UserLoadError",
+           "MissingExtraError"]
 
 
 # ------------------------------------------------------------------------------ input
@@ -38,6 +39,16 @@ class SolutionFileError(ValueError):
 class RecordError(ValueError):
     """A measured record that cannot be used: unreadable, a channel the model does not
     produce, a unit that does not convert, a time range the run does not cover."""
+
+
+class UserLoadError(ValueError):
+    """A load a user added on the hoist's items that its static start does not include (the
+    message names the load and the argument or function that takes it)."""
+
+
+class MissingExtraError(ImportError):
+    """A command needs an optional part of the install that is missing (the message names the
+    extra: ``pip install 'exuhoist[studies]'``)."""
 
 
 class NotBuiltError(NotImplementedError):
