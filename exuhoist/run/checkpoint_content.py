@@ -27,8 +27,9 @@ __all__ = ["identity", "options_sha256", "check_identity", "check_options", "che
 
 #: prefix of the static state's arrays in a checkpoint
 STATIC_PREFIX = "static/"
-#: checkpoint arrays that may hold inf (the contact's gap before its first broad phase)
-_MAY_BE_INFINITE = ("contact_gap",)
+#: checkpoint arrays that may hold inf (the contact's gap and clearance bound before its first
+#: broad phase, or with no candidate pair)
+_MAY_BE_INFINITE = ("contact_gap", "contact_clearance")
 _STATIC_FIELDS = ("s", "r", "phi", "q", "axial_force", "twisting_moment")
 
 
@@ -148,6 +149,8 @@ def check_integrity(snap, meta, same_size=()):
         a = np.asarray(v)
         if a.dtype.kind == "f" and name not in _MAY_BE_INFINITE:
             _finite(name, a)
+        elif a.dtype.kind == "f" and np.any(np.isnan(a)):
+            raise ValueError(f"{name} holds {int(np.count_nonzero(np.isnan(a)))} NaN values")
     static = {k: np.asarray(v) for k, v in snap.items() if k.startswith(STATIC_PREFIX)}
     if static:
         for name, a in static.items():
