@@ -28,8 +28,8 @@ __all__ = ["identity", "options_sha256", "check_identity", "check_options", "che
 
 #: prefix of the static state's arrays in a checkpoint
 STATIC_PREFIX = "static/"
-#: checkpoint arrays that may hold inf (the contact's gap before its first broad phase)
-#: distances that are +inf while no pair of rope segments is a contact candidate
+#: checkpoint arrays that may hold +inf (the contact's gap and clearance bound before its
+#: first broad phase, or with no candidate pair)
 _MAY_BE_INFINITE = ("contact_gap", "contact_clearance")
 _STATIC_FIELDS = ("s", "r", "phi", "q", "axial_force", "twisting_moment")
 
