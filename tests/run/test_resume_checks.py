@@ -97,7 +97,7 @@ def test_other_state_options_are_refused(run_a, monkeypatch):
     (lambda a, m: m.pop("next_save"), ["is damaged", "missing next_save"]),
     (lambda a, m: a["static/q"].__setitem__(0, np.nan), ["is damaged", "static/q holds 1"]),
     (lambda a, m: a.update(contact_clearance=np.array(np.nan)),
-     ["is damaged", "contact_clearance holds 1 NaN values"]),
+     ["is damaged", "contact_clearance holds 1 values that are not finite"]),
     (lambda a, m: a.update(t=np.array(-1.0)), ["is damaged", "time t = -1.0"]),
     (lambda a, m: m.pop("scenario_sha256"), ["does not record which scenario wrote it"]),
 ])
