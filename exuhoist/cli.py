@@ -318,6 +318,23 @@ def _finish(out, run) -> int:
     return 0
 
 
+def _limits(items):
+    """``["min_sheave_slip_margin=1.5"]`` -> {metric: 1.5}; ScenarioError for a bad item."""
+    from .studies.metrics import METRICS
+    out = {}
+    for item in items or ():
+        key, sep, text = item.partition("=")
+        try:
+            value = float(text)
+        except ValueError:
+            value = None
+        if not sep or key.strip() not in METRICS or value is None:
+            raise ScenarioError(f"--limit {item!r}: expected METRIC=NUMBER with a metric of "
+                                f"results.csv (e.g. min_sheave_slip_margin=1.5)")
+        out[key.strip()] = value
+    return out
+
+
 def cmd_sweep(args) -> int:
     import signal
     from .studies.sweeps import read_sweep, run_spec
@@ -331,7 +348,7 @@ def cmd_sweep(args) -> int:
     old = signal.signal(signal.SIGTERM, stop)       # a kill closes the cluster as Ctrl-C does
     try:
         df = run_spec(spec, args.out, workers=args.workers, scheduler=args.scheduler,
-                      force=args.force)
+                      force=args.force, limits=_limits(args.limit))
     except KeyboardInterrupt:
         print(f"exuhoist: sweep interrupted; finished cases are kept in {args.out}/cases, running "
               f"ones continue from their checkpoints when the same command is started again",
@@ -760,6 +777,9 @@ def main(argv=None) -> int:
     a.add_argument("--grid", action="append", default=[], metavar="KEY=[VALUES]",
                    help="replace (or add) one grid entry, e.g. \"trip.v_max=[4.0, 7.0]\"; "
                         "repeatable")
+    a.add_argument("--limit", action="append", default=[], metavar="METRIC=VALUE",
+                   help="draw where a metric crosses a level on its map, e.g. "
+                        "min_sheave_slip_margin=1.5; repeatable")
     a.set_defaults(func=cmd_sweep)
     a = sub.add_parser("identify", help="fit scenario parameters (A0, damping, friction) to a "
                        "measured record, with standard errors and an identifiability check")

@@ -56,6 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.scenario import Scenario, ScenarioError
+from .metrics import METRICS, UNITS, case_metrics, column_label, units_of
 
 __all__ = ["sweep", "read_sweep", "make_spec", "run_spec", "SweepSpec", "expand_cases", "Case",
            "run_case", "case_metrics",
@@ -68,39 +69,6 @@ CASE_RECORD = "case.json"
 #: simulated seconds between checkpoints of a case: a killed sweep loses at
 #: most this much of each running case
 CHECKPOINT_EVERY = 1.0
-
-#: results.csv metric columns (after case, swept keys, status, wall_s), with their meaning
-METRICS = {
-    "t_reached_s": "last output time of the run",
-    "resonance_time_left_s": "peak of the conveyance envelope in the searched cruise window "
-                             "(analysis.summary: resonance_time_left)",
-    "resonance_peak_left_m": "that envelope peak (resonance_amplitude_left)",
-    "predicted_resonance_time_left_s": "first-mode crossing of k v / R in the cruise phase, "
-                                       "conveyance plus the hanging branch mass",
-    "resonance_time_right_s": "as left",
-    "resonance_peak_right_m": "as left",
-    "predicted_resonance_time_right_s": "as left",
-    "peak_conveyance_left_m": "largest |dynamic (8 s high-passed) conveyance displacement|",
-    "t_peak_conveyance_left_s": "when",
-    "peak_conveyance_right_m": "as left",
-    "t_peak_conveyance_right_s": "when",
-    "max_swing_in_plane_m": "largest |X displacement| of the loop region from the static shape",
-    "t_max_swing_in_plane_s": "when",
-    "max_swing_out_of_plane_m": "largest |Z displacement| of the loop region",
-    "t_max_swing_out_of_plane_s": "when",
-    "min_clearance_m": "smallest distance of the loop to itself (analysis.branch_clearance)",
-    "t_min_clearance_s": "when",
-    "t_first_contact_s": "first output with a rope-rope contact (contact on), else the first "
-                         "clearance below the rope diameter; NaN: none",
-    "max_twist_rate_left_rad_per_s": "largest |end twist rate| at the left end",
-    "t_max_twist_rate_left_s": "when",
-    "max_twist_rate_right_rad_per_s": "as left",
-    "t_max_twist_rate_right_s": "when",
-    "rbrsd_slip_fraction_left": "share of the outputs (after t = 0) at which the left RBRSD slips "
-                                "(1 for a frictionless one: the end turns freely)",
-    "rbrsd_slip_fraction_right": "as left",
-}
-
 
 @dataclass
 class SweepSpec:
@@ -403,50 +371,6 @@ def _num(x):
     return v
 
 
-def case_metrics(solution, summ=None) -> dict:
-    """The study metrics of one run (:data:`METRICS`), from ``analysis.summary`` and the
-    Solution: magnitudes of the largest swings, conveyance peaks and end twist rates with their
-    times, resonance envelope peaks, the smallest clearance, the first contact and the RBRSD
-    slip fractions.
-
-    Parameters
-    ----------
-    solution : Solution
-        The run.
-    summ : dict, default None
-        Its ``analysis.summary`` if already computed (None: computed here).
-
-    Returns
-    -------
-    dict
-        {metric: float} in the order of METRICS (NaN where the summary has no value).
-    """
-    from ..results.analysis import rbrsd_slip_fraction, summary
-    s = summary(solution) if summ is None else summ
-    t = np.asarray(solution.t, float)
-    m = {"t_reached_s": float(t[-1])}
-    for side in ("left", "right"):
-        m[f"resonance_time_{side}_s"] = _num(s.get(f"resonance_time_{side}"))
-        m[f"resonance_peak_{side}_m"] = _num(s.get(f"resonance_amplitude_{side}"))
-        m[f"predicted_resonance_time_{side}_s"] = _num(s.get(f"predicted_resonance_{side}_branch"))
-    for side in ("left", "right"):
-        m[f"peak_conveyance_{side}_m"] = abs(_num(s.get(f"peak_conveyance_{side}")))
-        m[f"t_peak_conveyance_{side}_s"] = _num(s.get(f"t_peak_conveyance_{side}"))
-    for name, key in (("in_plane", "inplane"), ("out_of_plane", "outofplane")):
-        m[f"max_swing_{name}_m"] = abs(_num(s.get(f"max_{key}_swing")))
-        m[f"t_max_swing_{name}_s"] = _num(s.get(f"t_max_{key}_swing"))
-    m["min_clearance_m"] = _num(s.get("min_branch_clearance"))
-    m["t_min_clearance_s"] = _num(s.get("t_min_branch_clearance"))
-    m["t_first_contact_s"] = _num(s.get("t_first_contact", s.get("t_first_branch_contact")))
-    for side in ("left", "right"):
-        m[f"max_twist_rate_{side}_rad_per_s"] = abs(_num(s.get(f"peak_twist_rate_{side}")))
-        m[f"t_max_twist_rate_{side}_s"] = _num(s.get(f"t_peak_twist_rate_{side}"))
-    left, right = rbrsd_slip_fraction(solution)
-    m["rbrsd_slip_fraction_left"], m["rbrsd_slip_fraction_right"] = left, right
-    assert list(m) == list(METRICS)
-    return m
-
-
 def _finished_solution(case_dir, t_end):
     """The stored solution.npz if it reaches t_end (a run that ended before its record)."""
     from ..results.solution import load
@@ -627,14 +551,25 @@ def _table(rows, keys):
     for k in keys:       # list values (tuple fields) as text, so every cell is a scalar
         if df[k].map(lambda v: isinstance(v, (list, tuple))).any():
             df[k] = df[k].map(lambda v: json.dumps(v) if isinstance(v, (list, tuple)) else v)
-    return df.sort_values("case", kind="stable").reset_index(drop=True)
+    df = df.sort_values("case", kind="stable").reset_index(drop=True)
+    df.attrs["units"] = units_of(df.columns)
+    return df
+
+
+#: the ``case`` cell of results.csv's units row (the line after the header)
+UNITS_ROW = "[unit]"
 
 
 def _write_results(out, df):
-    """results.csv (atomic) and, when pyarrow is installed, results.parquet."""
+    """results.csv (atomic; the line after the header gives each column's unit, UNITS_ROW in
+    the case column) and, when pyarrow is installed, results.parquet (units in df.attrs)."""
+    import pandas as pd
     out = Path(out)
     tmp = out / "results.csv.tmp"
-    df.to_csv(tmp, index=False)
+    units = units_of(df.columns)
+    units["case"] = UNITS_ROW
+    pd.concat([pd.DataFrame([units], columns=df.columns), df.astype(object)],
+              ignore_index=True).to_csv(tmp, index=False)
     tmp.replace(out / "results.csv")
     import importlib.util
     if importlib.util.find_spec("pyarrow") is None:
@@ -655,10 +590,18 @@ def load_results(out_dir):
     Returns
     -------
     pandas.DataFrame
-        One row per case (module docstring).
+        One row per case (module docstring); ``df.attrs["units"]``: {column: unit} from the
+        file's units row.
     """
     import pandas as pd
-    return pd.read_csv(Path(out_dir) / "results.csv")
+    path = Path(out_dir) / "results.csv"
+    units = pd.read_csv(path, nrows=1, dtype=str, keep_default_na=False)
+    has_units = len(units) and units["case"].iloc[0] == UNITS_ROW
+    df = pd.read_csv(path, skiprows=[1] if has_units else None)
+    df.attrs["units"] = (units.iloc[0].to_dict() if has_units else units_of(df.columns))
+    if has_units:
+        df.attrs["units"]["case"] = ""
+    return df
 
 
 # -- progress ---------------------------------------------------------------------------------
@@ -727,7 +670,7 @@ def _client(client, scheduler, workers):
 
 def sweep(scenario, grid=None, cases=None, t_end=None, out_dir=None, client=None, *,
           backend="exudyn", output_interval=None, checkpoint_every=CHECKPOINT_EVERY,
-          workers=None, scheduler=None, force=False, progress=True, maps=True):
+          workers=None, scheduler=None, force=False, progress=True, maps=True, limits=None):
     """Run a parameter study on Dask (module docstring).
 
     A script that starts a LocalCluster this way must guard its entry point with
@@ -765,6 +708,9 @@ def sweep(scenario, grid=None, cases=None, t_end=None, out_dir=None, client=None
         A progress bar on stderr.
     maps : bool, default True
         Write ``out_dir/maps`` (plot_maps).
+    limits : dict, default None
+        {metric: level} drawn on that metric's map (plot_maps), e.g.
+        ``{"min_sheave_slip_margin": 1.5}``.
 
     Returns
     -------
@@ -784,11 +730,11 @@ def sweep(scenario, grid=None, cases=None, t_end=None, out_dir=None, client=None
     spec = make_spec(scenario, grid, cases, t_end=t_end, backend=backend,
                      output_interval=output_interval, checkpoint_every=checkpoint_every)
     return run_spec(spec, out_dir, client=client, workers=workers, scheduler=scheduler,
-                    force=force, progress=progress, maps=maps)
+                    force=force, progress=progress, maps=maps, limits=limits)
 
 
 def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=False,
-             progress=True, maps=True):
+             progress=True, maps=True, limits=None):
     """Run a :class:`SweepSpec` into ``out_dir`` (see :func:`sweep`).
 
     Parameters
@@ -797,7 +743,7 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
         The sweep (read_sweep, make_spec).
     out_dir : str or pathlib.Path
         The sweep folder.
-    client, workers, scheduler, force, progress, maps
+    client, workers, scheduler, force, progress, maps, limits
         As in sweep.
 
     Returns
@@ -866,7 +812,7 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
     df = _table(list(rows.values()), keys)
     _write_results(out, df)
     if maps:
-        plot_maps(df, keys, out / "maps",
+        plot_maps(df, keys, out / "maps", limits=limits,
                   title=f"{spec.backend}, 0..{'trip' if spec.t_end is None else f'{spec.t_end:g} s'}")
     return df
 
@@ -907,10 +853,11 @@ def _axes(df, keys):
 
 
 def _axis_name(keys):
-    """The keys of an axis ("name", a case label, stands for the keys it labels)."""
+    """The label of an axis: its key with the unit (``trip.v_max [m/s]``); for keys that
+    change together their last parts ("name", a case label, stands for the keys it labels)."""
     keys = [k for k in keys if k != "name" or len(keys) == 1]
     if len(keys) == 1:
-        return keys[0]
+        return column_label(keys[0])
     return " / ".join(k.rsplit(".", 1)[-1] for k in keys)
 
 
@@ -920,17 +867,147 @@ def _tick(keys, value):
     return " / ".join(_label(v) for v in value)
 
 
-def _line_map(df, metric, y, ok, axis, index):
+def _numeric(keys, values):
+    """Whether an axis is one numeric key (its values can place a crossing between ticks)."""
+    return len(keys) == 1 and all(isinstance(v[0], (int, float)) and not isinstance(v[0], bool)
+                                  for v in values)
+
+
+def _crossings_1d(x, y, level):
+    """x where the piecewise-linear y(x) (x increasing, NaN gaps) crosses ``level``."""
+    out = []
+    for i in range(len(x) - 1):
+        a, b = y[i] - level, y[i + 1] - level
+        if not (np.isfinite(a) and np.isfinite(b)):
+            continue
+        if a == 0.0:
+            out.append(float(x[i]))
+        elif a * b < 0.0:
+            out.append(float(x[i] + (x[i + 1] - x[i]) * a / (a - b)))
+    if len(y) and np.isfinite(y[-1]) and y[-1] == level:
+        out.append(float(x[-1]))
+    return np.array(out)
+
+
+def _contour_index(Z, level):
+    """The lines (each (n, 2) of column, row indices) where the grid Z (rows: second axis)
+    crosses ``level``: marching squares on the cell centres (contourpy), linear along each
+    cell edge; NaN cells are left out."""
+    import contourpy
+    if np.isfinite(Z).sum() < 2 or min(Z.shape) < 2:
+        return []
+    gen = contourpy.contour_generator(np.arange(Z.shape[1], dtype=float),
+                                      np.arange(Z.shape[0], dtype=float),
+                                      np.ma.masked_invalid(Z), line_type="Separate")
+    return [np.asarray(line, float) for line in gen.lines(level)]
+
+
+def _to_values(line, v0, v1, k0, k1):
+    """Index coordinates of a contour line -> the axes' values (numeric axes; ticks stay
+    indices on a categorical axis)."""
+    out = np.array(line, float)
+    for j, (keys, vals) in enumerate(((k0, v0), (k1, v1))):
+        if _numeric(keys, vals):
+            out[:, j] = np.interp(out[:, j], np.arange(len(vals)), [v[0] for v in vals])
+    return out
+
+
+def limit_lines(df, keys, metric, limit):
+    """Where a metric crosses a limit over the sweep's axes (what a map draws as its limit
+    contour): over one axis the crossing values (linear between neighbouring cases), over two
+    the contour lines of the grid of ``ok`` cases, over more one list of lines per panel.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The results table.
+    keys : list of str
+        The swept keys.
+    metric : str
+        The column.
+    limit : float
+        The level (e.g. 1.5 for ``min_sheave_slip_margin``).
+
+    Returns
+    -------
+    numpy.ndarray or list
+        One axis: (k,) crossing values of the axis (its index where it is not numeric). Two or
+        more: [lines per panel], each line (n, 2) of (first axis, second axis) values, linear
+        along each cell edge (exact for a metric linear in the axes).
+
+    Raises
+    ------
+    KeyError
+        A metric that is not a column.
+    """
+    if metric not in df.columns:
+        raise KeyError(f"{metric!r} is not a column of the results ({', '.join(df.columns)})")
+    layout = _layout(df, keys)
+    if layout is None:
+        return np.array([])
+    axes, index, coords = layout
+    y = df[metric].to_numpy(float)
+    ok = (df["status"] == "ok").to_numpy()
+    if len(axes) == 1:
+        keys0, vals0, _ = axes[0]
+        xs = _axis_x(keys0, vals0, index[0])
+        order = np.argsort(xs, kind="stable")
+        sel = order[ok[order]]
+        return _crossings_1d(xs[sel], y[sel], float(limit))
+    (k0, v0, _), (k1, v1, _) = axes[0], axes[1]
+    return [[_to_values(line, v0, v1, k0, k1) for line in _contour_index(Z, float(limit))]
+            for Z, _, _ in _panels(df, y, ok, axes, coords)]
+
+
+def _axis_x(keys0, vals0, index):
+    if _numeric(keys0, vals0):
+        return np.array([vals0[i][0] for i in index], float)
+    return np.array(index, float)
+
+
+def _layout(df, keys):
+    """(axes, index, coords) of a results table, or None when no key takes two values; by case
+    when the axes do not identify the cases."""
+    axes = _axes(df, keys)
+    if not axes:
+        return None
+    index = [[vals.index(t) for t in tup] for _, vals, tup in axes]
+    coords = list(zip(*index))
+    if len(set(coords)) != len(coords):
+        axes = [(["case"], [(c,) for c in df["case"]], [(c,) for c in df["case"]])]
+        index = [list(range(len(df)))]
+        coords = [(i,) for i in index[0]]
+    return axes, index, coords
+
+
+def _panels(df, y, ok, axes, coords):
+    """[(Z, status, rest values)] of the heat maps: one per combination of the axes after the
+    first two."""
+    v0, v1 = axes[0][1], axes[1][1]
+    rest = axes[2:]
+    out = []
+    for rv in list(itertools.product(*[range(len(v)) for _, v, _ in rest])) or [()]:
+        Z = np.full((len(v1), len(v0)), np.nan)
+        status = np.full((len(v1), len(v0)), "", dtype=object)
+        for i, cidx in enumerate(coords):
+            if tuple(cidx[2:]) != tuple(rv):
+                continue
+            status[cidx[1], cidx[0]] = df["status"].iloc[i]
+            if ok[i]:
+                Z[cidx[1], cidx[0]] = y[i]
+        out.append((Z, status, rv))
+    return out
+
+
+def _line_map(df, metric, y, ok, axis, index, limit=None):
     """The figure of a metric over one swept axis: a line through the ``ok`` cases, the others
-    marked by a dotted line with their status."""
+    marked by a dotted line with their status; a limit as a dashed line with its crossings."""
     from matplotlib.figure import Figure
     keys0, vals0, _ = axis
     fig = Figure(figsize=(6.4, 4.2))
     ax = fig.add_subplot()
-    x = np.array(index, float)
-    numeric = len(keys0) == 1 and all(isinstance(v[0], (int, float)) and
-                                      not isinstance(v[0], bool) for v in vals0)
-    xs = np.array([vals0[i][0] for i in index], float) if numeric else x
+    numeric = _numeric(keys0, vals0)
+    xs = _axis_x(keys0, vals0, index)
     order = np.argsort(xs, kind="stable")
     sel = order[ok[order]]
     ax.plot(xs[sel], y[sel], "o-", color="C0")
@@ -938,20 +1015,125 @@ def _line_map(df, metric, y, ok, axis, index):
         ax.axvline(xs[i], color="0.7", ls=":")
         ax.annotate(df["status"].iloc[i], (xs[i], ax.get_ylim()[0]), rotation=90,
                     va="bottom", ha="right", fontsize=8, color="0.4")
+    if limit is not None:
+        ax.axhline(limit, color="C3", ls="--", lw=1.2, gid="limit",
+                   label=f"limit {limit:g}")
+        for xc in _crossings_1d(xs[sel], y[sel], float(limit)):
+            ax.axvline(xc, color="C3", ls=":", lw=1.0, gid="limit_crossing")
+            ax.annotate(f"{xc:.4g}", (xc, limit), xytext=(3, 3), textcoords="offset points",
+                        fontsize=8, color="C3")
+        ax.legend(fontsize=8, loc="best")
     if not numeric:
         ax.set_xticks(range(len(vals0)), [_tick(keys0, v) for v in vals0],
                       rotation=30, ha="right")
     ax.set_xlabel(_axis_name(keys0))
-    ax.set_ylabel(metric)
+    ax.set_ylabel(column_label(metric))
     ax.grid(alpha=0.3)
     fig.subplots_adjust(left=0.16, right=0.96, bottom=0.2, top=0.9)
     return fig
 
 
-def plot_maps(df, keys, out_dir, metrics=None, title=""):
+def _heat_map(df, metric, y, ok, axes, coords, limit=None):
+    """Heat maps over the first two axes, one panel per combination of the others; a limit as
+    a red contour line (with its level)."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.figure import Figure
+    grey = ListedColormap(["0.88"])
+    (k0, v0, _), (k1, v1, _) = axes[0], axes[1]
+    rest = axes[2:]
+    panels_data = _panels(df, y, ok, axes, coords)
+    n = len(panels_data)
+    ncol = min(n, 3)
+    nrow = int(math.ceil(n / ncol))
+    fig = Figure(figsize=(1.6 + (1.0 + 0.9 * len(v0)) * ncol + 1.2,
+                          max(3.4, 0.9 + (0.9 + 0.5 * len(v1)) * nrow)))
+    vmin, vmax = (np.nanmin(y[ok]), np.nanmax(y[ok])) if np.isfinite(y[ok]).any() \
+        else (0.0, 1.0)
+    panels = fig.subplots(nrow, ncol, squeeze=False)
+    im = None
+    for p, (Z, status, rv) in enumerate(panels_data):
+        ax = panels.flat[p]
+        ax.imshow(np.where(status == "", np.nan, 0.0), cmap=grey, vmin=0, vmax=1,
+                  origin="lower", aspect="auto")
+        im = ax.imshow(Z, cmap="viridis", vmin=vmin, vmax=vmax, origin="lower", aspect="auto")
+        for (r, c), s in np.ndenumerate(status):
+            if s == "":
+                continue
+            if s == "ok" and np.isfinite(Z[r, c]):
+                light = (Z[r, c] - vmin) < 0.5 * (vmax - vmin)
+                ax.text(c, r, f"{Z[r, c]:.3g}", ha="center", va="center", fontsize=8,
+                        color="w" if light else "k")
+            else:
+                ax.text(c, r, s if s != "ok" else "nan", ha="center", va="center",
+                        fontsize=8, color="0.2")
+        if limit is not None:
+            for line in _contour_index(Z, float(limit)):
+                ax.plot(line[:, 0], line[:, 1], color="C3", lw=2.0, gid="limit")
+            ax.set_xlim(-0.5, len(v0) - 0.5)
+            ax.set_ylim(-0.5, len(v1) - 0.5)
+        ax.set_xticks(range(len(v0)), [_tick(k0, v) for v in v0])
+        ax.set_yticks(range(len(v1)), [_tick(k1, v) for v in v1])
+        ax.set_xlabel(_axis_name(k0))
+        if p % ncol == 0:
+            ax.set_ylabel(_axis_name(k1))
+        if rest:
+            ax.set_title(", ".join(f"{_axis_name(k)} = {_tick(k, v[j])}"
+                                   for (k, v, _), j in zip(rest, rv)), fontsize=9)
+    for ax in list(panels.flat)[n:]:
+        ax.set_visible(False)
+    ticks = max(len(_tick(k1, v)) for v in v1)
+    fig.subplots_adjust(left=min(0.4, (0.5 + 0.09 * ticks) / fig.get_figwidth()),
+                        right=0.82, bottom=0.16, top=0.88,
+                        wspace=min(0.9, 0.15 + 0.06 * ticks), hspace=0.55)
+    cb = fig.colorbar(im, cax=fig.add_axes([0.86, 0.16, 0.025, 0.72]),
+                      label=column_label(metric))
+    if limit is not None and vmin <= limit <= vmax:
+        cb.ax.axhline(limit, color="C3", lw=2.0)
+    return fig
+
+
+def map_figure(df, keys, metric, limit=None, title=""):
+    """The map of one metric (see plot_maps) as a matplotlib Figure, or None when no key takes
+    two values.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The results table.
+    keys : list of str
+        The swept keys.
+    metric : str
+        The column to draw.
+    limit : float, default None
+        Draw where the metric crosses this level (limit_lines): a contour on a heat map, a
+        dashed line and its crossings on a line map.
+    title : str, default ''
+        Added to the figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or None
+    """
+    layout = _layout(df, keys)
+    if layout is None:
+        return None
+    axes, index, coords = layout
+    y = df[metric].to_numpy(float)
+    ok = (df["status"] == "ok").to_numpy()
+    if len(axes) == 1:
+        fig = _line_map(df, metric, y, ok, axes[0], index[0], limit)
+    else:
+        fig = _heat_map(df, metric, y, ok, axes, coords, limit)
+    head = column_label(metric) + (f", limit {limit:g}" if limit is not None else "")
+    fig.suptitle(head + (f" ({title})" if title else ""), fontsize=10)
+    return fig
+
+
+def plot_maps(df, keys, out_dir, metrics=None, title="", limits=None):
     """One PNG per metric in ``out_dir``: a heat map over two swept axes, lines over one, small
     multiples over more (a heat map of the first two axes per combination of the others).
-    Cases that are not ``ok`` show as grey cells with their status.
+    Cases that are not ``ok`` show as grey cells with their status. Axis and colour-bar
+    labels are readable names with units (metrics.column_label).
 
     Parameters
     ----------
@@ -965,88 +1147,35 @@ def plot_maps(df, keys, out_dir, metrics=None, title=""):
         The columns to draw (None: every METRICS column but t_reached_s).
     title : str, default ''
         Added to every figure's title.
+    limits : dict, default None
+        {metric: level}: the map of that metric also shows where it crosses the level
+        (e.g. ``{"min_sheave_slip_margin": 1.5}``); a metric named here is drawn even when
+        ``metrics`` leaves it out.
 
     Returns
     -------
     list of pathlib.Path
         The PNGs written ([] when no key takes more than one value).
+
+    Raises
+    ------
+    KeyError
+        A limit on a column the table does not have.
     """
-    from matplotlib.colors import ListedColormap
-    from matplotlib.figure import Figure
-    grey = ListedColormap(["0.88"])
+    limits = dict(limits or {})
+    bad = [m for m in limits if m not in df.columns]
+    if bad:
+        raise KeyError(f"limits on {', '.join(map(repr, bad))}: not columns of the results")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    axes = _axes(df, keys)
-    if not axes:
+    if _layout(df, keys) is None:
         return []
     metrics = [m for m in (metrics or [k for k in METRICS if k != "t_reached_s"])
                if m in df.columns]
-    ok = (df["status"] == "ok").to_numpy()
+    metrics += [m for m in limits if m not in metrics]
     paths = []
-    index = [[vals.index(t) for t in tup] for _, vals, tup in axes]
-    coords = list(zip(*index))
-    if len(set(coords)) != len(coords):      # the axes do not identify the cases: by case
-        axes = [(["case"], [(c,) for c in df["case"]], [(c,) for c in df["case"]])]
-        index = [list(range(len(df)))]
-        coords = [(i,) for i in index[0]]
     for metric in metrics:
-        y = df[metric].to_numpy(float)
-        if len(axes) == 1:
-            fig = _line_map(df, metric, y, ok, axes[0], index[0])
-        else:
-            (k0, v0, _), (k1, v1, _) = axes[0], axes[1]
-            rest = axes[2:]
-            rest_vals = list(itertools.product(*[range(len(v)) for _, v, _ in rest])) or [()]
-            n = len(rest_vals)
-            ncol = min(n, 3)
-            nrow = int(math.ceil(n / ncol))
-            fig = Figure(figsize=(1.6 + (1.0 + 0.9 * len(v0)) * ncol + 1.2,
-                                  max(3.4, 0.9 + (0.9 + 0.5 * len(v1)) * nrow)))
-            vmin, vmax = (np.nanmin(y[ok]), np.nanmax(y[ok])) if np.isfinite(y[ok]).any() \
-                else (0.0, 1.0)
-            panels = fig.subplots(nrow, ncol, squeeze=False)
-            im = None
-            for p, rv in enumerate(rest_vals):
-                ax = panels.flat[p]
-                Z = np.full((len(v1), len(v0)), np.nan)
-                status = np.full((len(v1), len(v0)), "", dtype=object)
-                for i, cidx in enumerate(coords):
-                    if tuple(cidx[2:]) != tuple(rv):
-                        continue
-                    status[cidx[1], cidx[0]] = df["status"].iloc[i]
-                    if ok[i]:
-                        Z[cidx[1], cidx[0]] = y[i]
-                ax.imshow(np.where(status == "", np.nan, 0.0), cmap=grey, vmin=0, vmax=1,
-                          origin="lower", aspect="auto")
-                im = ax.imshow(Z, cmap="viridis", vmin=vmin, vmax=vmax, origin="lower",
-                               aspect="auto")
-                for (r, c), s in np.ndenumerate(status):
-                    if s == "":
-                        continue
-                    if s == "ok" and np.isfinite(Z[r, c]):
-                        text = f"{Z[r, c]:.3g}"
-                        light = (Z[r, c] - vmin) < 0.5 * (vmax - vmin)
-                        ax.text(c, r, text, ha="center", va="center", fontsize=8,
-                                color="w" if light else "k")
-                    else:
-                        ax.text(c, r, s if s != "ok" else "nan", ha="center", va="center",
-                                fontsize=8, color="0.2")
-                ax.set_xticks(range(len(v0)), [_tick(k0, v) for v in v0])
-                ax.set_yticks(range(len(v1)), [_tick(k1, v) for v in v1])
-                ax.set_xlabel(_axis_name(k0))
-                if p % ncol == 0:
-                    ax.set_ylabel(_axis_name(k1))
-                if rest:
-                    ax.set_title(", ".join(f"{_axis_name(k)} = {_tick(k, v[j])}"
-                                           for (k, v, _), j in zip(rest, rv)), fontsize=9)
-            for ax in list(panels.flat)[n:]:
-                ax.set_visible(False)
-            ticks = max(len(_tick(k1, v)) for v in v1)
-            fig.subplots_adjust(left=min(0.4, (0.5 + 0.09 * ticks) / fig.get_figwidth()),
-                                right=0.82, bottom=0.16, top=0.88,
-                                wspace=min(0.9, 0.15 + 0.06 * ticks), hspace=0.55)
-            fig.colorbar(im, cax=fig.add_axes([0.86, 0.16, 0.025, 0.72]), label=metric)
-        fig.suptitle(f"{metric}" + (f" ({title})" if title else ""), fontsize=10)
+        fig = map_figure(df, keys, metric, limits.get(metric), title)
         path = out_dir / f"{metric}.png"
         fig.savefig(path, dpi=100)
         paths.append(path)

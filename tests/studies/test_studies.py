@@ -352,3 +352,106 @@ def test_cli_sweep_killed_and_started_again(tmp_path):
         assert "continuing from checkpoint.npz" in (out / "cases" / c / "log.txt").read_text()
         assert load(out / "cases" / c / "solution.npz").info["resumed_from"] > 0
     assert (out / "maps" / "max_twist_rate_left_rad_per_s.png").stat().st_size > 5000
+
+
+def test_load_metrics_are_each_cases_own_loads(study):
+    """The hoist-load columns against each case's stored solution, read back from its folder
+    and reduced here with NumPy (the margin from its definition exp(mu alpha) T_slack /
+    T_tight, MODEL.md s.1), and against the case's summary.json."""
+    df, out = study
+    for _, row in df.iterrows():
+        d = out / "cases" / row["case"]
+        sol = load(d / "solution.npz")
+        summ = json.loads((d / "summary.json").read_text())
+        sh = sol.scenario.sheave
+        T = np.asarray(sol.sheave_tension, float)
+        margin = np.exp(sh.mu_lining * sh.wrap_angle) * T.min(axis=1) / T.max(axis=1)
+        i = int(np.argmin(margin))
+        assert row["min_sheave_slip_margin"] == pytest.approx(margin[i], rel=1e-12)
+        assert row["t_min_sheave_slip_margin_s"] == sol.t[i]
+        assert row["min_sheave_slip_margin"] == summ["min_sheave_slip_margin"]
+        Tc = np.asarray(sol.conveyance_tension, float)
+        acc = np.abs(np.asarray(sol.conveyance_acceleration, float))
+        F = np.sqrt((np.asarray(sol.attachment_force, float) ** 2).sum(axis=2))
+        for j, side in enumerate(("left", "right")):
+            assert row[f"max_sheave_tension_{side}_N"] == T[:, j].max()
+            assert row[f"min_sheave_tension_{side}_N"] == T[:, j].min()
+            assert row[f"t_max_sheave_tension_{side}_s"] == sol.t[np.argmax(T[:, j])]
+            assert row[f"max_conveyance_tension_{side}_N"] == Tc[:, j].max()
+            assert row[f"min_conveyance_tension_{side}_N"] == Tc[:, j].min()
+            assert row[f"max_conveyance_acceleration_{side}_m_per_s2"] == acc[:, j].max()
+            assert row[f"t_max_conveyance_acceleration_{side}_s"] == sol.t[np.argmax(acc[:, j])]
+            assert row[f"max_attachment_force_{side}_N"] == pytest.approx(F[:, j].max(),
+                                                                         rel=1e-14)
+            assert row[f"max_attachment_force_{side}_N"] == summ[f"max_attachment_force_{side}"]
+        # the paper hoist's ropes hang with tensions of order 10^5 N: finite, positive
+        assert 1.0 < row["min_sheave_slip_margin"] < 10.0
+        assert row["min_sheave_tension_left_N"] > 1e4
+
+
+def test_units_in_the_table_the_csv_and_the_labels(study):
+    from exuhoist.studies.metrics import UNITS, column_label, metric_label
+    df, out = study
+    units = df.attrs["units"]
+    assert units["sheave.A0"] == "m" and units["rbrsd.mu"] == "1" and units["wall_s"] == "s"
+    assert units["min_sheave_slip_margin"] == "1"
+    assert units["max_sheave_tension_left_N"] == "N"
+    assert units["max_conveyance_acceleration_left_m_per_s2"] == "m/s^2"
+    assert units["max_twist_rate_left_rad_per_s"] == "rad/s"
+    assert all(units[k] == UNITS[k] for k in METRICS)
+    lines = (out / "results.csv").read_text().splitlines()
+    assert lines[1].startswith("[unit],m,1,,s,s,")        # case, A0, mu, status, wall_s, ...
+    back = exuhoist.studies.load_results(out)
+    assert back.attrs["units"] == {**units, "case": ""} and len(back) == len(df)
+    assert back["min_sheave_slip_margin"].dtype == float
+    assert column_label("max_twist_rate_right_rad_per_s") == "max twist rate right [rad/s]"
+    assert column_label("trip.v_max") == "trip.v_max [m/s]"
+    assert metric_label("min_sheave_slip_margin") == "min sheave slip margin"
+
+
+def _synthetic(x, y, f):
+    import pandas as pd
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    return pd.DataFrame({"case": [f"c{i:03d}" for i in range(X.size)], "trip.v_max": X.ravel(),
+                         "sheave.k": Y.ravel(), "status": "ok",
+                         "min_sheave_slip_margin": f(X, Y).ravel()})
+
+
+def test_limit_contour_where_the_metric_crosses_it(tmp_path):
+    """A synthetic table m = 3 - v/2 - k/4 on an uneven grid: its level set m = 1.5 is the
+    line v/2 + k/4 = 1.5; the contour (linear along the cell edges) lies on it exactly, and
+    the map draws it (the red line's points, in cell indices, are the same points)."""
+    from exuhoist.studies.sweeps import limit_lines, map_figure
+    x, y = np.array([0.0, 1.0, 2.5, 4.0]), np.array([0.0, 1.0, 3.0, 6.0])
+    df = _synthetic(x, y, lambda v, k: 3.0 - v / 2 - k / 4)
+    keys = ["trip.v_max", "sheave.k"]
+    (lines,) = limit_lines(df, keys, "min_sheave_slip_margin", 1.5)
+    pts = np.concatenate(lines)
+    assert len(pts) >= 3
+    assert np.allclose(pts[:, 0] / 2 + pts[:, 1] / 4, 1.5, atol=1e-12)
+    assert pts[:, 0].min() == pytest.approx(0.0, abs=1e-12) and pts[:, 0].max() == pytest.approx(3.0)
+    fig = map_figure(df, keys, "min_sheave_slip_margin", limit=1.5)
+    drawn = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_gid() == "limit"]
+    assert drawn
+    xy = np.concatenate([ln.get_xydata() for ln in drawn])
+    v = np.interp(xy[:, 0], np.arange(4), x)
+    k = np.interp(xy[:, 1], np.arange(4), y)
+    assert np.allclose(v / 2 + k / 4, 1.5, atol=1e-12)
+    # no crossing: no line; a limit on an unknown column is refused
+    assert limit_lines(df, keys, "min_sheave_slip_margin", 10.0) == [[]]
+    with pytest.raises(KeyError):
+        plot_maps(df, keys, tmp_path, limits={"no_such_metric": 1.0})
+    paths = plot_maps(df, keys, tmp_path, metrics=[], limits={"min_sheave_slip_margin": 1.5})
+    assert [p.name for p in paths] == ["min_sheave_slip_margin.png"]
+    # one axis (cases out of order): the crossing of the piecewise-linear line, by hand
+    import pandas as pd
+    one = pd.DataFrame({"case": ["c1", "c2", "c3"], "trip.v_max": [6.0, 2.0, 4.0],
+                        "status": "ok", "min_sheave_slip_margin": [1.0, 2.0, 1.8]})
+    xc = limit_lines(one, ["trip.v_max"], "min_sheave_slip_margin", 1.5)
+    assert xc.tolist() == pytest.approx([4.0 + 2.0 * 0.3 / 0.8])
+    fig = map_figure(one, ["trip.v_max"], "min_sheave_slip_margin", limit=1.5)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "trip.v_max [m/s]"
+    assert ax.get_ylabel() == "min sheave slip margin"
+    cross = [ln for ln in ax.get_lines() if ln.get_gid() == "limit_crossing"]
+    assert len(cross) == 1 and cross[0].get_xdata()[0] == pytest.approx(xc[0])
