@@ -767,8 +767,10 @@ def main(argv=None) -> int:
                         "exuhoist installed and --out on a shared file system)")
     a.add_argument("--workers", type=int, default=None, help="workers of the local cluster "
                    "(processes, one thread each; default: the core count)")
-    a.add_argument("--force", action="store_true", help="replace a folder that holds another "
-                   "sweep, and run every case again")
+    a.add_argument("--force", action="append", nargs="?", const="all", default=[],
+                   metavar="CASE", help="run a finished case again: its id (or a unique "
+                   "prefix; results.csv's case column) or 'all' (every case of the sweep; "
+                   "--force alone means all); repeatable. Without it finished cases are reused")
     a.add_argument("--t-end", type=float, default=None, help="end time [s] of every case "
                    "(overrides [run] t_end)")
     a.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",

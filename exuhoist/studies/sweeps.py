@@ -12,11 +12,15 @@ checkpoint) on a Dask worker and is summarised by :func:`exuhoist.results.analys
 many runs of the one solver, never a second one. Every case keeps its folder
 ``DIR/cases/<id>/``: ``scenario.toml``, ``solution.npz`` (``solution.partial.npz`` and
 ``checkpoint.npz`` while it runs), ``summary.json``, ``log.txt`` and
-``case.json`` (status, message, wall time, metrics; written last). ``DIR/sweep.json`` holds the
-sweep's definition and its hash: a folder that holds another sweep is refused, the same sweep
-started again skips the finished cases (``ok``, ``invalid``, ``failed``) and continues the
-partial ones from their checkpoint (either backend; a case that wrote none, e.g. a NumPy run of
-several balance ropes, starts again).
+``case.json`` (status, message, wall time, metrics; written last). A case is named by its own
+content: ``<id>`` is a hash of its scenario (TOML), its end time and its backend
+(:func:`case_id`), so a sweep *grows*: started again with more grid values or ``[[case]]``
+tables it finds every finished case in its folder and runs only the new ones; values left out
+keep their folders on disk and out of the table. ``DIR/sweep.json`` holds the last definition.
+A start skips the finished cases (``ok``, ``invalid``, ``failed``) and continues the partial
+ones from their checkpoint (either backend; a case that wrote none, e.g. a NumPy run of several
+balance ropes, starts again); ``force`` reruns the cases it names (ids or unique id
+prefixes) or ``"all"`` of them.
 
 Status of a case: ``ok``; ``invalid``: the scenario rejects its updates (ScenarioError) or its
 time grid (end time, step, output interval), found before anything runs; ``failed``: the
@@ -24,8 +28,9 @@ solver (static solve or time integration) or the summary raised; the message say
 other cases go on. A worker that is lost (killed, out of memory) leaves the case unrecorded, so
 the next start runs it again.
 
-``DIR/results.csv`` (and ``results.parquet`` when pyarrow is installed) has one row per case:
-``case``, one column per swept key, ``status``, ``wall_s`` (wall time of the attempt that
+``DIR/results.csv`` (and ``results.parquet`` when pyarrow is installed) has one row per case
+of the definition, in its order (grid points, the last key fastest, each with every explicit
+case): ``case`` (the id), one column per swept key, ``status``, ``wall_s`` (wall time of the attempt that
 finished the case, static solve and summary included; a continued case counts from its
 restart), the metrics of :data:`METRICS` (units in the names; a name without a unit is
 dimensionless), ``message``. ``DIR/maps/`` holds
@@ -59,7 +64,7 @@ from ..model.scenario import Scenario, ScenarioError
 from .metrics import METRICS, UNITS, case_metrics, column_label, units_of
 
 __all__ = ["sweep", "read_sweep", "make_spec", "run_spec", "SweepSpec", "expand_cases", "Case",
-           "run_case", "case_metrics",
+           "case_id", "run_case", "case_metrics",
            "load_results", "plot_maps", "parse_set", "METRICS", "STATUSES"]
 
 #: case statuses; "pending" (in case.json and results.csv) only while a case has not finished
@@ -93,7 +98,7 @@ class SweepSpec:
         return {"scenario": self.scenario.to_toml(),
                 "t_end": "each case's trip" if self.t_end is None else self.t_end,
                 "backend": self.backend, "output_interval": self.output_interval,
-                "cases": [[cid, _jsonable(u)] for cid, u in _case_updates(self)]}
+                "cases": [_jsonable(u) for u in _case_updates(self)]}
 
     def digest(self):
         text = json.dumps(self.definition(), sort_keys=True, separators=(",", ":"))
@@ -263,14 +268,43 @@ def make_spec(scenario, grid=None, cases=None, t_end=None, backend="exudyn",
 
 
 def _case_updates(spec):
-    """[(id, updates)] in order: grid points (itertools.product over the keys in order), each
+    """[updates] in order: grid points (itertools.product over the keys in order), each
     combined with every explicit case."""
     keys = list(spec.grid)
     points = [dict(zip(keys, vals)) for vals in itertools.product(*spec.grid.values())]
     extra = spec.cases or [{}]
-    combos = [{**p, **c} for p in points for c in extra]
-    width = max(3, len(str(len(combos))))
-    return [(f"c{i + 1:0{width}d}", u) for i, u in enumerate(combos)]
+    return [{**p, **c} for p in points for c in extra]
+
+
+def case_id(scenario, t_end, backend) -> str:
+    """The id of a case: ``c`` and 12 hex digits of the SHA-256 of what decides its run (the
+    scenario's TOML, the end time, the backend). Equal content, equal id: a sweep that grows
+    finds its finished cases by it.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The case's scenario.
+    t_end : float
+        Its end time [s].
+    backend : str
+        "exudyn" or "numpy".
+
+    Returns
+    -------
+    str
+        The id (the case folder's name).
+    """
+    text = json.dumps({"scenario": scenario.to_toml(), "t_end": float(t_end).hex(),
+                       "backend": str(backend)}, sort_keys=True)
+    return "c" + hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def _invalid_id(base, updates):
+    """The id of a case the scenario rejects: the base scenario and the updates."""
+    text = json.dumps({"base": base.to_toml(), "updates": _jsonable(updates)}, sort_keys=True,
+                      default=str)
+    return "x" + hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
 def expand_cases(spec) -> list[Case]:
@@ -285,22 +319,22 @@ def expand_cases(spec) -> list[Case]:
     Returns
     -------
     list of Case
-        In order (ids c001, c002, ...): id, updates, scenario (None when invalid), message,
-        t_end.
+        In the definition's order: id (:func:`case_id`; ``x...`` for an invalid case),
+        updates, scenario (None when invalid), message, t_end.
     """
     from ..run.timegrid import time_grid
     out = []
     base = spec.scenario
     if spec.output_interval is not None:
         base = base.with_updates({"output.interval": spec.output_interval})
-    for cid, upd in _case_updates(spec):
+    for upd in _case_updates(spec):
         try:
             sc = base.with_updates(upd)
             t_end = sc.t_end if spec.t_end is None else spec.t_end
             grid = time_grid(t_end, sc.solver.h, sc.output.interval, warn=False)
-            out.append(Case(cid, upd, sc, t_end=grid.t_end))
+            out.append(Case(case_id(sc, grid.t_end, spec.backend), upd, sc, t_end=grid.t_end))
         except (ScenarioError, ValueError) as exc:
-            out.append(Case(cid, upd, None, str(exc)))
+            out.append(Case(_invalid_id(base, upd), upd, None, str(exc)))
     return out
 
 
@@ -476,38 +510,50 @@ def run_case(case_dir, case_id, updates, t_end, backend,
 
 
 # -- the sweep folder -------------------------------------------------------------------------
-def _prepare_folder(out, spec, force):
-    """Create or check DIR: refuse a folder of another sweep (or a non-empty folder that is no
-    sweep's); --force replaces an old sweep's cases, results and maps."""
-    import shutil
+def _prepare_folder(out, spec):
+    """Create or check DIR (a new or empty folder, or one that holds a sweep: its finished
+    cases are reused by content) and record the definition in sweep.json."""
     out = Path(out)
-    digest = spec.digest()
     manifest = out / MANIFEST
     if out.exists() and not out.is_dir():
         raise ScenarioError(f"--out {out}: not a folder")
-    if out.is_dir() and any(out.iterdir()):
-        if not manifest.exists():
-            raise ScenarioError(f"--out {out}: the folder is not empty and holds no sweep "
-                                f"({MANIFEST} is missing): choose a new or empty folder")
-        try:
-            old = json.loads(manifest.read_text()).get("hash")
-        except (OSError, json.JSONDecodeError):
-            old = None
-        if old != digest and not force:
-            raise ScenarioError(f"--out {out}: the folder holds another sweep (definition hash "
-                                f"{str(old)[:12]}, this one {digest[:12]}): choose another "
-                                f"folder, or --force to replace it")
-        if force:
-            for name in ("cases", "maps"):
-                if (out / name).is_dir():
-                    shutil.rmtree(out / name)
-            for name in ("results.csv", "results.parquet", MANIFEST):
-                (out / name).unlink(missing_ok=True)
+    if out.is_dir() and any(out.iterdir()) and not manifest.exists():
+        raise ScenarioError(f"--out {out}: the folder is not empty and holds no sweep "
+                            f"({MANIFEST} is missing): choose a new or empty folder")
     out.mkdir(parents=True, exist_ok=True)
     (out / "cases").mkdir(exist_ok=True)
-    _write_json(manifest, {"hash": digest, "keys": spec.keys(),
+    _write_json(manifest, {"hash": spec.digest(), "keys": spec.keys(),
                            "definition": spec.definition()})
     return out
+
+
+def _forced(cases, force):
+    """The ids ``force`` names among the cases: False/None/[] none, True or "all" every one,
+    else ids or unique id prefixes (a str or a list of them)."""
+    if force is None or force is False:
+        return set()
+    if force is True or force == "all":
+        return {c.id for c in cases}
+    names = [force] if isinstance(force, str) else list(force)
+    if "all" in names:
+        return {c.id for c in cases}
+    ids = list(dict.fromkeys(c.id for c in cases))
+    out = set()
+    for name in names:
+        hit = [i for i in ids if i.startswith(str(name))]
+        if len(hit) != 1:
+            raise ScenarioError(f"--force {name!r}: " + (
+                f"no case of this sweep has that id (its cases: {', '.join(ids)})" if not hit
+                else f"names {len(hit)} cases ({', '.join(hit)}): give more of the id"))
+        out.add(hit[0])
+    return out
+
+
+def _clear_case(d):
+    """Remove a forced case's results (its log stays: the story of each attempt)."""
+    for name in ("solution.npz", "solution.partial.npz", "checkpoint.npz", "summary.json",
+                 CASE_RECORD):
+        (Path(d) / name).unlink(missing_ok=True)
 
 
 def _setup_case(out, case):
@@ -544,14 +590,14 @@ def _row_from_record(case, rec):
 
 
 def _table(rows, keys):
-    """The results DataFrame: case, swept keys, status, wall_s, metrics, message (in case order)."""
+    """The results DataFrame: case, swept keys, status, wall_s, metrics, message (rows in the
+    order given: the definition's)."""
     import pandas as pd
     cols = ["case", *keys, "status", "wall_s", *METRICS, "message"]
     df = pd.DataFrame([{c: r.get(c) for c in cols} for r in rows], columns=cols)
     for k in keys:       # list values (tuple fields) as text, so every cell is a scalar
         if df[k].map(lambda v: isinstance(v, (list, tuple))).any():
             df[k] = df[k].map(lambda v: json.dumps(v) if isinstance(v, (list, tuple)) else v)
-    df = df.sort_values("case", kind="stable").reset_index(drop=True)
     df.attrs["units"] = units_of(df.columns)
     return df
 
@@ -702,8 +748,9 @@ def sweep(scenario, grid=None, cases=None, t_end=None, out_dir=None, client=None
         Processes of the LocalCluster (None: the core count), one thread each.
     scheduler : str, default None
         A scheduler's address (e.g. ``tcp://host:8786``), used when client is None.
-    force : bool, default False
-        Replace a folder that holds another sweep (and run every case again).
+    force : bool, str or list of str, default False
+        Cases to run again although finished: ``"all"`` (or True) every case of this sweep,
+        else case ids or unique id prefixes. Other cases are reused as they are.
     progress : bool, default True
         A progress bar on stderr.
     maps : bool, default True
@@ -722,8 +769,8 @@ def sweep(scenario, grid=None, cases=None, t_end=None, out_dir=None, client=None
     ValueError
         Without out_dir, or with fewer than one worker.
     ScenarioError
-        A bad sweep (make_spec), or an out_dir that is not a folder, holds another sweep
-        (without force) or is not empty and holds no sweep.
+        A bad sweep (make_spec), an out_dir that is not a folder or is not empty and holds
+        no sweep, or a ``force`` that names no case (or several).
     """
     if out_dir is None:
         raise ValueError("out_dir: a sweep keeps every case in a folder under it; give one")
@@ -757,22 +804,36 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
         As sweep.
     """
     all_cases = expand_cases(spec)      # a bad [run] or base scenario raises before any file
-    out = _prepare_folder(Path(out_dir).resolve(), spec, force)
+    forced = _forced(all_cases, force)
+    out = _prepare_folder(Path(out_dir).resolve(), spec)
     keys = spec.keys()
-    rows, todo, before = {}, [], 0
+    records, todo, before = {}, {}, 0
     for case in all_cases:
+        if case.id in records or case.id in todo:      # equal content: one case
+            continue
+        if case.id in forced:
+            _clear_case(out / "cases" / case.id)
         d, rec, done_before = _setup_case(out, case)
         before += done_before
         if rec is not None:
-            rows[case.id] = _row_from_record(case, rec)
+            records[case.id] = rec
         else:
-            todo.append((case, d))
-    bar = _Progress(len(all_cases), before, progress)
-    for r in rows.values():
+            todo[case.id] = (case, d)
+
+    def table(final=False):
+        rows = []
+        for c in all_cases:
+            if c.id in records:
+                rows.append(_row_from_record(c, records[c.id]))
+            elif not final:
+                rows.append(_row_from_record(c, {"status": "pending"}))
+        return _table(rows, keys)
+
+    bar = _Progress(len(records) + len(todo), before, progress)
+    for r in records.values():
         bar.counts[r["status"]] += 1
-    bar.done = len(rows)
-    _write_results(out, _table(list(rows.values()) + [
-        _row_from_record(c, {"status": "pending"}) for c, _ in todo], keys))
+    bar.done = len(records)
+    _write_results(out, table())
     if todo:
         from distributed import as_completed
         with _client(client, scheduler, workers) as c:
@@ -787,29 +848,29 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
             futures = {c.submit(run_case, str(d), case.id, case.updates, case.t_end,
                                 spec.backend, spec.checkpoint_every, pure=False,
                                 key=f"exuhoist-case-{case.id}-{tag}"): case
-                       for case, d in todo}
+                       for case, d in todo.values()}
             try:
                 for f in as_completed(list(futures)):
                     case = futures[f]
                     try:
                         row = f.result()
+                        rec = {"status": row["status"], "wall_s": row["wall_s"],
+                               "message": row["message"],
+                               "metrics": {k: row[k] for k in METRICS}}
                     except Exception as exc:   # noqa: BLE001 - a lost worker, a cancel
-                        row = {"case": case.id, **case.updates, "status": "failed",
-                               "wall_s": math.nan, **{k: math.nan for k in METRICS},
+                        rec = {"status": "failed", "wall_s": math.nan, "metrics": {},
                                "message": f"{type(exc).__name__}: {exc} (not recorded in "
                                           f"the case folder: it runs again on the next start)"}
-                    rows[case.id] = row
-                    bar.add(row["status"], _num(row["wall_s"]))
-                    _write_results(out, _table(list(rows.values()) + [
-                        _row_from_record(c2, {"status": "pending"}) for c2, _ in todo
-                        if c2.id not in rows], keys))
+                    records[case.id] = rec
+                    bar.add(rec["status"], _num(rec["wall_s"]))
+                    _write_results(out, table())
             except BaseException:
                 for f in futures:
                     f.cancel()
                 raise
     else:
         bar.show()
-    df = _table(list(rows.values()), keys)
+    df = table(final=True)
     _write_results(out, df)
     if maps:
         plot_maps(df, keys, out / "maps", limits=limits,

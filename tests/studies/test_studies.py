@@ -27,8 +27,8 @@ import exudyn  # noqa: F401  (a required dependency)
 import exuhoist  # noqa: E402
 from exuhoist.model.scenario import Scenario, ScenarioError  # noqa: E402
 from exuhoist.results.solution import load  # noqa: E402
-from exuhoist.studies.sweeps import (METRICS, _axes, expand_cases, make_spec, parse_set,  # noqa: E402
-                              plot_maps, read_sweep)
+from exuhoist.studies.sweeps import (METRICS, _axes, case_id, expand_cases, make_spec,  # noqa: E402
+                                     parse_set, plot_maps, read_sweep)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -64,7 +64,10 @@ def study(client, tmp_path_factory):
 
 def test_grid_sweep_gives_one_ok_row_per_case(study):
     df, out = study
-    assert list(df["case"]) == ["c001", "c002", "c003", "c004"]
+    # each case named by its content: the hash of its scenario, end time and backend
+    ids = [case_id(Scenario.from_toml(out / "cases" / c / "scenario.toml"), T_END, "exudyn")
+           for c in df["case"]]
+    assert list(df["case"]) == ids and len(set(ids)) == 4
     assert list(df.columns[:5]) == ["case", "sheave.A0", "rbrsd.mu", "status", "wall_s"]
     assert list(df.columns[5:-1]) == list(METRICS) and df.columns[-1] == "message"
     assert (df["status"] == "ok").all(), df["message"].tolist()
@@ -102,9 +105,9 @@ def test_grid_sweep_gives_one_ok_row_per_case(study):
 @pytest.fixture(scope="module")
 def partial_run(study, tmp_path_factory):
     """Case c001's scenario run directly through the public API to 0.2 s, with a checkpoint."""
-    _, out = study
+    df, out = study
     d = tmp_path_factory.mktemp("direct")
-    sc = Scenario.from_toml(out / "cases" / "c001" / "scenario.toml")
+    sc = Scenario.from_toml(out / "cases" / df["case"].iloc[0] / "scenario.toml")
     sol = exuhoist.simulate(sc, 0.2, backend="exudyn", progress=False, out_dir=d)
     return sol, d
 
@@ -113,9 +116,9 @@ def test_a_case_is_the_api_run(study, partial_run):
     """The sweep's c001 (0.3 s) and exuhoist.simulate of its scenario to 0.2 s: the same
     outputs up to 0.2 s, bit for bit (the same steps of h; nothing in the sweep touches the
     solver)."""
-    _, out = study
+    df, out = study
     direct, _ = partial_run
-    case = load(out / "cases" / "c001" / "solution.npz")
+    case = load(out / "cases" / df["case"].iloc[0] / "solution.npz")
     n = direct.t.size
     assert np.array_equal(case.t[:n], direct.t)
     assert np.array_equal(case.conveyance[:n], direct.conveyance)
@@ -133,7 +136,7 @@ def test_second_start_skips_finished_and_resumes_partial(study, partial_run, cli
     assert {c: (cases / c / "log.txt").read_text() for c in df0["case"]} == logs   # nothing ran
     # c001 as a killed sweep leaves it: a checkpoint at 0.2 s, no record of a finished case
     _, d = partial_run
-    c1 = cases / "c001"
+    c1 = cases / df0["case"].iloc[0]
     (c1 / "solution.npz").unlink()
     (c1 / "case.json").unlink()
     shutil.copy(d / "checkpoint.npz", c1 / "checkpoint.npz")
@@ -141,7 +144,7 @@ def test_second_start_skips_finished_and_resumes_partial(study, partial_run, cli
     df2 = exuhoist.sweep(short_shaft(), grid=GRID, t_end=T_END, out_dir=out, client=client,
                          progress=False, maps=False)
     assert (df2["status"] == "ok").all(), df2["message"].tolist()
-    for c in ("c002", "c003", "c004"):
+    for c in df0["case"].iloc[1:]:
         assert (cases / c / "log.txt").read_text() == logs[c]
     assert "continuing from checkpoint.npz" in (c1 / "log.txt").read_text()
     sol = load(c1 / "solution.npz")
@@ -169,9 +172,10 @@ def test_rejected_value_is_invalid_and_the_rest_runs(client, tmp_path):
     assert df["message"].iloc[0] == str(want.value)
     assert np.isnan(df[list(METRICS)].iloc[0].to_numpy(float)).all()
     assert df["t_reached_s"].iloc[1] == pytest.approx(T_END)
-    rec = json.loads((tmp_path / "cases" / "c001" / "case.json").read_text())
+    bad = tmp_path / "cases" / df["case"].iloc[0]
+    rec = json.loads((bad / "case.json").read_text())
     assert rec["status"] == "invalid" and "rbrsd.mu" in rec["message"]
-    assert not (tmp_path / "cases" / "c001" / "solution.npz").exists()
+    assert not (bad / "solution.npz").exists()
 
 
 def test_solver_failure_is_failed_with_its_message(tmp_path, monkeypatch):
@@ -194,29 +198,59 @@ def test_solver_failure_is_failed_with_its_message(tmp_path, monkeypatch):
     assert "Traceback" in log and "failed after" in log
 
 
-def test_folder_of_another_sweep_is_refused(study, tmp_path):
-    _, out = study
-    with pytest.raises(ScenarioError, match="holds another sweep"):
-        exuhoist.sweep(short_shaft(), grid={"sheave.A0": [0.03]}, t_end=T_END, out_dir=out,
-                       progress=False)
+def test_a_folder_that_holds_no_sweep_is_refused(tmp_path):
     (tmp_path / "notes.txt").write_text("mine")
     with pytest.raises(ScenarioError, match="holds no sweep"):
         exuhoist.sweep(short_shaft(), grid={"sheave.A0": [0.03]}, t_end=T_END,
                        out_dir=tmp_path, progress=False, force=True)
     assert (tmp_path / "notes.txt").read_text() == "mine"
-    # --force replaces another sweep's folder: its cases, results and maps go
-    from exuhoist.studies.sweeps import _prepare_folder
-    other = tmp_path / "other"
-    (other / "cases" / "c001").mkdir(parents=True)
-    (other / "cases" / "c001" / "case.json").write_text('{"status": "ok"}')
-    (other / "results.csv").write_text("case\nc001\n")
-    (other / "sweep.json").write_text('{"hash": "0"}')
-    spec = make_spec(short_shaft(), grid={"sheave.A0": [0.03]}, t_end=T_END)
-    with pytest.raises(ScenarioError, match="--force"):
-        _prepare_folder(other, spec, force=False)
-    _prepare_folder(other, spec, force=True)
-    assert not any((other / "cases").iterdir()) and not (other / "results.csv").exists()
-    assert json.loads((other / "sweep.json").read_text())["hash"] == spec.digest()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def _runs(out):
+    """{case id: number of runs started in its folder} (run_case logs one line per start)."""
+    return {d.name: (d / "log.txt").read_text().count(f"case {d.name} on ")
+            if (d / "log.txt").exists()
+            else 0 for d in (out / "cases").iterdir()}
+
+
+def test_a_grown_sweep_runs_only_its_new_case(client, tmp_path):
+    """Two cases, then the grid grown to three: exactly one run more, the two finished cases
+    untouched (their logs and solution files as they were) and their rows equal; the grid
+    shrunk to one value keeps the other folders on disk and out of the table; force reruns
+    only the case it names."""
+    sc = short_shaft()
+    kw = dict(t_end=T_END, out_dir=tmp_path, client=client, progress=False, maps=False)
+    df2 = exuhoist.sweep(sc, grid={"rbrsd.mu": [0.0, 0.1]}, **kw)
+    assert (df2["status"] == "ok").all(), df2["message"].tolist()
+    runs2 = _runs(tmp_path)
+    assert sorted(runs2.values()) == [1, 1]
+    stamps = {c: (tmp_path / "cases" / c / "solution.npz").stat().st_mtime_ns
+              for c in df2["case"]}
+    df3 = exuhoist.sweep(sc, grid={"rbrsd.mu": [0.0, 0.05, 0.1]}, **kw)
+    runs3 = _runs(tmp_path)
+    new = set(runs3) - set(runs2)
+    assert len(new) == 1 and runs3[new.pop()] == 1
+    assert all(runs3[c] == 1 for c in runs2)                    # exactly one case ran
+    assert {c: (tmp_path / "cases" / c / "solution.npz").stat().st_mtime_ns
+            for c in df2["case"]} == stamps
+    assert df3["rbrsd.mu"].tolist() == [0.0, 0.05, 0.1]
+    assert (df3["status"] == "ok").all()
+    same = df3.set_index("case").loc[df2["case"]].reset_index()
+    assert same.drop(columns="wall_s").equals(df2.drop(columns="wall_s"))
+    # an explicit case equal in content to a grid point is that case: nothing runs
+    df4 = exuhoist.sweep(sc, grid={"rbrsd.mu": [0.1]}, cases=[{"sheave.A0": sc.sheave.A0}],
+                         **kw)
+    assert df4["case"].tolist() == [df3["case"].iloc[2]] and _runs(tmp_path) == runs3
+    assert len(list((tmp_path / "cases").iterdir())) == 3       # the others stay on disk
+    assert exuhoist.studies.load_results(tmp_path)["case"].tolist() == df4["case"].tolist()
+    # --force names one case (by a prefix of its id): only it runs again
+    target = df3["case"].iloc[1]
+    exuhoist.sweep(sc, grid={"rbrsd.mu": [0.0, 0.05, 0.1]}, force=[target[:6]], **kw)
+    runs5 = _runs(tmp_path)
+    assert runs5 == {**runs3, target: 2}
+    with pytest.raises(ScenarioError, match="no case of this sweep"):
+        exuhoist.sweep(sc, grid={"rbrsd.mu": [0.0]}, force=["cffffff"], **kw)
 
 
 def test_maps_one_per_metric(study, tmp_path):
@@ -252,11 +286,12 @@ def test_sweep_file_grid_times_cases(tmp_path):
     spec = read_sweep(f)
     assert spec.backend == "exudyn" and spec.t_end == 0.5
     cases = expand_cases(spec)
-    assert [(c.id, c.updates) for c in cases] == [
-        ("c001", {"rbrsd.mu": 0.0, "balance_rope.Q_b": 1e5, "balance_rope.Q_c": 1e5}),
-        ("c002", {"rbrsd.mu": 0.0, "balance_rope.Q_b": 2e5, "balance_rope.Q_c": 2e5}),
-        ("c003", {"rbrsd.mu": 0.1, "balance_rope.Q_b": 1e5, "balance_rope.Q_c": 1e5}),
-        ("c004", {"rbrsd.mu": 0.1, "balance_rope.Q_b": 2e5, "balance_rope.Q_c": 2e5})]
+    assert [c.updates for c in cases] == [
+        {"rbrsd.mu": 0.0, "balance_rope.Q_b": 1e5, "balance_rope.Q_c": 1e5},
+        {"rbrsd.mu": 0.0, "balance_rope.Q_b": 2e5, "balance_rope.Q_c": 2e5},
+        {"rbrsd.mu": 0.1, "balance_rope.Q_b": 1e5, "balance_rope.Q_c": 1e5},
+        {"rbrsd.mu": 0.1, "balance_rope.Q_b": 2e5, "balance_rope.Q_c": 2e5}]
+    assert len({c.id for c in cases}) == 4
     assert all(c.scenario.geometry.H == 90.0 and c.t_end == 0.5 for c in cases)
     assert cases[3].scenario.balance_rope.Q_c == 2e5 and cases[3].scenario.rbrsd.mu == 0.1
     assert read_sweep(f, t_end=0.2).t_end == 0.2
@@ -333,9 +368,8 @@ def test_cli_sweep_killed_and_started_again(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
                          cwd=tmp_path)
-    ck = [out / "cases" / c / "checkpoint.npz" for c in ("c001", "c002")]
     t0 = time.time()
-    while not all(c.exists() for c in ck):
+    while len(list(out.glob("cases/*/checkpoint.npz"))) < 2:
         assert p.poll() is None, p.stderr.read().decode(errors="replace")
         assert time.time() - t0 < 600
         time.sleep(0.5)
@@ -348,7 +382,7 @@ def test_cli_sweep_killed_and_started_again(tmp_path):
     assert b"dashboard: http" in r.stderr and b"2/2 cases" in r.stderr
     df = exuhoist.studies.sweeps.load_results(out)
     assert df["status"].tolist() == ["ok", "ok"] and np.allclose(df["t_reached_s"], 4.0)
-    for c in ("c001", "c002"):
+    for c in df["case"]:
         assert "continuing from checkpoint.npz" in (out / "cases" / c / "log.txt").read_text()
         assert load(out / "cases" / c / "solution.npz").info["resumed_from"] > 0
     assert (out / "maps" / "max_twist_rate_left_rad_per_s.png").stat().st_size > 5000
