@@ -111,7 +111,9 @@ def test_modes_and_studies_export_no_internals():
     assert not [n for n in (*modes.__all__, *studies.__all__) if n.startswith("_")]
     assert studies.sweep is exuhoist.sweep
     from exuhoist.studies import sweeps
-    assert set(studies.__all__) == set(sweeps.__all__)
+    assert set(sweeps.__all__) <= set(studies.__all__)
+    assert {"identify", "run_folder"} <= set(studies.__all__)
+    assert studies.identify is exuhoist.identify
 
 
 def test_each_backend_simulate_takes_only_its_own_backend():

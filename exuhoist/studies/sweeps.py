@@ -64,7 +64,8 @@ from ..model.scenario import Scenario, ScenarioError
 from .metrics import METRICS, UNITS, case_metrics, column_label, units_of
 
 __all__ = ["sweep", "read_sweep", "make_spec", "run_spec", "SweepSpec", "expand_cases", "Case",
-           "case_id", "run_case", "case_metrics",
+           "case_id", "run_case", "case_metrics", "limit_lines", "map_figure", "UNITS",
+           "column_label",
            "load_results", "plot_maps", "parse_set", "METRICS", "STATUSES"]
 
 #: case statuses; "pending" (in case.json and results.csv) only while a case has not finished
