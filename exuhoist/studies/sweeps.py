@@ -420,7 +420,7 @@ def _finished_solution(case_dir, t_end):
 
 
 def run_case(case_dir, case_id, updates, t_end, backend,
-             checkpoint_every=CHECKPOINT_EVERY) -> dict:
+             checkpoint_every=CHECKPOINT_EVERY, static=None) -> dict:
     """Run one case in its folder (on a Dask worker) and return its results row.
 
     The scenario is ``case_dir/scenario.toml``. A stored solution that reaches t_end is only
@@ -445,6 +445,10 @@ def run_case(case_dir, case_id, updates, t_end, backend,
         "exudyn" or "numpy".
     checkpoint_every : float, default 1.0
         Simulated seconds between checkpoints.
+    static : dict, default None
+        A shared static state (statics.solve_shared_static's result: ``path``, ``message``)
+        for a run from t = 0; None: the run solves its own. A failed shared solve fails the
+        case with its message.
 
     Returns
     -------
@@ -478,8 +482,10 @@ def run_case(case_dir, case_id, updates, t_end, backend,
                     sol = exuhoist.resume(case_dir, t_end=t_end, progress=True,
                                           save_every=checkpoint_every)
                 else:
+                    st = _shared_static(static, log)
                     sol = exuhoist.simulate(sc, t_end=t_end, backend=backend, progress=True,
-                                            out_dir=case_dir, save_every=checkpoint_every)
+                                            out_dir=case_dir, save_every=checkpoint_every,
+                                            static=st)
                     if not (case_dir / "solution.npz").exists():
                         sol.save(case_dir / "solution.npz")
                 for w in caught:
@@ -510,7 +516,39 @@ def run_case(case_dir, case_id, updates, t_end, backend,
     return row
 
 
+def _shared_static(static, log):
+    """The StaticSolution of a shared static task's result (None: none given); RuntimeError
+    with the solver's message when the shared solve failed or its file is unreadable."""
+    from .statics import load_shared_static
+    if static is None:
+        return None
+    if static.get("message"):
+        raise RuntimeError(static["message"])
+    st = load_shared_static(static["path"])
+    if st is None:
+        raise RuntimeError(f"the shared static state {static['path']} cannot be read")
+    log(f"static state from {static['path']} (shared by the cases of equal static inputs)")
+    return st
+
+
 # -- the sweep folder -------------------------------------------------------------------------
+def _submit_statics(client, out, todo, backend, tag):
+    """{case id: future of its shared static state} for the cases that run from t = 0 (no
+    finished solution, no checkpoint): one solve task per static key (statics.py)."""
+    from .statics import solve_shared_static, static_path
+    tasks, out_ = {}, {}
+    for case, d in todo:
+        if (Path(d) / "checkpoint.npz").exists() or (Path(d) / "solution.npz").exists():
+            continue
+        p = static_path(out, case.scenario, backend)
+        if p not in tasks:
+            tasks[p] = client.submit(solve_shared_static, str(p), case.scenario.to_toml(),
+                                     backend, pure=False,
+                                     key=f"exuhoist-static-{p.parent.name}-{tag}")
+        out_[case.id] = tasks[p]
+    return out_
+
+
 def _prepare_folder(out, spec):
     """Create or check DIR (a new or empty folder, or one that holds a sweep: its finished
     cases are reused by content) and record the definition in sweep.json."""
@@ -846,9 +884,10 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
             bar.t0 = time.perf_counter()
             bar.show()
             tag = f"{spec.digest()[:8]}-{time.time_ns()}"
+            statics = _submit_statics(c, out, todo.values(), spec.backend, tag)
             futures = {c.submit(run_case, str(d), case.id, case.updates, case.t_end,
-                                spec.backend, spec.checkpoint_every, pure=False,
-                                key=f"exuhoist-case-{case.id}-{tag}"): case
+                                spec.backend, spec.checkpoint_every, statics.get(case.id),
+                                pure=False, key=f"exuhoist-case-{case.id}-{tag}"): case
                        for case, d in todo.values()}
             try:
                 for f in as_completed(list(futures)):

@@ -98,6 +98,15 @@ def test_grid_sweep_gives_one_ok_row_per_case(study):
     csv = exuhoist.studies.sweeps.load_results(out)
     assert csv.shape == df.shape and np.allclose(csv[list(METRICS)].to_numpy(float), m,
                                                  equal_nan=True)
+    # shared statics: sheave.A0 is dynamic-only, rbrsd.mu a static input: two static solves,
+    # stored once each, each used by the two cases of its mu
+    from exuhoist.model.static_inputs import static_key
+    keys = sorted(p.name for p in (out / "statics").iterdir())
+    assert keys == sorted({static_key(Scenario.from_toml(out / "cases" / c / "scenario.toml"),
+                                      "exudyn") for c in df["case"]}) and len(keys) == 2
+    assert all((out / "statics" / k / "static.npz").is_file() for k in keys)
+    for c in df["case"]:
+        assert "static state from" in (out / "cases" / c / "log.txt").read_text()
     manifest = json.loads((out / "sweep.json").read_text())
     assert manifest["keys"] == ["sheave.A0", "rbrsd.mu"] and len(manifest["hash"]) == 64
 
@@ -196,6 +205,16 @@ def test_solver_failure_is_failed_with_its_message(tmp_path, monkeypatch):
     assert rec["status"] == "failed" and "injected" in rec["message"]
     log = (tmp_path / "log.txt").read_text()
     assert "Traceback" in log and "failed after" in log
+
+
+def test_a_failed_shared_static_fails_its_case(tmp_path):
+    from exuhoist.studies.sweeps import run_case
+    short_shaft().to_toml(tmp_path / "scenario.toml")
+    row = run_case(tmp_path, "c1", {}, T_END, "exudyn",
+                   static={"path": "", "message": "static solve: StaticSolveError: no"})
+    assert row["status"] == "failed" and row["message"] == \
+        "RuntimeError: static solve: StaticSolveError: no"
+    assert not (tmp_path / "solution.npz").exists()
 
 
 def test_a_folder_that_holds_no_sweep_is_refused(tmp_path):
