@@ -17,6 +17,7 @@ from .results.export import export
 from .results.solution import StaticSolution, Solution, load
 from .studies.sweeps import sweep
 from .studies.identify import identify
+from .studies.ensemble import ensemble
 
 __version__ = "0.1.0"
 __all__ = [
@@ -27,7 +28,7 @@ __all__ = [
     # results
     "Solution", "StaticSolution", "load", "export", "compare",
     # parameter studies
-    "sweep", "identify",
+    "sweep", "ensemble", "identify",
     # errors and warnings
     "ScenarioError", "ConstructionError", "ResourceError", "RunFolderError",
     "SolutionFileError", "NotBuiltError", "StaticSolveError", "SimulationError",

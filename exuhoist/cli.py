@@ -335,6 +335,74 @@ def _limits(items):
     return out
 
 
+def ensemble_arguments(a):
+    """The arguments of ``exuhoist ensemble``."""
+    a.add_argument("scenario", metavar="SCENARIO", help="scenario file, or 'paper'")
+    a.add_argument("--out", required=True, help="ensemble folder (cases/, statics/, "
+                   "results.csv, ensemble/)")
+    a.add_argument("--n", type=int, default=16, help="members besides the nominal run "
+                   "(default 16)")
+    a.add_argument("--perturb", default=None, metavar="KEY=WIDTH[,...]",
+                   help="ranges, e.g. sheave.A0=1%%,balance_rope.zeta_B=5%% (a percentage of "
+                        "the nominal value, or an absolute half-width)")
+    a.add_argument("--distribution", choices=("uniform", "normal"), default="uniform",
+                   help="uniform within +-WIDTH (default) or normal with WIDTH as the "
+                        "standard deviation")
+    a.add_argument("--numerical", action="store_true", help="members differ in their time "
+                   "step only (h = output interval / (m + i))")
+    a.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
+    a.add_argument("--t-end", type=float, default=None, help="end time [s] of every member")
+    a.add_argument("--divergence", type=float, default=0.5, metavar="METRES",
+                   help="distance of the loop positions that marks the divergence time "
+                        "(default 0.5 m)")
+    a.add_argument("--backend", choices=BACKENDS, default="exudyn")
+    a.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="change one field of the nominal scenario; repeatable")
+    a.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an existing Dask scheduler (as for sweep)")
+    a.add_argument("--workers", type=int, default=None, help="workers of the local cluster")
+    a.add_argument("--force", action="append", nargs="?", const="all", default=[],
+                   metavar="CASE", help="run a finished member again (its id, or 'all')")
+
+
+def cmd_ensemble(args) -> int:
+    import signal
+    from .studies.ensemble import ensemble
+    from .studies.sweeps import parse_set
+    sc = Scenario.paper() if args.scenario == "paper" else Scenario.from_toml(args.scenario)
+    if args.set:
+        sc = sc.with_updates(parse_set(args.set))
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    old = signal.signal(signal.SIGTERM, stop)
+    try:
+        res = ensemble(sc, n=args.n, perturb=args.perturb, t_end=args.t_end, out_dir=args.out,
+                       seed=args.seed, distribution=args.distribution,
+                       numerical=args.numerical, divergence_distance=args.divergence,
+                       backend=args.backend, workers=args.workers, scheduler=args.scheduler,
+                       force=args.force)
+    except KeyboardInterrupt:
+        print(f"exuhoist: ensemble interrupted; finished members are kept in {args.out}/cases, "
+              f"running ones continue from their checkpoints when the same command is started "
+              f"again", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    s = res.summary()
+    print(f"{s['members']} members (nominal included) to {s['t_end']:g} s")
+    div = s["divergence_time_s"]
+    print(f"  loops part by {s['divergence_distance_m']:g} m: "
+          + (f"at {div:.2f} s" if math.isfinite(div) else "not in the window"))
+    q = s["peak_swing_in_plane_m"]
+    print(f"  peak in-plane swing: median {q['p50']:.3g} m, 5-95 % {q['p5']:.3g}-{q['p95']:.3g} m "
+          f"(nominal {s['peak_swing_in_plane_nominal_m']:.3g} m)")
+    print(f"  P(rope-rope contact by {s['t_end']:g} s) = {s['contact_probability_at_end']:.2f}")
+    print(f"wrote {Path(args.out) / 'ensemble'} (envelopes.npz, summary.json, figures)")
+    return 0
+
+
 def cmd_sweep(args) -> int:
     import signal
     from .studies.sweeps import read_sweep, run_spec
@@ -783,6 +851,11 @@ def main(argv=None) -> int:
                    help="draw where a metric crosses a level on its map, e.g. "
                         "min_sheave_slip_margin=1.5; repeatable")
     a.set_defaults(func=cmd_sweep)
+    a = sub.add_parser("ensemble", help="N runs of a scenario with perturbed parameters (or "
+                       "time steps) on Dask: percentile envelopes, contact probability, "
+                       "peak-swing distribution, divergence time")
+    ensemble_arguments(a)
+    a.set_defaults(func=cmd_ensemble)
     a = sub.add_parser("identify", help="fit scenario parameters (A0, damping, friction) to a "
                        "measured record, with standard errors and an identifiability check")
     identify_arguments(a)

@@ -21,6 +21,18 @@ def small(**updates):
 
 AT_REST = {"trip.travel": 0.0, "sheave.A0": 0.0}
 
+# a 90 m shaft (the studies' tests): attachments 90 m apart, the loop about 20 m below the
+# left one; its static solve costs about 2 s, a 0.3 s window a few more
+SHORT_SHAFT = {"name": "short shaft", "geometry.H": 90.0, "balance_rope.length": 130.0,
+               "mesh.part_lengths": (9.0, 2.0, 2.0, 2.0, 10.0, 2.0, 2.0, 2.0, 99.0),
+               "mesh.element_lengths": (2.0, 1.0, 1.0, 0.5, 0.5, 0.5, 1.0, 1.0, 4.0),
+               "trip.l_left_0": 120.0, "trip.l_right_0": 10.0, "trip.travel": 2.0,
+               "output.observation_depth": 5.0}
+
+
+def short_shaft(**updates):
+    return Scenario.paper().with_updates({**SHORT_SHAFT, **updates})
+
 
 # -- a synthetic run: a U-loop whose material slides through it, branches swinging by a known law
 def synthetic(t_end=30.0, dt=0.05, ds=0.5, amp=(0.3, 0.2, 0.15), freq=(0.38, 0.5, 0.7),

@@ -11,15 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exuhoist.model.scenario import Scenario
+from cases import short_shaft  # noqa: E402  (the 90 m shaft: its static solve costs about 2 s)
 from exuhoist.model.static_inputs import DYNAMIC_ONLY, static_key
-
-# a 90 m shaft (tests/studies/test_studies.py): its static solve costs about 2 s
-SHORT_SHAFT = {"name": "short shaft", "geometry.H": 90.0, "balance_rope.length": 130.0,
-               "mesh.part_lengths": (9.0, 2.0, 2.0, 2.0, 10.0, 2.0, 2.0, 2.0, 99.0),
-               "mesh.element_lengths": (2.0, 1.0, 1.0, 0.5, 0.5, 0.5, 1.0, 1.0, 4.0),
-               "trip.l_left_0": 120.0, "trip.l_right_0": 10.0, "trip.travel": 2.0,
-               "output.observation_depth": 5.0}
 
 #: a valid other value of every dynamic-only key on the short shaft
 CHANGED = {
@@ -57,7 +50,7 @@ def change(key):
 
 
 def base():
-    return Scenario.paper().with_updates(SHORT_SHAFT)
+    return short_shaft()
 
 
 def _same_static(a, b):
