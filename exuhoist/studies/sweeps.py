@@ -86,6 +86,7 @@ class SweepSpec:
     backend: str = "exudyn"
     output_interval: float | None = None
     checkpoint_every: float = CHECKPOINT_EVERY
+    limits: dict = field(default_factory=dict)
 
     def keys(self):
         """The swept keys in order: grid keys, then the keys of the explicit cases."""
@@ -123,11 +124,17 @@ def _flatten(table, prefix=""):
     out = {}
     for k, v in table.items():
         key = f"{prefix}{k}"
-        if isinstance(v, dict):
+        if isinstance(v, dict) and key not in _field_paths():   # a table-valued field stays
             out.update(_flatten(v, key + "."))
         else:
             out[key] = v
     return out
+
+
+def _field_paths():
+    """The dotted paths of the scenario's fields (``trip.emergency_stop`` takes a table)."""
+    from ..model.scenario.sections import iter_fields
+    return {p for p, _, _, _ in iter_fields(Scenario())}
 
 
 def _scenario_arg(scenario, base_dir=None):
@@ -144,8 +151,8 @@ def _scenario_arg(scenario, base_dir=None):
 def read_sweep(path, set=None, grid=None, **run) -> SweepSpec:
     """A sweep file (TOML): ``scenario = "paper"`` or a scenario file (relative to the sweep
     file), ``[run]`` (t_end [s], backend, output_interval [s], checkpoint_every [simulated s]),
-    ``[grid]`` (dotted keys -> lists of values) and ``[[case]]`` tables (dotted keys ->
-    values).
+    ``[grid]`` (dotted keys -> lists of values), ``[[case]]`` tables (dotted keys ->
+    values) and ``[maps]`` (``limits = {metric = level}``: contours drawn on the maps).
 
     Parameters
     ----------
@@ -175,7 +182,7 @@ def read_sweep(path, set=None, grid=None, **run) -> SweepSpec:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
-    allowed = ("scenario", "run", "grid", "case")
+    allowed = ("scenario", "run", "grid", "case", "maps")
     bad = [k for k in data if k not in allowed]
     if bad:
         raise ScenarioError(f"{path}: unknown entries {', '.join(map(repr, bad))} (a sweep file "
@@ -193,16 +200,33 @@ def read_sweep(path, set=None, grid=None, **run) -> SweepSpec:
     cases = data.get("case", [])
     if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
         raise ScenarioError(f"{path}: explicit cases are [[case]] tables")
+    limits = _read_limits(path, data.get("maps", {}))
     try:
         base = _scenario_arg(data.get("scenario", "paper"), path.parent)
         if set:
             base = base.with_updates(set)
-        return make_spec(base,
+        spec = make_spec(base,
                          grid={**_flatten(data.get("grid", {})), **(grid or {})},
                          cases=[_flatten(c) for c in cases],
                          **run)
     except ScenarioError as exc:
         raise ScenarioError(f"{path}: {exc}") from None
+    spec.limits = limits
+    return spec
+
+
+def _read_limits(path, maps):
+    """``[maps] limits = {metric = level}`` of a sweep file, checked."""
+    if not isinstance(maps, dict) or any(k != "limits" for k in maps):
+        raise ScenarioError(f"{path}: [maps] takes one entry, limits = {{metric = level}}")
+    limits = maps.get("limits", {})
+    if not isinstance(limits, dict):
+        raise ScenarioError(f"{path}: [maps] limits must be a table {{metric = level}}")
+    for k, v in limits.items():
+        if k not in METRICS or isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ScenarioError(f"{path}: [maps] limits {k} = {v!r}: expected a metric of "
+                                f"results.csv and a number (e.g. min_sheave_slip_margin = 1.5)")
+    return {k: float(v) for k, v in limits.items()}
 
 
 def make_spec(scenario, grid=None, cases=None, t_end=None, backend="exudyn",
@@ -634,9 +658,11 @@ def _table(rows, keys):
     import pandas as pd
     cols = ["case", *keys, "status", "wall_s", *METRICS, "message"]
     df = pd.DataFrame([{c: r.get(c) for c in cols} for r in rows], columns=cols)
-    for k in keys:       # list values (tuple fields) as text, so every cell is a scalar
-        if df[k].map(lambda v: isinstance(v, (list, tuple))).any():
-            df[k] = df[k].map(lambda v: json.dumps(v) if isinstance(v, (list, tuple)) else v)
+    for k in keys:       # list and table values as JSON text, so every cell is a scalar
+        kinds = (list, tuple, dict)
+        if df[k].map(lambda v: isinstance(v, kinds)).any():
+            df[k] = df[k].map(lambda v: json.dumps(v, sort_keys=True) if isinstance(v, kinds)
+                              else v)
     df.attrs["units"] = units_of(df.columns)
     return df
 
@@ -913,7 +939,7 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
     df = table(final=True)
     _write_results(out, df)
     if maps:
-        plot_maps(df, keys, out / "maps", limits=limits,
+        plot_maps(df, keys, out / "maps", limits={**spec.limits, **(limits or {})},
                   title=f"{spec.backend}, 0..{'trip' if spec.t_end is None else f'{spec.t_end:g} s'}")
     return df
 

@@ -27,23 +27,14 @@ import exudyn  # noqa: F401  (a required dependency)
 import exuhoist  # noqa: E402
 from exuhoist.model.scenario import Scenario, ScenarioError  # noqa: E402
 from exuhoist.results.solution import load  # noqa: E402
+from cases import short_shaft  # noqa: E402  (the 90 m shaft)
 from exuhoist.studies.sweeps import (METRICS, _axes, case_id, expand_cases, make_spec,  # noqa: E402
                                      parse_set, plot_maps, read_sweep)
 
 ROOT = Path(__file__).resolve().parents[2]
 
-# a 90 m shaft: attachments 90 m apart, the loop about 20 m below the left one
-SHORT_SHAFT = {"name": "short shaft", "geometry.H": 90.0, "balance_rope.length": 130.0,
-               "mesh.part_lengths": (9.0, 2.0, 2.0, 2.0, 10.0, 2.0, 2.0, 2.0, 99.0),
-               "mesh.element_lengths": (2.0, 1.0, 1.0, 0.5, 0.5, 0.5, 1.0, 1.0, 4.0),
-               "trip.l_left_0": 120.0, "trip.l_right_0": 10.0, "trip.travel": 2.0,
-               "output.observation_depth": 5.0}
 GRID = {"sheave.A0": [0.01, 0.02], "rbrsd.mu": [0.0, 0.1]}
 T_END = 0.3
-
-
-def short_shaft():
-    return Scenario.paper().with_updates(SHORT_SHAFT)
 
 
 @pytest.fixture(scope="module")
@@ -329,6 +320,28 @@ def test_sweep_file_grid_times_cases(tmp_path):
     bad = expand_cases(make_spec("paper", grid={"solver.h": [0.01, 0.03]}, t_end=0.3))
     assert bad[0].scenario is not None and bad[1].scenario is None
     assert "output.interval" in bad[1].message
+
+
+def test_sweep_file_maps_limits_and_table_valued_fields(tmp_path):
+    """``[maps] limits`` and a field that takes a table (trip.emergency_stop) in [[case]]:
+    kept whole, not read as dotted keys; a limit on an unknown metric is named."""
+    f = tmp_path / "s.toml"
+    f.write_text('[grid]\n"trip.v_max" = [4.0, 5.0]\n[[case]]\n'
+                 '"trip.emergency_stop" = {time = 12.0, deceleration = 1.5}\n'
+                 '[maps]\nlimits = {min_sheave_slip_margin = 1.5}\n')
+    spec = read_sweep(f)
+    assert spec.limits == {"min_sheave_slip_margin": 1.5}
+    assert spec.keys() == ["trip.v_max", "trip.emergency_stop"]
+    cases = expand_cases(spec)
+    assert [c.scenario.trip.emergency_stop.deceleration for c in cases] == [1.5, 1.5]
+    assert [c.scenario.trip.v_max for c in cases] == [4.0, 5.0]
+    f.write_text('[maps]\nlimits = {slip = 1.5}\n')
+    with pytest.raises(ScenarioError, match="limits slip"):
+        read_sweep(f)
+    from exuhoist.studies.sweeps import _table
+    df = _table([{"case": "c1", "trip.emergency_stop": {"time": 12.0, "deceleration": 1.5},
+                  "status": "ok"}], ["trip.emergency_stop"])
+    assert df["trip.emergency_stop"].iloc[0] == '{"deceleration": 1.5, "time": 12.0}'
 
 
 def test_parse_set_reads_toml_values():
