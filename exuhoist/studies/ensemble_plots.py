@@ -1,6 +1,7 @@
 """The figures of an ensemble (ensemble.py): the percentile envelopes of its channels with the
 nominal run drawn in, the probability of rope-rope contact before each time, the peak swing's
-distribution over the members."""
+distribution over the members, and how fast the members part (the bands' widths and the loop
+positions' spread on a log scale)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -20,7 +21,8 @@ _PANELS = (("conveyance_left", "conveyance left [m]"),
 
 
 def plot_ensemble(res, out_dir) -> list:
-    """``envelopes.png`` and ``contact_and_swing.png`` in ``out_dir``; returns their paths."""
+    """``envelopes.png``, ``contact_and_swing.png`` and ``spread.png`` in ``out_dir``;
+    returns their paths."""
     from matplotlib.figure import Figure
     percentiles = res.percentiles
     out_dir = Path(out_dir)
@@ -70,4 +72,39 @@ def plot_ensemble(res, out_dir) -> list:
     fig.subplots_adjust(left=0.08, right=0.97, bottom=0.15, top=0.92, wspace=0.3)
     p2 = out_dir / "contact_and_swing.png"
     fig.savefig(p2, dpi=90)
-    return [p1, p2]
+    p3 = out_dir / "spread.png"
+    plot_spread(res).savefig(p3, dpi=90)
+    return [p1, p2, p3]
+
+
+def plot_spread(res):
+    """How the members part: each channel's 5-95 % band width over the nominal run's range,
+    and the largest distance of a member's loop (X, Z of the lowest node) from the nominal
+    run's, both on a log scale, with the divergence distance."""
+    from matplotlib.figure import Figure
+    t = res.t
+    fig = Figure(figsize=(11, 4))
+    a, b = fig.subplots(1, 2)
+    with np.errstate(all="ignore"):
+        for k, name in enumerate(n for n, _ in _PANELS):
+            e = res.envelopes[name]
+            rng = np.ptp(res.nominal[name][np.isfinite(res.nominal[name])]) \
+                if np.isfinite(res.nominal[name]).any() else np.nan
+            a.semilogy(t, (e[-1] - e[0]) / rng, lw=0.9, color=f"C{k}", label=name)
+        loop = res.members.get("loop")
+        if loop is not None and len(loop) > 1:
+            d = np.linalg.norm(loop - loop[0][None], axis=2).max(axis=0)
+            b.semilogy(t, d, color="C0", label="largest member - nominal")
+    b.axhline(res.divergence_distance, color="C3", ls="--", lw=0.8,
+              label=f"divergence distance {res.divergence_distance:g} m")
+    a.set_ylim(1e-8, 2.0)          # a stuck end's twist rate: a band of round-off
+    a.set_xlabel("t [s]")
+    a.set_ylabel("5-95 % band / nominal range")
+    a.legend(fontsize=6, ncol=2)
+    a.grid(alpha=0.3, which="both")
+    b.set_xlabel("t [s]")
+    b.set_ylabel("loop position spread [m]")
+    b.legend(fontsize=8)
+    b.grid(alpha=0.3, which="both")
+    fig.subplots_adjust(left=0.08, right=0.97, bottom=0.15, top=0.92, wspace=0.3)
+    return fig
