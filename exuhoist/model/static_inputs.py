@@ -1,7 +1,8 @@
 """Which scenario keys feed the static state at t = 0, and the identity of that state.
 
-The static solve (plugin/static.py, reference/static.py; MODEL.md s.5) finds the balance
-rope's equilibrium hanging from its attachments at (0, 0, 0) and (S_c, H, 0) under gravity,
+The static solve (plugin/static.py, reference/static.py) finds the balance rope's
+equilibrium (the energy of MODEL.md s.4) hanging from its attachments at t = 0, (0, 0, 0) and
+(S_c, H, 0) (s.5, g5-g10 with s(0) = 0 and no conveyance displacement), under gravity,
 the Costello coupling switched on by continuation, then the RBRSD stage with the end-torque
 limit mu |T_m|. It reads the balance rope (section, length, count and spacing of a set), the
 geometry, g, the mesh, rbrsd.mu and rbrsd.T_m and solver.static_load_steps. It never reads

@@ -946,8 +946,17 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
 
 # -- maps -------------------------------------------------------------------------------------
 def _label(v):
+    """A tick label: a number in %g, a table value (JSON text of a table-valued field such as
+    trip.emergency_stop) as ``key value, ...``."""
     if isinstance(v, float):
         return f"{v:g}"
+    if isinstance(v, str) and v.startswith("{"):
+        try:
+            table = json.loads(v)
+        except json.JSONDecodeError:
+            return v
+        if isinstance(table, dict):
+            return ", ".join(f"{k} {_label(x)}" for k, x in table.items())
     return str(v)
 
 
@@ -1297,8 +1306,9 @@ def plot_maps(df, keys, out_dir, metrics=None, title="", limits=None):
     out_dir.mkdir(parents=True, exist_ok=True)
     if _layout(df, keys) is None:
         return []
-    metrics = [m for m in (metrics or [k for k in METRICS if k != "t_reached_s"])
-               if m in df.columns]
+    if metrics is None:
+        metrics = [k for k in METRICS if k != "t_reached_s"]
+    metrics = [m for m in metrics if m in df.columns]
     metrics += [m for m in limits if m not in metrics]
     paths = []
     for metric in metrics:
