@@ -7,7 +7,7 @@ without noise); a model linear in its parameters (a stand-in for the run on the 
 gives the closed-form weighted least-squares estimate and covariance; a parameter whose runs
 leave the chosen channels bit-identical is reported as undetermined; the same record in kN
 and in N gives the same fit; the noise estimate recovers the standard deviation of white
-noise added to a smooth signal. The hoist is the 90 m shaft of test_studies.py (Exudyn
+noise added to a smooth signal. The hoist is the 90 m shaft of tests/cases.py (Exudyn
 backend) over the trip's first second, the record sampled unevenly, with a gap.
 """
 from __future__ import annotations
@@ -31,7 +31,7 @@ from exuhoist.model.scenario import Scenario, ScenarioError
 from exuhoist.studies.identification import covariance, identifiability
 from exuhoist.studies.measured import estimate_noise, read_record
 
-from .test_studies import SHORT_SHAFT
+from cases import SHORT_SHAFT  # noqa: E402  (the 90 m shaft)
 
 identify_module = importlib.import_module("exuhoist.studies.identify")
 
