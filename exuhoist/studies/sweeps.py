@@ -9,7 +9,9 @@ scenario updates (``{"trip.v_max": 5.0, "sheave.k": 3.0}``, as ``Scenario.with_u
 
 Each case runs through :func:`exuhoist.simulate` (or :func:`exuhoist.resume` from its own
 checkpoint) on a Dask worker and is summarised by :func:`exuhoist.results.analysis.summary`: a sweep is
-many runs of the one solver, never a second one. Every case keeps its folder
+many runs of the one solver, never a second one. Cases of equal static inputs start from one
+shared static state, solved once as a task of its own and stored in ``DIR/statics/<key>/``
+(statics.py; the keys that do not feed it: model/static_inputs.py). Every case keeps its folder
 ``DIR/cases/<id>/``: ``scenario.toml``, ``solution.npz`` (``solution.partial.npz`` and
 ``checkpoint.npz`` while it runs), ``summary.json``, ``log.txt`` and
 ``case.json`` (status, message, wall time, metrics; written last). A case is named by its own
@@ -30,12 +32,12 @@ the next start runs it again.
 
 ``DIR/results.csv`` (and ``results.parquet`` when pyarrow is installed) has one row per case
 of the definition, in its order (grid points, the last key fastest, each with every explicit
-case): ``case`` (the id), one column per swept key, ``status``, ``wall_s`` (wall time of the attempt that
-finished the case, static solve and summary included; a continued case counts from its
-restart), the metrics of :data:`METRICS` (units in the names; a name without a unit is
-dimensionless), ``message``. ``DIR/maps/`` holds
-one PNG per metric: a heat map over two swept keys, lines over one, small multiples (one heat
-map per value of the further keys) over more. Keys that change together one-to-one (Q_b and
+case): ``case`` (the id), one column per swept key, ``status``, ``wall_s`` (wall time of the
+attempt that finished the case, the summary included, a shared static solve not; a continued
+case counts from its restart), the metrics of :data:`METRICS` (units in the names; a name
+without a unit is dimensionless; the line after the header gives the units, metrics.py),
+``message``. ``DIR/maps/`` holds one PNG per metric: a heat map over two swept keys, lines
+over one, small multiples (one heat map per value of the further keys) over more. Keys that change together one-to-one (Q_b and
 Q_c of a coupling scale) count as one axis.
 
 Engine: Dask distributed. By default a ``LocalCluster`` of processes with one thread each
