@@ -391,8 +391,10 @@ def test_cli_sweep_killed_and_started_again(tmp_path):
     short_shaft().to_toml(tmp_path / "shaft.toml")
     f = tmp_path / "s.toml"
     # two cases of about the same cost, long enough that neither ends before both have
-    # written a checkpoint (the kill must find both running)
-    f.write_text('scenario = "shaft.toml"\n[run]\nt_end = 4.0\ncheckpoint_every = 0.25\n'
+    # written a checkpoint and the kill has stopped the cluster (the kill must find both
+    # running; their static states are solved before, as tasks of their own: 12 s of the
+    # 90 m shaft cost several seconds on a quiet core)
+    f.write_text('scenario = "shaft.toml"\n[run]\nt_end = 12.0\ncheckpoint_every = 0.25\n'
                  '[grid]\nrbrsd.mu = [0.05, 0.1]\n')
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "exuhoist.cli", "sweep", str(f), "--out", str(out),
@@ -413,7 +415,7 @@ def test_cli_sweep_killed_and_started_again(tmp_path):
     assert r.returncode == 0, r.stderr.decode(errors="replace")
     assert b"dashboard: http" in r.stderr and b"2/2 cases" in r.stderr
     df = exuhoist.studies.sweeps.load_results(out)
-    assert df["status"].tolist() == ["ok", "ok"] and np.allclose(df["t_reached_s"], 4.0)
+    assert df["status"].tolist() == ["ok", "ok"] and np.allclose(df["t_reached_s"], 12.0)
     for c in df["case"]:
         assert "continuing from checkpoint.npz" in (out / "cases" / c / "log.txt").read_text()
         assert load(out / "cases" / c / "solution.npz").info["resumed_from"] > 0
