@@ -150,3 +150,19 @@ def test_ensemble_files_and_cli(a0_ensemble, capsys):
     assert "4 members" in printed and "peak in-plane swing" in printed
     assert {p: p.read_text() for p in out.glob("cases/*/log.txt")} == logs
     assert main(["ensemble", str(sc), "--out", str(out), "--n", "3"]) == 2
+
+
+def test_numerical_members_part_by_the_integration_error(client, tmp_path):
+    """--numerical: members that differ in their step only. Their deviation from the nominal
+    run is the generalized-alpha integration's error, second order in h (Exudyn's
+    generalized-alpha): d(h_i) = C (h_0^2 - h_i^2) gives d_2 / d_1 = 1.603 for h = 1/100,
+    1/120, 1/140 s. The conveyances follow it within 1 % (measured 1.603 and 1.600)."""
+    res = ensemble(short_shaft(), n=2, numerical=True, t_end=T_END, out_dir=tmp_path,
+                   client=client, progress=False, figures=False)
+    h = np.r_[short_shaft().solver.h, res.table["solver.h"].to_numpy(float)[1:]]
+    assert h[1:] == pytest.approx([0.05 / 6, 0.05 / 7], rel=1e-15)
+    want = (h[0] ** 2 - h[2] ** 2) / (h[0] ** 2 - h[1] ** 2)
+    for ch in ("conveyance_left", "conveyance_right"):
+        y = res.members[ch]
+        d1, d2 = np.abs(y[1] - y[0]).max(), np.abs(y[2] - y[0]).max()
+        assert d1 > 0 and d2 / d1 == pytest.approx(want, rel=0.01), ch
