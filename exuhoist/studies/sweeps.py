@@ -9,14 +9,20 @@ scenario updates (``{"trip.v_max": 5.0, "sheave.k": 3.0}``, as ``Scenario.with_u
 
 Each case runs through :func:`exuhoist.simulate` (or :func:`exuhoist.resume` from its own
 checkpoint) on a Dask worker and is summarised by :func:`exuhoist.results.analysis.summary`: a sweep is
-many runs of the one solver, never a second one. Every case keeps its folder
+many runs of the one solver, never a second one. Cases of equal static inputs start from one
+shared static state, solved once as a task of its own and stored in ``DIR/statics/<key>/``
+(statics.py; the keys that do not feed it: model/static_inputs.py). Every case keeps its folder
 ``DIR/cases/<id>/``: ``scenario.toml``, ``solution.npz`` (``solution.partial.npz`` and
 ``checkpoint.npz`` while it runs), ``summary.json``, ``log.txt`` and
-``case.json`` (status, message, wall time, metrics; written last). ``DIR/sweep.json`` holds the
-sweep's definition and its hash: a folder that holds another sweep is refused, the same sweep
-started again skips the finished cases (``ok``, ``invalid``, ``failed``) and continues the
-partial ones from their checkpoint (either backend; a case that wrote none, e.g. a NumPy run of
-several balance ropes, starts again).
+``case.json`` (status, message, wall time, metrics; written last). A case is named by its own
+content: ``<id>`` is a hash of its scenario (TOML), its end time and its backend
+(:func:`case_id`), so a sweep *grows*: started again with more grid values or ``[[case]]``
+tables it finds every finished case in its folder and runs only the new ones; values left out
+keep their folders on disk and out of the table. ``DIR/sweep.json`` holds the last definition.
+A start skips the finished cases (``ok``, ``invalid``, ``failed``) and continues the partial
+ones from their checkpoint (either backend; a case that wrote none, e.g. a NumPy run of several
+balance ropes, starts again); ``force`` reruns the cases it names (ids or unique id
+prefixes) or ``"all"`` of them.
 
 Status of a case: ``ok``; ``invalid``: the scenario rejects its updates (ScenarioError) or its
 time grid (end time, step, output interval), found before anything runs; ``failed``: the
@@ -24,13 +30,14 @@ solver (static solve or time integration) or the summary raised; the message say
 other cases go on. A worker that is lost (killed, out of memory) leaves the case unrecorded, so
 the next start runs it again.
 
-``DIR/results.csv`` (and ``results.parquet`` when pyarrow is installed) has one row per case:
-``case``, one column per swept key, ``status``, ``wall_s`` (wall time of the attempt that
-finished the case, static solve and summary included; a continued case counts from its
-restart), the metrics of :data:`METRICS` (units in the names; a name without a unit is
-dimensionless), ``message``. ``DIR/maps/`` holds
-one PNG per metric: a heat map over two swept keys, lines over one, small multiples (one heat
-map per value of the further keys) over more. Keys that change together one-to-one (Q_b and
+``DIR/results.csv`` (and ``results.parquet`` when pyarrow is installed) has one row per case
+of the definition, in its order (grid points, the last key fastest, each with every explicit
+case): ``case`` (the id), one column per swept key, ``status``, ``wall_s`` (wall time of the
+attempt that finished the case, the summary included, a shared static solve not; a continued
+case counts from its restart), the metrics of :data:`METRICS` (units in the names; a name
+without a unit is dimensionless; the line after the header gives the units, metrics.py),
+``message``. ``DIR/maps/`` holds one PNG per metric: a heat map over two swept keys, lines
+over one, small multiples (one heat map per value of the further keys) over more. Keys that change together one-to-one (Q_b and
 Q_c of a coupling scale) count as one axis.
 
 Engine: Dask distributed. By default a ``LocalCluster`` of processes with one thread each
@@ -57,9 +64,11 @@ import numpy as np
 
 from ..log import get_logger, is_terminal, progress_line
 from ..model.scenario import Scenario, ScenarioError
+from .metrics import METRICS, UNITS, case_metrics, column_label, units_of
 
 __all__ = ["sweep", "read_sweep", "make_spec", "run_spec", "SweepSpec", "expand_cases", "Case",
-           "run_case", "case_metrics",
+           "case_id", "run_case", "case_metrics", "limit_lines", "map_figure", "UNITS",
+           "column_label",
            "load_results", "plot_maps", "parse_set", "METRICS", "STATUSES"]
 
 #: case statuses; "pending" (in case.json and results.csv) only while a case has not finished
@@ -69,39 +78,6 @@ CASE_RECORD = "case.json"
 #: simulated seconds between checkpoints of a case: a killed sweep loses at
 #: most this much of each running case
 CHECKPOINT_EVERY = 1.0
-
-#: results.csv metric columns (after case, swept keys, status, wall_s), with their meaning
-METRICS = {
-    "t_reached_s": "last output time of the run",
-    "resonance_time_left_s": "peak of the conveyance envelope in the searched cruise window "
-                             "(analysis.summary: resonance_time_left)",
-    "resonance_peak_left_m": "that envelope peak (resonance_amplitude_left)",
-    "predicted_resonance_time_left_s": "first-mode crossing of k v / R in the cruise phase, "
-                                       "conveyance plus the hanging branch mass",
-    "resonance_time_right_s": "as left",
-    "resonance_peak_right_m": "as left",
-    "predicted_resonance_time_right_s": "as left",
-    "peak_conveyance_left_m": "largest |dynamic (8 s high-passed) conveyance displacement|",
-    "t_peak_conveyance_left_s": "when",
-    "peak_conveyance_right_m": "as left",
-    "t_peak_conveyance_right_s": "when",
-    "max_swing_in_plane_m": "largest |X displacement| of the loop region from the static shape",
-    "t_max_swing_in_plane_s": "when",
-    "max_swing_out_of_plane_m": "largest |Z displacement| of the loop region",
-    "t_max_swing_out_of_plane_s": "when",
-    "min_clearance_m": "smallest distance of the loop to itself (analysis.branch_clearance)",
-    "t_min_clearance_s": "when",
-    "t_first_contact_s": "first output with a rope-rope contact (contact on), else the first "
-                         "clearance below the rope diameter; NaN: none",
-    "max_twist_rate_left_rad_per_s": "largest |end twist rate| at the left end",
-    "t_max_twist_rate_left_s": "when",
-    "max_twist_rate_right_rad_per_s": "as left",
-    "t_max_twist_rate_right_s": "when",
-    "rbrsd_slip_fraction_left": "share of the outputs (after t = 0) at which the left RBRSD slips "
-                                "(1 for a frictionless one: the end turns freely)",
-    "rbrsd_slip_fraction_right": "as left",
-}
-
 
 @dataclass
 class SweepSpec:
@@ -113,6 +89,7 @@ class SweepSpec:
     backend: str = "exudyn"
     output_interval: float | None = None
     checkpoint_every: float = CHECKPOINT_EVERY
+    limits: dict = field(default_factory=dict)
 
     def keys(self):
         """The swept keys in order: grid keys, then the keys of the explicit cases."""
@@ -126,7 +103,7 @@ class SweepSpec:
         return {"scenario": self.scenario.to_toml(),
                 "t_end": "each case's trip" if self.t_end is None else self.t_end,
                 "backend": self.backend, "output_interval": self.output_interval,
-                "cases": [[cid, _jsonable(u)] for cid, u in _case_updates(self)]}
+                "cases": [_jsonable(u) for u in _case_updates(self)]}
 
     def digest(self):
         text = json.dumps(self.definition(), sort_keys=True, separators=(",", ":"))
@@ -150,11 +127,17 @@ def _flatten(table, prefix=""):
     out = {}
     for k, v in table.items():
         key = f"{prefix}{k}"
-        if isinstance(v, dict):
+        if isinstance(v, dict) and key not in _field_paths():   # a table-valued field stays
             out.update(_flatten(v, key + "."))
         else:
             out[key] = v
     return out
+
+
+def _field_paths():
+    """The dotted paths of the scenario's fields (``trip.emergency_stop`` takes a table)."""
+    from ..model.scenario.sections import iter_fields
+    return {p for p, _, _, _ in iter_fields(Scenario())}
 
 
 def _scenario_arg(scenario, base_dir=None):
@@ -171,8 +154,8 @@ def _scenario_arg(scenario, base_dir=None):
 def read_sweep(path, set=None, grid=None, **run) -> SweepSpec:
     """A sweep file (TOML): ``scenario = "paper"`` or a scenario file (relative to the sweep
     file), ``[run]`` (t_end [s], backend, output_interval [s], checkpoint_every [simulated s]),
-    ``[grid]`` (dotted keys -> lists of values) and ``[[case]]`` tables (dotted keys ->
-    values).
+    ``[grid]`` (dotted keys -> lists of values), ``[[case]]`` tables (dotted keys ->
+    values) and ``[maps]`` (``limits = {metric = level}``: contours drawn on the maps).
 
     Parameters
     ----------
@@ -202,7 +185,7 @@ def read_sweep(path, set=None, grid=None, **run) -> SweepSpec:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
-    allowed = ("scenario", "run", "grid", "case")
+    allowed = ("scenario", "run", "grid", "case", "maps")
     bad = [k for k in data if k not in allowed]
     if bad:
         raise ScenarioError(f"{path}: unknown entries {', '.join(map(repr, bad))} (a sweep file "
@@ -220,16 +203,33 @@ def read_sweep(path, set=None, grid=None, **run) -> SweepSpec:
     cases = data.get("case", [])
     if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
         raise ScenarioError(f"{path}: explicit cases are [[case]] tables")
+    limits = _read_limits(path, data.get("maps", {}))
     try:
         base = _scenario_arg(data.get("scenario", "paper"), path.parent)
         if set:
             base = base.with_updates(set)
-        return make_spec(base,
+        spec = make_spec(base,
                          grid={**_flatten(data.get("grid", {})), **(grid or {})},
                          cases=[_flatten(c) for c in cases],
                          **run)
     except ScenarioError as exc:
         raise ScenarioError(f"{path}: {exc}") from None
+    spec.limits = limits
+    return spec
+
+
+def _read_limits(path, maps):
+    """``[maps] limits = {metric = level}`` of a sweep file, checked."""
+    if not isinstance(maps, dict) or any(k != "limits" for k in maps):
+        raise ScenarioError(f"{path}: [maps] takes one entry, limits = {{metric = level}}")
+    limits = maps.get("limits", {})
+    if not isinstance(limits, dict):
+        raise ScenarioError(f"{path}: [maps] limits must be a table {{metric = level}}")
+    for k, v in limits.items():
+        if k not in METRICS or isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ScenarioError(f"{path}: [maps] limits {k} = {v!r}: expected a metric of "
+                                f"results.csv and a number (e.g. min_sheave_slip_margin = 1.5)")
+    return {k: float(v) for k, v in limits.items()}
 
 
 def make_spec(scenario, grid=None, cases=None, t_end=None, backend="exudyn",
@@ -296,14 +296,43 @@ def make_spec(scenario, grid=None, cases=None, t_end=None, backend="exudyn",
 
 
 def _case_updates(spec):
-    """[(id, updates)] in order: grid points (itertools.product over the keys in order), each
+    """[updates] in order: grid points (itertools.product over the keys in order), each
     combined with every explicit case."""
     keys = list(spec.grid)
     points = [dict(zip(keys, vals)) for vals in itertools.product(*spec.grid.values())]
     extra = spec.cases or [{}]
-    combos = [{**p, **c} for p in points for c in extra]
-    width = max(3, len(str(len(combos))))
-    return [(f"c{i + 1:0{width}d}", u) for i, u in enumerate(combos)]
+    return [{**p, **c} for p in points for c in extra]
+
+
+def case_id(scenario, t_end, backend) -> str:
+    """The id of a case: ``c`` and 12 hex digits of the SHA-256 of what decides its run (the
+    scenario's TOML, the end time, the backend). Equal content, equal id: a sweep that grows
+    finds its finished cases by it.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The case's scenario.
+    t_end : float
+        Its end time [s].
+    backend : str
+        "exudyn" or "numpy".
+
+    Returns
+    -------
+    str
+        The id (the case folder's name).
+    """
+    text = json.dumps({"scenario": scenario.to_toml(), "t_end": float(t_end).hex(),
+                       "backend": str(backend)}, sort_keys=True)
+    return "c" + hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def _invalid_id(base, updates):
+    """The id of a case the scenario rejects: the base scenario and the updates."""
+    text = json.dumps({"base": base.to_toml(), "updates": _jsonable(updates)}, sort_keys=True,
+                      default=str)
+    return "x" + hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
 def expand_cases(spec) -> list[Case]:
@@ -318,22 +347,22 @@ def expand_cases(spec) -> list[Case]:
     Returns
     -------
     list of Case
-        In order (ids c001, c002, ...): id, updates, scenario (None when invalid), message,
-        t_end.
+        In the definition's order: id (:func:`case_id`; ``x...`` for an invalid case),
+        updates, scenario (None when invalid), message, t_end.
     """
     from ..run.timegrid import time_grid
     out = []
     base = spec.scenario
     if spec.output_interval is not None:
         base = base.with_updates({"output.interval": spec.output_interval})
-    for cid, upd in _case_updates(spec):
+    for upd in _case_updates(spec):
         try:
             sc = base.with_updates(upd)
             t_end = sc.t_end if spec.t_end is None else spec.t_end
             grid = time_grid(t_end, sc.solver.h, sc.output.interval, warn=False)
-            out.append(Case(cid, upd, sc, t_end=grid.t_end))
+            out.append(Case(case_id(sc, grid.t_end, spec.backend), upd, sc, t_end=grid.t_end))
         except (ScenarioError, ValueError) as exc:
-            out.append(Case(cid, upd, None, str(exc)))
+            out.append(Case(_invalid_id(base, upd), upd, None, str(exc)))
     return out
 
 
@@ -393,50 +422,6 @@ def _num(x):
     return v
 
 
-def case_metrics(solution, summ=None) -> dict:
-    """The study metrics of one run (:data:`METRICS`), from ``analysis.summary`` and the
-    Solution: magnitudes of the largest swings, conveyance peaks and end twist rates with their
-    times, resonance envelope peaks, the smallest clearance, the first contact and the RBRSD
-    slip fractions.
-
-    Parameters
-    ----------
-    solution : Solution
-        The run.
-    summ : dict, default None
-        Its ``analysis.summary`` if already computed (None: computed here).
-
-    Returns
-    -------
-    dict
-        {metric: float} in the order of METRICS (NaN where the summary has no value).
-    """
-    from ..results.analysis import rbrsd_slip_fraction, summary
-    s = summary(solution) if summ is None else summ
-    t = np.asarray(solution.t, float)
-    m = {"t_reached_s": float(t[-1])}
-    for side in ("left", "right"):
-        m[f"resonance_time_{side}_s"] = _num(s.get(f"resonance_time_{side}"))
-        m[f"resonance_peak_{side}_m"] = _num(s.get(f"resonance_amplitude_{side}"))
-        m[f"predicted_resonance_time_{side}_s"] = _num(s.get(f"predicted_resonance_{side}_branch"))
-    for side in ("left", "right"):
-        m[f"peak_conveyance_{side}_m"] = abs(_num(s.get(f"peak_conveyance_{side}")))
-        m[f"t_peak_conveyance_{side}_s"] = _num(s.get(f"t_peak_conveyance_{side}"))
-    for name, key in (("in_plane", "inplane"), ("out_of_plane", "outofplane")):
-        m[f"max_swing_{name}_m"] = abs(_num(s.get(f"max_{key}_swing")))
-        m[f"t_max_swing_{name}_s"] = _num(s.get(f"t_max_{key}_swing"))
-    m["min_clearance_m"] = _num(s.get("min_branch_clearance"))
-    m["t_min_clearance_s"] = _num(s.get("t_min_branch_clearance"))
-    m["t_first_contact_s"] = _num(s.get("t_first_contact", s.get("t_first_branch_contact")))
-    for side in ("left", "right"):
-        m[f"max_twist_rate_{side}_rad_per_s"] = abs(_num(s.get(f"peak_twist_rate_{side}")))
-        m[f"t_max_twist_rate_{side}_s"] = _num(s.get(f"t_peak_twist_rate_{side}"))
-    left, right = rbrsd_slip_fraction(solution)
-    m["rbrsd_slip_fraction_left"], m["rbrsd_slip_fraction_right"] = left, right
-    assert list(m) == list(METRICS)
-    return m
-
-
 def _finished_solution(case_dir, t_end):
     """The stored solution.npz if it reaches t_end (a run that ended before its record)."""
     from ..results.solution import load
@@ -451,7 +436,7 @@ def _finished_solution(case_dir, t_end):
 
 
 def run_case(case_dir, case_id, updates, t_end, backend,
-             checkpoint_every=CHECKPOINT_EVERY) -> dict:
+             checkpoint_every=CHECKPOINT_EVERY, static=None) -> dict:
     """Run one case in its folder (on a Dask worker) and return its results row.
 
     The scenario is ``case_dir/scenario.toml``. A stored solution that reaches t_end is only
@@ -476,6 +461,10 @@ def run_case(case_dir, case_id, updates, t_end, backend,
         "exudyn" or "numpy".
     checkpoint_every : float, default 1.0
         Simulated seconds between checkpoints.
+    static : dict, default None
+        A shared static state (statics.solve_shared_static's result: ``path``, ``message``)
+        for a run from t = 0; None: the run solves its own. A failed shared solve fails the
+        case with its message.
 
     Returns
     -------
@@ -510,8 +499,10 @@ def run_case(case_dir, case_id, updates, t_end, backend,
                     sol = exuhoist.resume(case_dir, t_end=t_end, progress=True,
                                           save_every=checkpoint_every)
                 else:
+                    st = _shared_static(static, log)
                     sol = exuhoist.simulate(sc, t_end=t_end, backend=backend, progress=True,
-                                            out_dir=case_dir, save_every=checkpoint_every)
+                                            out_dir=case_dir, save_every=checkpoint_every,
+                                            static=st)
                     if not (case_dir / "solution.npz").exists():
                         sol.save(case_dir / "solution.npz")
                 for w in caught:
@@ -542,39 +533,83 @@ def run_case(case_dir, case_id, updates, t_end, backend,
     return row
 
 
+def _shared_static(static, log):
+    """The StaticSolution of a shared static task's result (None: none given); RuntimeError
+    with the solver's message when the shared solve failed or its file is unreadable."""
+    from .statics import load_shared_static
+    if static is None:
+        return None
+    if static.get("message"):
+        raise RuntimeError(static["message"])
+    st = load_shared_static(static["path"])
+    if st is None:
+        raise RuntimeError(f"the shared static state {static['path']} cannot be read")
+    log(f"static state from {static['path']} (shared by the cases of equal static inputs)")
+    return st
+
+
 # -- the sweep folder -------------------------------------------------------------------------
-def _prepare_folder(out, spec, force):
-    """Create or check DIR: refuse a folder of another sweep (or a non-empty folder that is no
-    sweep's); --force replaces an old sweep's cases, results and maps."""
-    import shutil
+def _submit_statics(client, out, todo, backend, tag):
+    """{case id: future of its shared static state} for the cases that run from t = 0 (no
+    finished solution, no checkpoint): one solve task per static key (statics.py)."""
+    from .statics import solve_shared_static, static_path
+    tasks, out_ = {}, {}
+    for case, d in todo:
+        if (Path(d) / "checkpoint.npz").exists() or (Path(d) / "solution.npz").exists():
+            continue
+        p = static_path(out, case.scenario, backend)
+        if p not in tasks:
+            tasks[p] = client.submit(solve_shared_static, str(p), case.scenario.to_toml(),
+                                     backend, pure=False,
+                                     key=f"exuhoist-static-{p.parent.name}-{tag}")
+        out_[case.id] = tasks[p]
+    return out_
+
+
+def _prepare_folder(out, spec):
+    """Create or check DIR (a new or empty folder, or one that holds a sweep: its finished
+    cases are reused by content) and record the definition in sweep.json."""
     out = Path(out)
-    digest = spec.digest()
     manifest = out / MANIFEST
     if out.exists() and not out.is_dir():
         raise ScenarioError(f"--out {out}: not a folder")
-    if out.is_dir() and any(out.iterdir()):
-        if not manifest.exists():
-            raise ScenarioError(f"--out {out}: the folder is not empty and holds no sweep "
-                                f"({MANIFEST} is missing): choose a new or empty folder")
-        try:
-            old = json.loads(manifest.read_text()).get("hash")
-        except (OSError, json.JSONDecodeError):
-            old = None
-        if old != digest and not force:
-            raise ScenarioError(f"--out {out}: the folder holds another sweep (definition hash "
-                                f"{str(old)[:12]}, this one {digest[:12]}): choose another "
-                                f"folder, or --force to replace it")
-        if force:
-            for name in ("cases", "maps"):
-                if (out / name).is_dir():
-                    shutil.rmtree(out / name)
-            for name in ("results.csv", "results.parquet", MANIFEST):
-                (out / name).unlink(missing_ok=True)
+    if out.is_dir() and any(out.iterdir()) and not manifest.exists():
+        raise ScenarioError(f"--out {out}: the folder is not empty and holds no sweep "
+                            f"({MANIFEST} is missing): choose a new or empty folder")
     out.mkdir(parents=True, exist_ok=True)
     (out / "cases").mkdir(exist_ok=True)
-    _write_json(manifest, {"hash": digest, "keys": spec.keys(),
+    _write_json(manifest, {"hash": spec.digest(), "keys": spec.keys(),
                            "definition": spec.definition()})
     return out
+
+
+def _forced(cases, force):
+    """The ids ``force`` names among the cases: False/None/[] none, True or "all" every one,
+    else ids or unique id prefixes (a str or a list of them)."""
+    if force is None or force is False:
+        return set()
+    if force is True or force == "all":
+        return {c.id for c in cases}
+    names = [force] if isinstance(force, str) else list(force)
+    if "all" in names:
+        return {c.id for c in cases}
+    ids = list(dict.fromkeys(c.id for c in cases))
+    out = set()
+    for name in names:
+        hit = [i for i in ids if i.startswith(str(name))]
+        if len(hit) != 1:
+            raise ScenarioError(f"--force {name!r}: " + (
+                f"no case of this sweep has that id (its cases: {', '.join(ids)})" if not hit
+                else f"names {len(hit)} cases ({', '.join(hit)}): give more of the id"))
+        out.add(hit[0])
+    return out
+
+
+def _clear_case(d):
+    """Remove a forced case's results (its log stays: the story of each attempt)."""
+    for name in ("solution.npz", "solution.partial.npz", "checkpoint.npz", "summary.json",
+                 CASE_RECORD):
+        (Path(d) / name).unlink(missing_ok=True)
 
 
 def _setup_case(out, case):
@@ -611,21 +646,34 @@ def _row_from_record(case, rec):
 
 
 def _table(rows, keys):
-    """The results DataFrame: case, swept keys, status, wall_s, metrics, message (in case order)."""
+    """The results DataFrame: case, swept keys, status, wall_s, metrics, message (rows in the
+    order given: the definition's)."""
     import pandas as pd
     cols = ["case", *keys, "status", "wall_s", *METRICS, "message"]
     df = pd.DataFrame([{c: r.get(c) for c in cols} for r in rows], columns=cols)
-    for k in keys:       # list values (tuple fields) as text, so every cell is a scalar
-        if df[k].map(lambda v: isinstance(v, (list, tuple))).any():
-            df[k] = df[k].map(lambda v: json.dumps(v) if isinstance(v, (list, tuple)) else v)
-    return df.sort_values("case", kind="stable").reset_index(drop=True)
+    for k in keys:       # list and table values as JSON text, so every cell is a scalar
+        kinds = (list, tuple, dict)
+        if df[k].map(lambda v: isinstance(v, kinds)).any():
+            df[k] = df[k].map(lambda v: json.dumps(v, sort_keys=True) if isinstance(v, kinds)
+                              else v)
+    df.attrs["units"] = units_of(df.columns)
+    return df
+
+
+#: the ``case`` cell of results.csv's units row (the line after the header)
+UNITS_ROW = "[unit]"
 
 
 def _write_results(out, df):
-    """results.csv (atomic) and, when pyarrow is installed, results.parquet."""
+    """results.csv (atomic; the line after the header gives each column's unit, UNITS_ROW in
+    the case column) and, when pyarrow is installed, results.parquet (units in df.attrs)."""
+    import pandas as pd
     out = Path(out)
     tmp = out / "results.csv.tmp"
-    df.to_csv(tmp, index=False)
+    units = units_of(df.columns)
+    units["case"] = UNITS_ROW
+    pd.concat([pd.DataFrame([units], columns=df.columns), df.astype(object)],
+              ignore_index=True).to_csv(tmp, index=False)
     tmp.replace(out / "results.csv")
     import importlib.util
     if importlib.util.find_spec("pyarrow") is None:
@@ -646,10 +694,18 @@ def load_results(out_dir):
     Returns
     -------
     pandas.DataFrame
-        One row per case (module docstring).
+        One row per case (module docstring); ``df.attrs["units"]``: {column: unit} from the
+        file's units row.
     """
     import pandas as pd
-    return pd.read_csv(Path(out_dir) / "results.csv")
+    path = Path(out_dir) / "results.csv"
+    units = pd.read_csv(path, nrows=1, dtype=str, keep_default_na=False)
+    has_units = len(units) and units["case"].iloc[0] == UNITS_ROW
+    df = pd.read_csv(path, skiprows=[1] if has_units else None)
+    df.attrs["units"] = (units.iloc[0].to_dict() if has_units else units_of(df.columns))
+    if has_units:
+        df.attrs["units"]["case"] = ""
+    return df
 
 
 # -- progress ---------------------------------------------------------------------------------
@@ -728,7 +784,7 @@ def _client(client, scheduler, workers):
 
 def sweep(scenario, grid=None, cases=None, t_end=None, out_dir=None, client=None, *,
           backend="exudyn", output_interval=None, checkpoint_every=CHECKPOINT_EVERY,
-          workers=None, scheduler=None, force=False, progress=True, maps=True):
+          workers=None, scheduler=None, force=False, progress=True, maps=True, limits=None):
     """Run a parameter study on Dask (module docstring).
 
     A script that starts a LocalCluster this way must guard its entry point with
@@ -760,12 +816,16 @@ def sweep(scenario, grid=None, cases=None, t_end=None, out_dir=None, client=None
         Processes of the LocalCluster (None: the core count), one thread each.
     scheduler : str, default None
         A scheduler's address (e.g. ``tcp://host:8786``), used when client is None.
-    force : bool, default False
-        Replace a folder that holds another sweep (and run every case again).
+    force : bool, str or list of str, default False
+        Cases to run again although finished: ``"all"`` (or True) every case of this sweep,
+        else case ids or unique id prefixes. Other cases are reused as they are.
     progress : bool, default True
         A progress bar on stderr.
     maps : bool, default True
         Write ``out_dir/maps`` (plot_maps).
+    limits : dict, default None
+        {metric: level} drawn on that metric's map (plot_maps), e.g.
+        ``{"min_sheave_slip_margin": 1.5}``.
 
     Returns
     -------
@@ -777,19 +837,19 @@ def sweep(scenario, grid=None, cases=None, t_end=None, out_dir=None, client=None
     ValueError
         Without out_dir, or with fewer than one worker.
     ScenarioError
-        A bad sweep (make_spec), or an out_dir that is not a folder, holds another sweep
-        (without force) or is not empty and holds no sweep.
+        A bad sweep (make_spec), an out_dir that is not a folder or is not empty and holds
+        no sweep, or a ``force`` that names no case (or several).
     """
     if out_dir is None:
         raise ValueError("out_dir: a sweep keeps every case in a folder under it; give one")
     spec = make_spec(scenario, grid, cases, t_end=t_end, backend=backend,
                      output_interval=output_interval, checkpoint_every=checkpoint_every)
     return run_spec(spec, out_dir, client=client, workers=workers, scheduler=scheduler,
-                    force=force, progress=progress, maps=maps)
+                    force=force, progress=progress, maps=maps, limits=limits)
 
 
 def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=False,
-             progress=True, maps=True):
+             progress=True, maps=True, limits=None):
     """Run a :class:`SweepSpec` into ``out_dir`` (see :func:`sweep`).
 
     Parameters
@@ -798,7 +858,7 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
         The sweep (read_sweep, make_spec).
     out_dir : str or pathlib.Path
         The sweep folder.
-    client, workers, scheduler, force, progress, maps
+    client, workers, scheduler, force, progress, maps, limits
         As in sweep.
 
     Returns
@@ -814,22 +874,36 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
     from ..extras import require
     require("exuhoist sweep", "distributed", "pandas")
     all_cases = expand_cases(spec)      # a bad [run] or base scenario raises before any file
-    out = _prepare_folder(Path(out_dir).resolve(), spec, force)
+    forced = _forced(all_cases, force)
+    out = _prepare_folder(Path(out_dir).resolve(), spec)
     keys = spec.keys()
-    rows, todo, before = {}, [], 0
+    records, todo, before = {}, {}, 0
     for case in all_cases:
+        if case.id in records or case.id in todo:      # equal content: one case
+            continue
+        if case.id in forced:
+            _clear_case(out / "cases" / case.id)
         d, rec, done_before = _setup_case(out, case)
         before += done_before
         if rec is not None:
-            rows[case.id] = _row_from_record(case, rec)
+            records[case.id] = rec
         else:
-            todo.append((case, d))
-    bar = _Progress(len(all_cases), before, progress)
-    for r in rows.values():
+            todo[case.id] = (case, d)
+
+    def table(final=False):
+        rows = []
+        for c in all_cases:
+            if c.id in records:
+                rows.append(_row_from_record(c, records[c.id]))
+            elif not final:
+                rows.append(_row_from_record(c, {"status": "pending"}))
+        return _table(rows, keys)
+
+    bar = _Progress(len(records) + len(todo), before, progress)
+    for r in records.values():
         bar.counts[r["status"]] += 1
-    bar.done = len(rows)
-    _write_results(out, _table(list(rows.values()) + [
-        _row_from_record(c, {"status": "pending"}) for c, _ in todo], keys))
+    bar.done = len(records)
+    _write_results(out, table())
     if todo:
         from distributed import as_completed
         with _client(client, scheduler, workers) as c:
@@ -842,43 +916,53 @@ def run_spec(spec, out_dir, client=None, workers=None, scheduler=None, force=Fal
             bar.t0 = time.perf_counter()
             bar.show()
             tag = f"{spec.digest()[:8]}-{time.time_ns()}"
+            statics = _submit_statics(c, out, todo.values(), spec.backend, tag)
             futures = {c.submit(run_case, str(d), case.id, case.updates, case.t_end,
-                                spec.backend, spec.checkpoint_every, pure=False,
-                                key=f"exuhoist-case-{case.id}-{tag}"): case
-                       for case, d in todo}
+                                spec.backend, spec.checkpoint_every, statics.get(case.id),
+                                pure=False, key=f"exuhoist-case-{case.id}-{tag}"): case
+                       for case, d in todo.values()}
             try:
                 for f in as_completed(list(futures)):
                     case = futures[f]
                     try:
                         row = f.result()
+                        rec = {"status": row["status"], "wall_s": row["wall_s"],
+                               "message": row["message"],
+                               "metrics": {k: row[k] for k in METRICS}}
                     except Exception as exc:   # noqa: BLE001 - a lost worker, a cancel
-                        row = {"case": case.id, **case.updates, "status": "failed",
-                               "wall_s": math.nan, **{k: math.nan for k in METRICS},
+                        rec = {"status": "failed", "wall_s": math.nan, "metrics": {},
                                "message": f"{type(exc).__name__}: {exc} (not recorded in "
                                           f"the case folder: it runs again on the next start)"}
-                    rows[case.id] = row
-                    bar.add(row["status"], _num(row["wall_s"]))
-                    _write_results(out, _table(list(rows.values()) + [
-                        _row_from_record(c2, {"status": "pending"}) for c2, _ in todo
-                        if c2.id not in rows], keys))
+                    records[case.id] = rec
+                    bar.add(rec["status"], _num(rec["wall_s"]))
+                    _write_results(out, table())
             except BaseException:
                 for f in futures:
                     f.cancel()
                 raise
     else:
         bar.show()
-    df = _table(list(rows.values()), keys)
+    df = table(final=True)
     _write_results(out, df)
     if maps:
-        plot_maps(df, keys, out / "maps",
+        plot_maps(df, keys, out / "maps", limits={**spec.limits, **(limits or {})},
                   title=f"{spec.backend}, 0..{'trip' if spec.t_end is None else f'{spec.t_end:g} s'}")
     return df
 
 
 # -- maps -------------------------------------------------------------------------------------
 def _label(v):
+    """A tick label: a number in %g, a table value (JSON text of a table-valued field such as
+    trip.emergency_stop) as ``key value, ...``."""
     if isinstance(v, float):
         return f"{v:g}"
+    if isinstance(v, str) and v.startswith("{"):
+        try:
+            table = json.loads(v)
+        except json.JSONDecodeError:
+            return v
+        if isinstance(table, dict):
+            return ", ".join(f"{k} {_label(x)}" for k, x in table.items())
     return str(v)
 
 
@@ -911,10 +995,11 @@ def _axes(df, keys):
 
 
 def _axis_name(keys):
-    """The keys of an axis ("name", a case label, stands for the keys it labels)."""
+    """The label of an axis: its key with the unit (``trip.v_max [m/s]``); for keys that
+    change together their last parts ("name", a case label, stands for the keys it labels)."""
     keys = [k for k in keys if k != "name" or len(keys) == 1]
     if len(keys) == 1:
-        return keys[0]
+        return column_label(keys[0])
     return " / ".join(k.rsplit(".", 1)[-1] for k in keys)
 
 
@@ -924,17 +1009,147 @@ def _tick(keys, value):
     return " / ".join(_label(v) for v in value)
 
 
-def _line_map(df, metric, y, ok, axis, index):
+def _numeric(keys, values):
+    """Whether an axis is one numeric key (its values can place a crossing between ticks)."""
+    return len(keys) == 1 and all(isinstance(v[0], (int, float)) and not isinstance(v[0], bool)
+                                  for v in values)
+
+
+def _crossings_1d(x, y, level):
+    """x where the piecewise-linear y(x) (x increasing, NaN gaps) crosses ``level``."""
+    out = []
+    for i in range(len(x) - 1):
+        a, b = y[i] - level, y[i + 1] - level
+        if not (np.isfinite(a) and np.isfinite(b)):
+            continue
+        if a == 0.0:
+            out.append(float(x[i]))
+        elif a * b < 0.0:
+            out.append(float(x[i] + (x[i + 1] - x[i]) * a / (a - b)))
+    if len(y) and np.isfinite(y[-1]) and y[-1] == level:
+        out.append(float(x[-1]))
+    return np.array(out)
+
+
+def _contour_index(Z, level):
+    """The lines (each (n, 2) of column, row indices) where the grid Z (rows: second axis)
+    crosses ``level``: marching squares on the cell centres (contourpy), linear along each
+    cell edge; NaN cells are left out."""
+    import contourpy
+    if np.isfinite(Z).sum() < 2 or min(Z.shape) < 2:
+        return []
+    gen = contourpy.contour_generator(np.arange(Z.shape[1], dtype=float),
+                                      np.arange(Z.shape[0], dtype=float),
+                                      np.ma.masked_invalid(Z), line_type="Separate")
+    return [np.asarray(line, float) for line in gen.lines(level)]
+
+
+def _to_values(line, v0, v1, k0, k1):
+    """Index coordinates of a contour line -> the axes' values (numeric axes; ticks stay
+    indices on a categorical axis)."""
+    out = np.array(line, float)
+    for j, (keys, vals) in enumerate(((k0, v0), (k1, v1))):
+        if _numeric(keys, vals):
+            out[:, j] = np.interp(out[:, j], np.arange(len(vals)), [v[0] for v in vals])
+    return out
+
+
+def limit_lines(df, keys, metric, limit):
+    """Where a metric crosses a limit over the sweep's axes (what a map draws as its limit
+    contour): over one axis the crossing values (linear between neighbouring cases), over two
+    the contour lines of the grid of ``ok`` cases, over more one list of lines per panel.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The results table.
+    keys : list of str
+        The swept keys.
+    metric : str
+        The column.
+    limit : float
+        The level (e.g. 1.5 for ``min_sheave_slip_margin``).
+
+    Returns
+    -------
+    numpy.ndarray or list
+        One axis: (k,) crossing values of the axis (its index where it is not numeric). Two or
+        more: [lines per panel], each line (n, 2) of (first axis, second axis) values, linear
+        along each cell edge (exact for a metric linear in the axes).
+
+    Raises
+    ------
+    KeyError
+        A metric that is not a column.
+    """
+    if metric not in df.columns:
+        raise KeyError(f"{metric!r} is not a column of the results ({', '.join(df.columns)})")
+    layout = _layout(df, keys)
+    if layout is None:
+        return np.array([])
+    axes, index, coords = layout
+    y = df[metric].to_numpy(float)
+    ok = (df["status"] == "ok").to_numpy()
+    if len(axes) == 1:
+        keys0, vals0, _ = axes[0]
+        xs = _axis_x(keys0, vals0, index[0])
+        order = np.argsort(xs, kind="stable")
+        sel = order[ok[order]]
+        return _crossings_1d(xs[sel], y[sel], float(limit))
+    (k0, v0, _), (k1, v1, _) = axes[0], axes[1]
+    return [[_to_values(line, v0, v1, k0, k1) for line in _contour_index(Z, float(limit))]
+            for Z, _, _ in _panels(df, y, ok, axes, coords)]
+
+
+def _axis_x(keys0, vals0, index):
+    if _numeric(keys0, vals0):
+        return np.array([vals0[i][0] for i in index], float)
+    return np.array(index, float)
+
+
+def _layout(df, keys):
+    """(axes, index, coords) of a results table, or None when no key takes two values; by case
+    when the axes do not identify the cases."""
+    axes = _axes(df, keys)
+    if not axes:
+        return None
+    index = [[vals.index(t) for t in tup] for _, vals, tup in axes]
+    coords = list(zip(*index))
+    if len(set(coords)) != len(coords):
+        axes = [(["case"], [(c,) for c in df["case"]], [(c,) for c in df["case"]])]
+        index = [list(range(len(df)))]
+        coords = [(i,) for i in index[0]]
+    return axes, index, coords
+
+
+def _panels(df, y, ok, axes, coords):
+    """[(Z, status, rest values)] of the heat maps: one per combination of the axes after the
+    first two."""
+    v0, v1 = axes[0][1], axes[1][1]
+    rest = axes[2:]
+    out = []
+    for rv in list(itertools.product(*[range(len(v)) for _, v, _ in rest])) or [()]:
+        Z = np.full((len(v1), len(v0)), np.nan)
+        status = np.full((len(v1), len(v0)), "", dtype=object)
+        for i, cidx in enumerate(coords):
+            if tuple(cidx[2:]) != tuple(rv):
+                continue
+            status[cidx[1], cidx[0]] = df["status"].iloc[i]
+            if ok[i]:
+                Z[cidx[1], cidx[0]] = y[i]
+        out.append((Z, status, rv))
+    return out
+
+
+def _line_map(df, metric, y, ok, axis, index, limit=None):
     """The figure of a metric over one swept axis: a line through the ``ok`` cases, the others
-    marked by a dotted line with their status."""
+    marked by a dotted line with their status; a limit as a dashed line with its crossings."""
     from matplotlib.figure import Figure
     keys0, vals0, _ = axis
     fig = Figure(figsize=(6.4, 4.2))
     ax = fig.add_subplot()
-    x = np.array(index, float)
-    numeric = len(keys0) == 1 and all(isinstance(v[0], (int, float)) and
-                                      not isinstance(v[0], bool) for v in vals0)
-    xs = np.array([vals0[i][0] for i in index], float) if numeric else x
+    numeric = _numeric(keys0, vals0)
+    xs = _axis_x(keys0, vals0, index)
     order = np.argsort(xs, kind="stable")
     sel = order[ok[order]]
     ax.plot(xs[sel], y[sel], "o-", color="C0")
@@ -942,20 +1157,125 @@ def _line_map(df, metric, y, ok, axis, index):
         ax.axvline(xs[i], color="0.7", ls=":")
         ax.annotate(df["status"].iloc[i], (xs[i], ax.get_ylim()[0]), rotation=90,
                     va="bottom", ha="right", fontsize=8, color="0.4")
+    if limit is not None:
+        ax.axhline(limit, color="C3", ls="--", lw=1.2, gid="limit",
+                   label=f"limit {limit:g}")
+        for xc in _crossings_1d(xs[sel], y[sel], float(limit)):
+            ax.axvline(xc, color="C3", ls=":", lw=1.0, gid="limit_crossing")
+            ax.annotate(f"{xc:.4g}", (xc, limit), xytext=(3, 3), textcoords="offset points",
+                        fontsize=8, color="C3")
+        ax.legend(fontsize=8, loc="best")
     if not numeric:
         ax.set_xticks(range(len(vals0)), [_tick(keys0, v) for v in vals0],
                       rotation=30, ha="right")
     ax.set_xlabel(_axis_name(keys0))
-    ax.set_ylabel(metric)
+    ax.set_ylabel(column_label(metric))
     ax.grid(alpha=0.3)
     fig.subplots_adjust(left=0.16, right=0.96, bottom=0.2, top=0.9)
     return fig
 
 
-def plot_maps(df, keys, out_dir, metrics=None, title=""):
+def _heat_map(df, metric, y, ok, axes, coords, limit=None):
+    """Heat maps over the first two axes, one panel per combination of the others; a limit as
+    a red contour line (with its level)."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.figure import Figure
+    grey = ListedColormap(["0.88"])
+    (k0, v0, _), (k1, v1, _) = axes[0], axes[1]
+    rest = axes[2:]
+    panels_data = _panels(df, y, ok, axes, coords)
+    n = len(panels_data)
+    ncol = min(n, 3)
+    nrow = int(math.ceil(n / ncol))
+    fig = Figure(figsize=(1.6 + (1.0 + 0.9 * len(v0)) * ncol + 1.2,
+                          max(3.4, 0.9 + (0.9 + 0.5 * len(v1)) * nrow)))
+    vmin, vmax = (np.nanmin(y[ok]), np.nanmax(y[ok])) if np.isfinite(y[ok]).any() \
+        else (0.0, 1.0)
+    panels = fig.subplots(nrow, ncol, squeeze=False)
+    im = None
+    for p, (Z, status, rv) in enumerate(panels_data):
+        ax = panels.flat[p]
+        ax.imshow(np.where(status == "", np.nan, 0.0), cmap=grey, vmin=0, vmax=1,
+                  origin="lower", aspect="auto")
+        im = ax.imshow(Z, cmap="viridis", vmin=vmin, vmax=vmax, origin="lower", aspect="auto")
+        for (r, c), s in np.ndenumerate(status):
+            if s == "":
+                continue
+            if s == "ok" and np.isfinite(Z[r, c]):
+                light = (Z[r, c] - vmin) < 0.5 * (vmax - vmin)
+                ax.text(c, r, f"{Z[r, c]:.3g}", ha="center", va="center", fontsize=8,
+                        color="w" if light else "k")
+            else:
+                ax.text(c, r, s if s != "ok" else "nan", ha="center", va="center",
+                        fontsize=8, color="0.2")
+        if limit is not None:
+            for line in _contour_index(Z, float(limit)):
+                ax.plot(line[:, 0], line[:, 1], color="C3", lw=2.0, gid="limit")
+            ax.set_xlim(-0.5, len(v0) - 0.5)
+            ax.set_ylim(-0.5, len(v1) - 0.5)
+        ax.set_xticks(range(len(v0)), [_tick(k0, v) for v in v0])
+        ax.set_yticks(range(len(v1)), [_tick(k1, v) for v in v1])
+        ax.set_xlabel(_axis_name(k0))
+        if p % ncol == 0:
+            ax.set_ylabel(_axis_name(k1))
+        if rest:
+            ax.set_title(", ".join(f"{_axis_name(k)} = {_tick(k, v[j])}"
+                                   for (k, v, _), j in zip(rest, rv)), fontsize=9)
+    for ax in list(panels.flat)[n:]:
+        ax.set_visible(False)
+    ticks = max(len(_tick(k1, v)) for v in v1)
+    fig.subplots_adjust(left=min(0.4, (0.5 + 0.09 * ticks) / fig.get_figwidth()),
+                        right=0.82, bottom=0.16, top=0.88,
+                        wspace=min(0.9, 0.15 + 0.06 * ticks), hspace=0.55)
+    cb = fig.colorbar(im, cax=fig.add_axes([0.86, 0.16, 0.025, 0.72]),
+                      label=column_label(metric))
+    if limit is not None and vmin <= limit <= vmax:
+        cb.ax.axhline(limit, color="C3", lw=2.0)
+    return fig
+
+
+def map_figure(df, keys, metric, limit=None, title=""):
+    """The map of one metric (see plot_maps) as a matplotlib Figure, or None when no key takes
+    two values.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The results table.
+    keys : list of str
+        The swept keys.
+    metric : str
+        The column to draw.
+    limit : float, default None
+        Draw where the metric crosses this level (limit_lines): a contour on a heat map, a
+        dashed line and its crossings on a line map.
+    title : str, default ''
+        Added to the figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or None
+    """
+    layout = _layout(df, keys)
+    if layout is None:
+        return None
+    axes, index, coords = layout
+    y = df[metric].to_numpy(float)
+    ok = (df["status"] == "ok").to_numpy()
+    if len(axes) == 1:
+        fig = _line_map(df, metric, y, ok, axes[0], index[0], limit)
+    else:
+        fig = _heat_map(df, metric, y, ok, axes, coords, limit)
+    head = column_label(metric) + (f", limit {limit:g}" if limit is not None else "")
+    fig.suptitle(head + (f" ({title})" if title else ""), fontsize=10)
+    return fig
+
+
+def plot_maps(df, keys, out_dir, metrics=None, title="", limits=None):
     """One PNG per metric in ``out_dir``: a heat map over two swept axes, lines over one, small
     multiples over more (a heat map of the first two axes per combination of the others).
-    Cases that are not ``ok`` show as grey cells with their status.
+    Cases that are not ``ok`` show as grey cells with their status. Axis and colour-bar
+    labels are readable names with units (metrics.column_label).
 
     Parameters
     ----------
@@ -969,88 +1289,36 @@ def plot_maps(df, keys, out_dir, metrics=None, title=""):
         The columns to draw (None: every METRICS column but t_reached_s).
     title : str, default ''
         Added to every figure's title.
+    limits : dict, default None
+        {metric: level}: the map of that metric also shows where it crosses the level
+        (e.g. ``{"min_sheave_slip_margin": 1.5}``); a metric named here is drawn even when
+        ``metrics`` leaves it out.
 
     Returns
     -------
     list of pathlib.Path
         The PNGs written ([] when no key takes more than one value).
+
+    Raises
+    ------
+    KeyError
+        A limit on a column the table does not have.
     """
-    from matplotlib.colors import ListedColormap
-    from matplotlib.figure import Figure
-    grey = ListedColormap(["0.88"])
+    limits = dict(limits or {})
+    bad = [m for m in limits if m not in df.columns]
+    if bad:
+        raise KeyError(f"limits on {', '.join(map(repr, bad))}: not columns of the results")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    axes = _axes(df, keys)
-    if not axes:
+    if _layout(df, keys) is None:
         return []
-    metrics = [m for m in (metrics or [k for k in METRICS if k != "t_reached_s"])
-               if m in df.columns]
-    ok = (df["status"] == "ok").to_numpy()
+    if metrics is None:
+        metrics = [k for k in METRICS if k != "t_reached_s"]
+    metrics = [m for m in metrics if m in df.columns]
+    metrics += [m for m in limits if m not in metrics]
     paths = []
-    index = [[vals.index(t) for t in tup] for _, vals, tup in axes]
-    coords = list(zip(*index))
-    if len(set(coords)) != len(coords):      # the axes do not identify the cases: by case
-        axes = [(["case"], [(c,) for c in df["case"]], [(c,) for c in df["case"]])]
-        index = [list(range(len(df)))]
-        coords = [(i,) for i in index[0]]
     for metric in metrics:
-        y = df[metric].to_numpy(float)
-        if len(axes) == 1:
-            fig = _line_map(df, metric, y, ok, axes[0], index[0])
-        else:
-            (k0, v0, _), (k1, v1, _) = axes[0], axes[1]
-            rest = axes[2:]
-            rest_vals = list(itertools.product(*[range(len(v)) for _, v, _ in rest])) or [()]
-            n = len(rest_vals)
-            ncol = min(n, 3)
-            nrow = int(math.ceil(n / ncol))
-            fig = Figure(figsize=(1.6 + (1.0 + 0.9 * len(v0)) * ncol + 1.2,
-                                  max(3.4, 0.9 + (0.9 + 0.5 * len(v1)) * nrow)))
-            vmin, vmax = (np.nanmin(y[ok]), np.nanmax(y[ok])) if np.isfinite(y[ok]).any() \
-                else (0.0, 1.0)
-            panels = fig.subplots(nrow, ncol, squeeze=False)
-            im = None
-            for p, rv in enumerate(rest_vals):
-                ax = panels.flat[p]
-                Z = np.full((len(v1), len(v0)), np.nan)
-                status = np.full((len(v1), len(v0)), "", dtype=object)
-                for i, cidx in enumerate(coords):
-                    if tuple(cidx[2:]) != tuple(rv):
-                        continue
-                    status[cidx[1], cidx[0]] = df["status"].iloc[i]
-                    if ok[i]:
-                        Z[cidx[1], cidx[0]] = y[i]
-                ax.imshow(np.where(status == "", np.nan, 0.0), cmap=grey, vmin=0, vmax=1,
-                          origin="lower", aspect="auto")
-                im = ax.imshow(Z, cmap="viridis", vmin=vmin, vmax=vmax, origin="lower",
-                               aspect="auto")
-                for (r, c), s in np.ndenumerate(status):
-                    if s == "":
-                        continue
-                    if s == "ok" and np.isfinite(Z[r, c]):
-                        text = f"{Z[r, c]:.3g}"
-                        light = (Z[r, c] - vmin) < 0.5 * (vmax - vmin)
-                        ax.text(c, r, text, ha="center", va="center", fontsize=8,
-                                color="w" if light else "k")
-                    else:
-                        ax.text(c, r, s if s != "ok" else "nan", ha="center", va="center",
-                                fontsize=8, color="0.2")
-                ax.set_xticks(range(len(v0)), [_tick(k0, v) for v in v0])
-                ax.set_yticks(range(len(v1)), [_tick(k1, v) for v in v1])
-                ax.set_xlabel(_axis_name(k0))
-                if p % ncol == 0:
-                    ax.set_ylabel(_axis_name(k1))
-                if rest:
-                    ax.set_title(", ".join(f"{_axis_name(k)} = {_tick(k, v[j])}"
-                                           for (k, v, _), j in zip(rest, rv)), fontsize=9)
-            for ax in list(panels.flat)[n:]:
-                ax.set_visible(False)
-            ticks = max(len(_tick(k1, v)) for v in v1)
-            fig.subplots_adjust(left=min(0.4, (0.5 + 0.09 * ticks) / fig.get_figwidth()),
-                                right=0.82, bottom=0.16, top=0.88,
-                                wspace=min(0.9, 0.15 + 0.06 * ticks), hspace=0.55)
-            fig.colorbar(im, cax=fig.add_axes([0.86, 0.16, 0.025, 0.72]), label=metric)
-        fig.suptitle(f"{metric}" + (f" ({title})" if title else ""), fontsize=10)
+        fig = map_figure(df, keys, metric, limits.get(metric), title)
         path = out_dir / f"{metric}.png"
         fig.savefig(path, dpi=100)
         paths.append(path)

@@ -27,23 +27,14 @@ import exudyn  # noqa: F401  (a required dependency)
 import exuhoist  # noqa: E402
 from exuhoist.model.scenario import Scenario, ScenarioError  # noqa: E402
 from exuhoist.results.solution import load  # noqa: E402
-from exuhoist.studies.sweeps import (METRICS, _axes, expand_cases, make_spec, parse_set,  # noqa: E402
-                              plot_maps, read_sweep)
+from cases import short_shaft  # noqa: E402  (the 90 m shaft)
+from exuhoist.studies.sweeps import (METRICS, _axes, case_id, expand_cases, make_spec,  # noqa: E402
+                                     parse_set, plot_maps, read_sweep)
 
 ROOT = Path(__file__).resolve().parents[2]
 
-# a 90 m shaft: attachments 90 m apart, the loop about 20 m below the left one
-SHORT_SHAFT = {"name": "short shaft", "geometry.H": 90.0, "balance_rope.length": 130.0,
-               "mesh.part_lengths": (9.0, 2.0, 2.0, 2.0, 10.0, 2.0, 2.0, 2.0, 99.0),
-               "mesh.element_lengths": (2.0, 1.0, 1.0, 0.5, 0.5, 0.5, 1.0, 1.0, 4.0),
-               "trip.l_left_0": 120.0, "trip.l_right_0": 10.0, "trip.travel": 2.0,
-               "output.observation_depth": 5.0}
 GRID = {"sheave.A0": [0.01, 0.02], "rbrsd.mu": [0.0, 0.1]}
 T_END = 0.3
-
-
-def short_shaft():
-    return Scenario.paper().with_updates(SHORT_SHAFT)
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +69,10 @@ def test_every_json_of_a_sweep_is_strict(study):
 
 def test_grid_sweep_gives_one_ok_row_per_case(study):
     df, out = study
-    assert list(df["case"]) == ["c001", "c002", "c003", "c004"]
+    # each case named by its content: the hash of its scenario, end time and backend
+    ids = [case_id(Scenario.from_toml(out / "cases" / c / "scenario.toml"), T_END, "exudyn")
+           for c in df["case"]]
+    assert list(df["case"]) == ids and len(set(ids)) == 4
     assert list(df.columns[:5]) == ["case", "sheave.A0", "rbrsd.mu", "status", "wall_s"]
     assert list(df.columns[5:-1]) == list(METRICS) and df.columns[-1] == "message"
     assert (df["status"] == "ok").all(), df["message"].tolist()
@@ -109,6 +103,15 @@ def test_grid_sweep_gives_one_ok_row_per_case(study):
     csv = exuhoist.studies.sweeps.load_results(out)
     assert csv.shape == df.shape and np.allclose(csv[list(METRICS)].to_numpy(float), m,
                                                  equal_nan=True)
+    # shared statics: sheave.A0 is dynamic-only, rbrsd.mu a static input: two static solves,
+    # stored once each, each used by the two cases of its mu
+    from exuhoist.model.static_inputs import static_key
+    keys = sorted(p.name for p in (out / "statics").iterdir())
+    assert keys == sorted({static_key(Scenario.from_toml(out / "cases" / c / "scenario.toml"),
+                                      "exudyn") for c in df["case"]}) and len(keys) == 2
+    assert all((out / "statics" / k / "static.npz").is_file() for k in keys)
+    for c in df["case"]:
+        assert "static state from" in (out / "cases" / c / "log.txt").read_text()
     manifest = json.loads((out / "sweep.json").read_text())
     assert manifest["keys"] == ["sheave.A0", "rbrsd.mu"] and len(manifest["hash"]) == 64
 
@@ -116,9 +119,9 @@ def test_grid_sweep_gives_one_ok_row_per_case(study):
 @pytest.fixture(scope="module")
 def partial_run(study, tmp_path_factory):
     """Case c001's scenario run directly through the public API to 0.2 s, with a checkpoint."""
-    _, out = study
+    df, out = study
     d = tmp_path_factory.mktemp("direct")
-    sc = Scenario.from_toml(out / "cases" / "c001" / "scenario.toml")
+    sc = Scenario.from_toml(out / "cases" / df["case"].iloc[0] / "scenario.toml")
     sol = exuhoist.simulate(sc, 0.2, backend="exudyn", progress=False, out_dir=d)
     return sol, d
 
@@ -127,9 +130,9 @@ def test_a_case_is_the_api_run(study, partial_run):
     """The sweep's c001 (0.3 s) and exuhoist.simulate of its scenario to 0.2 s: the same
     outputs up to 0.2 s, bit for bit (the same steps of h; nothing in the sweep touches the
     solver)."""
-    _, out = study
+    df, out = study
     direct, _ = partial_run
-    case = load(out / "cases" / "c001" / "solution.npz")
+    case = load(out / "cases" / df["case"].iloc[0] / "solution.npz")
     n = direct.t.size
     assert np.array_equal(case.t[:n], direct.t)
     assert np.array_equal(case.conveyance[:n], direct.conveyance)
@@ -147,7 +150,7 @@ def test_second_start_skips_finished_and_resumes_partial(study, partial_run, cli
     assert {c: (cases / c / "log.txt").read_text() for c in df0["case"]} == logs   # nothing ran
     # c001 as a killed sweep leaves it: a checkpoint at 0.2 s, no record of a finished case
     _, d = partial_run
-    c1 = cases / "c001"
+    c1 = cases / df0["case"].iloc[0]
     (c1 / "solution.npz").unlink()
     (c1 / "case.json").unlink()
     shutil.copy(d / "checkpoint.npz", c1 / "checkpoint.npz")
@@ -155,7 +158,7 @@ def test_second_start_skips_finished_and_resumes_partial(study, partial_run, cli
     df2 = exuhoist.sweep(short_shaft(), grid=GRID, t_end=T_END, out_dir=out, client=client,
                          progress=False, maps=False)
     assert (df2["status"] == "ok").all(), df2["message"].tolist()
-    for c in ("c002", "c003", "c004"):
+    for c in df0["case"].iloc[1:]:
         assert (cases / c / "log.txt").read_text() == logs[c]
     assert "continuing from checkpoint.npz" in (c1 / "log.txt").read_text()
     sol = load(c1 / "solution.npz")
@@ -183,9 +186,10 @@ def test_rejected_value_is_invalid_and_the_rest_runs(client, tmp_path):
     assert df["message"].iloc[0] == str(want.value)
     assert np.isnan(df[list(METRICS)].iloc[0].to_numpy(float)).all()
     assert df["t_reached_s"].iloc[1] == pytest.approx(T_END)
-    rec = json.loads((tmp_path / "cases" / "c001" / "case.json").read_text())
+    bad = tmp_path / "cases" / df["case"].iloc[0]
+    rec = json.loads((bad / "case.json").read_text())
     assert rec["status"] == "invalid" and "rbrsd.mu" in rec["message"]
-    assert not (tmp_path / "cases" / "c001" / "solution.npz").exists()
+    assert not (bad / "solution.npz").exists()
 
 
 def test_solver_failure_is_failed_with_its_message(tmp_path, monkeypatch):
@@ -208,29 +212,69 @@ def test_solver_failure_is_failed_with_its_message(tmp_path, monkeypatch):
     assert "Traceback" in log and "failed after" in log
 
 
-def test_folder_of_another_sweep_is_refused(study, tmp_path):
-    _, out = study
-    with pytest.raises(ScenarioError, match="holds another sweep"):
-        exuhoist.sweep(short_shaft(), grid={"sheave.A0": [0.03]}, t_end=T_END, out_dir=out,
-                       progress=False)
+def test_a_failed_shared_static_fails_its_case(tmp_path):
+    from exuhoist.studies.sweeps import run_case
+    short_shaft().to_toml(tmp_path / "scenario.toml")
+    row = run_case(tmp_path, "c1", {}, T_END, "exudyn",
+                   static={"path": "", "message": "static solve: StaticSolveError: no"})
+    assert row["status"] == "failed" and row["message"] == \
+        "RuntimeError: static solve: StaticSolveError: no"
+    assert not (tmp_path / "solution.npz").exists()
+
+
+def test_a_folder_that_holds_no_sweep_is_refused(tmp_path):
     (tmp_path / "notes.txt").write_text("mine")
     with pytest.raises(ScenarioError, match="holds no sweep"):
         exuhoist.sweep(short_shaft(), grid={"sheave.A0": [0.03]}, t_end=T_END,
                        out_dir=tmp_path, progress=False, force=True)
     assert (tmp_path / "notes.txt").read_text() == "mine"
-    # --force replaces another sweep's folder: its cases, results and maps go
-    from exuhoist.studies.sweeps import _prepare_folder
-    other = tmp_path / "other"
-    (other / "cases" / "c001").mkdir(parents=True)
-    (other / "cases" / "c001" / "case.json").write_text('{"status": "ok"}')
-    (other / "results.csv").write_text("case\nc001\n")
-    (other / "sweep.json").write_text('{"hash": "0"}')
-    spec = make_spec(short_shaft(), grid={"sheave.A0": [0.03]}, t_end=T_END)
-    with pytest.raises(ScenarioError, match="--force"):
-        _prepare_folder(other, spec, force=False)
-    _prepare_folder(other, spec, force=True)
-    assert not any((other / "cases").iterdir()) and not (other / "results.csv").exists()
-    assert json.loads((other / "sweep.json").read_text())["hash"] == spec.digest()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def _runs(out):
+    """{case id: number of runs started in its folder} (run_case logs one line per start)."""
+    return {d.name: (d / "log.txt").read_text().count(f"case {d.name} on ")
+            if (d / "log.txt").exists()
+            else 0 for d in (out / "cases").iterdir()}
+
+
+def test_a_grown_sweep_runs_only_its_new_case(client, tmp_path):
+    """Two cases, then the grid grown to three: exactly one run more, the two finished cases
+    untouched (their logs and solution files as they were) and their rows equal; the grid
+    shrunk to one value keeps the other folders on disk and out of the table; force reruns
+    only the case it names."""
+    sc = short_shaft()
+    kw = dict(t_end=T_END, out_dir=tmp_path, client=client, progress=False, maps=False)
+    df2 = exuhoist.sweep(sc, grid={"rbrsd.mu": [0.0, 0.1]}, **kw)
+    assert (df2["status"] == "ok").all(), df2["message"].tolist()
+    runs2 = _runs(tmp_path)
+    assert sorted(runs2.values()) == [1, 1]
+    stamps = {c: (tmp_path / "cases" / c / "solution.npz").stat().st_mtime_ns
+              for c in df2["case"]}
+    df3 = exuhoist.sweep(sc, grid={"rbrsd.mu": [0.0, 0.05, 0.1]}, **kw)
+    runs3 = _runs(tmp_path)
+    new = set(runs3) - set(runs2)
+    assert len(new) == 1 and runs3[new.pop()] == 1
+    assert all(runs3[c] == 1 for c in runs2)                    # exactly one case ran
+    assert {c: (tmp_path / "cases" / c / "solution.npz").stat().st_mtime_ns
+            for c in df2["case"]} == stamps
+    assert df3["rbrsd.mu"].tolist() == [0.0, 0.05, 0.1]
+    assert (df3["status"] == "ok").all()
+    same = df3.set_index("case").loc[df2["case"]].reset_index()
+    assert same.drop(columns="wall_s").equals(df2.drop(columns="wall_s"))
+    # an explicit case equal in content to a grid point is that case: nothing runs
+    df4 = exuhoist.sweep(sc, grid={"rbrsd.mu": [0.1]}, cases=[{"sheave.A0": sc.sheave.A0}],
+                         **kw)
+    assert df4["case"].tolist() == [df3["case"].iloc[2]] and _runs(tmp_path) == runs3
+    assert len(list((tmp_path / "cases").iterdir())) == 3       # the others stay on disk
+    assert exuhoist.studies.load_results(tmp_path)["case"].tolist() == df4["case"].tolist()
+    # --force names one case (by a prefix of its id): only it runs again
+    target = df3["case"].iloc[1]
+    exuhoist.sweep(sc, grid={"rbrsd.mu": [0.0, 0.05, 0.1]}, force=[target[:6]], **kw)
+    runs5 = _runs(tmp_path)
+    assert runs5 == {**runs3, target: 2}
+    with pytest.raises(ScenarioError, match="no case of this sweep"):
+        exuhoist.sweep(sc, grid={"rbrsd.mu": [0.0]}, force=["cffffff"], **kw)
 
 
 def test_maps_one_per_metric(study, tmp_path):
@@ -266,11 +310,12 @@ def test_sweep_file_grid_times_cases(tmp_path):
     spec = read_sweep(f)
     assert spec.backend == "exudyn" and spec.t_end == 0.5
     cases = expand_cases(spec)
-    assert [(c.id, c.updates) for c in cases] == [
-        ("c001", {"rbrsd.mu": 0.0, "balance_rope.Q_b": 1e5, "balance_rope.Q_c": 1e5}),
-        ("c002", {"rbrsd.mu": 0.0, "balance_rope.Q_b": 2e5, "balance_rope.Q_c": 2e5}),
-        ("c003", {"rbrsd.mu": 0.1, "balance_rope.Q_b": 1e5, "balance_rope.Q_c": 1e5}),
-        ("c004", {"rbrsd.mu": 0.1, "balance_rope.Q_b": 2e5, "balance_rope.Q_c": 2e5})]
+    assert [c.updates for c in cases] == [
+        {"rbrsd.mu": 0.0, "balance_rope.Q_b": 1e5, "balance_rope.Q_c": 1e5},
+        {"rbrsd.mu": 0.0, "balance_rope.Q_b": 2e5, "balance_rope.Q_c": 2e5},
+        {"rbrsd.mu": 0.1, "balance_rope.Q_b": 1e5, "balance_rope.Q_c": 1e5},
+        {"rbrsd.mu": 0.1, "balance_rope.Q_b": 2e5, "balance_rope.Q_c": 2e5}]
+    assert len({c.id for c in cases}) == 4
     assert all(c.scenario.geometry.H == 90.0 and c.t_end == 0.5 for c in cases)
     assert cases[3].scenario.balance_rope.Q_c == 2e5 and cases[3].scenario.rbrsd.mu == 0.1
     assert read_sweep(f, t_end=0.2).t_end == 0.2
@@ -289,6 +334,28 @@ def test_sweep_file_grid_times_cases(tmp_path):
     bad = expand_cases(make_spec("paper", grid={"solver.h": [0.01, 0.03]}, t_end=0.3))
     assert bad[0].scenario is not None and bad[1].scenario is None
     assert "output.interval" in bad[1].message
+
+
+def test_sweep_file_maps_limits_and_table_valued_fields(tmp_path):
+    """``[maps] limits`` and a field that takes a table (trip.emergency_stop) in [[case]]:
+    kept whole, not read as dotted keys; a limit on an unknown metric is named."""
+    f = tmp_path / "s.toml"
+    f.write_text('[grid]\n"trip.v_max" = [4.0, 5.0]\n[[case]]\n'
+                 '"trip.emergency_stop" = {time = 12.0, deceleration = 1.5}\n'
+                 '[maps]\nlimits = {min_sheave_slip_margin = 1.5}\n')
+    spec = read_sweep(f)
+    assert spec.limits == {"min_sheave_slip_margin": 1.5}
+    assert spec.keys() == ["trip.v_max", "trip.emergency_stop"]
+    cases = expand_cases(spec)
+    assert [c.scenario.trip.emergency_stop.deceleration for c in cases] == [1.5, 1.5]
+    assert [c.scenario.trip.v_max for c in cases] == [4.0, 5.0]
+    f.write_text('[maps]\nlimits = {slip = 1.5}\n')
+    with pytest.raises(ScenarioError, match="limits slip"):
+        read_sweep(f)
+    from exuhoist.studies.sweeps import _table
+    df = _table([{"case": "c1", "trip.emergency_stop": {"time": 12.0, "deceleration": 1.5},
+                  "status": "ok"}], ["trip.emergency_stop"])
+    assert df["trip.emergency_stop"].iloc[0] == '{"deceleration": 1.5, "time": 12.0}'
 
 
 def test_parse_set_reads_toml_values():
@@ -338,8 +405,10 @@ def test_cli_sweep_killed_and_started_again(tmp_path):
     short_shaft().to_toml(tmp_path / "shaft.toml")
     f = tmp_path / "s.toml"
     # two cases of about the same cost, long enough that neither ends before both have
-    # written a checkpoint (the kill must find both running)
-    f.write_text('scenario = "shaft.toml"\n[run]\nt_end = 4.0\ncheckpoint_every = 0.25\n'
+    # written a checkpoint and the kill has stopped the cluster (the kill must find both
+    # running; their static states are solved before, as tasks of their own: 12 s of the
+    # 90 m shaft cost several seconds on a quiet core)
+    f.write_text('scenario = "shaft.toml"\n[run]\nt_end = 12.0\ncheckpoint_every = 0.25\n'
                  '[grid]\nrbrsd.mu = [0.05, 0.1]\n')
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "exuhoist.cli", "sweep", str(f), "--out", str(out),
@@ -347,9 +416,8 @@ def test_cli_sweep_killed_and_started_again(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
                          cwd=tmp_path)
-    ck = [out / "cases" / c / "checkpoint.npz" for c in ("c001", "c002")]
     t0 = time.time()
-    while not all(c.exists() for c in ck):
+    while len(list(out.glob("cases/*/checkpoint.npz"))) < 2:
         assert p.poll() is None, p.stderr.read().decode(errors="replace")
         assert time.time() - t0 < 600
         time.sleep(0.5)
@@ -361,8 +429,111 @@ def test_cli_sweep_killed_and_started_again(tmp_path):
     assert r.returncode == 0, r.stderr.decode(errors="replace")
     assert b"dashboard: http" in r.stderr and b"2/2 cases" in r.stderr
     df = exuhoist.studies.sweeps.load_results(out)
-    assert df["status"].tolist() == ["ok", "ok"] and np.allclose(df["t_reached_s"], 4.0)
-    for c in ("c001", "c002"):
+    assert df["status"].tolist() == ["ok", "ok"] and np.allclose(df["t_reached_s"], 12.0)
+    for c in df["case"]:
         assert "continuing from checkpoint.npz" in (out / "cases" / c / "log.txt").read_text()
         assert load(out / "cases" / c / "solution.npz").info["resumed_from"] > 0
     assert (out / "maps" / "max_twist_rate_left_rad_per_s.png").stat().st_size > 5000
+
+
+def test_load_metrics_are_each_cases_own_loads(study):
+    """The hoist-load columns against each case's stored solution, read back from its folder
+    and reduced here with NumPy (the margin from its definition exp(mu alpha) T_slack /
+    T_tight, MODEL.md s.1), and against the case's summary.json."""
+    df, out = study
+    for _, row in df.iterrows():
+        d = out / "cases" / row["case"]
+        sol = load(d / "solution.npz")
+        summ = json.loads((d / "summary.json").read_text())
+        sh = sol.scenario.sheave
+        T = np.asarray(sol.sheave_tension, float)
+        margin = np.exp(sh.mu_lining * sh.wrap_angle) * T.min(axis=1) / T.max(axis=1)
+        i = int(np.argmin(margin))
+        assert row["min_sheave_slip_margin"] == pytest.approx(margin[i], rel=1e-12)
+        assert row["t_min_sheave_slip_margin_s"] == sol.t[i]
+        assert row["min_sheave_slip_margin"] == summ["min_sheave_slip_margin"]
+        Tc = np.asarray(sol.conveyance_tension, float)
+        acc = np.abs(np.asarray(sol.conveyance_acceleration, float))
+        F = np.sqrt((np.asarray(sol.attachment_force, float) ** 2).sum(axis=2))
+        for j, side in enumerate(("left", "right")):
+            assert row[f"max_sheave_tension_{side}_N"] == T[:, j].max()
+            assert row[f"min_sheave_tension_{side}_N"] == T[:, j].min()
+            assert row[f"t_max_sheave_tension_{side}_s"] == sol.t[np.argmax(T[:, j])]
+            assert row[f"max_conveyance_tension_{side}_N"] == Tc[:, j].max()
+            assert row[f"min_conveyance_tension_{side}_N"] == Tc[:, j].min()
+            assert row[f"max_conveyance_acceleration_{side}_m_per_s2"] == acc[:, j].max()
+            assert row[f"t_max_conveyance_acceleration_{side}_s"] == sol.t[np.argmax(acc[:, j])]
+            assert row[f"max_attachment_force_{side}_N"] == pytest.approx(F[:, j].max(),
+                                                                         rel=1e-14)
+            assert row[f"max_attachment_force_{side}_N"] == summ[f"max_attachment_force_{side}"]
+        # the paper hoist's ropes hang with tensions of order 10^5 N: finite, positive
+        assert 1.0 < row["min_sheave_slip_margin"] < 10.0
+        assert row["min_sheave_tension_left_N"] > 1e4
+
+
+def test_units_in_the_table_the_csv_and_the_labels(study):
+    from exuhoist.studies.metrics import UNITS, column_label, metric_label
+    df, out = study
+    units = df.attrs["units"]
+    assert units["sheave.A0"] == "m" and units["rbrsd.mu"] == "1" and units["wall_s"] == "s"
+    assert units["min_sheave_slip_margin"] == "1"
+    assert units["max_sheave_tension_left_N"] == "N"
+    assert units["max_conveyance_acceleration_left_m_per_s2"] == "m/s^2"
+    assert units["max_twist_rate_left_rad_per_s"] == "rad/s"
+    assert all(units[k] == UNITS[k] for k in METRICS)
+    lines = (out / "results.csv").read_text().splitlines()
+    assert lines[1].startswith("[unit],m,1,,s,s,")        # case, A0, mu, status, wall_s, ...
+    back = exuhoist.studies.load_results(out)
+    assert back.attrs["units"] == {**units, "case": ""} and len(back) == len(df)
+    assert back["min_sheave_slip_margin"].dtype == float
+    assert column_label("max_twist_rate_right_rad_per_s") == "max twist rate right [rad/s]"
+    assert column_label("trip.v_max") == "trip.v_max [m/s]"
+    assert metric_label("min_sheave_slip_margin") == "min sheave slip margin"
+
+
+def _synthetic(x, y, f):
+    import pandas as pd
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    return pd.DataFrame({"case": [f"c{i:03d}" for i in range(X.size)], "trip.v_max": X.ravel(),
+                         "sheave.k": Y.ravel(), "status": "ok",
+                         "min_sheave_slip_margin": f(X, Y).ravel()})
+
+
+def test_limit_contour_where_the_metric_crosses_it(tmp_path):
+    """A synthetic table m = 3 - v/2 - k/4 on an uneven grid: its level set m = 1.5 is the
+    line v/2 + k/4 = 1.5; the contour (linear along the cell edges) lies on it exactly, and
+    the map draws it (the red line's points, in cell indices, are the same points)."""
+    from exuhoist.studies.sweeps import limit_lines, map_figure
+    x, y = np.array([0.0, 1.0, 2.5, 4.0]), np.array([0.0, 1.0, 3.0, 6.0])
+    df = _synthetic(x, y, lambda v, k: 3.0 - v / 2 - k / 4)
+    keys = ["trip.v_max", "sheave.k"]
+    (lines,) = limit_lines(df, keys, "min_sheave_slip_margin", 1.5)
+    pts = np.concatenate(lines)
+    assert len(pts) >= 3
+    assert np.allclose(pts[:, 0] / 2 + pts[:, 1] / 4, 1.5, atol=1e-12)
+    assert pts[:, 0].min() == pytest.approx(0.0, abs=1e-12) and pts[:, 0].max() == pytest.approx(3.0)
+    fig = map_figure(df, keys, "min_sheave_slip_margin", limit=1.5)
+    drawn = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_gid() == "limit"]
+    assert drawn
+    xy = np.concatenate([ln.get_xydata() for ln in drawn])
+    v = np.interp(xy[:, 0], np.arange(4), x)
+    k = np.interp(xy[:, 1], np.arange(4), y)
+    assert np.allclose(v / 2 + k / 4, 1.5, atol=1e-12)
+    # no crossing: no line; a limit on an unknown column is refused
+    assert limit_lines(df, keys, "min_sheave_slip_margin", 10.0) == [[]]
+    with pytest.raises(KeyError):
+        plot_maps(df, keys, tmp_path, limits={"no_such_metric": 1.0})
+    paths = plot_maps(df, keys, tmp_path, metrics=[], limits={"min_sheave_slip_margin": 1.5})
+    assert [p.name for p in paths] == ["min_sheave_slip_margin.png"]
+    # one axis (cases out of order): the crossing of the piecewise-linear line, by hand
+    import pandas as pd
+    one = pd.DataFrame({"case": ["c1", "c2", "c3"], "trip.v_max": [6.0, 2.0, 4.0],
+                        "status": "ok", "min_sheave_slip_margin": [1.0, 2.0, 1.8]})
+    xc = limit_lines(one, ["trip.v_max"], "min_sheave_slip_margin", 1.5)
+    assert xc.tolist() == pytest.approx([4.0 + 2.0 * 0.3 / 0.8])
+    fig = map_figure(one, ["trip.v_max"], "min_sheave_slip_margin", limit=1.5)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "trip.v_max [m/s]"
+    assert ax.get_ylabel() == "min sheave slip margin"
+    cross = [ln for ln in ax.get_lines() if ln.get_gid() == "limit_crossing"]
+    assert len(cross) == 1 and cross[0].get_xdata()[0] == pytest.approx(xc[0])
