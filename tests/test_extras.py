@@ -36,6 +36,8 @@ def test_the_base_runs_checkpoints_and_plots_a_trip(tmp_path):
     (("export", "{run}", "--format", "netcdf"), "netcdf"),
     (("export", "{run}", "--format", "csv"), "studies"),
     (("sweep", "{sweep}", "--out", "study"), "studies"),
+    (("ensemble", "paper", "--n", "2", "--perturb", "sheave.A0=1%", "--t-end", "0.1", "--out", "ens"),
+     "studies"),
 ])
 def test_a_missing_extra_is_named_in_one_line(tmp_path, args, extra):
     run = tmp_path / "run"

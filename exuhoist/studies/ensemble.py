@@ -336,7 +336,9 @@ def ensemble(scenario, n=16, perturb=None, t_end=None, out_dir=None, *, seed=0,
         Bad perturbations, n, distribution or window (member_updates, make_spec), or no
         member that finished.
     """
+    from ..extras import require
     from .sweeps import _scenario_arg, make_spec, run_spec
+    require("exuhoist ensemble", "distributed", "pandas")
     if out_dir is None:
         raise ValueError("out_dir: an ensemble keeps every member in a folder under it")
     if not (isinstance(divergence_distance, (int, float)) and divergence_distance > 0):
@@ -391,7 +393,7 @@ def reduce_members(df, out_dir, divergence_distance) -> EnsembleResult:
 def write_ensemble(res, figures=True, command=None):
     """``out_dir/ensemble/``: envelopes.npz (t, PERCENTILES, each channel's envelope and
     nominal run, the contact probability, the peak swings), summary.json and the figures."""
-    from ..files import atomic_write, atomic_write_text
+    from ..files import atomic_write, write_json
     d = res.out_dir / "ensemble"
     d.mkdir(parents=True, exist_ok=True)
     arrays = {"t": res.t, "percentiles": np.array(PERCENTILES),
@@ -401,7 +403,7 @@ def write_ensemble(res, figures=True, command=None):
         arrays[f"nominal_{k}"] = res.nominal[k]
     atomic_write(d / "envelopes.npz", lambda f: np.savez_compressed(f, **arrays))
     summ = {**res.summary(), "units": CHANNELS, "command": command or {}}
-    atomic_write_text(d / "summary.json", json.dumps(summ, indent=2, default=str))
+    write_json(d / "summary.json", summ)
     if figures:
         from .ensemble_plots import plot_ensemble
         res.figures = plot_ensemble(res, d)

@@ -8,7 +8,6 @@ solver's message.
 """
 from __future__ import annotations
 
-import json
 import time
 import tomllib
 from pathlib import Path
@@ -70,9 +69,9 @@ def solve_shared_static(path, scenario_toml, backend) -> dict:
         st = exuhoist.solve_static(sc, backend=backend)
         path.parent.mkdir(parents=True, exist_ok=True)
         st.save(path)
-        from ..files import atomic_write_text
-        atomic_write_text(path.with_name("inputs.json"), json.dumps(
-            {"backend": backend, "inputs": static_inputs(sc)}, indent=1, default=str))
+        from ..files import write_json
+        write_json(path.with_name("inputs.json"), {"backend": backend,
+                                                   "inputs": static_inputs(sc)}, indent=1)
         return {"path": str(path), "message": "", "wall_s": time.perf_counter() - t0}
     except Exception as exc:      # noqa: BLE001 - its cases fail with this message
         return {"path": "", "message": f"static solve: {type(exc).__name__}: {exc}",

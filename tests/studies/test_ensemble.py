@@ -136,6 +136,10 @@ def test_ensemble_files_and_cli(a0_ensemble, capsys):
     from exuhoist.cli import main
     res, out = a0_ensemble
     d = out / "ensemble"
+    def refuse(name):
+        raise ValueError(f"not strict JSON: {name}")
+    for p in out.rglob("*.json"):             # strict JSON: NaN written as null
+        json.loads(p.read_text(), parse_constant=refuse)
     summ = json.loads((d / "summary.json").read_text())
     assert summ["members"] == 4 and summ["units"]["sheave_tension_left"] == "N"
     arr = np.load(d / "envelopes.npz")

@@ -56,14 +56,15 @@ def study(client, tmp_path_factory):
 def test_every_json_of_a_sweep_is_strict(study):
     """sweep.json, each case's case.json and summary.json: strict JSON (a NaN of a short case
     written as null), the case summary with its units map."""
-    _, out = study
+    df, out = study
+
     def refuse(name):
         raise ValueError(f"not strict JSON: {name}")
     files = sorted(out.rglob("*.json"))
     assert len(files) >= 1 + 2 * 4
     for p in files:
         json.loads(p.read_text(), parse_constant=refuse)
-    summ = json.loads((out / "cases" / "c001" / "summary.json").read_text())
+    summ = json.loads((out / "cases" / df["case"][0] / "summary.json").read_text())
     assert summ["units"]["resonance_time_left"] == "s"
 
 
