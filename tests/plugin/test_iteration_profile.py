@@ -1,0 +1,93 @@
+"""benchmarks/iteration_profile.py on a short paper-hoist run: the window's Newton iterations
+it reads from Exudyn's counters are the iterations a function in the PreNewton chain sees
+(newton_trace's tracer, an independent count), and the reuse of the sparse LU's symbolic
+analysis it measures is the same run (on a matrix whose pattern stays, the fill-reducing
+ordering is that of a fresh analysis, so the LU and the whole solution are bit-identical)."""
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import exuhoist
+from exuhoist.model.scenario import Scenario
+from exuhoist.plugin.run import ExudynBackend
+from exuhoist.plugin.solver import TIMER_FIELDS
+
+
+def _benchmark_module(name):
+    """A module of benchmarks/ (not a package): the code under test here, not a truth."""
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"benchmarks_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+iteration_profile = _benchmark_module("iteration_profile")
+newton_trace = _benchmark_module("newton_trace")
+
+WINDOW = 0.05
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ip") / "run"
+    exuhoist.simulate(Scenario.paper(), t_end=0.1, progress=False, out_dir=out,
+                      backend=ExudynBackend(modified_newton=False))
+    return out
+
+
+def _captured(monkeypatch):
+    """Record the Solution of every resume and the settings of every hoist solver."""
+    import exuhoist.plugin.run as plugin_run
+    got = {"solutions": [], "settings": []}
+    resume = iteration_profile.resume
+
+    def resumed(*args, **kw):
+        sol = resume(*args, **kw)
+        got["solutions"].append(sol)
+        return sol
+
+    hoist_settings = plugin_run.hoist_settings
+
+    def settings(*args, **kw):
+        ss = hoist_settings(*args, **kw)
+        got["settings"].append(bool(ss.linearSolver.reuseAnalyzedPattern))
+        return ss
+
+    monkeypatch.setattr(iteration_profile, "resume", resumed)
+    monkeypatch.setattr(plugin_run, "hoist_settings", settings)
+    return got
+
+
+def test_window_iterations_are_those_the_pre_newton_chain_sees(run_dir):
+    r = iteration_profile.profile_window(run_dir, WINDOW)
+    tracer = newton_trace.trace(run_dir, WINDOW)
+    solves, _ = newton_trace.steps_of(tracer.rows)
+    assert r["iterations"] == sum(len(v) for v in solves.values())
+    assert r["steps"] == pytest.approx(WINDOW / r["h"])
+    assert r["t_end"] == pytest.approx(0.1 + WINDOW)
+    # full Newton: a Jacobian per iteration; the rope's Jacobian callback once per Jacobian
+    assert r["jacobians"] == r["iterations"]
+    assert r["jacobian_calls_torsion"] == r["jacobians"]
+    assert set(r["timers"]) == set(TIMER_FIELDS)
+
+
+def test_reused_analysis_is_the_same_run(run_dir, monkeypatch):
+    got = _captured(monkeypatch)
+    plain = iteration_profile.profile_window(run_dir, WINDOW)
+    flags_plain, got["settings"] = got["settings"], []
+    reused = iteration_profile.profile_window(run_dir, WINDOW, reuse_pattern=True)
+    assert flags_plain and not any(flags_plain)
+    assert got["settings"] and all(got["settings"])
+    a, b = got["solutions"]
+    assert np.array_equal(a.t, b.t)
+    assert np.array_equal(a.balance_rope.r, b.balance_rope.r)
+    assert np.array_equal(a.balance_rope.phi, b.balance_rope.phi)
+    assert np.array_equal(a.conveyance, b.conveyance)
+    assert plain["iterations"] == reused["iterations"]
