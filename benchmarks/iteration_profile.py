@@ -4,6 +4,7 @@ part.
     python benchmarks/iteration_profile.py RUN_DIR [--window 1] [--yardstick]
     python benchmarks/iteration_profile.py RUN_DIR --reuse-pattern [--yardstick]
     python benchmarks/iteration_profile.py RUN_DIR --parts
+    python benchmarks/iteration_profile.py RUN_DIR --pattern-changes [--window 2]
 
 RUN_DIR: a run folder with a checkpoint (e.g. WORK/whole/at_117 of ``bench_trip.py --whole``);
 it is copied and the copy resumed for ``--window`` simulated seconds, so the folder is left
@@ -23,9 +24,15 @@ as it is.
    rope-rope contact touches (else at its end): Exudyn's Newton residual, each object's force
    and Jacobian callback called alone with the same arguments, Exudyn's Newton Jacobian (the
    assembly with every callback, without the factorisation) and Exudyn's timers inside it.
+4. ``--pattern-changes``: the changes of the contact's Jacobian pattern from one Jacobian to
+   the next over the window, and how many of them keep its number of entries outside the
+   rope's own band (node pairs two or more nodes apart: those the contact adds to the Newton
+   matrix; at an equal number the matrix's count of nonzeros stays, so a reused analysis would
+   not be renewed, 2.).
+
 A profiler around the resume (cProfile) is no measure here: its cost per Python call (the
 contact's and the hooks' NumPy code make many) inflates the callbacks' share several times
-over; 3. times each part alone.
+over, so 3. times each part alone instead.
 
 Every object of the hoist's Newton matrix has an analytic Jacobian callback (the whole-rope
 object, the hoisting ropes and the contact), the rest is Exudyn's own items (coordinate
@@ -47,6 +54,7 @@ import numpy as np
 
 from exuhoist import resume
 from exuhoist.plugin.checkpoint import read_checkpoint
+
 
 def _window_numbers(sol, snap, meta, t0):
     """Newton iterations, Jacobians, Exudyn's timers and the CPU s of the window [t0, end]."""
@@ -167,7 +175,8 @@ def _measure_parts(mbs, solver, ss, items, n):
     c0 = time.process_time()
     for _ in range(n):
         solver.ComputeNewtonJacobian(mbs, ss)
-    out["Newton Jacobian (all callbacks and the assembly, no LU)"] = 1e3 * (time.process_time() - c0) / n
+    cpu = time.process_time() - c0
+    out["Newton Jacobian (all callbacks and the assembly, no LU)"] = 1e3 * cpu / n
     out["Exudyn's timers in it (wall ms)"] = {f: 1e3 * (getattr(tm, f) - before[f]) / n
                                              for f in fields}
     return out
@@ -190,7 +199,7 @@ def measure_parts(run_dir, n=20, window=1.0):
     -------
     dict
         The state's time, touching pairs, and CPU ms per call of the Newton residual, each
-        object's force and Jacobian callback, the Newton Jacobian with its factorisation, and
+        object's force and Jacobian callback, the Newton Jacobian without its factorisation, and
         Exudyn's timers (wall ms) inside the latter.
     """
     import exuhoist.plugin.stepper as stepper
@@ -223,6 +232,54 @@ def measure_parts(run_dir, n=20, window=1.0):
     return out
 
 
+def _off_band_pairs(nodes):
+    """Node pairs (a, b), |a - b| >= 2, of the contact's blocks at nodes (m, 4)."""
+    nodes = np.asarray(nodes, int)
+    a = np.broadcast_to(nodes[:, :, None], (nodes.shape[0], 4, 4)).ravel()
+    b = np.broadcast_to(nodes[:, None, :], (nodes.shape[0], 4, 4)).ravel()
+    far = np.abs(a - b) >= 2
+    return frozenset(zip(a[far].tolist(), b[far].tolist()))
+
+
+def contact_pattern_changes(run_dir, window):
+    """Changes of the contact's Jacobian pattern between consecutive Jacobians of a resumed
+    copy of run_dir (module docstring, 4.).
+
+    Parameters
+    ----------
+    run_dir : path-like
+        A run folder with a checkpoint.
+    window : float
+        Simulated seconds to integrate after the checkpoint.
+
+    Returns
+    -------
+    dict
+        Jacobians, those with touching blocks, pattern changes, those at an equal number of
+        off-band entries, and the times of the latter.
+    """
+    import exuhoist.plugin.contact as plugin_contact
+    seen = []
+    jacobian = plugin_contact._Callbacks.jacobian
+
+    def recorded(self, mbs, t, *args):
+        out = jacobian(self, mbs, t, *args)
+        blocks = self.contact.jacobian_blocks()
+        seen.append((float(t), frozenset() if blocks is None else _off_band_pairs(blocks[0])))
+        return out
+
+    plugin_contact._Callbacks.jacobian = recorded
+    try:
+        snap, _, _ = read_checkpoint(run_dir)
+        _resumed(run_dir, float(snap["t"]), window)
+    finally:
+        plugin_contact._Callbacks.jacobian = jacobian
+    changed = [(t1, len(a) == len(b)) for (_, a), (t1, b) in zip(seen, seen[1:]) if a != b]
+    return dict(jacobians=len(seen), touching=sum(1 for _, p in seen if p),
+                changes=len(changed), equal_count=sum(1 for _, eq in changed if eq),
+                equal_count_times=[t for t, eq in changed if eq])
+
+
 def _table(r):
     """Print the window's counts and Exudyn's timers in ms per Newton iteration (wall)."""
     n_it = max(1.0, r["iterations"])
@@ -250,7 +307,12 @@ def main(argv=None):
     ap.add_argument("--json", default=None, help="write the numbers to this file")
     ap.add_argument("--parts", action="store_true",
                     help="CPU ms of each part at the first touching output instead")
+    ap.add_argument("--pattern-changes", action="store_true",
+                    help="changes of the contact's Jacobian pattern (docstring, 4.)")
     a = ap.parse_args(argv)
+    if a.pattern_changes:
+        print(json.dumps(contact_pattern_changes(a.run_dir, a.window), indent=1))
+        return
     if a.parts:
         out = measure_parts(a.run_dir, window=a.window)
         print(json.dumps(out, indent=1, default=float))

@@ -91,3 +91,12 @@ def test_reused_analysis_is_the_same_run(run_dir, monkeypatch):
     assert np.array_equal(a.balance_rope.phi, b.balance_rope.phi)
     assert np.array_equal(a.conveyance, b.conveyance)
     assert plain["iterations"] == reused["iterations"]
+
+
+def test_off_band_pairs_of_a_contact_block_by_hand():
+    # segments (0, 1) and (5, 6) touching: the four cross pairs both ways; (0, 1), (5, 6) and
+    # the diagonal lie in the rope's own band; a pair of segments two nodes apart adds (2, 4)
+    pairs = iteration_profile._off_band_pairs([[0, 1, 5, 6]])
+    assert pairs == {(0, 5), (0, 6), (1, 5), (1, 6), (5, 0), (6, 0), (5, 1), (6, 1)}
+    near = iteration_profile._off_band_pairs([[2, 3, 4, 5]])
+    assert near == {(2, 4), (2, 5), (3, 5), (4, 2), (5, 2), (5, 3)}
