@@ -5,9 +5,6 @@ analysis it measures is the same run (on a matrix whose pattern stays, the fill-
 ordering is that of a fresh analysis, so the LU and the whole solution are bit-identical)."""
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,20 +13,13 @@ import exuhoist
 from exuhoist.model.scenario import Scenario
 from exuhoist.plugin.run import ExudynBackend
 from exuhoist.plugin.solver import TIMER_FIELDS
+from script_modules import benchmark_module  # noqa: E402
 
 
-def _benchmark_module(name):
-    """A module of benchmarks/ (not a package): the code under test here, not a truth."""
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"benchmarks_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
-iteration_profile = _benchmark_module("iteration_profile")
-newton_trace = _benchmark_module("newton_trace")
+iteration_profile = benchmark_module("iteration_profile")
+newton_trace = benchmark_module("newton_trace")
 
 WINDOW = 0.05
 

@@ -6,9 +6,6 @@ balance rope's Jacobian scaled by 0.8 it leaves it in proportion to the distance
 theorem is the truth: an error O(s^2) for the exact derivative, O(s) for any other)."""
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,19 +15,12 @@ from exuhoist.plugin.run import ExudynBackend
 import exuhoist.plugin.stepper as stepper
 
 from exuhoist.model.scenario import Scenario
+from script_modules import benchmark_module  # noqa: E402
 
 
-def _benchmark_module(name):
-    """A module of benchmarks/ (not a package): the code under test here, not a truth."""
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"benchmarks_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
-newton_trace = _benchmark_module("newton_trace")
+newton_trace = benchmark_module("newton_trace")
 
 
 @pytest.fixture(scope="module")

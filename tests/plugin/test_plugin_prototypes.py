@@ -6,9 +6,6 @@ friction (plugin/rbrsd.py) in test_plugin_rbrsd.py.
 """
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,19 +18,12 @@ from exuhoist.plugin.cable import add_cable, attach_cable_end, dynamic_settings,
 from exuhoist.model.scenario import Scenario
 from exuhoist.plugin.conveyance import add_conveyance
 from exuhoist.plugin.hoisting_rope import prescribe_coordinate
+from script_modules import benchmark_module  # noqa: E402
 
 
-def _benchmark_module(name):
-    """A module of benchmarks/ (not a package): the code under test here, not a truth."""
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"benchmarks_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module          # its dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
 
 
-plain_cable = _benchmark_module("plain_cable")
+plain_cable = benchmark_module("plain_cable")
 
 RHO, EA, EI, MC, G = 6.42, 1.097e8, 52.12, 1.0e4, 9.81
 
