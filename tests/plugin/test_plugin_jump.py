@@ -12,8 +12,8 @@ from cases import SMALL as REFERENCE_SMALL
 
 # the small hoist of the reference's tests (50 m balance rope) on a triangular trip of 0.5 m:
 # a_max = 0.75 m/s^2 until t = sqrt(0.5 / 0.75) = 0.8165 s (off the 0.02 s output grid),
-# then -a_max
-SMALL = {**REFERENCE_SMALL, "trip.travel": 0.5}
+# then -a_max; Newton converged far below the step's error (the order is the integrator's)
+SMALL = {**REFERENCE_SMALL, "trip.travel": 0.5, "solver.newton_rtol": 1e-8}
 
 
 @pytest.fixture(scope="module")
