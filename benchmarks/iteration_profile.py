@@ -2,7 +2,7 @@
 part.
 
     python benchmarks/iteration_profile.py RUN_DIR [--window 1] [--yardstick]
-    python benchmarks/iteration_profile.py RUN_DIR --reuse-pattern [--yardstick]
+    python benchmarks/iteration_profile.py RUN_DIR --fresh-analysis [--yardstick]
     python benchmarks/iteration_profile.py RUN_DIR --parts
     python benchmarks/iteration_profile.py RUN_DIR --pattern-changes [--window 2]
 
@@ -18,8 +18,9 @@ as it is.
    ``time.process_time``, the cpu column), Newton iterations and Jacobians per step, the
    balance rope's force and Jacobian calls per iteration. ``--yardstick`` adds the yardstick
    (``yardstick.py`` of ``--yardstick-dir``) measured in the same process after the window.
-2. ``--reuse-pattern``: the same with Exudyn's ``linearSolver.reuseAnalyzedPattern`` on (the
-   sparse LU's symbolic analysis kept while the matrix's number of nonzeros stays).
+2. ``--fresh-analysis``: the same with a new symbolic analysis of the sparse LU at every
+   factorisation (``ExudynBackend(keep_lu_analysis=False)``) instead of the one kept while the
+   Newton matrix's pattern stays (plugin/lu_pattern.py), the run's default.
 3. ``--parts``: CPU ms per call of each part at the first output of the window at which the
    rope-rope contact touches (else at its end): Exudyn's Newton residual, each object's force
    and Jacobian callback called alone with the same arguments, Exudyn's Newton Jacobian (the
@@ -27,8 +28,8 @@ as it is.
 4. ``--pattern-changes``: the changes of the contact's Jacobian pattern from one Jacobian to
    the next over the window, and how many of them keep its number of entries outside the
    rope's own band (node pairs two or more nodes apart: those the contact adds to the Newton
-   matrix; at an equal number the matrix's count of nonzeros stays, so a reused analysis would
-   not be renewed, 2.).
+   matrix; at an equal number the matrix's count of nonzeros would stay, and a kept analysis
+   would not be renewed without plugin/lu_pattern.py's growing pattern, 2.).
 
 A profiler around the resume (cProfile) is no measure here: its cost per Python call (the
 contact's and the hooks' NumPy code make many) inflates the callbacks' share several times
@@ -48,11 +49,12 @@ import shutil
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from exuhoist import resume
+from exuhoist import ExudynBackend, resume
 from exuhoist.plugin.checkpoint import read_checkpoint
 
 
@@ -71,7 +73,7 @@ def _window_numbers(sol, snap, meta, t0):
     return out
 
 
-def profile_window(run_dir, window, reuse_pattern=False):
+def profile_window(run_dir, window, keep_lu_analysis=True):
     """Resume a copy of run_dir for ``window`` s, Exudyn's timers and counts read.
 
     Parameters
@@ -80,8 +82,9 @@ def profile_window(run_dir, window, reuse_pattern=False):
         A run folder with a checkpoint.
     window : float
         Simulated seconds to integrate after the checkpoint.
-    reuse_pattern : bool, default False
-        Exudyn's linearSolver.reuseAnalyzedPattern on in the hoist's settings.
+    keep_lu_analysis : bool, default True
+        ExudynBackend's keep_lu_analysis for the resume (False: a new symbolic analysis of the
+        sparse LU at every factorisation).
 
     Returns
     -------
@@ -90,34 +93,23 @@ def profile_window(run_dir, window, reuse_pattern=False):
         timers {field: s}, the integration's CPU s, the balance rope's force and Jacobian
         calls, and the resume's wall s (with the model's build).
     """
-    import exuhoist.plugin.solver as plugin_solver
     snap, meta, _ = read_checkpoint(run_dir)
     t0 = float(snap["t"])
-    configure = plugin_solver.configure_settings
-
-    def configure_reuse(ss, *args, **kw):
-        configure(ss, *args, **kw)
-        ss.linearSolver.reuseAnalyzedPattern = True
-
-    if reuse_pattern:
-        plugin_solver.configure_settings = configure_reuse
-    try:
-        out, sol = _resumed(run_dir, t0, window)
-    finally:
-        plugin_solver.configure_settings = configure
+    backend = replace(ExudynBackend.from_meta(meta), keep_lu_analysis=bool(keep_lu_analysis))
+    out, sol = _resumed(run_dir, t0, window, backend)
     out["h"] = float(meta["h"])
     out.update(_window_numbers(sol, snap, meta, t0))
     out["steps"] = (out["t_end"] - t0) / out["h"]
     return out
 
 
-def _resumed(run_dir, t0, window):
+def _resumed(run_dir, t0, window, backend=None):
     with tempfile.TemporaryDirectory() as tmp:
         run = Path(tmp) / "run"
         shutil.copytree(run_dir, run)
         (run / "run.lock").unlink(missing_ok=True)
         w0 = time.perf_counter()
-        sol = resume(run, t_end=t0 + window, progress=False)
+        sol = resume(run, t_end=t0 + window, progress=False, backend=backend)
         return dict(t0=t0, wall_resume=time.perf_counter() - w0), sol
 
 
@@ -300,8 +292,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run_dir")
     ap.add_argument("--window", type=float, default=1.0)
-    ap.add_argument("--reuse-pattern", action="store_true",
-                    help="Exudyn's linearSolver.reuseAnalyzedPattern on")
+    ap.add_argument("--fresh-analysis", action="store_true",
+                    help="a new symbolic analysis of the sparse LU at every factorisation")
     ap.add_argument("--yardstick", action="store_true")
     ap.add_argument("--yardstick-dir", default="/work/shared/bench")
     ap.add_argument("--json", default=None, help="write the numbers to this file")
@@ -317,7 +309,7 @@ def main(argv=None):
         out = measure_parts(a.run_dir, window=a.window)
         print(json.dumps(out, indent=1, default=float))
         return
-    r = profile_window(a.run_dir, a.window, reuse_pattern=a.reuse_pattern)
+    r = profile_window(a.run_dir, a.window, keep_lu_analysis=not a.fresh_analysis)
     _table(r)
     if a.yardstick:
         sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -8,6 +8,7 @@ import exudyn as exu
 
 from ..model.mesh import shifted_mesh
 from ..run.driver import read_checkpoint as _read_checkpoint
+from . import lu_pattern
 from .adapt import set_mesh, set_moving_mesh
 from .solver import mass_bases
 
@@ -22,7 +23,7 @@ def snapshot_state(mbs, items, t, k_out, solver=None, policy=None):
     offset); with the solver its integrator state (algorithmic accelerations a_alg, the exact
     time it.currentTime, the step size it.maxStepSize, the split-mass bases M0); the Newton
     policy's state; the contact's broad-phase cache (candidate pairs and the positions they
-    were found at). Everything a step depends on (docs/design.md "Checkpoints and resume"), so that a resumed
+    were found at); the kept LU analysis's growing pattern (plugin/lu_pattern.py). Everything a step depends on (docs/design.md "Checkpoints and resume"), so that a resumed
     run repeats the uninterrupted one."""
     import json
     sd = mbs.systemData
@@ -49,6 +50,7 @@ def snapshot_state(mbs, items, t, k_out, solver=None, policy=None):
         snap["newton_policy"] = np.array(json.dumps(policy.state()))
     if items.contact is not None:
         snap.update(items.contact.contact.broad_phase_state())
+    snap.update(lu_pattern.snapshot(items))
     return snap
 
 
@@ -146,3 +148,4 @@ def restore_state(mbs, items, snap, state):
                 mbs.SetObjectParameter(d.constraint, "offset", float(off))
     if items.contact is not None and "contact_pairs" in snap:
         items.contact.contact.set_broad_phase_state(snap)
+    lu_pattern.restore(items, snap)

@@ -11,6 +11,7 @@ import scipy.sparse as sp
 import exudyn.itemInterface as eii
 
 from ..model.contact import ContactParameters, RopeContact, assemble_blocks
+from .lu_pattern import pad_zeros
 
 __all__ = ["RopeContactItems", "add_rope_contact"]
 
@@ -39,6 +40,8 @@ class _Callbacks:
         self.contact, self.ref, self.nn = contact, np.asarray(ref, float), nn
         self.n = 6 * nn
         self.touched = False
+        self.pattern = None      # GrowingPattern and SwitchMarkers (plugin/lu_pattern.py) when
+        self.markers = None      # the LU's analysis is kept
 
     def _state(self, q, q_t):
         x = (np.asarray(q, float) + self.ref).reshape(self.nn, 6)
@@ -57,9 +60,18 @@ class _Callbacks:
         self.contact.forces(*self._state(q, q_t))
         blocks = self.contact.jacobian_blocks()
         if blocks is None:
-            return sp.csr_matrix((self.n, self.n))
-        nodes, Kx, Kv = blocks
-        return assemble_blocks(nodes, -(fODE2 * Kx + fODE2_t * Kv), 6, self.n)
+            if self.pattern is None:
+                return sp.csr_matrix((self.n, self.n))
+            nodes, B = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 4, 4, 3, 3))
+        else:
+            nodes, Kx, Kv = blocks
+            B = -(fODE2 * Kx + fODE2_t * Kv)
+        if self.pattern is None:
+            return assemble_blocks(nodes, B, 6, self.n)
+        J = assemble_blocks(*self.pattern(nodes, B), 6, self.n)
+        pad_zeros(J.data)
+        M = self.markers.matrix()
+        return J if M is None else J + M
 
 
 def add_rope_contact(mbs, balance_rope, params=None, **kw):

@@ -44,6 +44,8 @@ import numpy as np
 import exudyn as exu
 import exudyn.itemInterface as eii
 
+from .lu_pattern import note_switches
+
 __all__ = ["RBRSDItems", "add_rbrsd", "add_rbrsd_sensor", "rbrsd_post_newton", "attach_solver",
            "add_post_newton", "check_post_newton",
            "configure_settings", "SWITCH_ERROR"]
@@ -152,12 +154,15 @@ def rbrsd_post_newton(mbs, t):
     only from the next step on; full Newton gives 0). Only a switch TO stick asks for it: a
     reversal leaves the Jacobian as it is (the slip torque is a constant load), and after
     stick -> slip the old Jacobian (with the constraint row) still converges on the new
-    residual (the end twist rates stay within the Newton tolerance's share on J_m)."""
-    err, stuck = 0.0, False
+    residual (the end twist rates stay within the Newton tolerance's share on J_m). Each
+    switch is also told to plugin/lu_pattern.py (its markers keep a kept LU analysis valid)."""
+    err, stuck, switched = 0.0, False, 0
     for dev in mbs.variables.get(_REGISTRY, []):
         if dev._update(mbs, t):
             err = SWITCH_ERROR
             stuck = stuck or dev.stick
+            switched += 1
+    note_switches(mbs, switched)
     if stuck:
         solver = mbs.variables.get(_SOLVER)
         if solver is None:

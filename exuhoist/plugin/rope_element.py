@@ -30,6 +30,7 @@ import scipy.sparse as sp
 
 from ..model import kinematics as kin
 from . import rope_kernel as rk
+from .lu_pattern import pad_zeros
 from .torsion_coupling import TorsionCoupling
 from .split_mass import (check_solver_start, current_accelerations, mass_container,
                          newton_mass_factor)
@@ -41,6 +42,9 @@ class RopeElement(TorsionCoupling):
     """Callbacks of the whole-rope object (module docstring). ``motion``: a MeshMotion (its
     mesh = the current mesh at c_ref) or None for a fixed mesh. The inherited parts (pattern,
     rotary mass, charts, end torques, section strains) work as in TorsionCoupling."""
+
+    #: its Jacobian can store exact zeros as lu_pattern.PAD (``pad_pattern``)
+    pads_pattern = True
 
     def __init__(self, element_lengths, ref, Q_a, Q_bc, Q_d, EI, rho, g, J_m, zeta_B,
                  mass_update="step", motion=None):
@@ -352,4 +356,6 @@ class RopeElement(TorsionCoupling):
             dM = self._mass_remainder(q, t)
             if np.any(dM):
                 data = data + fM * dM
+        if self.pad_pattern:
+            pad_zeros(data)
         return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n, self.n))

@@ -37,6 +37,7 @@ from .checkpoint import read_checkpoint
 from .hoist import add_hoist
 from .newton import NewtonPolicy
 from .predictor import AccelerationPredictor
+from . import lu_pattern
 from .solver import hoist_settings
 from .stepper import ExudynStepper
 
@@ -75,6 +76,10 @@ class ExudynBackend(Backend):
         Keywords for add_hoist.
     verbose : int, default 0
         Exudyn's timeIntegration.verboseMode; < 0: timers only (show.computationTime).
+    keep_lu_analysis : bool, default True
+        Keep the sparse LU's symbolic analysis from one Newton matrix to the next while its
+        pattern stays (plugin/lu_pattern.py), where the hoist allows it (the moving mesh with
+        the rope-rope contact); False: a new analysis with every factorisation.
     """
     moving_mesh: bool | None = None
     modified_newton: object = "adaptive"
@@ -83,6 +88,7 @@ class ExudynBackend(Backend):
     newton_options: dict | None = None
     hoist_options: dict | None = None
     verbose: int = 0
+    keep_lu_analysis: bool = True
 
     name = "exudyn"
     state_options = Backend.state_options + ("moving_mesh", "hoist_options")
@@ -135,6 +141,8 @@ class ExudynBackend(Backend):
         if self.verbose < 0:              # timers only
             ss.timeIntegration.verboseMode = 0
             ss.show.computationTime = True
+        if self.keep_lu_analysis and lu_pattern.applies(items):
+            lu_pattern.enable(mbs, ss, items)
         newton_policy = NewtonPolicy(ss, self.modified_newton == "adaptive", grid.steps_per_output)
         ss.timeIntegration.numberOfSteps = grid.n_steps
         br = items.balance_rope

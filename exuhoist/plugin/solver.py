@@ -7,6 +7,7 @@ import numpy as np
 import exudyn as exu
 
 from .cable import dynamic_settings
+from .lu_pattern import new_solver
 from .rbrsd import attach_solver, configure_settings
 
 __all__ = ["hoist_settings", "start_solver", "cross_acceleration_jump", "mass_bases",
@@ -101,7 +102,7 @@ def start_solver(mbs, items, ss, t, state=None, h=None, accelerations=None):
     from .rbrsd import check_post_newton
     check_post_newton(mbs)
     sd = mbs.systemData
-    resumed = state is not None
+    resumed = from_checkpoint = state is not None
     if resumed and np.size(state.get("a_alg", ())) != sd.ODE2Size():
         raise ValueError(f"resume: the checkpoint's algorithmic accelerations a_alg have "
                          f"{np.size(state.get('a_alg', ()))} values, the system "
@@ -119,6 +120,8 @@ def start_solver(mbs, items, ss, t, state=None, h=None, accelerations=None):
                      (ti.endTime - ti.startTime) / ti.numberOfSteps)
         resumed = True
         sd.SetAECoordinates(list(carried_ae), configuration=exu.ConfigurationType.Initial)
+    if not from_checkpoint:     # a resume continues the checkpoint's pattern (restore_state)
+        new_solver(items)
     solver = exu.MainSolverImplicitSecondOrder()
     if not resumed:
         solver.InitializeSolver(mbs, ss)

@@ -1,8 +1,8 @@
 """benchmarks/iteration_profile.py on a short paper-hoist run: the window's Newton iterations
 it reads from Exudyn's counters are the iterations a function in the PreNewton chain sees
 (newton_trace's tracer, an independent count), and the reuse of the sparse LU's symbolic
-analysis it measures is the same run (on a matrix whose pattern stays, the fill-reducing
-ordering is that of a fresh analysis, so the LU and the whole solution are bit-identical)."""
+analysis the run keeps (plugin/lu_pattern.py) against a fresh analysis at every factorisation
+gives the same run to round-off: the same iterations, the same states to 1e-9 m / rad."""
 from __future__ import annotations
 
 
@@ -33,9 +33,9 @@ def run_dir(tmp_path_factory):
 
 
 def _captured(monkeypatch):
-    """Record the Solution of every resume and the settings of every hoist solver."""
+    """Record the Solution of every resume and whether each build kept the LU's analysis."""
     import exuhoist.plugin.run as plugin_run
-    got = {"solutions": [], "settings": []}
+    got = {"solutions": [], "kept": []}
     resume = iteration_profile.resume
 
     def resumed(*args, **kw):
@@ -43,15 +43,15 @@ def _captured(monkeypatch):
         got["solutions"].append(sol)
         return sol
 
-    hoist_settings = plugin_run.hoist_settings
+    enable = plugin_run.lu_pattern.enable
 
-    def settings(*args, **kw):
-        ss = hoist_settings(*args, **kw)
-        got["settings"].append(bool(ss.linearSolver.reuseAnalyzedPattern))
-        return ss
+    def enabled(mbs, ss, items):
+        out = enable(mbs, ss, items)
+        got["kept"].append(bool(ss.linearSolver.reuseAnalyzedPattern))
+        return out
 
     monkeypatch.setattr(iteration_profile, "resume", resumed)
-    monkeypatch.setattr(plugin_run, "hoist_settings", settings)
+    monkeypatch.setattr(plugin_run.lu_pattern, "enable", enabled)
     return got
 
 
@@ -68,19 +68,18 @@ def test_window_iterations_are_those_the_pre_newton_chain_sees(run_dir):
     assert set(r["timers"]) == set(TIMER_FIELDS)
 
 
-def test_reused_analysis_is_the_same_run(run_dir, monkeypatch):
+def test_kept_analysis_is_the_same_run(run_dir, monkeypatch):
     got = _captured(monkeypatch)
-    plain = iteration_profile.profile_window(run_dir, WINDOW)
-    flags_plain, got["settings"] = got["settings"], []
-    reused = iteration_profile.profile_window(run_dir, WINDOW, reuse_pattern=True)
-    assert flags_plain and not any(flags_plain)
-    assert got["settings"] and all(got["settings"])
+    fresh = iteration_profile.profile_window(run_dir, WINDOW, keep_lu_analysis=False)
+    assert got["kept"] == []
+    kept = iteration_profile.profile_window(run_dir, WINDOW)
+    assert got["kept"] == [True]
     a, b = got["solutions"]
     assert np.array_equal(a.t, b.t)
-    assert np.array_equal(a.balance_rope.r, b.balance_rope.r)
-    assert np.array_equal(a.balance_rope.phi, b.balance_rope.phi)
-    assert np.array_equal(a.conveyance, b.conveyance)
-    assert plain["iterations"] == reused["iterations"]
+    np.testing.assert_allclose(b.balance_rope.r, a.balance_rope.r, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.balance_rope.phi, a.balance_rope.phi, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.conveyance, a.conveyance, rtol=0, atol=1e-9)
+    assert fresh["iterations"] == kept["iterations"]
 
 
 def test_off_band_pairs_of_a_contact_block_by_hand():
