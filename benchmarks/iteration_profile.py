@@ -5,6 +5,7 @@ part.
     python benchmarks/iteration_profile.py RUN_DIR --fresh-analysis [--yardstick]
     python benchmarks/iteration_profile.py RUN_DIR --parts
     python benchmarks/iteration_profile.py RUN_DIR --pattern-changes [--window 2]
+    python benchmarks/iteration_profile.py RUN_DIR --check-kept [--window 2]
 
 RUN_DIR: a run folder with a checkpoint (e.g. WORK/whole/at_117 of ``bench_trip.py --whole``);
 it is copied and the copy resumed for ``--window`` simulated seconds, so the folder is left
@@ -30,6 +31,9 @@ as it is.
    rope's own band (node pairs two or more nodes apart: those the contact adds to the Newton
    matrix; at an equal number the matrix's count of nonzeros would stay, and a kept analysis
    would not be renewed without plugin/lu_pattern.py's growing pattern, 2.).
+5. ``--check-kept``: the window with the LU's analysis kept against the same padded pattern
+   analysed afresh at every factorisation: equal bit for bit unless a factorisation was made
+   on a stale analysis (``kept_analysis_check``).
 
 A profiler around the resume (cProfile) is no measure here: its cost per Python call (the
 contact's and the hooks' NumPy code make many) inflates the callbacks' share several times
@@ -272,6 +276,36 @@ def contact_pattern_changes(run_dir, window):
                 equal_count_times=[t for t, eq in changed if eq])
 
 
+def kept_analysis_check(run_dir, window):
+    """The window resumed twice on the same padded pattern (plugin/lu_pattern.py): with the
+    LU's analysis kept, and analysed afresh at every factorisation. An analysis is a function
+    of the pattern alone, so the two runs are equal bit for bit unless a factorisation was
+    made on the analysis of another pattern, i.e. unless a pattern change left the count of
+    nonzeros as it was. Returns {"bit_identical", "iterations" (kept, fresh), "max_dr"}."""
+    import exuhoist.plugin.run as plugin_run
+    enable = plugin_run.lu_pattern.enable
+    sols, its = [], []
+    for kept in (True, False):
+        def padded(mbs, ss, items, kept=kept):
+            markers = enable(mbs, ss, items)
+            ss.linearSolver.reuseAnalyzedPattern = kept
+            return markers
+        plugin_run.lu_pattern.enable = padded
+        try:
+            snap, meta, _ = read_checkpoint(run_dir)
+            t0 = float(snap["t"])
+            _, sol = _resumed(run_dir, t0, window)
+        finally:
+            plugin_run.lu_pattern.enable = enable
+        sols.append(sol)
+        its.append(_window_numbers(sol, snap, meta, t0)["iterations"])
+    a, b = sols
+    same = all(np.array_equal(getattr(a.balance_rope, f), getattr(b.balance_rope, f))
+               for f in ("r", "phi")) and np.array_equal(a.conveyance, b.conveyance)
+    return {"bit_identical": bool(same), "iterations": [float(i) for i in its],
+            "max_dr": float(np.abs(a.balance_rope.r - b.balance_rope.r).max())}
+
+
 def _table(r):
     """Print the window's counts and Exudyn's timers in ms per Newton iteration (wall)."""
     n_it = max(1.0, r["iterations"])
@@ -299,9 +333,14 @@ def main(argv=None):
     ap.add_argument("--json", default=None, help="write the numbers to this file")
     ap.add_argument("--parts", action="store_true",
                     help="CPU ms of each part at the first touching output instead")
+    ap.add_argument("--check-kept", action="store_true",
+                    help="the kept analysis against a fresh one on the same pattern (docstring, 5.)")
     ap.add_argument("--pattern-changes", action="store_true",
                     help="changes of the contact's Jacobian pattern (docstring, 4.)")
     a = ap.parse_args(argv)
+    if a.check_kept:
+        print(json.dumps(kept_analysis_check(a.run_dir, a.window), indent=1))
+        return
     if a.pattern_changes:
         print(json.dumps(contact_pattern_changes(a.run_dir, a.window), indent=1))
         return

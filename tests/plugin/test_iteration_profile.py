@@ -82,6 +82,11 @@ def test_kept_analysis_is_the_same_run(run_dir, monkeypatch):
     assert fresh["iterations"] == kept["iterations"]
 
 
+def test_the_kept_analysis_is_never_stale_in_the_window(run_dir):
+    r = iteration_profile.kept_analysis_check(run_dir, WINDOW)
+    assert r["bit_identical"] and r["iterations"][0] == r["iterations"][1] > 0
+
+
 def test_off_band_pairs_of_a_contact_block_by_hand():
     # segments (0, 1) and (5, 6) touching: the four cross pairs both ways; (0, 1), (5, 6) and
     # the diagonal lie in the rope's own band; a pair of segments two nodes apart adds (2, 4)
