@@ -249,8 +249,8 @@ class SolverSettings:
     h: float = _f(0.01, "s", CHOICE + ": resolves 0.38-1.5 Hz rope motion with >60 steps/period",
                   "time step", min_open=0)
     rho_inf: float = _f(0.8, "-", CHOICE, "generalized-alpha spectral radius at infinity", min=0)
-    newton_rtol: float = _f(1e-5, "-", CHOICE + ": the loop's swing moves by about 1 mm against 1e-6, "
-                            "some 20 times less than the step's own error at h = 0.01 s "
+    newton_rtol: float = _f(1e-6, "-", CHOICE + ": 1e-8 is below round-off for EA = 1.1e8 over 900 m; "
+                            "at 1e-5 the end twist rates move by 4 % of their peak "
                             "(docs/performance.md 'Step size and Newton tolerance')",
                             "relative Newton tolerance", min_open=0)
     newton_atol: float = _f(1e-6, "-", CHOICE, "absolute Newton tolerance (scaled residual)", min_open=0)
