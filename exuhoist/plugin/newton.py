@@ -1,9 +1,13 @@
 """The adaptive choice of the Newton iteration of a run: modified or full Newton, a Jacobian
 kept over steps or one per step, full Newton and Exudyn's zero Newton start while the rope
-touches itself."""
+touches itself; a full-Newton solve that does not converge ended early (DivergenceCut)."""
 from __future__ import annotations
 
-__all__ = ["NewtonPolicy", "CheaperChoice"]
+import numpy as np
+
+from .predictor import add_pre_newton
+
+__all__ = ["NewtonPolicy", "CheaperChoice", "DivergenceCut"]
 
 
 class CheaperChoice:
@@ -221,3 +225,39 @@ class NewtonPolicy:
                     full_newton_switches=self.switches, full_newton_time=self.full_time + ongoing,
                     jacobian_choice_switches=0 if self.jacobian is None
                     else self.jacobian.switches)
+
+
+class DivergenceCut:
+    """Ends a full-Newton solve that is not converging, so that Exudyn halves the step at once
+    instead of after newton.maxIterations iterations: before iteration k (Exudyn's PreNewton
+    call, the residual of iterate k - 1 at hand) the solve is stopped when that residual is
+    ``blowup`` times the solve's first one (k >= 3) or still above the first after
+    ``no_progress`` iterations. A stopped solve is a failed attempt (Exudyn repeats the step
+    at h/2 and accepts a step only converged), so no result changes but the steps taken.
+    Only in full Newton: the modified Newton restarts itself on poor contraction.
+    ``attach(solver)`` for every new solver; ``cuts`` counts the stopped solves."""
+
+    def __init__(self, mbs, blowup=1e3, no_progress=6):
+        self.mbs, self.blowup, self.no_progress = mbs, float(blowup), int(no_progress)
+        self.solver, self.r0, self.cuts = None, None, 0
+        add_pre_newton(mbs, self)
+
+    def attach(self, solver):
+        """The solver whose solves are watched (None: none)."""
+        self.solver, self.r0 = solver, None
+
+    def __call__(self, mbs, t, newton_it, discontinuous_it):
+        s = self.solver
+        if s is None or mbs is not self.mbs or newton_it < 1 or s.newton.useModifiedNewton:
+            return
+        if newton_it == 1:
+            self.r0 = float(s.conv.residual)         # the solve's first residual
+            return
+        r0, r = self.r0, float(s.conv.residual)
+        if not r0 or not np.isfinite(r0):
+            return
+        if (newton_it >= 3 and r > self.blowup * r0) or (newton_it >= self.no_progress
+                                                          and r > r0):
+            s.conv.stopNewton = True
+            s.conv.newtonSolutionDiverged = True
+            self.cuts += 1

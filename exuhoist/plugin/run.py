@@ -35,7 +35,7 @@ from ..run.driver import Recorder
 from ..run.trip_run import Backend
 from .checkpoint import read_checkpoint
 from .hoist import add_hoist
-from .newton import NewtonPolicy
+from .newton import DivergenceCut, NewtonPolicy
 from .predictor import AccelerationPredictor
 from . import lu_pattern
 from .solver import hoist_settings
@@ -76,6 +76,10 @@ class ExudynBackend(Backend):
         Keywords for add_hoist.
     verbose : int, default 0
         Exudyn's timeIntegration.verboseMode; < 0: timers only (show.computationTime).
+    cut_diverging : bool, default True
+        End a full-Newton solve whose residual has grown a thousandfold, or is still above its
+        first after 6 iterations, so that the step is halved at once (plugin/newton.py
+        DivergenceCut); False: Exudyn's newton.maxIterations only.
     keep_lu_analysis : bool, default True
         Keep the sparse LU's symbolic analysis from one Newton matrix to the next while its
         pattern stays (plugin/lu_pattern.py), where the hoist allows it (the moving mesh with
@@ -88,6 +92,7 @@ class ExudynBackend(Backend):
     newton_options: dict | None = None
     hoist_options: dict | None = None
     verbose: int = 0
+    cut_diverging: bool = True
     keep_lu_analysis: bool = True
 
     name = "exudyn"
@@ -178,7 +183,8 @@ class ExudynBackend(Backend):
                                 forced_chart=chart_schedule(self.chart_following),
                                 loop_following=loop_following, recorder=recorder,
                                 base_info=base_info, settings=settings, SC=SC,
-                                predictor=predictor)
+                                predictor=predictor,
+                                cut=DivergenceCut(mbs) if self.cut_diverging else None)
         stepper.static = items.static           # a checkpoint keeps it (no solve on resume)
         return stepper
 

@@ -56,15 +56,16 @@ class ExudynStepper(Stepper):
     restart. ``state``: the RunState the run starts from (its counts, switches and crossed
     jumps are carried on); ``timers``: Exudyn's timers of the solvers closed so far;
     ``predictor``: the AccelerationPredictor of the steps' Newton start (plugin/predictor.py)
-    or None; ``cpu``: CPU seconds of the integration so far (advance and adapt: the solver's
-    steps and restarts)."""
+    or None; ``cut``: the DivergenceCut of full-Newton solves (plugin/newton.py) or None;
+    ``cpu``: CPU seconds of the integration so far (advance and adapt: the solver's steps and
+    restarts)."""
 
     label = "exudyn"
     resumable = True
 
     def __init__(self, mbs, items, ss, h, t_end, newton_policy, *, moving_mesh,
                  chart_following, forced_chart, loop_following, recorder, base_info, settings,
-                 SC=None, predictor=None):
+                 SC=None, predictor=None, cut=None):
         self.SC, self.mbs, self.items, self.ss, self.h, self.t_end = SC, mbs, items, ss, h, t_end
         self.solver, self.newton_policy = None, newton_policy
         self.moving_mesh, self.chart_following = moving_mesh, chart_following
@@ -74,6 +75,7 @@ class ExudynStepper(Stepper):
         self.devs = (items.rbrsd_left, items.rbrsd_right)
         self.others = items.views[1:]          # ropes 1..N-1 of a set (balance_rope.count)
         self.predictor = predictor
+        self.cut = cut
         self.timers = [0.0] * len(TIMER_FIELDS)
         self.cpu = 0.0
         self.wall_at_output = []   # (t, integration wall s, Newton its, Jacobians, timers, cpu)
@@ -118,6 +120,8 @@ class ExudynStepper(Stepper):
         attach_solver(self.mbs, None)        # a later solve of this mbs brings its own solver
         if self.predictor is not None:
             self.predictor.attach(None)
+        if self.cut is not None:
+            self.cut.attach(None)
 
     def _forget_touches(self):
         """The contact seen by a solver start (its initial accelerations) is no interval's:
@@ -134,6 +138,8 @@ class ExudynStepper(Stepper):
         if self.predictor is not None:
             self.predictor.attach(solver)
             self.predictor.enabled = self.newton_policy.predict
+        if self.cut is not None:
+            self.cut.attach(solver)
 
     def info(self, state):
         """The Solution info entries of this backend (the solver finalised)."""
@@ -154,6 +160,8 @@ class ExudynStepper(Stepper):
             info["contact_broad_phases"] = int(self.items.contact.contact.stats["broad_phases"])
         if self.predictor is not None:
             info["predicted_steps"] = int(self.predictor.steps)
+        if self.cut is not None:
+            info["newton_cuts"] = int(self.cut.cuts)
         return info
 
     @property
