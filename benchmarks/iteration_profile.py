@@ -77,7 +77,7 @@ def _window_numbers(sol, snap, meta, t0):
     return out
 
 
-def profile_window(run_dir, window, keep_lu_analysis=True):
+def profile_window(run_dir, window, keep_lu_analysis=None):
     """Resume a copy of run_dir for ``window`` s, Exudyn's timers and counts read.
 
     Parameters
@@ -86,9 +86,9 @@ def profile_window(run_dir, window, keep_lu_analysis=True):
         A run folder with a checkpoint.
     window : float
         Simulated seconds to integrate after the checkpoint.
-    keep_lu_analysis : bool, default True
-        ExudynBackend's keep_lu_analysis for the resume (False: a new symbolic analysis of the
-        sparse LU at every factorisation).
+    keep_lu_analysis : bool, default None
+        ExudynBackend's keep_lu_analysis for the resume (None: as the run stored it; False: a
+        new symbolic analysis of the sparse LU at every factorisation).
 
     Returns
     -------
@@ -99,7 +99,9 @@ def profile_window(run_dir, window, keep_lu_analysis=True):
     """
     snap, meta, _ = read_checkpoint(run_dir)
     t0 = float(snap["t"])
-    backend = replace(ExudynBackend.from_meta(meta), keep_lu_analysis=bool(keep_lu_analysis))
+    backend = ExudynBackend.from_meta(meta)
+    if keep_lu_analysis is not None:
+        backend = replace(backend, keep_lu_analysis=bool(keep_lu_analysis))
     out, sol = _resumed(run_dir, t0, window, backend)
     out["h"] = float(meta["h"])
     out.update(_window_numbers(sol, snap, meta, t0))
@@ -348,7 +350,7 @@ def main(argv=None):
         out = measure_parts(a.run_dir, window=a.window)
         print(json.dumps(out, indent=1, default=float))
         return
-    r = profile_window(a.run_dir, a.window, keep_lu_analysis=not a.fresh_analysis)
+    r = profile_window(a.run_dir, a.window, keep_lu_analysis=False if a.fresh_analysis else None)
     _table(r)
     if a.yardstick:
         sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -34,6 +34,14 @@ def short_shaft(**updates):
     return Scenario.paper().with_updates({**SHORT_SHAFT, **updates})
 
 
+def paper_run_full_newton(out, t_end=0.1):
+    """The paper trip's first ``t_end`` s in full Newton, run into the folder ``out`` (with its
+    checkpoint: the benchmarks' window tools resume copies of it); returns ``out``."""
+    exuhoist.simulate(Scenario.paper(), t_end=t_end, progress=False, out_dir=out,
+                      backend=exuhoist.ExudynBackend(modified_newton=False))
+    return out
+
+
 # -- a synthetic run: a U-loop whose material slides through it, branches swinging by a known law
 def synthetic(t_end=30.0, dt=0.05, ds=0.5, amp=(0.3, 0.2, 0.15), freq=(0.38, 0.5, 0.7),
               z_slope=1e-3, scenario=None, t0=0.0, modulation=None):

@@ -48,30 +48,39 @@ def pad_zeros(data):
 
 class GrowingPattern:
     """The union of the contact's node blocks since the last reset: the 4-node groups (the
-    nodes of two touching segments) of every Jacobian since then, each kept with a block of
-    PAD while its segments do not touch."""
+    nodes of two touching segments, ``n_nodes`` cable nodes in all) of every Jacobian since
+    then, in the order they first came, each kept with a block of PAD while its segments do
+    not touch."""
 
-    def __init__(self):
+    def __init__(self, n_nodes):
+        self.dims = (int(n_nodes),) * 4
         self.reset()
 
     def reset(self):
-        self.keys = {}
         self.nodes = np.zeros((0, 4), dtype=np.int64)
+        self.codes = np.zeros(0, dtype=np.int64)
+
+    def add(self, nodes):
+        """Take the groups ``nodes`` (m, 4) into the union; returns their codes."""
+        nodes = np.asarray(nodes, dtype=np.int64).reshape(-1, 4)
+        codes = np.ravel_multi_index(nodes.T, self.dims)
+        new = ~np.isin(codes, self.codes)
+        if new.any():
+            _, first = np.unique(codes[new], return_index=True)
+            first = np.sort(first)
+            self.nodes = np.concatenate([self.nodes, nodes[new][first]])
+            self.codes = np.concatenate([self.codes, codes[new][first]])
+        return codes
 
     def __call__(self, nodes, blocks):
         """(nodes (u, 4), blocks (u, 4, 4, 3, 3)): the active groups ``nodes`` (m, 4) with
         their ``blocks`` and, after them, the union's other groups with PAD blocks."""
         nodes = np.asarray(nodes, dtype=np.int64).reshape(-1, 4)
-        now = set()
-        for row in map(tuple, nodes):
-            now.add(row)
-            if row not in self.keys:
-                self.keys[row] = len(self.keys)
-                self.nodes = np.vstack([self.nodes, np.asarray(row, dtype=np.int64)[None]])
-        if len(now) == len(self.keys):
+        now = self.add(nodes)
+        rest = ~np.isin(self.codes, now)
+        if not rest.any():
             return nodes, blocks
-        rest = np.array([i for k, i in self.keys.items() if k not in now], dtype=np.int64)
-        pad = np.full((rest.size, 4, 4, 3, 3), PAD)
+        pad = np.full((int(rest.sum()), 4, 4, 3, 3), PAD)
         return (np.concatenate([nodes, self.nodes[rest]]),
                 np.concatenate([np.asarray(blocks, float).reshape(-1, 4, 4, 3, 3), pad]))
 
@@ -126,7 +135,7 @@ def applies(items):
     whole-rope element (the axially moving mesh) and the rope-rope contact item is there
     (it carries the switch markers)."""
     return (getattr(items, "contact", None) is not None
-            and all(getattr(b.coupling, "pads_pattern", False) for b in items.balance_ropes))
+            and all(hasattr(b.coupling, "pad_pattern") for b in items.balance_ropes))
 
 
 def enable(mbs, ss, items):
@@ -136,7 +145,7 @@ def enable(mbs, ss, items):
         b.coupling.pad_pattern = True
     cb = items.contact.callbacks
     nn = cb.nn
-    cb.pattern = GrowingPattern()
+    cb.pattern = GrowingPattern(nn)
     cb.markers = SwitchMarkers(nn)
     mbs.variables[_HOOK] = cb.markers
     ss.linearSolver.reuseAnalyzedPattern = True
@@ -180,8 +189,6 @@ def restore(items, snap):
     if cb is None or "lu_pattern_nodes" not in snap:
         return
     cb.pattern.reset()
-    nodes = np.asarray(snap["lu_pattern_nodes"], dtype=np.int64).reshape(-1, 4)
-    cb.pattern.keys = {tuple(int(v) for v in row): i for i, row in enumerate(nodes)}
-    cb.pattern.nodes = nodes.copy()
+    cb.pattern.add(snap["lu_pattern_nodes"])
     cb.markers.reset()
     cb.markers.active = min(int(snap["lu_pattern_markers"]), cb.markers.slots)

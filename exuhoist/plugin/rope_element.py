@@ -43,14 +43,12 @@ class RopeElement(TorsionCoupling):
     mesh = the current mesh at c_ref) or None for a fixed mesh. The inherited parts (pattern,
     rotary mass, charts, end torques, section strains) work as in TorsionCoupling."""
 
-    #: its Jacobian can store exact zeros as lu_pattern.PAD (``pad_pattern``)
-    pads_pattern = True
-
     def __init__(self, element_lengths, ref, Q_a, Q_bc, Q_d, EI, rho, g, J_m, zeta_B,
                  mass_update="step", motion=None):
         super().__init__(element_lengths, ref, Q_bc, Q_d, J_m, zeta_B, mass_update=mass_update)
         self.Q_a, self.EI, self.rho, self.g = float(Q_a), float(EI), float(rho), float(g)
         self.motion = motion
+        self.pad_pattern = False   # True: Jacobian zeros as lu_pattern.PAD (the LU's analysis kept)
         self._rates_t, self._rates = None, None
         self._gravity, self._moving, self._plan = None, None, None
         self._stale = np.zeros(0, int)

@@ -197,7 +197,6 @@ class TorsionCoupling:
         self._dM_csr = None             # (the _dM it was built from, its CSR matrix)
         self.mass_base_time = 0.0       # the solver start M0 is the base for (check_solver_start)
         self.nan_on_singular = False   # True: singular frame -> NaN force (static line search)
-        self.pad_pattern = False       # True: Jacobian zeros as lu_pattern.PAD (the LU's analysis kept)
 
     # the operators' fields under the names the evaluators of this class use
     le = _operator("le", "element lengths (ne,) [m]", settable=True)

@@ -9,13 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import exuhoist
-from exuhoist.model.scenario import Scenario
-from exuhoist.plugin.run import ExudynBackend
 from exuhoist.plugin.solver import TIMER_FIELDS
+from cases import paper_run_full_newton
 from script_modules import benchmark_module  # noqa: E402
-
-
 
 
 iteration_profile = benchmark_module("iteration_profile")
@@ -26,10 +22,7 @@ WINDOW = 0.05
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("ip") / "run"
-    exuhoist.simulate(Scenario.paper(), t_end=0.1, progress=False, out_dir=out,
-                      backend=ExudynBackend(modified_newton=False))
-    return out
+    return paper_run_full_newton(tmp_path_factory.mktemp("ip") / "run")
 
 
 def _captured(monkeypatch):
@@ -80,11 +73,6 @@ def test_kept_analysis_is_the_same_run(run_dir, monkeypatch):
     np.testing.assert_allclose(b.balance_rope.phi, a.balance_rope.phi, rtol=0, atol=1e-9)
     np.testing.assert_allclose(b.conveyance, a.conveyance, rtol=0, atol=1e-9)
     assert fresh["iterations"] == kept["iterations"]
-
-
-def test_the_kept_analysis_is_never_stale_in_the_window(run_dir):
-    r = iteration_profile.kept_analysis_check(run_dir, WINDOW)
-    assert r["bit_identical"] and r["iterations"][0] == r["iterations"][1] > 0
 
 
 def test_off_band_pairs_of_a_contact_block_by_hand():

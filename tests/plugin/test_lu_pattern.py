@@ -5,6 +5,8 @@ number of entries elsewhere), an RBRSD sticking at one end while it slips at the
 Jacobian entry of the rope that is exactly zero at one state and not at the next."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -43,7 +45,7 @@ def _callbacks(kept):
     c = _Contact()
     cb = _Callbacks(c, np.zeros(6 * NN), NN)
     if kept:
-        cb.pattern, cb.markers = lu_pattern.GrowingPattern(), lu_pattern.SwitchMarkers(NN)
+        cb.pattern, cb.markers = lu_pattern.GrowingPattern(NN), lu_pattern.SwitchMarkers(NN)
     return c, cb
 
 
@@ -78,7 +80,7 @@ def test_a_pair_sliding_to_the_next_segment_raises_the_count():
         np.testing.assert_array_equal(Jk[nz], Jp.toarray()[nz])
         assert np.all(np.abs(Jk[~nz]) <= 2 * lu_pattern.PAD)
     assert counts[1] > counts[0] and counts[2] == counts[1] and counts[3] > counts[2]
-    lu_pattern.new_solver(type("Items", (), {"contact": type("C", (), {"callbacks": kept})})())
+    lu_pattern.new_solver(SimpleNamespace(contact=SimpleNamespace(callbacks=kept)))
     # a new solver starts afresh: one group's 4 x 4 node blocks of 3 x 3
     assert len(_pattern(_jacobian(kept, c, slide[1]))) == 16 * 9 < counts[1]
 

@@ -10,14 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import exuhoist
-from exuhoist.plugin.run import ExudynBackend
 import exuhoist.plugin.stepper as stepper
 
-from exuhoist.model.scenario import Scenario
+from cases import paper_run_full_newton
 from script_modules import benchmark_module  # noqa: E402
-
-
 
 
 newton_trace = benchmark_module("newton_trace")
@@ -25,10 +21,7 @@ newton_trace = benchmark_module("newton_trace")
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("nt") / "run"
-    exuhoist.simulate(Scenario.paper(), t_end=0.1, progress=False, out_dir=out,
-                      backend=ExudynBackend(modified_newton=False))
-    return out
+    return paper_run_full_newton(tmp_path_factory.mktemp("nt") / "run")
 
 
 def _scaled_rope_jacobian(monkeypatch, factor):
