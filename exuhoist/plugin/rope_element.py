@@ -330,6 +330,25 @@ class RopeElement(TorsionCoupling):
                 return -f - self._dM_csr[1] @ acc
         return -f
 
+    def _moving_scatter(self, mv):
+        """(pos, src): the CSR data positions of the moving-mesh inertia blocks (x I3 on r) of
+        the elements mv, in the order of the element blocks (element, row, column), and for
+        each the entry of the (len(mv), 4, 4) blocks it takes; kept while mv stays."""
+        cached = getattr(self, "_mv_scatter", None)
+        if cached is not None and np.array_equal(cached[0], mv):
+            return cached[1], cached[2]
+        mv = np.asarray(mv, int)
+        if np.unique(mv).size != mv.size:
+            raise ValueError("moving-mesh inertia: an element listed twice")
+        k, m, c, n = np.meshgrid(np.arange(mv.size), np.arange(4), np.arange(3), np.arange(4),
+                                 indexing="ij")
+        e, i, j = mv[k], 4 * m + c, 4 * n + c
+        order = np.lexsort((j.ravel(), i.ravel(), e.ravel()))
+        pos = self._inv[(256 * e + 16 * i + j).ravel()[order]]
+        src = (16 * k + 4 * m + n).ravel()[order]
+        self._mv_scatter = (mv.copy(), pos, src)
+        return pos, src
+
     def uf_jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
         self.stats["jacobian"] += 1
         r = self.rates(t)
@@ -345,10 +364,9 @@ class RopeElement(TorsionCoupling):
             data = np.full(self.nnz, np.nan)
         if self._moving is not None:
             mv, C, K = self._moving
-            Ke = np.zeros((self.ne, 16, 16))
-            for c in range(3):
-                Ke[mv, c::4, c::4] = fODE2 * K + fODE2_t * C
-            data += self._data(Ke)
+            pos, src = self._moving_scatter(mv)
+            blocks = (fODE2 * K + fODE2_t * C).ravel()
+            data += np.bincount(pos, weights=blocks[src], minlength=self.nnz)
         fM = newton_mass_factor(fODE2, fODE2_t)
         if fM:
             dM = self._mass_remainder(q, t)

@@ -37,7 +37,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from numba import njit as _njit
+
 from .torsion_kernel import _jit, _qv_primal, _qv_tangent
+
+
+def _jit_inline(f):
+    """numba njit inlined into its caller at numba's IR level (the point functions, called
+    once per Gauss point: an out-of-line call passes each array argument with a reference
+    count update)."""
+    return _njit(error_model="numpy", nogil=True, inline="always")(f)
 
 __all__ = ["axial_rule", "bending_rule", "shape_functions", "force_vector",
            "jacobian_csr_data", "local_axial", "local_bending", "moving_mesh_inertia",
@@ -62,7 +71,7 @@ P_EXP = np.array([0.0, 1.0, 0.0, 1.0])     # power of L in N_m
 
 
 # ---------------------------------------------------------------------------- shape functions
-@_jit
+@_jit_inline
 def _shape(xi, L, D):
     """D[k, m] = d^k N_m / ds^k at xi for k = 0..3 (MODEL.md Eq. 31, s = xi L)."""
     x2 = xi * xi
@@ -87,7 +96,7 @@ def _shape(xi, L, D):
     D[3, 3] = 6 * iL2
 
 
-@_jit
+@_jit_inline
 def _convective(xi, L, sad, Ld, D, C):
     """C[k, m] = convective operator of D^k (k = 0..2): -(s_a_dot + xi L_dot) D^(k+1) N_m
     + (L_dot/L)(p_m - k) D^k N_m (module docstring)."""
@@ -113,7 +122,7 @@ _COMP = np.array([0, 1, 2, 0, 1, 2, 3, 3])
 _KORD = np.array([1, 1, 1, 2, 2, 2, 1, 0])
 
 
-@_jit
+@_jit_inline
 def _qv_force(P, od, f):
     """f += f_qv (Eq. 12/22) from torsion_kernel._qv_primal's intermediates P."""
     ax, ay, az, J = P[0], P[1], P[2], P[6]
@@ -124,7 +133,7 @@ def _qv_force(P, od, f):
     f[7] += 2 * J * aGa
 
 
-@_jit
+@_jit_inline
 def _axial_point(o, od, moving, Qa, Cbc, Qd, zB, Jm, f, K, Dm, S, jac):
     """Axial rule point: f (8) = d(W + D)/do + f_qv, K (8, 8) = df/do, Dm (8, 8) = df/d(od).
 
@@ -246,7 +255,7 @@ def _axial_point(o, od, moving, Qa, Cbc, Qd, zB, Jm, f, K, Dm, S, jac):
         Dm[2, 7] += J2 * Pz
 
 
-@_jit
+@_jit_inline
 def _bending_point(o, od, moving, EI, dB, f, K, Dm, J, H, m, kd, jac):
     """Bending rule point: W = 1/2 EI |kappa|^2, kappa = (r' x r'')/|r'|^2, damping
     moment dB kappa_dot (Exudyn's ObjectANCFCable); f (8), K, Dm (8, 8) over o (only r', r''
@@ -353,7 +362,7 @@ def local_bending(o, od, EI, dB):
 
 
 # ---------------------------------------------------------------------------- element loops
-@_jit
+@_jit_inline
 def _point_fields(x, v, idx, e, D, C, conv, moving, R, rotate, o, od):
     """o (8) and material rates od (8) at one point from object-local x, v (module docstring)."""
     for i in range(8):
