@@ -103,7 +103,7 @@ class NewtonPolicy:
       (``after_interval(contact=True)``) switches to full Newton at once and makes no probe
       until an interval without contact (with the penalty stiffness entering and leaving
       between iterates the modified Newton restarts most steps), and the next interval starts
-      its steps from Exudyn's zero accelerations (``predict`` False: the last accelerations of
+      its steps from Exudyn's zero accelerations (``predict`` False: the accelerations of
       ringing stiff modes are a worse start than zero, plugin/predictor.py).
     * ``jacobian`` (a :class:`CheaperChoice`, while the modified Newton runs): a Jacobian per
       step or one kept over steps (Exudyn's ``modifiedNewtonJacUpdatePerStep``; in quiet
@@ -130,7 +130,7 @@ class NewtonPolicy:
 
     @property
     def predict(self):
-        """Whether the next interval's steps start from the last accelerations."""
+        """Whether the next interval's steps start from the predictor's guess."""
         return not (self.enabled and self.touched)
 
     def restarted(self, solver):

@@ -1,4 +1,4 @@
-"""The Newton start of each generalized-alpha step from the last step's accelerations.
+"""The Newton start of each generalized-alpha step from the accelerations of the last steps.
 
 Exudyn's implicit solver (CSolverImplicitSecondOrder, Arnold-Bruls form of MODEL.md s.6)
 starts every step's Newton iteration from the predictor q_p, q_t_p (computed with the
@@ -10,15 +10,20 @@ Newton unknown is an increment dq applied as q -= dq, q_t -= gamma' dq, q_tt -= 
 so every iterate lies on the line (q_p + d, q_t_p + gamma' d, beta' d). The state moved along
 that line by d = g / beta' -- (q_p + d, q_t_p + gamma' d, g) -- is a valid first iterate
 with q_tt = g: the step's equations and their root are unchanged, only the iteration starts
-nearer to it. With g = the accelerations of the last converged step (Exudyn's StartOfStep
-configuration) the first iterate is one step of smooth motion closer than Exudyn's zero, which
-costs the moving-mesh hoist about one Newton iteration per step.
+nearer to it. The guess g of the end-of-step accelerations a_{n+1} is
+
+    g = a_n + (a_n - a_{n-1}) h / h_prev        (linear in time, ``extrapolate``),
+    g = a_n                                     (without, or on a solver's first step),
+
+a_n the accelerations of the step start (Exudyn's StartOfStep configuration), a_{n-1} those
+of the step before (kept here, h_prev its length). The linear guess is one order of h closer
+in smooth motion; where the rope swings fast it saves most.
 
 Near rope-rope contact the last accelerations (of an impact) are a bad guess, and the start
 stays Exudyn's while the contact's clearance bound (RopeContact.clearance) is below
-``clearance``. Nothing is stored between steps: the StartOfStep
-configuration holds the accelerations, so a resumed run (which sets q_tt) starts its steps as
-the uninterrupted one.
+``clearance``. The kept accelerations a_{n-1} go into the checkpoint (``state`` /
+``restore``), so a resumed run starts its steps as the uninterrupted one; a new solver (a
+re-split or remesh changes the coordinates' meaning) starts without them.
 """
 from __future__ import annotations
 
@@ -66,33 +71,73 @@ def add_pre_newton(mbs, function):
 
 
 class AccelerationPredictor:
-    """The first Newton iterate of each step moved to q_tt = the last step's accelerations
-    (module docstring). ``attach(solver)`` for every new solver; ``contact``: the
-    model.contact.RopeContact of the system or None, with ``clearance`` [m] the gap below
+    """The first Newton iterate of each step moved to q_tt = the guess g of the end-of-step
+    accelerations (module docstring). ``attach(solver)`` for every new solver; ``contact``:
+    the model.contact.RopeContact of the system or None, with ``clearance`` [m] the gap below
     which a step keeps Exudyn's zero start; ``enabled`` False: every step keeps it (the Newton
-    policy's choice, plugin/newton.py); ``steps`` counts the steps started from the
-    prediction."""
+    policy's choice, plugin/newton.py); ``extrapolate`` False: g = a_n; ``steps`` counts the
+    steps started from a guess, ``extrapolated`` those from the linear one."""
 
-    def __init__(self, mbs, contact=None, clearance=0.1):
+    def __init__(self, mbs, contact=None, clearance=0.1, extrapolate=True):
         self.mbs, self.contact, self.clearance = mbs, contact, float(clearance)
+        self.extrapolate = bool(extrapolate)
         self.solver = None
         self.enabled = True
-        self.steps = 0
+        self.steps = self.extrapolated = 0
+        self._last = self._before = None      # (t, a) of the current step's start, the last's
         add_pre_newton(mbs, self)
 
     def attach(self, solver):
-        """The solver whose steps are predicted (None: none)."""
+        """The solver whose steps are predicted (None: none); its first step has no
+        accelerations of a step before."""
         self.solver = solver
+        self._last = self._before = None
+
+    def state(self):
+        """The kept step starts {predictor_t: (2,), predictor_a: (2, n)} for a checkpoint
+        (empty before a solver's second step)."""
+        if self._last is None or self._before is None:
+            return {}
+        return dict(predictor_t=np.array([self._before[0], self._last[0]]),
+                    predictor_a=np.stack([self._before[1], self._last[1]]))
+
+    def restore(self, snap):
+        """Take back ``state`` after ``attach`` of a resumed run's solver (ignored when the
+        checkpoint has none or its accelerations do not fit the system)."""
+        if "predictor_t" not in snap:
+            return
+        t, a = np.asarray(snap["predictor_t"], float), np.asarray(snap["predictor_a"], float)
+        if a.ndim != 2 or a.shape[1] != self.mbs.systemData.ODE2Size():
+            return
+        self._before, self._last = (float(t[0]), a[0].copy()), (float(t[1]), a[1].copy())
+
+    def _guess(self, s, sd):
+        """g (module docstring); keeps the step starts as they come."""
+        g = np.asarray(sd.GetODE2Coordinates_tt(configuration=exu.ConfigurationType.StartOfStep),
+                       float)
+        h = float(s.it.currentStepSize)
+        t0 = float(s.it.currentTime) - h                       # this step's start
+        # a new step, not a repeat of this one (a halved step or a discontinuous iteration)
+        if self._last is None or abs(t0 - self._last[0]) > 1e-3 * h:
+            self._before, self._last = self._last, (t0, g.copy())
+        b = self._before
+        if not self.extrapolate or b is None or b[1].shape != g.shape:
+            return g, False
+        h_prev = t0 - b[0]
+        if not h_prev > 0.0:
+            return g, False
+        return g + (g - b[1]) * (h / h_prev), True
 
     def __call__(self, mbs, t, newton_it, discontinuous_it):
         s = self.solver
-        if newton_it != 0 or s is None or not self.enabled or mbs is not self.mbs:
+        if newton_it != 0 or s is None or mbs is not self.mbs:
+            return
+        sd = mbs.systemData
+        g, linear = self._guess(s, sd)
+        if not self.enabled:
             return
         if self.contact is not None and self.contact.clearance < self.clearance:
             return
-        sd = mbs.systemData
-        g = np.asarray(sd.GetODE2Coordinates_tt(configuration=exu.ConfigurationType.StartOfStep),
-                       float)
         h = float(s.it.currentStepSize)
         am, af, beta, gamma = s.alphaM, s.alphaF, s.newmarkBeta, s.newmarkGamma
         beta_p = (1.0 - am) / (h * h * beta * (1.0 - af))
@@ -105,3 +150,4 @@ class AccelerationPredictor:
         sd.SetODE2Coordinates_t(q_t, configuration=cur)
         sd.SetODE2Coordinates_tt(g, configuration=cur)
         self.steps += 1
+        self.extrapolated += int(linear)

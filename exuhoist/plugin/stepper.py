@@ -106,6 +106,8 @@ class ExudynStepper(Stepper):
         integrator state) and take over the run's counts so far."""
         self._started(start_solver(self.mbs, self.items, self.ss, state.t, state=self._resumed,
                                    h=self.h))
+        if self._resumed is not None and self.predictor is not None:
+            self.predictor.restore(self._resumed)   # the step starts it keeps, as uninterrupted
         self._forget_touches()
         self.t_now = float(state.t)
         self.closed = [int(c) for c in state.counts]  # Newton iterations / Jacobians so far
@@ -344,6 +346,8 @@ class ExudynStepper(Stepper):
         snap = snapshot_state(self.mbs, self.items, state.t, state.k_out, self.solver,
                               self.newton_policy)
         snap["cpu_integration"] = float(self.cpu)
+        if self.predictor is not None:
+            snap.update(self.predictor.state())
         return snap
 
     def checkpoint(self, out_dir, state):
