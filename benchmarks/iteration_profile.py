@@ -3,7 +3,7 @@ part.
 
     python benchmarks/iteration_profile.py RUN_DIR [--window 1] [--yardstick]
     python benchmarks/iteration_profile.py RUN_DIR --fresh-analysis [--yardstick]
-    python benchmarks/iteration_profile.py RUN_DIR --extrapolated-start [--window 3]
+    python benchmarks/iteration_profile.py RUN_DIR --last-accelerations [--window 3]
     python benchmarks/iteration_profile.py RUN_DIR --parts
     python benchmarks/iteration_profile.py RUN_DIR --pattern-changes [--window 2]
     python benchmarks/iteration_profile.py RUN_DIR --check-kept [--window 2]
@@ -23,9 +23,9 @@ as it is.
 2. ``--fresh-analysis``: the same with a new symbolic analysis of the sparse LU at every
    factorisation (``ExudynBackend(keep_lu_analysis=False)``) instead of the one kept while the
    Newton matrix's pattern stays (plugin/lu_pattern.py), the run's default.
-   ``--extrapolated-start``: the same with each step's Newton started from the last two step
-   starts' accelerations extrapolated linearly (``ExudynBackend(extrapolate_start=True)``,
-   plugin/predictor.py) instead of the last step's, the default.
+   ``--last-accelerations``: the same with each step's Newton started from the last step's
+   accelerations (``ExudynBackend(extrapolate_start=False)``) instead of the linear guess
+   from the last two (plugin/predictor.py), the run's default.
 3. ``--parts``: CPU ms per call of each part at the first output of the window at which the
    rope-rope contact touches (else at its end): Exudyn's Newton residual, each object's force
    and Jacobian callback called alone with the same arguments, Exudyn's Newton Jacobian (the
@@ -94,8 +94,8 @@ def profile_window(run_dir, window, keep_lu_analysis=None, extrapolate_start=Non
         ExudynBackend's keep_lu_analysis for the resume (None: as the run stored it; False: a
         new symbolic analysis of the sparse LU at every factorisation).
     extrapolate_start : bool, default None
-        ExudynBackend's extrapolate_start for the resume (None: as the run stored it; True:
-        each step's Newton started from the linear guess of plugin/predictor.py).
+        ExudynBackend's extrapolate_start for the resume (None: as the run stored it; False:
+        each step's Newton started from the last step's accelerations).
 
     Returns
     -------
@@ -339,9 +339,8 @@ def main(argv=None):
     ap.add_argument("--window", type=float, default=1.0)
     ap.add_argument("--fresh-analysis", action="store_true",
                     help="a new symbolic analysis of the sparse LU at every factorisation")
-    ap.add_argument("--extrapolated-start", action="store_true",
-                    help="each step's Newton started from the last two steps' accelerations "
-                         "extrapolated")
+    ap.add_argument("--last-accelerations", action="store_true",
+                    help="each step's Newton started from the last step's accelerations")
     ap.add_argument("--yardstick", action="store_true")
     ap.add_argument("--yardstick-dir", default="/work/shared/bench")
     ap.add_argument("--json", default=None, help="write the numbers to this file")
@@ -363,7 +362,7 @@ def main(argv=None):
         print(json.dumps(out, indent=1, default=float))
         return
     r = profile_window(a.run_dir, a.window, keep_lu_analysis=False if a.fresh_analysis else None,
-                       extrapolate_start=True if a.extrapolated_start else None)
+                       extrapolate_start=False if a.last_accelerations else None)
     _table(r)
     if a.yardstick:
         sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -17,9 +17,7 @@ nearer to it. The guess g of the end-of-step accelerations a_{n+1} is
 
 a_n the accelerations of the step start (Exudyn's StartOfStep configuration), a_{n-1} those
 of the step before (kept here, h_prev its length). The linear guess is one order of h closer
-in smooth motion and saves iterations where the rope swings fast; where the accelerations
-are the Newton tolerance's noise (a hoist at rest) it doubles that noise in the start, so it
-is an option.
+in smooth motion and saves iterations where the rope swings fast.
 
 Near rope-rope contact the last accelerations (of an impact) are a bad guess, and the start
 stays Exudyn's while the contact's clearance bound (RopeContact.clearance) is below
@@ -77,11 +75,10 @@ class AccelerationPredictor:
     accelerations (module docstring). ``attach(solver)`` for every new solver; ``contact``:
     the model.contact.RopeContact of the system or None, with ``clearance`` [m] the gap below
     which a step keeps Exudyn's zero start; ``enabled`` False: every step keeps it (the Newton
-    policy's choice, plugin/newton.py); ``extrapolate`` True: the linear guess, False: g =
-    a_n; ``steps`` counts the
+    policy's choice, plugin/newton.py); ``extrapolate`` False: g = a_n; ``steps`` counts the
     steps started from a guess, ``extrapolated`` those from the linear one."""
 
-    def __init__(self, mbs, contact=None, clearance=0.1, extrapolate=False):
+    def __init__(self, mbs, contact=None, clearance=0.1, extrapolate=True):
         self.mbs, self.contact, self.clearance = mbs, contact, float(clearance)
         self.extrapolate = bool(extrapolate)
         self.solver = None

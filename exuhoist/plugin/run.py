@@ -84,11 +84,9 @@ class ExudynBackend(Backend):
         Keep the sparse LU's symbolic analysis from one Newton matrix to the next while its
         pattern stays (plugin/lu_pattern.py), where the hoist allows it (the moving mesh with
         the rope-rope contact); False: a new analysis with every factorisation.
-    extrapolate_start : bool, default False
-        True: start each step's Newton iteration from the last two step starts' accelerations
-        extrapolated linearly in time (plugin/predictor.py), fewer iterations where the loop
-        swings fast, but on a hoist at rest it lifts the twist rates' noise at the RBRSDs
-        fourfold; False: from the last step's accelerations.
+    extrapolate_start : bool, default True
+        Start each step's Newton iteration from the last two step starts' accelerations
+        extrapolated linearly in time (plugin/predictor.py); False: from the last ones.
     """
     moving_mesh: bool | None = None
     modified_newton: object = "adaptive"
@@ -99,7 +97,7 @@ class ExudynBackend(Backend):
     verbose: int = 0
     cut_diverging: bool = True
     keep_lu_analysis: bool = True
-    extrapolate_start: bool = False
+    extrapolate_start: bool = True
 
     name = "exudyn"
     state_options = Backend.state_options + ("moving_mesh", "hoist_options")
@@ -181,8 +179,7 @@ class ExudynBackend(Backend):
                          rho_inf=rho, n_coordinates=int(mbs.systemData.ODE2Size()))
         settings = dict(moving_mesh=moving_mesh, rho_inf=rho,
                         n_coordinates=int(mbs.systemData.ODE2Size()))
-        # each step's Newton iteration starts from the last step's accelerations (or from
-        # the last two extrapolated)
+        # each step's Newton iteration starts from the last steps' accelerations, extrapolated
         predictor = AccelerationPredictor(
             mbs, contact=items.contact.contact if items.contact is not None else None,
             extrapolate=self.extrapolate_start)

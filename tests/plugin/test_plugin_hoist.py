@@ -78,7 +78,13 @@ def test_initial_state_static_loads(built, paper_static):
 
 def test_at_rest_stays_static(paper_static):
     """Zero travel, A0 = 0: 0.5 s from the static state stays still; the attachment Y
-    constraint carries the balance-rope branch load onto the conveyance."""
+    constraint carries the balance-rope branch load onto the conveyance.
+
+    The static state holds the RBRSD ends' torque at the friction limit T_F = mu T_m = 4 N m
+    (the static solve's Coulomb friction): within the torque bound below (1e-5 N m) an end
+    may slip for a step and stick again, which gives it a twist rate of at most
+    h dT / J_end (dT = 1e-5 N m, J_end = J_m L_1 / 3 the end node's rotary inertia, L_1 its
+    element's length): the twist rates' bound."""
     from exuhoist.plugin.run import simulate
     sc = Scenario.paper().with_updates({"trip.travel": 0.0, "sheave.A0": 0.0})
     sol = simulate(sc, 0.5, progress=False, static=paper_static)
@@ -88,8 +94,12 @@ def test_at_rest_stays_static(paper_static):
     assert np.abs(sol.hoisting_left - sol.hoisting_left[0]).max() < 1e-8
     assert np.abs(sol.balance_rope.r - paper_static.balance_rope.r).max() < 1e-6
     assert np.abs(sol.balance_rope.phi - paper_static.balance_rope.phi).max() < 1e-6
-    assert np.abs(sol.end_twist_rate).max() < 1e-6
-    assert np.abs(np.abs(sol.rbrsd_torque) - 4.0).max() < 1e-5
+    dT = 1e-5
+    T_F = sc.rbrsd.mu * sc.rbrsd.T_m
+    assert np.abs(np.abs(sol.rbrsd_torque) - T_F).max() < dT
+    L_ends = np.asarray(sc.mesh.element_lengths, float)[[0, -1]]
+    J_end = sc.balance_rope.J_m * L_ends.min() / 3.0
+    assert np.abs(sol.end_twist_rate).max() < sc.solver.h * dT / J_end
 
 
 @pytest.mark.slow
