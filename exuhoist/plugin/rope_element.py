@@ -52,6 +52,7 @@ class RopeElement(TorsionCoupling):
         self._rates_t, self._rates = None, None
         self._gravity, self._moving, self._plan = None, None, None
         self._stale = np.zeros(0, int)
+        self._mv_scatter = None            # (mv, pos, src) of _moving_scatter
         self._wg = kin.gauss_legendre(self.xi.size)[1]
         self._L0 = self.le.copy()          # element lengths of the translational M0
         self._Mt0 = self._translational_mass_data(self.le)
@@ -334,7 +335,7 @@ class RopeElement(TorsionCoupling):
         """(pos, src): the CSR data positions of the moving-mesh inertia blocks (x I3 on r) of
         the elements mv, in the order of the element blocks (element, row, column), and for
         each the entry of the (len(mv), 4, 4) blocks it takes; kept while mv stays."""
-        cached = getattr(self, "_mv_scatter", None)
+        cached = self._mv_scatter
         if cached is not None and np.array_equal(cached[0], mv):
             return cached[1], cached[2]
         mv = np.asarray(mv, int)

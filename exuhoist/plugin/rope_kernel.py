@@ -37,16 +37,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from numba import njit as _njit
-
-from .torsion_kernel import _jit, _qv_primal, _qv_tangent
-
-
-def _jit_inline(f):
-    """numba njit inlined into its caller at numba's IR level (the point functions, called
-    once per Gauss point: an out-of-line call passes each array argument with a reference
-    count update)."""
-    return _njit(error_model="numpy", nogil=True, inline="always")(f)
+from .torsion_kernel import _jit, _jit_inline, _qv_primal, _qv_tangent
 
 __all__ = ["axial_rule", "bending_rule", "shape_functions", "force_vector",
            "jacobian_csr_data", "local_axial", "local_bending", "moving_mesh_inertia",

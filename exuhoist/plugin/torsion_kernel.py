@@ -82,6 +82,13 @@ def _jit(f):
     return _njit(cache=True, error_model="numpy", nogil=True)(f)
 
 
+def _jit_inline(f):
+    """_jit's options, the function inlined into its caller at numba's IR level (point
+    functions called once per Gauss point: an out-of-line call passes each array argument
+    with a reference count update); compiled with, and cached in, its callers."""
+    return _njit(error_model="numpy", nogil=True, inline="always")(f)
+
+
 # ---------------------------------------------------------------------------- pointwise kernels
 # Local index o' (7) of the Jacobian blocks: (r'_X, r'_Y, r'_Z, r''_X, r''_Y, phi', phi), i.e.
 # the local rows (r', r'', phi', phi) without r''_Z (nothing depends on r''_Z: its row/column
